@@ -1,0 +1,324 @@
+"""Controllers as block diagrams, compiled to one reset state space (paper eq. 1).
+
+A controller is a tree of blocks: LTI leaves (python-control transfer functions or state spaces),
+``series`` and ``parallel`` composites, and a reset mark (gamma, 0 = full reset) on any block.
+:meth:`Block.compile` flattens the tree into :class:`ResetStateSpace` ``(A, B, C, D, reset)`` with
+``reset[i]`` = ``None`` for a linear state or gamma for a state that jumps ``x_i <- gamma x_i`` when
+the controller input e crosses zero. The composition is written out explicitly (rather than with
+``control.series``) because the state order must follow the blocks so that reset marks land on
+the right states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any, Sequence
+
+import control
+import numpy as np
+
+from .errors import InvalidSystemError
+
+Reset = float | None
+
+
+def _check_gamma(gamma: Reset, where: str) -> Reset:
+    if gamma is None:
+        return None
+    g = float(gamma)
+    if not np.isfinite(g) or not -1.0 < g <= 1.0:
+        raise InvalidSystemError(f"reset value gamma must be in (-1, 1] (0 = full reset), got {gamma!r}", where)
+    return g
+
+
+@dataclass(frozen=True, eq=False)
+class ResetStateSpace:
+    """Reset controller ``x' = A x + B e``, ``x+ = A_R x`` at ``e = 0``, ``u = C x + D e`` (paper eq. 1).
+
+    ``reset`` holds one entry per state: ``None`` (linear) or gamma, so ``A_R = diag(1 or gamma)``.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    reset: tuple[Reset, ...]
+
+    def __post_init__(self):
+        A = np.atleast_2d(np.asarray(self.A, dtype=float)) if np.size(self.A) else np.zeros((0, 0))
+        n = A.shape[0]
+        if A.ndim != 2 or A.shape != (n, n):
+            raise InvalidSystemError(f"A must be square, got shape {np.shape(self.A)}", "A")
+        B = np.asarray(self.B, dtype=float).reshape(n, -1) if n else np.zeros((0, 1))
+        C = np.asarray(self.C, dtype=float).reshape(-1, n) if n else np.zeros((1, 0))
+        D = np.asarray(self.D, dtype=float).reshape(1, 1)
+        if B.shape != (n, 1):
+            raise InvalidSystemError(f"B must be {n}x1 (single input e), got {np.shape(self.B)}", "B")
+        if C.shape != (1, n):
+            raise InvalidSystemError(f"C must be 1x{n} (single output u), got {np.shape(self.C)}", "C")
+        for name, M in (("A", A), ("B", B), ("C", C), ("D", D)):
+            if not np.all(np.isfinite(M)):
+                raise InvalidSystemError(f"{name} has non-finite entries", name)
+        reset = tuple(self.reset) if self.reset is not None else (None,) * n
+        if len(reset) != n:
+            raise InvalidSystemError(f"reset needs one entry per state ({n}), got {len(reset)}", "reset")
+        reset = tuple(_check_gamma(g, f"reset[{i}]") for i, g in enumerate(reset))
+        for name, value in (("A", A), ("B", B), ("C", C), ("D", D), ("reset", reset)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def n_states(self) -> int:
+        return self.A.shape[0]
+
+    @cached_property
+    def reset_indices(self) -> np.ndarray:
+        """Indices of the states that actually jump (gamma != 1)."""
+        return np.array([i for i, g in enumerate(self.reset) if g is not None and g != 1.0], dtype=int)
+
+    @property
+    def is_linear(self) -> bool:
+        return self.reset_indices.size == 0
+
+    @cached_property
+    def reset_matrix(self) -> np.ndarray:
+        """A_R = diag(1 for linear states, gamma for reset states) (paper eq. 1)."""
+        return np.diag([1.0 if g is None else g for g in self.reset])
+
+    def scaled(self, k: float) -> "ResetStateSpace":
+        """Output scaled by k: DF and every HOSIDF scale by k, the reset trigger e is unchanged."""
+        return ResetStateSpace(self.A, self.B, k * self.C, k * self.D, self.reset)
+
+    def base_linear(self) -> control.StateSpace:
+        """The same controller with no reset (its base-linear system)."""
+        return control.ss(self.A, self.B, self.C, self.D)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"A": self.A.tolist(), "B": self.B.tolist(), "C": self.C.tolist(), "D": self.D.tolist(),
+                "reset": list(self.reset)}
+
+
+def state_space(A, B, C, D, reset: Sequence[Reset] | None = None) -> ResetStateSpace:
+    """A raw reset state space; ``reset`` lists ``None`` or gamma per state (default: all linear)."""
+    return ResetStateSpace(A, B, C, D, tuple(reset) if reset is not None else None)
+
+
+# --------------------------------------------------------------------------------------------
+# Blocks
+
+
+@dataclass(frozen=True, eq=False)
+class Block:
+    """Base of the block tree. ``reset`` = gamma marks every state of the block as resetting."""
+
+    reset: Reset = field(default=None, kw_only=True)
+    label: str | None = field(default=None, kw_only=True)
+
+    def compile(self) -> ResetStateSpace:
+        A, B, C, D, reset = self._parts()
+        return ResetStateSpace(A, B, C, D, tuple(reset))
+
+    def with_reset(self, gamma: Reset = 0.0) -> "Block":
+        """A copy of this block whose states all reset to gamma times their value."""
+        return _replace(self, reset=_check_gamma(gamma, "reset"))
+
+    def _parts(self):
+        A, B, C, D, reset = self._linear_parts()
+        if self.reset is not None:
+            if A.shape[0] == 0:
+                raise InvalidSystemError(f"reset mark on a block without states ({self.describe()})", "reset")
+            reset = [self.reset] * A.shape[0]
+        return A, B, C, D, reset
+
+    def _linear_parts(self):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def to_dict(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        raise NotImplementedError
+
+    def _meta(self, d: dict[str, Any]) -> dict[str, Any]:
+        d["reset"] = self.reset
+        if self.label:
+            d["label"] = self.label
+        return d
+
+
+def _replace(block: Block, **changes) -> Block:
+    import dataclasses
+
+    return dataclasses.replace(block, **changes)
+
+
+@dataclass(frozen=True, eq=False)
+class LTIBlock(Block):
+    """A SISO LTI leaf: a python-control ``TransferFunction`` or ``StateSpace``."""
+
+    sys: control.TransferFunction | control.StateSpace = None
+
+    def __post_init__(self):
+        sys = self.sys
+        if not isinstance(sys, (control.TransferFunction, control.StateSpace)):
+            raise InvalidSystemError("an LTI block needs a python-control TransferFunction or StateSpace")
+        if sys.ninputs != 1 or sys.noutputs != 1:
+            raise InvalidSystemError("blocks must be SISO")
+        if not sys.isctime():
+            raise InvalidSystemError("blocks must be continuous-time")
+        object.__setattr__(self, "reset", _check_gamma(self.reset, "reset"))
+
+    @cached_property
+    def _ss(self) -> control.StateSpace:
+        if isinstance(self.sys, control.TransferFunction):
+            return control.ss(self.sys)  # python-control's realisation (tf2ss)
+        return self.sys
+
+    def _linear_parts(self):
+        s = self._ss
+        n = s.nstates
+        return (np.asarray(s.A, float).reshape(n, n), np.asarray(s.B, float).reshape(n, 1),
+                np.asarray(s.C, float).reshape(1, n), np.asarray(s.D, float).reshape(1, 1), [None] * n)
+
+    def to_dict(self) -> dict[str, Any]:
+        if isinstance(self.sys, control.TransferFunction):
+            num, den = self.sys.num[0][0], self.sys.den[0][0]
+            d = {"tf": {"num": np.asarray(num, float).tolist(), "den": np.asarray(den, float).tolist()}}
+        else:
+            s = self.sys
+            d = {"ss": {"A": np.asarray(s.A).tolist(), "B": np.asarray(s.B).tolist(),
+                        "C": np.asarray(s.C).tolist(), "D": np.asarray(s.D).tolist()}}
+        return self._meta(d)
+
+    def describe(self) -> str:
+        if self.label:
+            return self.label
+        if isinstance(self.sys, control.TransferFunction):
+            return f"tf({np.asarray(self.sys.num[0][0]).tolist()}, {np.asarray(self.sys.den[0][0]).tolist()})"
+        return f"ss({self.sys.nstates} states)"
+
+
+@dataclass(frozen=True, eq=False)
+class Series(Block):
+    """Blocks in cascade: e enters ``blocks[0]``, the output of the last one is u."""
+
+    blocks: tuple[Block, ...] = ()
+
+    def _linear_parts(self):
+        if not self.blocks:
+            raise InvalidSystemError("series of no blocks")
+        A, B, C, D, reset = self.blocks[0]._parts()
+        for blk in self.blocks[1:]:
+            A2, B2, C2, D2, r2 = blk._parts()
+            n1, n2 = A.shape[0], A2.shape[0]
+            # x1' = A1 x1 + B1 e, y1 = C1 x1 + D1 e ; x2' = A2 x2 + B2 y1 ; u = C2 x2 + D2 y1
+            A = np.block([[A, np.zeros((n1, n2))], [B2 @ C, A2]])
+            B = np.vstack([B, B2 @ D])
+            C = np.hstack([D2 @ C, C2])
+            D = D2 @ D
+            reset = reset + r2
+        return A, B, C, D, reset
+
+    def to_dict(self):
+        return self._meta({"series": [b.to_dict() for b in self.blocks]})
+
+    def describe(self) -> str:
+        return self.label or " · ".join(b.describe() for b in self.blocks)
+
+
+@dataclass(frozen=True, eq=False)
+class Parallel(Block):
+    """Blocks driven by the same e whose outputs add up."""
+
+    blocks: tuple[Block, ...] = ()
+
+    def _linear_parts(self):
+        if not self.blocks:
+            raise InvalidSystemError("parallel of no blocks")
+        parts = [b._parts() for b in self.blocks]
+        A = _blkdiag([p[0] for p in parts])
+        B = np.vstack([p[1] for p in parts])
+        C = np.hstack([p[2] for p in parts])
+        D = sum(p[3] for p in parts)
+        reset = [g for p in parts for g in p[4]]
+        return A, B, C, D, reset
+
+    def to_dict(self):
+        return self._meta({"parallel": [b.to_dict() for b in self.blocks]})
+
+    def describe(self) -> str:
+        return self.label or "(" + " + ".join(b.describe() for b in self.blocks) + ")"
+
+
+def _blkdiag(mats):
+    n = sum(m.shape[0] for m in mats)
+    out = np.zeros((n, n))
+    i = 0
+    for m in mats:
+        k = m.shape[0]
+        out[i:i + k, i:i + k] = m
+        i += k
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Constructors
+
+
+def _poly(coeffs, name: str) -> np.ndarray:
+    try:
+        c = np.atleast_1d(np.asarray(coeffs, dtype=float))
+    except (TypeError, ValueError) as exc:
+        raise InvalidSystemError(f"{name} must be a list of numbers", name) from exc
+    if c.ndim != 1 or c.size == 0:
+        raise InvalidSystemError(f"{name} must be a non-empty list of numbers", name)
+    if not np.all(np.isfinite(c)):
+        raise InvalidSystemError(f"{name} has non-finite coefficients", name)
+    nz = np.flatnonzero(c)
+    return c[nz[0]:] if nz.size else np.zeros(1)
+
+
+def tf(num, den, reset: Reset = None, label: str | None = None) -> LTIBlock:
+    """Transfer-function block ``num(s)/den(s)`` (descending powers of s); must be proper."""
+    num, den = _poly(num, "num"), _poly(den, "den")
+    if not np.any(den):
+        raise InvalidSystemError("den is zero", "den")
+    if num.size > den.size and np.any(num):
+        raise InvalidSystemError(
+            f"improper transfer function: numerator degree {num.size - 1} > denominator degree {den.size - 1}",
+            "num")
+    return LTIBlock(sys=control.tf(num, den), reset=reset, label=label)
+
+
+def ss_block(A, B, C, D, reset: Reset = None, label: str | None = None) -> LTIBlock:
+    """State-space leaf block (use :func:`state_space` for a per-state reset list)."""
+    s = ResetStateSpace(A, B, C, D, None)
+    return LTIBlock(sys=control.ss(s.A, s.B, s.C, s.D), reset=reset, label=label)
+
+
+def gain(k: float, label: str | None = None) -> LTIBlock:
+    """Static output gain k."""
+    return tf([k], [1.0], label=label)
+
+
+def series(*blocks: Block, reset: Reset = None, label: str | None = None) -> Series:
+    return Series(blocks=tuple(blocks), reset=_check_gamma(reset, "reset"), label=label)
+
+
+def parallel(*blocks: Block, reset: Reset = None, label: str | None = None) -> Parallel:
+    return Parallel(blocks=tuple(blocks), reset=_check_gamma(reset, "reset"), label=label)
+
+
+def from_dict(d: dict[str, Any]) -> Block:
+    """Inverse of :meth:`Block.to_dict` (the block JSON of the API)."""
+    reset, label = d.get("reset"), d.get("label")
+    if "tf" in d:
+        return tf(d["tf"]["num"], d["tf"]["den"], reset=reset, label=label)
+    if "ss" in d:
+        s = d["ss"]
+        return ss_block(s["A"], s["B"], s["C"], s["D"], reset=reset, label=label)
+    if "series" in d:
+        return series(*[from_dict(b) for b in d["series"]], reset=reset, label=label)
+    if "parallel" in d:
+        return parallel(*[from_dict(b) for b in d["parallel"]], reset=reset, label=label)
+    raise InvalidSystemError("a block is one of tf, ss, series, parallel")

@@ -1,0 +1,145 @@
+"""The eight controllers of the paper (§4.1, DESIGN.md) from one parameter set."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .blocks import Block, gain, parallel, series, tf
+from .controller import Controller
+from .errors import ResetLabError
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    value: float | bool
+    unit: str
+    min: float | None
+    max: float | None
+    label: str
+
+
+W_C_DEFAULT = 942.0
+
+#: Parameter names are the contract of the API and the UI. Paper defaults (§4.1).
+PARAMS: dict[str, ParamSpec] = {
+    "w_c_rad_s": ParamSpec(W_C_DEFAULT, "rad/s", 1.0, 1e5, "ω_c, bandwidth (normalisation)"),
+    "k_p": ParamSpec(3.49, "", 1e-6, 1e6, "k_p, proportional gain"),
+    "w_i_rad_s": ParamSpec(94.28, "rad/s", 1e-3, 1e5, "ω_i, integrator corner"),
+    "w_d_rad_s": ParamSpec(188.57, "rad/s", 1e-3, 1e6, "ω_d, lead zero"),
+    "w_t_rad_s": ParamSpec(4714.0, "rad/s", 1e-3, 1e6, "ω_t, lead pole"),
+    "w_f_rad_s": ParamSpec(9428.0, "rad/s", 1e-3, 1e6, "ω_f, low-pass filter"),
+    "w_i2_rad_s": ParamSpec(2 * np.pi * 30, "rad/s", 1e-3, 1e5, "ω_I2, second integrator corner"),
+    "w_b_rad_s": ParamSpec(2 * np.pi * 0.01, "rad/s", 1e-4, 1e5, "ω_b, band-pass LPF/HPF corner"),
+    "w_r_rad_s": ParamSpec(1317.0, "rad/s", 1e-2, 1e6, "ω_r, CgLp corner"),
+    "w_f_cglp_rad_s": ParamSpec(10 * W_C_DEFAULT, "rad/s", 1e-2, 1e7, "ω_f,cglp, CgLp lead pole (10 ω_c)"),
+    "gamma": ParamSpec(0.0, "", -0.99, 0.99, "γ, reset value of every reset element (0 = full reset)"),
+    "normalize": ParamSpec(True, "", None, None, "bandwidth normalisation (0 dB at ω_c)"),
+}
+
+PRESETS: dict[str, str] = {
+    "pid": "PID",
+    "pi2d": "PI²D",
+    "picid": "PI(CI)D",
+    "c_iblpf": "C(IbLPF)",
+    "c_ibhpf": "C(IbHPF)",
+    "c_lpf": "C(LPF)",
+    "c_hpf": "C(HPF)",
+    "cglp_pi2d": "CgLp-PI²D",
+}
+
+
+def defaults() -> dict[str, Any]:
+    return {k: v.value for k, v in PARAMS.items()}
+
+
+def resolve_params(**params) -> dict[str, Any]:
+    """Paper defaults overridden by ``params``; names and ranges are checked."""
+    out = defaults()
+    for name, value in params.items():
+        if name not in PARAMS:
+            raise ResetLabError(f"unknown parameter {name!r}; known: {', '.join(PARAMS)}", f"params.{name}")
+        spec = PARAMS[name]
+        if name == "normalize":
+            out[name] = bool(value)
+            continue
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ResetLabError(f"{name} must be a number", f"params.{name}") from None
+        if not np.isfinite(v) or v < spec.min or v > spec.max:
+            raise ResetLabError(f"{name} = {value!r} is outside [{spec.min:g}, {spec.max:g}] {spec.unit}".rstrip(),
+                                f"params.{name}")
+        out[name] = v
+    return out
+
+
+def cglp_theta_inf(gamma: float) -> float:
+    """Θ∞ = 4(1-γ)/(π(1+γ)), the high-frequency DF phase factor of a first-order reset element."""
+    return 4 * (1 - gamma) / (np.pi * (1 + gamma))
+
+
+def _pid(p) -> Block:
+    # PID = k_p (1 + w_i/s) (s/w_d + 1)/(s/w_t + 1) · 1/(s/w_f + 1)  (paper §4.1)
+    return series(
+        gain(p["k_p"], label="k_p"),
+        tf([1.0, p["w_i_rad_s"]], [1.0, 0.0], label="1 + ω_i/s"),
+        tf([1 / p["w_d_rad_s"], 1.0], [1 / p["w_t_rad_s"], 1.0], label="lead (s/ω_d+1)/(s/ω_t+1)"),
+        tf([1.0], [1 / p["w_f_rad_s"], 1.0], label="LPF 1/(s/ω_f+1)"),
+        label="PID",
+    )
+
+
+def _integrator2(p, reset=None) -> Block:
+    return tf([p["w_i2_rad_s"]], [1.0, 0.0], reset=reset, label="CI ω_I2/s" if reset is not None else "ω_I2/s")
+
+
+def _band_pass(p, which: str) -> Block:
+    """1 + I·LPF + I·HPF with I = w_I2/s, LPF = w_b/(s+w_b), HPF = s/(s+w_b); one piece resets."""
+    g = p["gamma"]
+    wb = p["w_b_rad_s"]
+    lpf = tf([wb], [1.0, wb], reset=g if which == "lpf" else None, label="LPF ω_b/(s+ω_b)")
+    hpf = tf([1.0, 0.0], [1.0, wb], reset=g if which == "hpf" else None, label="HPF s/(s+ω_b)")
+    i_l = _integrator2(p, g if which == "iblpf" else None)
+    i_h = _integrator2(p, g if which == "ibhpf" else None)
+    return parallel(gain(1.0, label="1"), series(i_l, lpf, label="I·LPF"), series(i_h, hpf, label="I·HPF"),
+                    label="band-pass reset factor")
+
+
+def structure(preset_id: str, **params) -> Block:
+    """The block diagram of preset ``preset_id`` with the given parameters (paper defaults otherwise)."""
+    p = resolve_params(**params)
+    g = p["gamma"]
+    pid = _pid(p)
+    if preset_id == "pid":
+        return pid
+    if preset_id == "pi2d":
+        return series(pid, tf([1.0, p["w_i2_rad_s"]], [1.0, 0.0], label="1 + ω_I2/s"), label="PI²D")
+    if preset_id == "picid":
+        # the reset factor (1 + w_I2·CI) sees e directly; PID follows (paper §3.1)
+        return series(parallel(gain(1.0, label="1"), _integrator2(p, g), label="1 + ω_I2·CI"), pid, label="PI(CI)D")
+    if preset_id in ("c_iblpf", "c_ibhpf", "c_lpf", "c_hpf"):
+        return series(_band_pass(p, preset_id[2:]), pid, label=PRESETS[preset_id])
+    if preset_id == "cglp_pi2d":
+        # CgLp = R·L, R = 1/(s/w_ra + 1) reset with gamma, w_ra = w_r/alpha, alpha = sqrt(1 + Θ∞²);
+        # L = (s/w_r + 1)/(s/w_f,cglp + 1)  (paper eq. 5, DESIGN.md); in series before PI²D
+        w_ra = p["w_r_rad_s"] / np.sqrt(1 + cglp_theta_inf(g) ** 2)
+        r = tf([1.0], [1 / w_ra, 1.0], reset=g, label="R 1/(s/ω_rα+1) reset")
+        lead = tf([1 / p["w_r_rad_s"], 1.0], [1 / p["w_f_cglp_rad_s"], 1.0], label="L (s/ω_r+1)/(s/ω_f+1)")
+        pi2d = structure("pi2d", **params)
+        return series(series(r, lead, label="CgLp"), pi2d, label="CgLp-PI²D")
+    raise ResetLabError(f"unknown preset {preset_id!r}; known: {', '.join(PRESETS)}", "preset")
+
+
+def preset(preset_id: str, **params) -> Controller:
+    """Preset controller with the paper's defaults; ``params`` override by name (see :data:`PARAMS`)."""
+    p = resolve_params(**params)
+    block = structure(preset_id, **params)
+    return Controller.from_block(block, name=PRESETS[preset_id], id=preset_id, normalize=bool(p["normalize"]),
+                                 w_c_rad_s=p["w_c_rad_s"], params=p)
+
+
+def all_presets(**params) -> list[Controller]:
+    return [preset(i, **params) for i in PRESETS]
