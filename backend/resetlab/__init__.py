@@ -1,0 +1,70 @@
+"""ResetLab: describing functions, harmonics, margins and simulation of reset control loops.
+
+Quick use::
+
+    import resetlab
+    c = resetlab.preset("cglp_pi2d", w_r_rad_s=1500)
+    G3 = resetlab.hosidf(c, [10, 150], n=3)
+    m = resetlab.margins(c, resetlab.stage_plant())
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .core import describing as _describing
+from .core import loop as _loop
+from .core.blocks import Block, ResetStateSpace, gain, parallel, series, ss_block, tf
+from .core.blocks import state_space as _raw_state_space
+from .core.controller import Controller, as_system
+from .core.errors import (InvalidFrequencyError, InvalidSystemError, PlantError, ResetLabError,
+                          SingularResetError, UnstableModeError)
+from .core.loop import Margins
+from .core.plants import FrdPlant, Plant, TransferFunctionPlant, frd_plant, stage_plant, tf_plant
+from .core.presets import PARAMS, PRESETS
+from .core.presets import preset as _preset
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Block", "Controller", "FrdPlant", "InvalidFrequencyError", "InvalidSystemError", "Margins", "PARAMS",
+    "PRESETS", "Plant", "PlantError", "ResetLabError", "ResetStateSpace", "SingularResetError",
+    "TransferFunctionPlant", "UnstableModeError", "blocks", "frd_plant", "gain", "hosidf", "margins",
+    "parallel", "preset", "series", "ss_block", "stage_plant", "state_space", "tf", "tf_plant",
+]
+
+
+def preset(preset_id: str, **params) -> Controller:
+    """One of the eight paper controllers (ids in :data:`PRESETS`); parameters by name (:data:`PARAMS`)."""
+    return _preset(preset_id, **params)
+
+
+def state_space(A, B, C, D, reset: Sequence[float | None] | None = None, *, name: str = "state space",
+                normalize: bool = False, w_c_rad_s: float = 942.0) -> Controller:
+    """A controller from raw matrices; ``reset`` lists ``None`` (linear) or gamma per state."""
+    return Controller(_raw_state_space(A, B, C, D, reset), name=name, normalize=normalize, w_c_rad_s=w_c_rad_s)
+
+
+def blocks(block: Block, *, name: str = "blocks", normalize: bool = False, w_c_rad_s: float = 942.0) -> Controller:
+    """A controller from a block diagram built with :func:`tf`, :func:`series`, :func:`parallel`, :func:`gain`."""
+    return Controller.from_block(block, name=name, normalize=normalize, w_c_rad_s=w_c_rad_s)
+
+
+def hosidf(controller: Controller | ResetStateSpace | Block, freq_hz, n: int | Sequence[int] = 1) -> np.ndarray:
+    """DF (n = 1) or n-th HOSIDF of the controller at ``freq_hz`` (paper eqs. 2, 4); complex ndarray.
+
+    The controller's own response: no normalisation gain (that needs a plant, see :func:`margins`).
+    """
+    return _describing.hosidf(as_system(controller), freq_hz, n)
+
+
+def margins(controller: Controller | ResetStateSpace | Block, plant: Plant | None = None) -> Margins:
+    """Gain crossovers with PM, phase crossovers with GM, peak |S| (dB) and the gain scale used.
+
+    Presets are normalised to 0 dB at their w_c (``normalize``); the default plant is the stage model.
+    """
+    if isinstance(controller, Block):
+        controller = blocks(controller)
+    return _loop.margins(controller, plant if plant is not None else stage_plant())

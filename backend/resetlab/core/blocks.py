@@ -50,13 +50,16 @@ class ResetStateSpace:
         n = A.shape[0]
         if A.ndim != 2 or A.shape != (n, n):
             raise InvalidSystemError(f"A must be square, got shape {np.shape(self.A)}", "A")
-        B = np.asarray(self.B, dtype=float).reshape(n, -1) if n else np.zeros((0, 1))
-        C = np.asarray(self.C, dtype=float).reshape(-1, n) if n else np.zeros((1, 0))
-        D = np.asarray(self.D, dtype=float).reshape(1, 1)
-        if B.shape != (n, 1):
-            raise InvalidSystemError(f"B must be {n}x1 (single input e), got {np.shape(self.B)}", "B")
-        if C.shape != (1, n):
-            raise InvalidSystemError(f"C must be 1x{n} (single output u), got {np.shape(self.C)}", "C")
+        B = np.asarray(self.B, dtype=float)
+        C = np.asarray(self.C, dtype=float)
+        D = np.asarray(self.D, dtype=float)
+        if B.size != n:
+            raise InvalidSystemError(f"B must be {n}x1 (single input e), got shape {B.shape}", "B")
+        if C.size != n:
+            raise InvalidSystemError(f"C must be 1x{n} (single output u), got shape {C.shape}", "C")
+        if D.size != 1:
+            raise InvalidSystemError(f"D must be 1x1, got shape {D.shape}", "D")
+        B, C, D = B.reshape(n, 1), C.reshape(1, n), D.reshape(1, 1)
         for name, M in (("A", A), ("B", B), ("C", C), ("D", D)):
             if not np.all(np.isfinite(M)):
                 raise InvalidSystemError(f"{name} has non-finite entries", name)

@@ -131,7 +131,7 @@ class _Spectral:
         self.singles = singles
         self.lam = lam
         self.b_s, self.c_s, self.Ur_s, self.Vr_s = b[singles], c[singles], Ur[singles], Vr[:, singles]
-        self.clusters = [(T, mu, b[idx], c[idx], Ur[idx], Vr[:, idx]) for idx, T, mu in clusters]
+        self.clusters = [_Cluster(T, mu, b[idx], c[idx], Ur[idx], Vr[:, idx]) for idx, T, mu in clusters]
 
     def evaluate(self, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
         nr = self.p.size
@@ -155,25 +155,22 @@ class _Spectral:
             bad_delta = np.abs(delta) <= 1e-13 * (1.0 + np.abs(et))
         else:
             g = K = bad_lam = bad_delta = None
-        for T, mu, b, c, Ur, Vr in self.clusters:
-            m = T.shape[0]
-            eye = np.eye(m)
-            X = np.concatenate([b[:, None], Ur], axis=1)  # (m, 1 + nr)
-            M = jnw[..., None, None] * eye - T  # (H, F, m, m)
-            Y = _triu_solve(M, np.broadcast_to(X, M.shape[:-2] + X.shape))
-            cy = (c[:, None] * Y).sum(-2)  # c · Y
+        for cl in self.clusters:
+            cy = cl.resolvent(jnw, cl.cX)  # c (jnwI - T)^-1 [b, Ur]
             lin = lin + cy[..., 0]
             if nr:
                 cu = cu + cy[..., 1:]
-                Lm = w2[:, None, None] * eye + T @ T  # Lambda (F, m, m), upper triangular
-                g = g + _triu_solve(Lm, np.broadcast_to(b[:, None], (w.size, m, 1)))[..., 0] @ Vr.T
-                E = _expm_triu(T, mu, t)  # e^{tT} (F, m, m)
-                Dm = eye + E
+                # (w^2 I + T^2)^-1 = ((-jwI - T)^-1 - (jwI - T)^-1) / (2jw)
+                jw = 1j * w
+                g = g + ((cl.resolvent(-jw, cl.Vb) - cl.resolvent(jw, cl.Vb)) / (2 * jw)[:, None])
+                m = cl.T.shape[0]
+                E = _expm_triu(cl.T, cl.mu, t)  # e^{tT} (F, m, m)
+                Dm = np.eye(m) + E
                 # f(T) Ur = Ur - (I + E)^-1 Ur
-                fU = Ur[None] - _triu_solve(Dm, np.broadcast_to(Ur, (w.size,) + Ur.shape))
-                K = K + Vr @ fU
-                dg = np.abs(np.diagonal(Lm, axis1=-2, axis2=-1))
-                bad_lam = np.concatenate([bad_lam, dg <= 1e-13 * (w2[:, None] + np.abs(np.diag(T)) ** 2)], 1)
+                fU = cl.Ur[None] - _triu_solve(Dm, np.broadcast_to(cl.Ur, (w.size,) + cl.Ur.shape))
+                K = K + cl.Vr @ fU
+                lam_c = np.diag(cl.T)
+                bad_lam = np.concatenate([bad_lam, np.abs(w2[:, None] + lam_c ** 2) <= 1e-13 * (w2[:, None] + np.abs(lam_c) ** 2)], 1)
                 dd = np.abs(np.diagonal(Dm, axis1=-2, axis2=-1))
                 bad_delta = np.concatenate([bad_delta, dd <= 1e-13 * (1 + np.abs(np.diagonal(E, axis1=-2, axis2=-1)))], 1)
         if not np.all(np.isfinite(lin)):
@@ -191,6 +188,44 @@ class _Spectral:
         theta = (2 * w2 / np.pi)[:, None] * np.linalg.solve(S, g[..., None])[..., 0]  # Theta_D B in U-coords
         harm = 1j * (cu * theta).sum(-1)
         return np.where(orders[:, None] == 1, out + harm, harm)
+
+
+class _Cluster:
+    """One upper-triangular block T = mu I + N of the decomposition, with the projections it feeds.
+
+    L (sI - T)^-1 R = sum_k L N^k R / (s - mu)^{k+1} (Neumann series, cut by :func:`_series_terms`)
+    where |s - mu| >= 8 rho (rho = spread of the cluster); back substitution elsewhere.
+    """
+
+    def __init__(self, T, mu, b, c, Ur, Vr):
+        self.T, self.mu, self.Ur, self.Vr = T, mu, Ur, Vr
+        m = T.shape[0]
+        self.N = T - mu * np.eye(m)
+        self.rho = float(np.abs(np.diag(self.N)).max())
+        self.K = m + 30  # enough for any tail ratio <= 1/4 (_series_terms)
+        powers = [np.eye(m, dtype=complex)]
+        for _ in range(self.K):
+            powers.append(powers[-1] @ self.N)
+        self.powers = np.array(powers)
+        X = np.concatenate([b[:, None], Ur], axis=1)  # (m, 1 + nr)
+        self.cX = (c[None, None, :] @ self.powers @ X[None])[:, 0, :], c[None, :], X  # (K+1, 1+nr)
+        self.Vb = (Vr[None] @ self.powers @ b[None, :, None])[..., 0], Vr, b[:, None]  # (K+1, nr)
+
+    def resolvent(self, s: np.ndarray, proj) -> np.ndarray:
+        Pk, L, R = proj
+        dist = np.abs(s - self.mu)
+        near = dist < 8 * self.rho
+        K = _series_terms(self.T.shape[0], self.rho / max(float(dist[~near].min(initial=np.inf)), 1e-300))
+        z = 1.0 / (s - self.mu)
+        out = Pk[K] * z[..., None]
+        for k in range(K - 1, -1, -1):  # Horner: z (P_0 + z (P_1 + ...))
+            out = (out + Pk[k]) * z[..., None]
+        far = near
+        if far.any():
+            M = s[far][:, None, None] * np.eye(self.T.shape[0]) - self.T
+            Y = _triu_solve(M, np.broadcast_to(R, (M.shape[0],) + R.shape))
+            out[far] = (L @ Y).reshape(M.shape[0], -1)
+        return out
 
 
 def _check_delta_r(S: np.ndarray, K: np.ndarray, w: np.ndarray):
@@ -217,18 +252,25 @@ def _triu_solve(M: np.ndarray, X: np.ndarray) -> np.ndarray:
     return Y
 
 
+def _series_terms(m: int, q: float) -> int:
+    """Highest power needed in a series in N (m x m, nilpotent part exact) whose tail ratio is q <= 1/4."""
+    if q <= 0:
+        return m - 1  # N strictly upper triangular: N^m = 0
+    return m - 1 + int(np.ceil(np.log(1e-17) / np.log(min(q, 0.25))))
+
+
 def _expm_triu(T: np.ndarray, mu: complex, t: np.ndarray) -> np.ndarray:
     """e^{tT} for an upper-triangular cluster block T = mu I + N and all t: e^{t mu} e^{tN}.
 
     N has a small spectral radius rho (the cluster's spread) and a nilpotent off-diagonal part, so the
-    Taylor series sum_k (t^k/k!) N^k with m + 16 terms leaves a tail of order (t rho)^16 relative to the
-    result. The powers N^k do not depend on t and are formed once; frequencies with t rho > 1/4 are
+    Taylor series sum_k (t^k/k!) N^k is cut where the tail (t rho)^j falls below 1e-17 (m terms when the
+    cluster is exact). The powers N^k do not depend on t and are formed once; frequencies with t rho > 1/4 are
     scaled by 2^-s and squared s times.
     """
     m = T.shape[0]
     N = T - mu * np.eye(m)
     rho = float(np.abs(np.diag(N)).max())
-    K = m + 16
+    K = _series_terms(m, min(0.25, float(t.max()) * rho))
     powers = np.empty((K + 1, m, m), dtype=complex)
     powers[0] = np.eye(m)
     for k in range(1, K + 1):
@@ -239,7 +281,8 @@ def _expm_triu(T: np.ndarray, mu: complex, t: np.ndarray) -> np.ndarray:
     for s in np.unique(s_f):
         idx = np.flatnonzero(s_f == s)
         tt = t[idx] / 2.0 ** s
-        Es = ((tt[:, None] ** np.arange(K + 1) * inv_fact) @ powers.reshape(K + 1, m * m)).reshape(-1, m, m)
+        tk = np.cumprod(np.concatenate([np.ones((tt.size, 1)), np.broadcast_to(tt[:, None], (tt.size, K))], 1), 1)
+        Es = ((tk * inv_fact) @ powers.reshape(K + 1, m * m)).reshape(-1, m, m)
         for _ in range(int(s)):
             Es = Es @ Es
         E[idx] = Es

@@ -96,7 +96,7 @@ def _integrator2(p, reset=None) -> Block:
     return tf([p["w_i2_rad_s"]], [1.0, 0.0], reset=reset, label="CI ω_I2/s" if reset is not None else "ω_I2/s")
 
 
-def _band_pass(p, which: str) -> Block:
+def _band_pass(p, which: str | None) -> Block:
     """1 + I·LPF + I·HPF with I = w_I2/s, LPF = w_b/(s+w_b), HPF = s/(s+w_b); one piece resets."""
     g = p["gamma"]
     wb = p["w_b_rad_s"]
@@ -106,6 +106,11 @@ def _band_pass(p, which: str) -> Block:
     i_h = _integrator2(p, g if which == "ibhpf" else None)
     return parallel(gain(1.0, label="1"), series(i_l, lpf, label="I·LPF"), series(i_h, hpf, label="I·HPF"),
                     label="band-pass reset factor")
+
+
+def band_pass_factor(which: str | None = None, **params) -> Block:
+    """The band-pass factor alone; ``which`` in {"iblpf", "ibhpf", "lpf", "hpf", None (nothing reset)}."""
+    return _band_pass(resolve_params(**params), which)
 
 
 def structure(preset_id: str, **params) -> Block:

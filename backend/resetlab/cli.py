@@ -1,0 +1,45 @@
+"""Command line: ``resetlab margins`` (the eight presets on the stage model)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .core.loop import margins
+from .core.plants import stage_plant
+from .core.presets import all_presets
+
+
+def margins_table() -> str:
+    plant = stage_plant()
+    K, tau = plant.num[0], plant.delay_s
+    lines = [f"Stage model: P(s) = {K:.5g} e^(-s·{tau * 1e3:.4f} ms) / (s² + {plant.den[1]:.4g} s + {plant.den[2]:.5g})",
+             "",
+             "| controller | crossover (Hz) | PM (°) | GM (dB) at (Hz) | peak |S| (dB) | gain scale |",
+             "|---|---|---|---|---|---|"]
+    for c in all_presets():
+        m = margins(c, plant)
+        xo = ", ".join(f"{x.freq_hz:.2f}" for x in m.crossovers) or "—"
+        pm = ", ".join(f"{x.phase_margin_deg:.2f}" for x in m.crossovers) or "—"
+        # the gain margin that matters: the smallest positive one above the crossover
+        above = [g for g in m.gain_margins if m.crossovers and g.freq_hz > m.crossovers[-1].freq_hz]
+        gm = min(above, key=lambda g: g.gain_margin_db, default=None)
+        gm_s = f"{gm.gain_margin_db:.2f} at {gm.freq_hz:.1f}" if gm else "—"
+        lines.append(f"| {c.name} | {xo} | {pm} | {gm_s} | {m.peak_sensitivity_db:.2f} | {m.gain_scale:.4f} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="resetlab", description="Reset-control loop shaping")
+    sub = parser.add_subparsers(dest="command")
+    sub.add_parser("margins", help="print the margins table of the eight presets on the stage model")
+    args = parser.parse_args(argv)
+    if args.command in (None, "margins"):
+        print(margins_table())
+        return 0
+    parser.error(f"unknown command {args.command}")
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,154 @@
+"""DF/HOSIDF: analytic Clegg values, the literal transcription, 50-digit arithmetic and errors."""
+
+import mpmath as mp
+import numpy as np
+import pytest
+
+import resetlab
+from resetlab.core import describing
+from resetlab.core.blocks import series, state_space, tf
+from resetlab.core.errors import InvalidFrequencyError, ResetLabError, SingularResetError, UnstableModeError
+from resetlab.core.presets import PRESETS, preset
+
+from numerics import rel_norm_err
+
+W_GRID = 2 * np.pi * np.logspace(-1, 4, 120)
+
+
+def test_clegg_df_and_harmonics_are_analytic():
+    ci = tf([1], [1, 0], reset=0).compile()
+    f = np.array([0.3, 5.0, 150.0, 4000.0])
+    w = 2 * np.pi * f
+    df = describing.hosidf(ci, f, 1)
+    # DF = (1/jw)(1 + j 4/pi): gain 1.6190/w, phase -38.146 deg (DESIGN.md)
+    np.testing.assert_allclose(np.abs(df) * w, np.sqrt(1 + 16 / np.pi ** 2), rtol=1e-13)
+    assert abs(np.sqrt(1 + 16 / np.pi ** 2) - 1.6190) < 5e-5
+    np.testing.assert_allclose(np.degrees(np.angle(df)), -38.146, atol=5e-4)
+    for n in (3, 5, 9, 99):
+        h = describing.hosidf(ci, f, n)
+        np.testing.assert_allclose(h, 4 / (n * np.pi * w), rtol=1e-12)  # 4/(n pi w) at 0 deg
+    for n in (2, 4, 98):
+        assert np.all(describing.hosidf(ci, f, n) == 0)
+
+
+@pytest.mark.parametrize("pid", list(PRESETS))
+def test_presets_match_per_frequency_transcription(pid):
+    sys = preset(pid).system
+    orders = [1, 3, 5, 9, 99]
+    fast = describing.hosidf_w(sys, W_GRID, orders)
+    for i, n in enumerate(orders):
+        ref = describing.hosidf_reference(sys, W_GRID, n)
+        if np.max(np.abs(ref)) < 1e-12 * np.max(np.abs(fast[0])):  # linear: harmonics are rounding noise
+            assert np.all(fast[i] == 0) if n > 1 else False
+            continue
+        assert rel_norm_err(fast[i], ref) < 1e-9, (pid, n)
+
+
+def _random_reset_system(rng, n, n_reset, repeated=False):
+    A = np.tril(rng.standard_normal((n, n)) * 50)
+    d = -np.abs(rng.uniform(5, 500, n))
+    if repeated:  # a Jordan-type cluster: repeated poles coupled in series
+        d[1] = d[0]
+        d[2] = 0.0
+        d[3] = 0.0
+    np.fill_diagonal(A, d)
+    B = rng.standard_normal((n, 1))
+    C = rng.standard_normal((1, n))
+    reset = [None] * n
+    for i in rng.choice(n, n_reset, replace=False):
+        reset[i] = float(rng.uniform(0, 0.8))
+    return state_space(A, B, C, [[0.3]], reset)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_systems_match_transcription(seed):
+    rng = np.random.default_rng(seed)
+    sys = _random_reset_system(rng, 6, 1 + seed % 3, repeated=seed % 2 == 1)
+    for n in (1, 3, 7):
+        ref = describing.hosidf_reference(sys, W_GRID, n)
+        assert rel_norm_err(describing.hosidf_w(sys, W_GRID, [n])[0], ref) < 1e-9
+
+
+def _mp_hosidf(sys, w, n):
+    """eqs. 2 and 4 in 50-digit arithmetic (independent of double-precision cancellation)."""
+    mp.mp.dps = 50
+    A, B, C = mp.matrix(sys.A.tolist()), mp.matrix(sys.B.tolist()), mp.matrix(sys.C.tolist())
+    AR = mp.matrix(sys.reset_matrix.tolist())
+    I = mp.eye(A.rows)
+    w = mp.mpf(w)
+    E = mp.expm(A * mp.pi / w)
+    Delta, DeltaR, LamInv = I + E, I + AR * E, (w ** 2 * I + A * A) ** -1
+    GammaR = DeltaR ** -1 * AR * Delta * LamInv
+    ThetaD = -2 * w ** 2 / mp.pi * Delta * (GammaR - LamInv)
+    if n == 1:
+        return complex((C * (mp.mpc(0, 1) * w * I - A) ** -1 * (I + mp.mpc(0, 1) * ThetaD) * B)[0, 0]) + sys.D[0, 0]
+    return complex((C * (mp.mpc(0, 1) * n * w * I - A) ** -1 * mp.mpc(0, 1) * ThetaD * B)[0, 0])
+
+
+@pytest.mark.parametrize("pid,f_hz,n", [("c_lpf", 1000.0, 3), ("c_iblpf", 1e4, 3), ("cglp_pi2d", 0.1, 3),
+                                        ("picid", 10.0, 1), ("c_hpf", 30.0, 5)])
+def test_against_50_digit_arithmetic_pointwise(pid, f_hz, n):
+    sys = preset(pid).system
+    exact = _mp_hosidf(sys, 2 * np.pi * f_hz, n)
+    got = describing.hosidf(sys, [f_hz], n)[0]
+    assert abs(got - exact) <= 1e-10 * abs(exact)
+
+
+def test_linear_controller_equals_python_control_frequency_response():
+    import control
+
+    p = preset("pi2d").params
+    s = control.tf("s")
+    ref = (p["k_p"] * (1 + p["w_i_rad_s"] / s) * (s / p["w_d_rad_s"] + 1) / (s / p["w_t_rad_s"] + 1)
+           / (s / p["w_f_rad_s"] + 1) * (1 + p["w_i2_rad_s"] / s))
+    expected = ref(1j * W_GRID)
+    got = describing.hosidf_w(preset("pi2d").system, W_GRID, [1])[0]
+    np.testing.assert_allclose(got, expected, rtol=1e-12)
+
+
+def test_even_orders_are_exactly_zero_and_shapes():
+    sys = preset("picid").system
+    out = resetlab.hosidf(sys, [1.0, 2.0], [1, 2, 3, 4])
+    assert out.shape == (4, 2)
+    assert np.all(out[[1, 3]] == 0) and np.all(out[[0, 2]] != 0)
+
+
+@pytest.mark.parametrize("bad", [[0.0], [-1.0], [np.nan], [np.inf], [1.0, -2.0]])
+def test_bad_frequencies_raise_typed_error(bad):
+    with pytest.raises(InvalidFrequencyError, match="positive and finite"):
+        resetlab.hosidf(preset("picid"), bad, 1)
+
+
+def test_order_limits():
+    for n in (0, 100, 1.5):
+        with pytest.raises(ResetLabError):
+            resetlab.hosidf(preset("picid"), [1.0], n)
+
+
+def test_unstable_mode_is_refused():
+    unstable = series(tf([1], [1, -3.0]), tf([1], [1, 0], reset=0)).compile()
+    with pytest.raises(UnstableModeError, match="positive real part"):
+        describing.hosidf(unstable, [1.0], 1)
+
+
+def test_singular_delta_r_names_the_frequency():
+    # an undamped oscillator x'' = -w0^2 x with only its first state reset (gamma = 0.5):
+    # det Delta_R = (1 + gamma)(1 + cos(pi w0 / w)) vanishes at w = w0/3
+    w0 = 2 * np.pi * 30.0
+    sys = state_space([[0, w0], [-w0, 0]], [[1], [0]], [[1, 0]], [[0]], [0.5, None])
+    f_sing = w0 / 3 / (2 * np.pi)
+    with pytest.raises(SingularResetError) as info:
+        describing.hosidf(sys, [1.0, f_sing, 50.0], 1)
+    assert info.value.freq_hz == pytest.approx(10.0)
+    assert "10 Hz" in str(info.value)
+    # away from it the DF is defined and matches the transcription
+    f_ok = np.array([7.0, 13.0, 55.0])
+    np.testing.assert_allclose(describing.hosidf(sys, f_ok, 1), describing.hosidf_reference(sys, 2 * np.pi * f_ok, 1),
+                               rtol=1e-9)
+
+
+def test_output_gain_scales_every_harmonic():
+    sys = preset("cglp_pi2d").system
+    a = describing.hosidf_w(sys, W_GRID[:20], [1, 3, 5])
+    b = describing.hosidf_w(sys.scaled(2.5), W_GRID[:20], [1, 3, 5])
+    np.testing.assert_allclose(b, 2.5 * a, rtol=1e-13)
