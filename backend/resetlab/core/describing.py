@@ -160,11 +160,9 @@ class _Spectral:
             lin = lin + cy[..., 0]
             if nr:
                 cu = cu + cy[..., 1:]
-                # (w^2 I + T^2)^-1 = ((-jwI - T)^-1 - (jwI - T)^-1) / (2jw)
-                jw = 1j * w
-                g = g + ((cl.resolvent(-jw, cl.Vb) - cl.resolvent(jw, cl.Vb)) / (2 * jw)[:, None])
+                g = g + cl.lambda_inv_b(w2)  # U^T V (w^2 I + T^2)^-1 b
                 m = cl.T.shape[0]
-                E = _expm_triu(cl.T, cl.mu, t)  # e^{tT} (F, m, m)
+                E = _expm_triu(cl, t)  # e^{tT} (F, m, m)
                 Dm = np.eye(m) + E
                 # f(T) Ur = Ur - (I + E)^-1 Ur
                 fU = cl.Ur[None] - _triu_solve(Dm, np.broadcast_to(cl.Ur, (w.size,) + cl.Ur.shape))
@@ -185,7 +183,8 @@ class _Spectral:
             _raise_singular(w, bad_delta.any(1), "Delta_R (via Delta = I + e^{A pi/w})")
         S = np.diag(1.0 / self.p)[None] - K  # diag(p)^-1 - K  (F, nr, nr)
         _check_delta_r(S, K, w)
-        theta = (2 * w2 / np.pi)[:, None] * np.linalg.solve(S, g[..., None])[..., 0]  # Theta_D B in U-coords
+        sol = g / S[:, 0] if nr == 1 else np.linalg.solve(S, g[..., None])[..., 0]
+        theta = (2 * w2 / np.pi)[:, None] * sol  # Theta_D B in U-coordinates
         harm = 1j * (cu * theta).sum(-1)
         return np.where(orders[:, None] == 1, out + harm, harm)
 
@@ -211,20 +210,41 @@ class _Cluster:
         self.cX = (c[None, None, :] @ self.powers @ X[None])[:, 0, :], c[None, :], X  # (K+1, 1+nr)
         self.Vb = (Vr[None] @ self.powers @ b[None, :, None])[..., 0], Vr, b[:, None]  # (K+1, nr)
 
+    def lambda_inv_b(self, w2: np.ndarray) -> np.ndarray:
+        """Vr (w^2 I + T^2)^-1 b for all w: back substitution, the off-diagonal of T^2 is constant."""
+        T2 = self.T @ self.T
+        m = T2.shape[0]
+        b = self.Vb[2][:, 0]
+        y = [None] * m
+        for i in range(m - 1, -1, -1):
+            acc = np.full(w2.shape, b[i], dtype=complex)
+            for k in range(i + 1, m):
+                if T2[i, k] != 0:
+                    acc = acc - T2[i, k] * y[k]
+            y[i] = acc / (w2 + T2[i, i])
+        return np.stack(y, -1) @ self.Vr.T
+
     def resolvent(self, s: np.ndarray, proj) -> np.ndarray:
+        """L (sI - T)^-1 R for an array of s: Neumann series when it is short, back substitution otherwise."""
         Pk, L, R = proj
+        m = self.T.shape[0]
         dist = np.abs(s - self.mu)
         near = dist < 8 * self.rho
-        K = _series_terms(self.T.shape[0], self.rho / max(float(dist[~near].min(initial=np.inf)), 1e-300))
-        z = 1.0 / (s - self.mu)
-        out = Pk[K] * z[..., None]
+        K = _series_terms(m, self.rho / max(float(dist[~near].min(initial=np.inf)), 1e-300))
+        if near.any() or K > m * (m + 1) // 2:
+            # back substitution with the constant off-diagonal of T: Y_i = (R_i + sum_k T_ik Y_k) / (s - T_ii)
+            Y = [None] * m
+            for i in range(m - 1, -1, -1):
+                acc = np.broadcast_to(R[i], s.shape + R.shape[1:]).astype(complex)
+                for k in range(i + 1, m):
+                    if self.T[i, k] != 0:
+                        acc = acc + self.T[i, k] * Y[k]
+                Y[i] = acc / (s - self.T[i, i])[..., None]
+            return sum(L[:, i][:, None] * Y[i][..., None, :] for i in range(m)).reshape(s.shape + (-1,))
+        z = (1.0 / (s - self.mu))[..., None]
+        out = Pk[K] * z
         for k in range(K - 1, -1, -1):  # Horner: z (P_0 + z (P_1 + ...))
-            out = (out + Pk[k]) * z[..., None]
-        far = near
-        if far.any():
-            M = s[far][:, None, None] * np.eye(self.T.shape[0]) - self.T
-            Y = _triu_solve(M, np.broadcast_to(R, (M.shape[0],) + R.shape))
-            out[far] = (L @ Y).reshape(M.shape[0], -1)
+            out = (out + Pk[k]) * z
         return out
 
 
@@ -259,34 +279,34 @@ def _series_terms(m: int, q: float) -> int:
     return m - 1 + int(np.ceil(np.log(1e-17) / np.log(min(q, 0.25))))
 
 
-def _expm_triu(T: np.ndarray, mu: complex, t: np.ndarray) -> np.ndarray:
+def _expm_triu(cl: "_Cluster", t: np.ndarray) -> np.ndarray:
     """e^{tT} for an upper-triangular cluster block T = mu I + N and all t: e^{t mu} e^{tN}.
 
     N has a small spectral radius rho (the cluster's spread) and a nilpotent off-diagonal part, so the
     Taylor series sum_k (t^k/k!) N^k is cut where the tail (t rho)^j falls below 1e-17 (m terms when the
-    cluster is exact). The powers N^k do not depend on t and are formed once; frequencies with t rho > 1/4 are
-    scaled by 2^-s and squared s times.
+    cluster is exact). The powers N^k do not depend on t and are formed once per cluster; frequencies
+    with t rho > 1/4 are scaled by 2^-s and squared s times; where the result underflows it is 0.
     """
-    m = T.shape[0]
-    N = T - mu * np.eye(m)
-    rho = float(np.abs(np.diag(N)).max())
+    m = cl.T.shape[0]
+    rho = cl.rho
     K = _series_terms(m, min(0.25, float(t.max()) * rho))
-    powers = np.empty((K + 1, m, m), dtype=complex)
-    powers[0] = np.eye(m)
-    for k in range(1, K + 1):
-        powers[k] = powers[k - 1] @ N
+    powers = cl.powers[:K + 1].reshape(K + 1, m * m)
     inv_fact = 1.0 / np.cumprod(np.r_[1.0, np.arange(1, K + 1)])
     s_f = np.zeros(t.size, int) if rho == 0 else np.maximum(0, np.ceil(np.log2(np.maximum(4 * t * rho, 1e-300)))).astype(int)
-    E = np.empty((t.size, m, m), dtype=complex)
-    for s in np.unique(s_f):
+    # where e^{t Re mu} (1 + t||N||)^{m-1} e^{t rho} underflows, e^{tT} is exactly 0 in double precision
+    nrm = float(np.abs(cl.N).sum(0).max())
+    s_f[t * cl.mu.real + (m - 1) * np.log1p(t * nrm) + t * rho < -760.0] = -1
+    E = np.zeros((t.size, m, m), dtype=complex)
+    for s in np.unique(s_f[s_f >= 0]):
         idx = np.flatnonzero(s_f == s)
         tt = t[idx] / 2.0 ** s
         tk = np.cumprod(np.concatenate([np.ones((tt.size, 1)), np.broadcast_to(tt[:, None], (tt.size, K))], 1), 1)
-        Es = ((tk * inv_fact) @ powers.reshape(K + 1, m * m)).reshape(-1, m, m)
+        Es = ((tk * inv_fact) @ powers).reshape(-1, m, m)
         for _ in range(int(s)):
             Es = Es @ Es
         E[idx] = Es
-    return np.exp(t * mu)[:, None, None] * E
+    with np.errstate(under="ignore"):
+        return np.exp(t * cl.mu)[:, None, None] * E
 
 
 def _cluster(lam: np.ndarray, scale: float) -> list[np.ndarray]:
