@@ -28,7 +28,7 @@ def reference(systems):
             hosidf_reference(s, W, n)
 
 
-def main(repeats: int = 15):
+def main(repeats: int = 51):
     systems = [c.system for c in all_presets()]
     fast(systems)  # build the per-controller decompositions (cached, as in a live session)
     t_fast = []

@@ -19,15 +19,17 @@ det(I - diag(p) K). The matrix functions of A are evaluated for all frequencies 
 block diagonalisation A = V diag(T_1, ..., T_k) V^-1 computed once per controller: singleton
 eigenvalues give scalar functions; clusters of (nearly) repeated eigenvalues (double integrators,
 equal filter corners) keep an upper-triangular block T_c = mu I + N whose exponential is
-e^{t mu} e^{tN} by a Taylor series with scaling and squaring. When that decomposition is
-ill-conditioned the module falls back to batched ``scipy.linalg.expm`` and ``numpy.linalg.solve``.
+e^{t mu} e^{tN} by a Taylor series with scaling and squaring, and whose resolvents are back
+substitutions (compiled with numba). When the decomposition is ill-conditioned the module falls back
+to batched ``scipy.linalg.expm`` and ``numpy.linalg.solve``.
 """
 
 from __future__ import annotations
 
-from functools import lru_cache
+import math
 from typing import Iterable, Sequence
 
+import numba
 import numpy as np
 import scipy.linalg as sla
 
@@ -131,121 +133,125 @@ class _Spectral:
         self.singles = singles
         self.lam = lam
         self.b_s, self.c_s, self.Ur_s, self.Vr_s = b[singles], c[singles], Ur[singles], Vr[:, singles]
+        self.cX_s = self.c_s[:, None] * np.concatenate([self.b_s[:, None], self.Ur_s], 1)  # (ns, 1 + nr)
         self.clusters = [_Cluster(T, mu, b[idx], c[idx], Ur[idx], Vr[:, idx]) for idx, T, mu in clusters]
+
+    def _resolvent_terms(self, s: np.ndarray):
+        """c (sI - A)^-1 B and c (sI - A)^-1 U for an array of s (shapes s.shape and s.shape + (nr,))."""
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            res = 1.0 / (s[..., None] - self.lam)  # singleton modes
+        cy = res @ self.cX_s  # c (sI - A)^-1 [B, U] of the singleton modes
+        for cl in self.clusters:
+            cy = cy + cl.resolvent_cX(s)
+        lin, cu = cy[..., 0], cy[..., 1:]
+        if not np.all(np.isfinite(lin)):
+            bad = ~np.isfinite(lin)
+            _raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
+        return lin, cu
 
     def evaluate(self, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
         nr = self.p.size
+        if not nr:  # linear controller: the DF is the frequency response, harmonics vanish
+            out = np.zeros((orders.size, w.size), complex)
+            if (orders == 1).any():
+                out[orders == 1] = self._resolvent_terms(1j * w)[0] + self.D
+            return out
         w2 = w ** 2
         t = np.pi / w
-        jnw = 1j * orders[:, None] * w[None, :]  # (H, F)
-        # resolvent terms c (jnwI - A)^-1 [B, U]: (H, F) and (H, F, nr)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            res = 1.0 / (jnw[..., None] - self.lam[None, None, :])  # (H, F, ns)
-        lin = (res * (self.c_s * self.b_s)).sum(-1)
-        cu = (res * self.c_s) @ self.Ur_s if nr else None
-        if nr:
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                lam_inv = 1.0 / (w2[:, None] + self.lam[None, :] ** 2)  # Lambda^-1 (F, ns)
-                et = np.exp(t[:, None] * self.lam[None, :])
-                delta = 1.0 + et  # Delta (F, ns)
-                logistic = et / delta  # e^{tA}(I + e^{tA})^-1
-            g = (lam_inv * self.b_s) @ self.Vr_s.T  # (F, nr)
-            K = (logistic[:, None, :] * self.Vr_s[None]) @ self.Ur_s  # (F, nr, nr)
-            bad_lam = np.abs(w2[:, None] + self.lam[None, :] ** 2) <= 1e-13 * (w2[:, None] + np.abs(self.lam) ** 2)
-            bad_delta = np.abs(delta) <= 1e-13 * (1.0 + np.abs(et))
-        else:
-            g = K = bad_lam = bad_delta = None
+        lin, cu = self._resolvent_terms(1j * orders[:, None] * w[None, :])  # (H, F), (H, F, nr)
+        # singleton modes: Lambda^-1 = (w^2 + lam^2)^-1, e^{tA}(I + e^{tA})^-1 = logistic
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+            et = np.exp(t[:, None] * self.lam)
+            delta = 1.0 + et  # Delta (F, ns)
+            g = (self.b_s / (w2[:, None] + self.lam ** 2)) @ self.Vr_s.T  # U^T Lambda^-1 B  (F, nr)
+            K = ((et / delta)[:, None, :] * self.Vr_s[None]) @ self.Ur_s  # (F, nr, nr)
+        diag_lam = [w2[:, None] + self.lam ** 2]
+        diag_delta = [delta]
         for cl in self.clusters:
-            cy = cl.resolvent(jnw, cl.cX)  # c (jnwI - T)^-1 [b, Ur]
-            lin = lin + cy[..., 0]
-            if nr:
-                cu = cu + cy[..., 1:]
-                g = g + cl.lambda_inv_b(w2)  # U^T V (w^2 I + T^2)^-1 b
-                m = cl.T.shape[0]
-                E = _expm_triu(cl, t)  # e^{tT} (F, m, m)
-                Dm = np.eye(m) + E
-                # f(T) Ur = Ur - (I + E)^-1 Ur
-                fU = cl.Ur[None] - _triu_solve(Dm, np.broadcast_to(cl.Ur, (w.size,) + cl.Ur.shape))
-                K = K + cl.Vr @ fU
-                lam_c = np.diag(cl.T)
-                bad_lam = np.concatenate([bad_lam, np.abs(w2[:, None] + lam_c ** 2) <= 1e-13 * (w2[:, None] + np.abs(lam_c) ** 2)], 1)
-                dd = np.abs(np.diagonal(Dm, axis1=-2, axis2=-1))
-                bad_delta = np.concatenate([bad_delta, dd <= 1e-13 * (1 + np.abs(np.diagonal(E, axis1=-2, axis2=-1)))], 1)
-        if not np.all(np.isfinite(lin)):
-            _raise_singular(w, ~np.isfinite(lin).all(0), "(jnwI - A)")
-        out = lin + self.D * (orders[:, None] == 1)
-        if not nr:  # linear controller: the DF is the frequency response, harmonics vanish
-            out[orders > 1] = 0.0
-            return out
-        if bad_lam.any():
-            _raise_singular(w, bad_lam.any(1), "Lambda = w^2 I + A^2")
-        if bad_delta.any():
-            _raise_singular(w, bad_delta.any(1), "Delta_R (via Delta = I + e^{A pi/w})")
+            g = g + cl.lambda_inv_b(w2)
+            m = cl.T.shape[0]
+            Dm = np.eye(m) + _expm_triu(cl, t)  # Delta on the cluster (F, m, m), upper triangular
+            K = K + cl.Vr @ cl.fU(Dm)
+            diag_lam.append(w2[:, None] + np.diag(cl.T) ** 2)
+            diag_delta.append(np.diagonal(Dm, axis1=-2, axis2=-1))
+        # Lambda and Delta are triangular in these coordinates: singular where a diagonal entry vanishes
+        dl = np.concatenate(diag_lam, 1)
+        bad = np.abs(dl) <= 1e-13 * (w2[:, None] + np.abs(dl - w2[:, None]))
+        if bad.any():
+            _raise_singular(w, bad.any(1), "Lambda = w^2 I + A^2")
+        dd = np.concatenate(diag_delta, 1)
+        bad = np.abs(dd) <= 1e-13 * (1.0 + np.abs(dd - 1.0))
+        if bad.any():
+            _raise_singular(w, bad.any(1), "Delta_R (via Delta = I + e^{A pi/w})")
         S = np.diag(1.0 / self.p)[None] - K  # diag(p)^-1 - K  (F, nr, nr)
         _check_delta_r(S, K, w)
         sol = g / S[:, 0] if nr == 1 else np.linalg.solve(S, g[..., None])[..., 0]
         theta = (2 * w2 / np.pi)[:, None] * sol  # Theta_D B in U-coordinates
         harm = 1j * (cu * theta).sum(-1)
-        return np.where(orders[:, None] == 1, out + harm, harm)
+        out = np.where(orders[:, None] == 1, lin + self.D + harm, harm)
+        return out
 
 
 class _Cluster:
     """One upper-triangular block T = mu I + N of the decomposition, with the projections it feeds.
 
-    L (sI - T)^-1 R = sum_k L N^k R / (s - mu)^{k+1} (Neumann series, cut by :func:`_series_terms`)
-    where |s - mu| >= 8 rho (rho = spread of the cluster); back substitution elsewhere.
+    Resolvents and Lambda^-1 are back substitutions (compiled, :func:`_triu_apply`); e^{tT} is a
+    Taylor series in N (:func:`_expm_triu`) whose powers are formed here once.
     """
 
     def __init__(self, T, mu, b, c, Ur, Vr):
-        self.T, self.mu, self.Ur, self.Vr = T, mu, Ur, Vr
+        self.T, self.mu, self.Ur, self.Vr = T, mu, np.ascontiguousarray(Ur), np.ascontiguousarray(Vr)
         m = T.shape[0]
         self.N = T - mu * np.eye(m)
         self.rho = float(np.abs(np.diag(self.N)).max())
-        self.K = m + 30  # enough for any tail ratio <= 1/4 (_series_terms)
+        K = m + 30  # enough for any tail ratio <= 1/4 (_series_terms)
         powers = [np.eye(m, dtype=complex)]
-        for _ in range(self.K):
+        for _ in range(K):
             powers.append(powers[-1] @ self.N)
         self.powers = np.array(powers)
-        X = np.concatenate([b[:, None], Ur], axis=1)  # (m, 1 + nr)
-        self.cX = (c[None, None, :] @ self.powers @ X[None])[:, 0, :], c[None, :], X  # (K+1, 1+nr)
-        self.Vb = (Vr[None] @ self.powers @ b[None, :, None])[..., 0], Vr, b[:, None]  # (K+1, nr)
+        self.c = np.ascontiguousarray(c[None, :])
+        self.X = np.ascontiguousarray(np.concatenate([b[:, None], Ur], axis=1))  # [b, Ur]  (m, 1 + nr)
+        self.b = np.ascontiguousarray(b[:, None])
+        self.T2 = T @ T
 
     def lambda_inv_b(self, w2: np.ndarray) -> np.ndarray:
-        """Vr (w^2 I + T^2)^-1 b for all w: back substitution, the off-diagonal of T^2 is constant."""
-        T2 = self.T @ self.T
-        m = T2.shape[0]
-        b = self.Vb[2][:, 0]
-        y = [None] * m
-        for i in range(m - 1, -1, -1):
-            acc = np.full(w2.shape, b[i], dtype=complex)
-            for k in range(i + 1, m):
-                if T2[i, k] != 0:
-                    acc = acc - T2[i, k] * y[k]
-            y[i] = acc / (w2 + T2[i, i])
-        return np.stack(y, -1) @ self.Vr.T
+        """Vr (w^2 I + T^2)^-1 b for all w (T^2 is upper triangular with a constant off-diagonal)."""
+        diag = np.ascontiguousarray(w2[:, None] + np.diag(self.T2)[None, :], complex)
+        return _triu_apply(diag, np.triu(self.T2, 1), self.b, self.Vr)
 
-    def resolvent(self, s: np.ndarray, proj) -> np.ndarray:
-        """L (sI - T)^-1 R for an array of s: Neumann series when it is short, back substitution otherwise."""
-        Pk, L, R = proj
-        m = self.T.shape[0]
-        dist = np.abs(s - self.mu)
-        near = dist < 8 * self.rho
-        K = _series_terms(m, self.rho / max(float(dist[~near].min(initial=np.inf)), 1e-300))
-        if near.any() or K > m * (m + 1) // 2:
-            # back substitution with the constant off-diagonal of T: Y_i = (R_i + sum_k T_ik Y_k) / (s - T_ii)
-            Y = [None] * m
-            for i in range(m - 1, -1, -1):
-                acc = np.broadcast_to(R[i], s.shape + R.shape[1:]).astype(complex)
-                for k in range(i + 1, m):
-                    if self.T[i, k] != 0:
-                        acc = acc + self.T[i, k] * Y[k]
-                Y[i] = acc / (s - self.T[i, i])[..., None]
-            return sum(L[:, i][:, None] * Y[i][..., None, :] for i in range(m)).reshape(s.shape + (-1,))
-        z = (1.0 / (s - self.mu))[..., None]
-        out = Pk[K] * z
-        for k in range(K - 1, -1, -1):  # Horner: z (P_0 + z (P_1 + ...))
-            out = (out + Pk[k]) * z
-        return out
+    def resolvent_cX(self, s: np.ndarray) -> np.ndarray:
+        """c (sI - T)^-1 [b, Ur] for an array of s."""
+        flat = np.asarray(s, complex).ravel()
+        diag = np.ascontiguousarray(flat[:, None] - np.diag(self.T)[None, :])
+        return _triu_apply(diag, -np.triu(self.T, 1), self.X, self.c).reshape(np.shape(s) + (-1,))
+
+    def fU(self, Dm: np.ndarray) -> np.ndarray:
+        """f(T) Ur = Ur - (I + E)^-1 Ur for each frequency, Dm = I + e^{tT} upper triangular."""
+        return self.Ur[None] - _triu_solve(Dm, self.Ur)
+
+
+@numba.njit(cache=True, nogil=True)
+def _triu_apply(diag, upper, R, L):
+    """For each point p: L (diag(diag[p]) + upper)^-1 R with ``upper`` strictly upper triangular; (P, l*k)."""
+    P, m = diag.shape
+    k = R.shape[1]
+    nl = L.shape[0]
+    out = np.empty((P, nl * k), dtype=np.complex128)
+    Y = np.empty((m, k), dtype=np.complex128)
+    for p in range(P):
+        for i in range(m - 1, -1, -1):
+            for c in range(k):
+                acc = R[i, c]
+                for j in range(i + 1, m):
+                    acc -= upper[i, j] * Y[j, c]
+                Y[i, c] = acc / diag[p, i]
+        for a in range(nl):
+            for c in range(k):
+                acc = 0j
+                for i in range(m):
+                    acc += L[a, i] * Y[i, c]
+                out[p, a * k + c] = acc
+    return out
 
 
 def _check_delta_r(S: np.ndarray, K: np.ndarray, w: np.ndarray):
@@ -259,24 +265,36 @@ def _check_delta_r(S: np.ndarray, K: np.ndarray, w: np.ndarray):
         _raise_singular(w, bad, "Delta_R = I + A_R e^{A pi/w}")
 
 
-def _triu_solve(M: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Back substitution for batches of upper-triangular M (..., m, m) with right-hand sides X (..., m, k)."""
-    m = M.shape[-1]
-    Y = np.empty(np.broadcast_shapes(M.shape[:-2], X.shape[:-2]) + X.shape[-2:], dtype=complex)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+@numba.njit(cache=True, nogil=True)
+def _triu_solve(M, R):
+    """Back substitution M[p]^-1 R for a batch of upper-triangular M (P, m, m); (P, m, k)."""
+    P, m, _ = M.shape
+    k = R.shape[1]
+    Y = np.empty((P, m, k), dtype=np.complex128)
+    for p in range(P):
         for i in range(m - 1, -1, -1):
-            acc = X[..., i, :].astype(complex)
-            for k in range(i + 1, m):
-                acc = acc - M[..., i, k, None] * Y[..., k, :]
-            Y[..., i, :] = acc / M[..., i, i, None]
+            for c in range(k):
+                acc = R[i, c]
+                for j in range(i + 1, m):
+                    acc -= M[p, i, j] * Y[p, j, c]
+                Y[p, i, c] = acc / M[p, i, i]
     return Y
 
 
-def _series_terms(m: int, q: float) -> int:
-    """Highest power needed in a series in N (m x m, nilpotent part exact) whose tail ratio is q <= 1/4."""
+def _series_terms(m: int, q: float, factorial: bool = False) -> int:
+    """Highest power needed in a series in N (m x m, nilpotent part exact) whose tail ratio is q <= 1/4.
+
+    Terms past N^{m-1} carry at least one factor of the cluster spread: the tail beyond j extra terms is
+    bounded by C(m-1+j, m-1) q^j (Neumann series) or that over j! (exponential series).
+    """
     if q <= 0:
         return m - 1  # N strictly upper triangular: N^m = 0
-    return m - 1 + int(np.ceil(np.log(1e-17) / np.log(min(q, 0.25))))
+    q = min(q, 0.25)
+    j, tail = 0, 1.0
+    while tail > 1e-17:
+        j += 1
+        tail = math.comb(m - 1 + j, m - 1) * q ** j / (math.factorial(j) if factorial else 1.0)
+    return m - 1 + j
 
 
 def _expm_triu(cl: "_Cluster", t: np.ndarray) -> np.ndarray:
@@ -289,7 +307,11 @@ def _expm_triu(cl: "_Cluster", t: np.ndarray) -> np.ndarray:
     """
     m = cl.T.shape[0]
     rho = cl.rho
-    K = _series_terms(m, min(0.25, float(t.max()) * rho))
+    if rho == 0:  # exact cluster: e^{tN} = sum_{k<m} (tN)^k / k!
+        tk = t[:, None] ** np.arange(m) / np.cumprod(np.r_[1.0, np.arange(1, m)])
+        with np.errstate(under="ignore"):
+            return np.exp(t * cl.mu)[:, None, None] * (tk @ cl.powers[:m].reshape(m, m * m)).reshape(-1, m, m)
+    K = _series_terms(m, min(0.25, float(t.max()) * rho), factorial=True)
     powers = cl.powers[:K + 1].reshape(K + 1, m * m)
     inv_fact = 1.0 / np.cumprod(np.r_[1.0, np.arange(1, K + 1)])
     s_f = np.zeros(t.size, int) if rho == 0 else np.maximum(0, np.ceil(np.log2(np.maximum(4 * t * rho, 1e-300)))).astype(int)
