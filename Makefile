@@ -15,3 +15,4 @@ test: setup
 
 bench: setup
 	.venv/bin/python bench/bench_describing.py
+	.venv/bin/python bench/bench_simulate.py

@@ -25,6 +25,8 @@ from .core.loop import Margins
 from .core.plants import FrdPlant, Plant, TransferFunctionPlant, frd_plant, stage_plant, tf_plant
 from .core.presets import PARAMS, PRESETS
 from .core.presets import preset as _preset
+from .core.simulate import Scenario, SimResult
+from .core.simulate import simulate as _simulate
 
 __version__ = "0.1.0"
 
@@ -32,7 +34,7 @@ __all__ = [
     "Block", "Controller", "FrdPlant", "InvalidFrequencyError", "InvalidSystemError", "Margins", "PARAMS",
     "PRESETS", "Plant", "PlantError", "ResetLabError", "ResetStateSpace", "SingularResetError",
     "TransferFunctionPlant", "UnstableModeError", "blocks", "frd_plant", "gain", "hosidf", "margins",
-    "parallel", "preset", "series", "ss_block", "stage_plant", "state_space", "tf", "tf_plant",
+    "parallel", "preset", "Scenario", "series", "SimResult", "simulate", "ss_block", "stage_plant", "state_space", "tf", "tf_plant",
 ]
 
 
@@ -68,3 +70,18 @@ def margins(controller: Controller | ResetStateSpace | Block, plant: Plant | Non
     if isinstance(controller, Block):
         controller = blocks(controller)
     return _loop.margins(controller, plant if plant is not None else stage_plant())
+
+
+def simulate(controllers, plant: Plant | None = None, scenario: Scenario | None = None, fs_hz: float = 10_000.0,
+             **kw) -> list[SimResult]:
+    """Closed-loop simulation at ``fs_hz`` (Tustin controller with reset on sign change, exact ZOH plant with delay).
+
+    ``controllers``: one controller or a list; ``scenario``: a :class:`Scenario` (default: 1 µm step, 0.1 s).
+    Keywords: ``settle_s``, ``quantization_um``, ``noise_rms_um``, ``noise_seed``, ``max_points``.
+    Returns per controller its metrics, the decimated t_s/e/y/u, the cumulative PSD of e and ``stable``.
+    """
+    if isinstance(controllers, (Controller, ResetStateSpace, Block)):
+        controllers = [controllers]
+    controllers = [blocks(c) if isinstance(c, Block) else c for c in controllers]
+    return _simulate(controllers, plant if plant is not None else stage_plant(), scenario or Scenario(),
+                     fs_hz=fs_hz, **kw)

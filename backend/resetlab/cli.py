@@ -1,4 +1,4 @@
-"""Command line: ``resetlab margins`` (the eight presets on the stage model)."""
+"""Command line: ``resetlab margins`` | ``resetlab table [--csv]``."""
 
 from __future__ import annotations
 
@@ -33,9 +33,19 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="resetlab", description="Reset-control loop shaping")
     sub = parser.add_subparsers(dest="command")
     sub.add_parser("margins", help="print the margins table of the eight presets on the stage model")
+    tp = sub.add_parser("table", help="the paper's Table 1 side by side with the simulated vibration matrix")
+    tp.add_argument("--csv", action="store_true", help="CSV instead of markdown")
+    tp.add_argument("--quantization-um", type=float, default=0.0, help="encoder step (the paper's is 0.1 µm)")
+    tp.add_argument("--duration-s", type=float, default=60.0, help="length of each run (default 60 s)")
     args = parser.parse_args(argv)
     if args.command in (None, "margins"):
         print(margins_table())
+        return 0
+    if args.command == "table":
+        from .core.table1 import table_csv, table_markdown, vibration_table
+
+        cells = vibration_table(quantization_um=args.quantization_um, duration_s=args.duration_s)
+        print(table_csv(cells) if args.csv else table_markdown(cells))
         return 0
     parser.error(f"unknown command {args.command}")
     return 2

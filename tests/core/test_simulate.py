@@ -1,0 +1,160 @@
+"""Closed-loop simulation: continuous-model consistency, python-control equivalence, resets, metrics."""
+
+import control
+import numpy as np
+import pytest
+
+import resetlab
+from resetlab.core import loop
+from resetlab.core.errors import PlantError, ResetLabError
+from resetlab.core.plants import frd_plant, tf_plant
+from resetlab.core.presets import preset
+from resetlab.core.simulate import (Scenario, decimate_minmax, discretise_controller, discretise_plant, simulate)
+
+FS = 10_000.0
+
+
+def _fundamental(t, x, f_hz):
+    w = 2 * np.pi * f_hz
+    X = np.c_[np.sin(w * t), np.cos(w * t), np.ones_like(t)]
+    a = np.linalg.lstsq(X, x, rcond=None)[0]
+    return float(np.hypot(a[0], a[1]))
+
+
+@pytest.mark.parametrize("f_hz", [10.0, 100.0, 150.0])
+def test_linear_pid_error_amplitude_equals_continuous_sensitivity(stage, f_hz):
+    r = simulate([preset("pid")], stage, Scenario("sine", "reference", 1.0, f_hz, duration_s=2.0), max_points=None)[0]
+    m = r.t_s >= 1.0
+    amp = _fundamental(r.t_s[m], r.e[m], f_hz)
+    sys, _ = loop.scaled_system(preset("pid"), stage)
+    S = abs(1.0 / (1.0 + loop.df_loop(sys, stage, np.array([2 * np.pi * f_hz]))[0]))
+    assert amp == pytest.approx(S, rel=0.01)
+
+
+def _python_control_loop(ctrl_sys, plant, fs):
+    """The same discrete loop assembled with python-control: Tustin controller, ZOH plant with delay."""
+    T = 1 / fs
+    Cd = control.c2d(control.ss(ctrl_sys.A, ctrl_sys.B, ctrl_sys.C, ctrl_sys.D), T, "tustin")
+    dp = discretise_plant(plant, fs)
+    n = dp.Phi.shape[0]
+    z = control.tf([1, 0], [1], T)
+    P0 = control.ss(dp.Phi, dp.G0.reshape(n, 1), dp.C.reshape(1, n), 0, T)
+    P1 = control.ss(dp.Phi, dp.G1.reshape(n, 1), dp.C.reshape(1, n), 0, T)
+    Pd = (P0 + P1 / z) / z ** dp.delay_samples + dp.D / z ** (dp.delay_samples + 1)
+    return control.feedback(1, Cd * Pd)  # r -> e
+
+
+@pytest.mark.parametrize("pid", ["pid", "pi2d"])
+def test_linear_kernel_equals_python_control_forced_response(stage, pid):
+    c = preset(pid)
+    sys, _ = loop.scaled_system(c, stage)
+    sc = Scenario("noise", "reference", rms=1.0, duration_s=0.5, seed=3)
+    r = simulate([c], stage, sc, max_points=None)[0]
+    S = _python_control_loop(sys, stage, FS)
+    ref = control.forced_response(S, T=np.arange(r.t_s.size) / FS, U=sc.signal(FS)).outputs
+    assert np.max(np.abs(r.e - ref)) <= 1e-9 * np.max(np.abs(ref))
+
+
+def test_fractional_delay_plant_matches_python_control():
+    # a plant whose delay is not a multiple of the sample time, with direct feedthrough
+    plant = tf_plant([2e4, 1e6], [1.0, 40.0, 9e4], delay_s=0.37e-3)
+    dp = discretise_plant(plant, FS)
+    assert dp.delay_samples == 3 and dp.delay_frac == pytest.approx(0.2, abs=1e-9)  # 0.37 ms - T/2 = 3.2 T
+    c = resetlab.state_space([[0.0]], [[30.0]], [[1.0]], [[0.02]])
+    r = simulate([c], plant, Scenario("noise", rms=1.0, duration_s=0.3, seed=1), max_points=None)[0]
+    assert r.stable
+    ref = control.forced_response(_python_control_loop(c.system, plant, FS), T=r.t_s,
+                                  U=Scenario("noise", rms=1.0, duration_s=0.3, seed=1).signal(FS)).outputs
+    assert np.max(np.abs(r.e - ref)) <= 1e-9 * np.max(np.abs(ref))
+
+
+def test_clegg_loop_resets_twice_per_period(stage):
+    # PI(CI)D near the bandwidth: e is close to a sine and crosses zero twice per period
+    f = 150.0
+    sc = Scenario("sine", "reference", 1.0, f, duration_s=2.0)
+    r = simulate([preset("picid")], stage, sc)[0]
+    periods = (2.0 - sc.default_settle_s()) * f
+    assert r.metrics["resets_in_window"] == pytest.approx(2 * periods, abs=1)
+    assert simulate([preset("pid")], stage, sc)[0].metrics["resets"] == 0  # linear: nothing resets
+
+
+def test_reset_in_discrete_controller_acts_on_physical_state():
+    dc = discretise_controller(preset("picid").system, FS)
+    assert dc.is_reset.sum() == 1 and dc.gamma[dc.is_reset][0] == 0.0
+
+
+def test_quantisation_makes_error_a_multiple_of_the_step(stage):
+    q = 0.1
+    r = simulate([preset("cglp_pi2d")], stage, Scenario("step", amplitude=3.0, duration_s=0.05), quantization_um=q,
+                 max_points=None)[0]
+    k = r.e / q
+    assert np.max(np.abs(k - np.round(k))) < 1e-9
+    assert len(np.unique(np.round(k))) > 3
+
+
+def test_unstable_design_is_flagged_without_nan(stage):
+    c = preset("pid", k_p=30.0, normalize=False)  # 8.6x the designed gain: GM is 6.3 dB
+    r = simulate([c], stage, Scenario("step", duration_s=1.0))[0]
+    assert r.stable is False
+    assert np.all(np.isfinite(r.e)) and np.all(np.isfinite(r.y)) and np.all(np.isfinite(r.u))
+    assert r.t_s[-1] < 1.0  # ended early
+    assert r.metrics["overshoot_pct"] is None
+
+
+def test_seeds_reproduce(stage):
+    sc = Scenario("noise", "disturbance", rms=0.01, duration_s=1.0, seed=7)
+    a = simulate([preset("pi2d")], stage, sc, noise_rms_um=0.01, noise_seed=2)[0]
+    b = simulate([preset("pi2d")], stage, sc, noise_rms_um=0.01, noise_seed=2)[0]
+    c = simulate([preset("pi2d")], stage, Scenario("noise", "disturbance", rms=0.01, duration_s=1.0, seed=8))[0]
+    np.testing.assert_array_equal(a.e, b.e)
+    assert not np.allclose(a.e[:100], c.e[:100])
+
+
+def test_band_limited_noise_has_the_requested_rms_and_band():
+    x = Scenario("noise", rms=0.3, duration_s=40.0, seed=5).signal(FS)
+    assert np.sqrt(np.mean(x ** 2)) == pytest.approx(0.3, rel=1e-12)
+    f = np.fft.rfftfreq(x.size, 1 / FS)
+    p = np.abs(np.fft.rfft(x)) ** 2
+    # 8-pole Butterworth band-pass with -3 dB edges at 0.5 and 30 Hz: most power inside, nearly all within an octave
+    assert p[(f > 0.5) & (f < 30)].sum() / p.sum() > 0.85
+    assert p[(f > 0.25) & (f < 60)].sum() / p.sum() > 0.99
+
+
+def test_cumulative_psd_end_value_is_the_variance(stage):
+    sc = Scenario("noise", "disturbance", rms=0.05, duration_s=30.0, seed=11)
+    for r in simulate([preset("pid"), preset("cglp_pi2d")], stage, sc, max_points=None):
+        e = r.e[r.t_s >= sc.default_settle_s()]
+        assert r.cumulative_psd["value"][-1] == pytest.approx(np.var(e), rel=0.05)
+        assert r.metrics["rms"] == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-9)
+
+
+def test_step_metrics_of_a_first_order_loop():
+    # C = k on P = 1/s (no delay): y = 1 - exp(-k t); rise 10-90 % = ln 9 / k, settling 2 % = ln 50 / k
+    k = 200.0
+    plant = tf_plant([1.0], [1.0, 0.0])
+    r = simulate([resetlab.state_space(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[k]])], plant,
+                 Scenario("step", amplitude=2.0, duration_s=0.2), fs_hz=100_000.0, max_points=None)[0]
+    assert r.metrics["overshoot_pct"] == pytest.approx(0.0, abs=1e-9)
+    assert r.metrics["rise_time_s"] == pytest.approx(np.log(9) / k, abs=2e-5)
+    assert r.metrics["settling_time_s"] == pytest.approx(np.log(50) / k, abs=2e-5)
+
+
+def test_decimation_keeps_peaks():
+    rng = np.random.default_rng(0)
+    t = np.arange(100_000) / FS
+    x = rng.standard_normal(t.size)
+    x[54_321] = 50.0
+    y = np.sin(t)
+    td, xd, yd = decimate_minmax(1000, t, x, y)
+    assert td.size <= 1000 and np.all(np.diff(td) > 0)
+    assert xd.max() == 50.0 and xd.min() == x.min() and yd.max() == y.max()
+
+
+def test_frd_plant_is_refused_and_bad_inputs_are_typed(stage):
+    frd = frd_plant([1.0, 10.0], [1.0, 0.5])
+    with pytest.raises(PlantError, match="frequency analysis only"):
+        simulate([preset("pid")], frd, Scenario())
+    with pytest.raises(ResetLabError, match="kind"):
+        Scenario("ramp")
+    with pytest.raises(ResetLabError, match="exceed the limit"):
+        simulate([preset("pid")] * 16, stage, Scenario("sine", duration_s=200.0))
