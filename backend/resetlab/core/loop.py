@@ -94,19 +94,11 @@ def _wrap_deg(x):
     return (np.asarray(x) + 180.0) % 360.0 - 180.0
 
 
-def _roots(fun, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Roots of ``fun`` (vectorised) in each grid interval where the sampled ``y`` changes sign.
-
-    All brackets are refined at once with Chandrupatla's method (scipy.optimize.elementwise.find_root).
-    """
+def _brackets(y: np.ndarray) -> np.ndarray:
+    """Indices i where the sampled y changes sign between i and i + 1."""
     ok = np.isfinite(y)
     s = np.sign(y)
-    idx = np.flatnonzero(ok[:-1] & ok[1:] & (s[:-1] * s[1:] < 0))
-    exact = x[(s == 0) & ok]
-    if idx.size:
-        res = find_root(fun, (x[idx], x[idx + 1]), tolerances={"xatol": 1e-13, "xrtol": 1e-13})
-        exact = np.concatenate([exact, res.x])
-    return np.sort(exact)
+    return np.flatnonzero(ok[:-1] & ok[1:] & (s[:-1] * s[1:] < 0))
 
 
 def loop_margins(sys: ResetStateSpace, plant: Plant, scan_hz=SCAN_HZ, points: int = SCAN_POINTS,
@@ -123,22 +115,38 @@ def loop_margins(sys: ResetStateSpace, plant: Plant, scan_hz=SCAN_HZ, points: in
         xx = np.asarray(xx, float)
         return df_loop(sys, plant, np.exp(xx.ravel())).reshape(xx.shape)
 
+    def crossing_fun(xx, is_gain):
+        # gain crossover: ln|L| = 0; phase crossover: Im L / |L| = sin(angle L) = 0
+        L = L_at(xx)
+        return np.where(is_gain, np.log(np.abs(L)), L.imag / np.abs(L))
+
     L = L_at(x)
     with np.errstate(divide="ignore", invalid="ignore"):
-        xc = _roots(lambda xx: np.log(np.abs(L_at(xx))), x, np.log(np.abs(L)))
-        Lc = L_at(xc)
-        crossings = [Crossover(float(np.exp(a) / (2 * np.pi)), float(_wrap_deg(np.degrees(np.angle(v)) + 180.0)))
-                     for a, v in zip(xc, Lc)]
-        xp = _roots(lambda xx: (lambda v: v.imag / np.abs(v))(L_at(xx)), x, L.imag / np.abs(L))
-        Lp = L_at(xp)
-        gms = [GainMargin(float(np.exp(a) / (2 * np.pi)), float(-20 * np.log10(abs(v))))
-               for a, v in zip(xp, Lp) if v.real < 0]
+        ig = _brackets(np.log(np.abs(L)))
+        ip = _brackets(L.imag / np.abs(L))
+        idx = np.concatenate([ig, ip])
+        is_gain = np.r_[np.ones(ig.size, bool), np.zeros(ip.size, bool)]
+        roots = np.zeros(0)
+        if idx.size:  # all brackets refined at once (Chandrupatla, scipy.optimize.elementwise.find_root)
+            roots = find_root(crossing_fun, (x[idx], x[idx + 1]), args=(is_gain,),
+                              tolerances={"xatol": 1e-12, "xrtol": 1e-12}).x
+        Lr = L_at(roots)
+    order = np.argsort(roots)
+    crossings, gms = [], []
+    for k in order:
+        f_hz = float(np.exp(roots[k]) / (2 * np.pi))
+        if is_gain[k]:
+            crossings.append(Crossover(f_hz, float(_wrap_deg(np.degrees(np.angle(Lr[k])) + 180.0))))
+        elif Lr[k].real < 0:
+            gms.append(GainMargin(f_hz, float(-20 * np.log10(abs(Lr[k])))))
+    with np.errstate(divide="ignore", invalid="ignore"):
         S = np.abs(1.0 / (1.0 + L))
     if np.any(np.isfinite(S)):
         i = int(np.nanargmax(S))
-        a, b = x[max(i - 1, 0)], x[min(i + 1, x.size - 1)]
-        res = find_minimum(lambda xx: -np.abs(1.0 / (1.0 + L_at(xx))), (a, x[i], b),
-                           tolerances={"xatol": 1e-12, "xrtol": 1e-12}) if 0 < i < x.size - 1 else None
+        res = None
+        if 0 < i < x.size - 1:
+            res = find_minimum(lambda xx: -np.abs(1.0 / (1.0 + L_at(xx))), (x[i - 1], x[i], x[i + 1]),
+                               tolerances={"xatol": 1e-10, "xrtol": 1e-10})
         xs, smax = (res.x, -res.f_x) if res is not None and res.success and -res.f_x >= S[i] else (x[i], S[i])
         peak_db, peak_hz = 20 * np.log10(smax), np.exp(xs) / (2 * np.pi)
     else:
