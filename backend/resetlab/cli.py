@@ -1,10 +1,11 @@
-"""Command line: ``resetlab margins`` | ``resetlab table [--csv]``."""
+"""Command line: ``resetlab serve`` | ``resetlab margins`` | ``resetlab table [--csv]``."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
+from . import __version__
 from .core.loop import margins
 from .core.plants import stage_plant
 from .core.presets import all_presets
@@ -33,6 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="resetlab", description="Reset-control loop shaping")
     sub = parser.add_subparsers(dest="command")
     sub.add_parser("margins", help="print the margins table of the eight presets on the stage model")
+    sp = sub.add_parser("serve", help="start the web app (API + browser UI)")
+    sp.add_argument("--host", default="127.0.0.1", help="bind address (default loopback)")
+    sp.add_argument("--port", type=int, default=8000)
     tp = sub.add_parser("table", help="the paper's Table 1 side by side with the simulated vibration matrix")
     tp.add_argument("--csv", action="store_true", help="CSV instead of markdown")
     tp.add_argument("--quantization-um", type=float, default=0.0, help="encoder step (the paper's is 0.1 µm)")
@@ -40,6 +44,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command in (None, "margins"):
         print(margins_table())
+        return 0
+    if args.command == "serve":
+        import uvicorn
+
+        from .api import create_app
+
+        shown = "localhost" if args.host in ("127.0.0.1", "0.0.0.0") else args.host
+        print(f"ResetLab {__version__} on http://{shown}:{args.port}/  (API docs: /docs)", flush=True)
+        uvicorn.run(create_app(), host=args.host, port=args.port, log_level="warning")
         return 0
     if args.command == "table":
         from .core.table1 import table_csv, table_markdown, vibration_table

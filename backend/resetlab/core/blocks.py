@@ -46,13 +46,17 @@ class ResetStateSpace:
     reset: tuple[Reset, ...]
 
     def __post_init__(self):
-        A = np.atleast_2d(np.asarray(self.A, dtype=float)) if np.size(self.A) else np.zeros((0, 0))
+        mats = {}
+        for name in ("A", "B", "C", "D"):
+            try:
+                mats[name] = np.asarray(getattr(self, name), dtype=float)
+            except (TypeError, ValueError):
+                raise InvalidSystemError(f"{name} must be a rectangular matrix of numbers", name) from None
+        A = np.atleast_2d(mats["A"]) if mats["A"].size else np.zeros((0, 0))
         n = A.shape[0]
         if A.ndim != 2 or A.shape != (n, n):
-            raise InvalidSystemError(f"A must be square, got shape {np.shape(self.A)}", "A")
-        B = np.asarray(self.B, dtype=float)
-        C = np.asarray(self.C, dtype=float)
-        D = np.asarray(self.D, dtype=float)
+            raise InvalidSystemError(f"A must be square, got shape {mats['A'].shape}", "A")
+        B, C, D = mats["B"], mats["C"], mats["D"]
         if B.size != n:
             raise InvalidSystemError(f"B must be {n}x1 (single input e), got shape {B.shape}", "B")
         if C.size != n:

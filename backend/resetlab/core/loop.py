@@ -129,7 +129,7 @@ def loop_margins(sys: ResetStateSpace, plant: Plant, scan_hz=SCAN_HZ, points: in
         roots = np.zeros(0)
         if idx.size:  # all brackets refined at once (Chandrupatla, scipy.optimize.elementwise.find_root)
             roots = find_root(crossing_fun, (x[idx], x[idx + 1]), args=(is_gain,),
-                              tolerances={"xatol": 1e-12, "xrtol": 1e-12}).x
+                              tolerances={"xatol": 1e-11, "xrtol": 1e-11}).x
         Lr = L_at(roots)
     order = np.argsort(roots)
     crossings, gms = [], []
@@ -146,7 +146,7 @@ def loop_margins(sys: ResetStateSpace, plant: Plant, scan_hz=SCAN_HZ, points: in
         res = None
         if 0 < i < x.size - 1:
             res = find_minimum(lambda xx: -np.abs(1.0 / (1.0 + L_at(xx))), (x[i - 1], x[i], x[i + 1]),
-                               tolerances={"xatol": 1e-10, "xrtol": 1e-10})
+                               tolerances={"xatol": 1e-7, "xrtol": 1e-7})  # peak |S|: error ~ (dx)^2
         xs, smax = (res.x, -res.f_x) if res is not None and res.success and -res.f_x >= S[i] else (x[i], S[i])
         peak_db, peak_hz = 20 * np.log10(smax), np.exp(xs) / (2 * np.pi)
     else:

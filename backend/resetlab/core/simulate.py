@@ -436,6 +436,8 @@ def simulate(controllers: Sequence[Controller | ResetStateSpace], plant: Plant, 
     dcs = [discretise_controller(s, fs_hz) for s, _ in scaled]
     ref, dist, noise, limit = _scenario_arrays([scenario], fs_hz, noise_rms_um, noise_seed)
     N = ref.shape[1]
+    if N < 2:
+        raise ResetLabError(f"duration_s × fs_hz gives {N} samples; at least 2 are needed", "scenario.duration_s")
     if N * len(dcs) > MAX_SAMPLES:
         raise ResetLabError(f"{N * len(dcs):,} simulated samples exceed the limit of {MAX_SAMPLES:,} per request",
                             "scenario.duration_s")

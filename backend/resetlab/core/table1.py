@@ -64,8 +64,8 @@ def vibration_table(plant: Plant | None = None, fs_hz: float = FS_HZ, duration_s
     measured/simulated PID RMS. With quantisation (not homogeneous) the matrix is run again at the scaled
     amplitudes, so the quantised prediction is simulated, not scaled.
     """
-    if not (np.isfinite(duration_s) and 0 < duration_s <= 600):
-        raise ResetLabError("duration_s must be in (0, 600] s", "duration_s")
+    if not (np.isfinite(duration_s) and 1.0 <= duration_s <= 600):
+        raise ResetLabError("duration_s must be in [1, 600] s", "duration_s")
     plant = plant or stage_plant()
     controllers = all_presets(**params)
     dp = discretise_plant(plant, fs_hz)
@@ -96,16 +96,19 @@ def vibration_table(plant: Plant | None = None, fs_hz: float = FS_HZ, duration_s
         res = run(scale, quantization_um)
     else:
         res = {k: (v[0] * scale[k[0]], v[1] * scale[k[0]], v[2]) for k, v in unit.items()}
+    def ratio(a, b, ok):
+        return a / b if ok and b > 0 else None
+
     cells = []
     for si, (tg, f) in enumerate(keys):
-        p_rms, p_max, _ = res[(si, pid)]
+        p_rms, p_max, p_ok = res[(si, pid)]
         m_pid = MEASURED["pid"][tg][f]
         for ci, c in enumerate(controllers):
             rms, mx, ok = res[(si, ci)]
             m = MEASURED[c.id][tg][f]
             cells.append(Cell(c.id, tg, f, scale[si], rms / UNIT_UM if ok else None, mx / UNIT_UM if ok else None,
-                              m[0], m[1], rms / p_rms if ok else None, m[0] / m_pid[0],
-                              mx / p_max if ok else None, m[1] / m_pid[1], ok))
+                              m[0], m[1], ratio(rms, p_rms, ok and p_ok), m[0] / m_pid[0],
+                              ratio(mx, p_max, ok and p_ok), m[1] / m_pid[1], ok))
     return cells
 
 

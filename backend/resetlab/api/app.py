@@ -1,0 +1,260 @@
+"""FastAPI application: routes over :mod:`resetlab.core`, errors as 422 with the field path, static UI at /."""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import orjson
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse, Response
+from fastapi.staticfiles import StaticFiles
+
+from .. import __version__
+from ..core.analysis import analyze as core_analyze
+from ..core.errors import ResetLabError
+from ..core.plants import stage_plant
+from ..core.presets import PARAMS, PRESETS, structure
+from ..core.simulate import MAX_SAMPLES, Scenario, simulate as core_simulate
+from ..core.table1 import UNIT_UM, vibration_table
+from .schemas import AnalyzeRequest, FieldError, SimulateRequest, TableRequest, domain
+
+MAX_BODY_BYTES = 2 * 1024 * 1024
+STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
+
+
+# ------------------------------------------------------------------------------------------------
+# JSON helpers: complex arrays as {"re", "im"}, non-finite values as null
+
+
+def flist(x) -> np.ndarray:
+    """A float array for the response; orjson writes non-finite values as null."""
+    return np.ascontiguousarray(np.asarray(x, dtype=float).ravel())
+
+
+def cjson(z) -> dict[str, np.ndarray]:
+    z = np.asarray(z, dtype=complex)
+    return {"re": flist(z.real), "im": flist(z.imag)}
+
+
+def fnum(x) -> float | None:
+    return float(x) if x is not None and np.isfinite(x) else None
+
+
+def dumps(content: Any) -> bytes:
+    """JSON with numpy arrays; NaN and infinities become null (never NaN in the output)."""
+    return orjson.dumps(content, option=orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS)
+
+
+def json_response(content: Any) -> Response:
+    return Response(dumps(content), media_type="application/json")
+
+
+# ------------------------------------------------------------------------------------------------
+# Computations (pure functions of the validated request; cached on its canonical JSON)
+
+
+class _LRU:
+    """A small thread-safe LRU map."""
+
+    def __init__(self, size: int):
+        self.size, self.data, self.lock = size, OrderedDict(), threading.Lock()
+
+    def get(self, key):
+        with self.lock:
+            if key in self.data:
+                self.data.move_to_end(key)
+                return self.data[key]
+        return None
+
+    def put(self, key, value):
+        with self.lock:
+            self.data[key] = value
+            self.data.move_to_end(key)
+            while len(self.data) > self.size:
+                self.data.popitem(last=False)
+
+
+# Analyses are pure functions of (compiled controller, normalisation, plant, grid, harmonics): while a user drags
+# one parameter, the controllers it does not enter are served from here.
+_ANALYSES = _LRU(512)
+
+
+def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int) -> dict[str, Any]:
+    s = c.system
+    key = (s.A.tobytes(), s.A.shape, s.B.tobytes(), s.C.tobytes(), s.D.tobytes(), s.reset, c.normalize,
+           c.w_c_rad_s if c.normalize else None, plant_key, f.tobytes(), harmonics)
+    hit = _ANALYSES.get(key)
+    if hit is not None:
+        return hit
+    a = core_analyze(c, plant, f, harmonics)
+    m = a.margins
+    out = {
+        "gain_scale": a.gain_scale,
+        "df": cjson(a.df), "hosidf": {str(n): cjson(v) for n, v in a.hosidf.items()},
+        "loop": cjson(a.loop), "harmonic_loops": {str(n): cjson(v) for n, v in a.harmonic_loops.items()},
+        "loop_phase_deg": flist(a.loop_phase_deg) if a.loop_phase_deg is not None else None,
+        "sensitivity": cjson(a.sensitivity),
+        "undefined_points": int(np.count_nonzero(~np.isfinite(a.loop))),
+        "margins": {
+            "crossovers": [{"freq_hz": x.freq_hz, "phase_margin_deg": x.phase_margin_deg} for x in m.crossovers],
+            "gain_margins": [{"freq_hz": g.freq_hz, "gain_margin_db": g.gain_margin_db} for g in m.gain_margins],
+            "peak_sensitivity_db": fnum(m.peak_sensitivity_db),
+            "peak_sensitivity_freq_hz": fnum(m.peak_sensitivity_freq_hz),
+            "phase_margin_deg": fnum(m.phase_margin_deg),
+        },
+    }
+    _ANALYSES.put(key, out)
+    return out
+
+
+def _analyze(req: AnalyzeRequest) -> dict[str, Any]:
+    plant = req.plant.to_core()
+    plant_key = req.plant.model_dump_json()
+    f = req.frequencies()
+    results = []
+    for i, spec in enumerate(req.controllers):
+        c = spec.to_core(i)
+        try:
+            body = _analysis_json(c, plant, plant_key, f, req.harmonics)
+        except ResetLabError as exc:
+            raise domain(("controllers", i), exc) from None
+        results.append({"id": c.id, "name": c.name} | body)
+    return {"freq_hz": flist(f), "results": results}
+
+
+def _simulate(req: SimulateRequest) -> dict[str, Any]:
+    plant = req.plant.to_core()
+    controllers = [s.to_core(i) for i, s in enumerate(req.controllers)]
+    sc = req.scenario
+    try:
+        scenario = Scenario(sc.kind, sc.target, sc.amplitude, sc.freq_hz, sc.rms, tuple(sc.band_hz), sc.duration_s,
+                            sc.seed)
+        n = int(round(scenario.duration * req.fs_hz)) * len(controllers)
+        if n > MAX_SAMPLES:
+            raise ResetLabError(f"{n:,} simulated samples (duration × fs × controllers) exceed the limit of "
+                                f"{MAX_SAMPLES:,} per request", "scenario.duration_s")
+        results = core_simulate(controllers, plant, scenario, fs_hz=req.fs_hz, settle_s=req.settle_s,
+                                quantization_um=req.quantization_um, noise_rms_um=req.noise_rms_um,
+                                noise_seed=req.noise_seed, max_points=req.max_points)
+    except ResetLabError as exc:
+        raise domain((), exc) from None
+    return {"fs_hz": req.fs_hz, "results": [{
+        "id": r.id, "name": r.name, "stable": r.stable, "gain_scale": r.gain_scale,
+        "metrics": {k: (fnum(v) if isinstance(v, float) else v) for k, v in r.metrics.items()},
+        "t_s": flist(r.t_s), "e": flist(r.e), "y": flist(r.y), "u": flist(r.u),
+        "cumulative_psd": {"freq_hz": flist(r.cumulative_psd["freq_hz"]), "value": flist(r.cumulative_psd["value"])},
+    } for r in results]}
+
+
+def _table(req: TableRequest) -> dict[str, Any]:
+    plant = req.plant.to_core()
+    try:
+        cells = vibration_table(plant, duration_s=req.duration_s, quantization_um=req.quantization_um,
+                                **(req.params or {}))
+    except ResetLabError as exc:
+        field = exc.field or ""
+        raise domain(() if field.startswith("params") else (), exc) from None
+    return {"unit": "100 nm", "unit_um": UNIT_UM, "duration_s": req.duration_s,
+            "cells": [{k: (fnum(v) if isinstance(v, float) else v) for k, v in vars(c).items()} for c in cells]}
+
+
+# ------------------------------------------------------------------------------------------------
+# Application
+
+
+class BodyLimit:
+    """ASGI middleware: 413 for bodies over ``limit`` bytes (declared or streamed)."""
+
+    def __init__(self, app, limit: int = MAX_BODY_BYTES):
+        self.app, self.limit = app, limit
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        declared = dict(scope.get("headers") or []).get(b"content-length")
+        too_big = JSONResponse({"detail": [{"loc": ["body"], "msg": f"request body exceeds the limit of "
+                                            f"{self.limit} bytes (2 MB)", "type": "too_large"}]}, status_code=413)
+        if declared is not None and declared.isdigit() and int(declared) > self.limit:
+            return await too_big(scope, receive, send)
+        seen = 0
+
+        async def counted():
+            nonlocal seen
+            msg = await receive()
+            if msg["type"] == "http.request":
+                seen += len(msg.get("body", b""))
+                if seen > self.limit:
+                    raise _TooLarge()
+            return msg
+
+        try:
+            return await self.app(scope, counted, send)
+        except _TooLarge:
+            return await too_big(scope, receive, send)
+
+
+class _TooLarge(Exception):
+    pass
+
+
+def create_app(static_dir: Path | None = STATIC_DIR) -> FastAPI:
+    app = FastAPI(title="ResetLab", version=__version__,
+                  description="Describing functions, harmonics, margins and simulation of reset control loops.")
+
+    @app.exception_handler(FieldError)
+    async def _field_error(_: Request, exc: FieldError):
+        return JSONResponse({"detail": [{"loc": list(exc.loc), "msg": exc.msg, "type": "value_error"}]},
+                            status_code=422)
+
+    @app.exception_handler(ResetLabError)
+    async def _domain_error(_: Request, exc: ResetLabError):
+        loc = ["body"] + [p for p in (exc.field or "").split(".") if p]
+        return JSONResponse({"detail": [{"loc": loc, "msg": str(exc), "type": "value_error"}]}, status_code=422)
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation_error(_: Request, exc: RequestValidationError):
+        # pydantic's errors, made JSON-safe (inputs may hold non-finite numbers or bytes)
+        detail = [{"loc": list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")}
+                  for e in exc.errors()]
+        return JSONResponse({"detail": detail}, status_code=422)
+
+    @app.get("/api/health")
+    def health() -> dict[str, str]:
+        return {"status": "ok", "version": __version__}
+
+    @app.get("/api/presets")
+    def presets() -> dict[str, Any]:
+        p = stage_plant()
+        return {
+            "params": {k: {"value": v.value, "unit": v.unit, "min": v.min, "max": v.max, "label": v.label}
+                       for k, v in PARAMS.items()},
+            "controllers": [{"id": i, "name": n, "structure": structure(i).to_dict()} for i, n in PRESETS.items()],
+            "plants": [
+                {"kind": "stage", "name": "stage model", "num": list(p.num), "den": list(p.den),
+                 "delay_s": p.delay_s, "default": True},
+                {"kind": "tf", "name": "custom transfer function", "fields": ["num", "den", "delay_s"]},
+                {"kind": "frd", "name": "measured FRF (analysis only)", "fields": ["freq_hz", "re", "im"]},
+            ],
+        }
+
+    @app.post("/api/analyze")
+    def analyze(req: AnalyzeRequest) -> Response:
+        return json_response(_analyze(req))
+
+    @app.post("/api/simulate")
+    def simulate(req: SimulateRequest) -> Response:
+        return json_response(_simulate(req))
+
+    @app.post("/api/table")
+    def table(req: TableRequest) -> Response:
+        return json_response(_table(req))
+
+    app.add_middleware(BodyLimit)
+    if static_dir is not None and Path(static_dir).is_dir():
+        app.mount("/", StaticFiles(directory=str(static_dir), html=True), name="static")
+    return app

@@ -1,0 +1,239 @@
+"""The API contract: pydantic v2 models, and their conversion to core objects.
+
+Shape problems are pydantic's 422s; domain problems (improper TF, unstable mode, ...) are the core's typed
+errors, re-raised as :class:`FieldError` with the path of the offending field.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from ..core import blocks as core_blocks
+from ..core.controller import Controller
+from ..core.errors import ResetLabError
+from ..core.plants import Plant, frd_plant, stage_plant, tf_plant
+from ..core.presets import PARAMS, PRESETS, preset
+
+MAX_FREQS = 20_000
+MAX_CONTROLLERS = 16
+MAX_COEFFS = 40
+MAX_STATES = 40
+MAX_BLOCK_DEPTH = 12
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+PresetId = Literal["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"]
+Gamma = Annotated[float, Field(gt=-1.0, le=1.0, allow_inf_nan=False, description="reset value (0 = full reset)")]
+
+
+class FieldError(Exception):
+    """A domain error with its location in the request body."""
+
+    def __init__(self, loc: tuple[Any, ...], msg: str):
+        super().__init__(msg)
+        self.loc = loc
+        self.msg = msg
+
+
+def domain(loc_prefix: tuple[Any, ...], exc: ResetLabError) -> FieldError:
+    field = tuple(p for p in (exc.field or "").split(".") if p)
+    return FieldError(("body",) + loc_prefix + field, str(exc))
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class TFSpec(Strict):
+    num: list[Finite] = Field(min_length=1, max_length=MAX_COEFFS)
+    den: list[Finite] = Field(min_length=1, max_length=MAX_COEFFS)
+
+
+class SSSpec(Strict):
+    A: list[list[Finite]] = Field(max_length=MAX_STATES)
+    B: list[list[Finite]] = Field(max_length=MAX_STATES)
+    C: list[list[Finite]] = Field(max_length=1)
+    D: list[list[Finite]] = Field(min_length=1, max_length=1)
+    reset: list[Gamma | None] | None = Field(default=None, max_length=MAX_STATES)
+
+
+class BlockSpec(Strict):
+    """Exactly one of ``tf``, ``series``, ``parallel``, ``ss``; ``reset`` = gamma marks all its states."""
+
+    tf: TFSpec | None = None
+    series: list[BlockSpec] | None = Field(default=None, min_length=1, max_length=64)
+    parallel: list[BlockSpec] | None = Field(default=None, min_length=1, max_length=64)
+    ss: SSSpec | None = None
+    reset: Gamma | None = None
+    label: str | None = Field(default=None, max_length=80)
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        kinds = [k for k in ("tf", "series", "parallel", "ss") if getattr(self, k) is not None]
+        if len(kinds) != 1:
+            raise ValueError("a block is exactly one of tf, series, parallel, ss")
+        if _depth(self) > MAX_BLOCK_DEPTH:
+            raise ValueError(f"blocks nest deeper than {MAX_BLOCK_DEPTH} levels")
+        return self
+
+    def to_core(self) -> core_blocks.Block:
+        if self.ss is not None:
+            return core_blocks.ss_block(self.ss.A, self.ss.B, self.ss.C, self.ss.D, reset=self.reset, label=self.label)
+        return core_blocks.from_dict(self.model_dump(exclude_none=True) | {"reset": self.reset})
+
+
+def _depth(b: BlockSpec) -> int:
+    kids = (b.series or []) + (b.parallel or [])
+    return 1 + max((_depth(k) for k in kids), default=0)
+
+
+class ControllerSpec(Strict):
+    """Exactly one of ``preset`` (with ``params``), ``blocks``, ``ss``."""
+
+    preset: PresetId | None = None
+    params: dict[str, float | bool] | None = None
+    blocks: BlockSpec | None = None
+    ss: SSSpec | None = None
+    name: str | None = Field(default=None, max_length=80)
+    normalize: bool | None = None
+    w_c_rad_s: Finite | None = Field(default=None, gt=0)
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        kinds = [k for k in ("preset", "blocks", "ss") if getattr(self, k) is not None]
+        if len(kinds) != 1:
+            raise ValueError("a controller is exactly one of preset, blocks, ss")
+        if self.params is not None and self.preset is None:
+            raise ValueError("params go with a preset")
+        for k, v in (self.params or {}).items():
+            if isinstance(v, float) and not np.isfinite(v):
+                raise ValueError(f"params.{k} must be finite")
+        return self
+
+    def to_core(self, index: int) -> Controller:
+        loc = ("controllers", index)
+        try:
+            if self.preset is not None:
+                params = dict(self.params or {})
+                if self.normalize is not None:
+                    params["normalize"] = self.normalize
+                if self.w_c_rad_s is not None:
+                    params["w_c_rad_s"] = self.w_c_rad_s
+                c = preset(self.preset, **params)
+                return c.with_options(name=self.name) if self.name else c
+            w_c = self.w_c_rad_s or float(PARAMS["w_c_rad_s"].value)
+            norm = bool(self.normalize) if self.normalize is not None else False
+            if self.blocks is not None:
+                return Controller.from_block(self.blocks.to_core(), name=self.name or "blocks", normalize=norm,
+                                             w_c_rad_s=w_c)
+            s = self.ss
+            sys = core_blocks.state_space(s.A, s.B, s.C, s.D, s.reset)
+            return Controller(sys, name=self.name or "state space", normalize=norm, w_c_rad_s=w_c)
+        except ResetLabError as exc:
+            kind = "preset" if self.preset is not None else ("blocks" if self.blocks is not None else "ss")
+            field = exc.field or ""
+            prefix = loc if field.startswith("params") else loc + (kind,)
+            raise domain(prefix, exc) from None
+
+
+class PlantSpec(Strict):
+    kind: Literal["stage", "tf", "frd"] = "stage"
+    num: list[Finite] | None = Field(default=None, min_length=1, max_length=MAX_COEFFS)
+    den: list[Finite] | None = Field(default=None, min_length=1, max_length=MAX_COEFFS)
+    delay_s: Finite = Field(default=0.0, ge=0.0, le=1.0)
+    freq_hz: list[Finite] | None = Field(default=None, min_length=2, max_length=MAX_FREQS)
+    re: list[Finite] | None = Field(default=None, max_length=MAX_FREQS)
+    im: list[Finite] | None = Field(default=None, max_length=MAX_FREQS)
+
+    @model_validator(mode="after")
+    def _fields(self):
+        if self.kind == "tf" and (self.num is None or self.den is None):
+            raise ValueError("a tf plant needs num and den")
+        if self.kind == "frd":
+            if self.freq_hz is None or self.re is None or self.im is None:
+                raise ValueError("an frd plant needs freq_hz, re and im")
+            if not len(self.freq_hz) == len(self.re) == len(self.im):
+                raise ValueError("freq_hz, re and im must have the same length")
+        return self
+
+    def to_core(self) -> Plant:
+        try:
+            if self.kind == "tf":
+                return tf_plant(self.num, self.den, self.delay_s)
+            if self.kind == "frd":
+                return frd_plant(self.freq_hz, np.asarray(self.re) + 1j * np.asarray(self.im))
+            return stage_plant()
+        except ResetLabError as exc:
+            raise domain(("plant",), exc) from None
+
+
+class GridSpec(Strict):
+    f_min_hz: Finite = Field(gt=0)
+    f_max_hz: Finite = Field(gt=0)
+    points: int = Field(ge=2, le=MAX_FREQS)
+
+    @model_validator(mode="after")
+    def _order(self):
+        if not self.f_min_hz < self.f_max_hz:
+            raise ValueError("f_min_hz must be below f_max_hz")
+        return self
+
+    def freq_hz(self) -> np.ndarray:
+        return np.logspace(np.log10(self.f_min_hz), np.log10(self.f_max_hz), self.points)
+
+
+def _odd_harmonics(n: int) -> int:
+    if n % 2 == 0:
+        raise ValueError("harmonics is the highest odd order (1, 3, ..., 99)")
+    return n
+
+
+class AnalyzeRequest(Strict):
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    controllers: list[ControllerSpec] = Field(min_length=1, max_length=MAX_CONTROLLERS)
+    freq_hz: list[Annotated[float, Field(gt=0, allow_inf_nan=False)]] | None = Field(default=None, min_length=1,
+                                                                                      max_length=MAX_FREQS)
+    grid: GridSpec | None = None
+    harmonics: int = Field(default=9, ge=1, le=99, description="highest odd harmonic order")
+
+    @model_validator(mode="after")
+    def _grid(self):
+        if (self.freq_hz is None) == (self.grid is None):
+            raise ValueError("give exactly one of freq_hz and grid")
+        _odd_harmonics(self.harmonics)
+        return self
+
+    def frequencies(self) -> np.ndarray:
+        return np.asarray(self.freq_hz, float) if self.freq_hz is not None else self.grid.freq_hz()
+
+
+class ScenarioSpec(Strict):
+    kind: Literal["step", "sine", "noise"] = "step"
+    target: Literal["reference", "disturbance"] = "reference"
+    freq_hz: Finite = Field(default=10.0, gt=0, le=5e5)
+    amplitude: Finite = Field(default=1.0, ge=-1e9, le=1e9)
+    rms: Finite = Field(default=1.0, ge=0, le=1e9)
+    band_hz: tuple[Finite, Finite] = (0.5, 30.0)
+    duration_s: Finite | None = Field(default=None, gt=0, le=3600)
+    seed: int = Field(default=0, ge=0, le=2 ** 32 - 1)
+
+
+class SimulateRequest(Strict):
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    controllers: list[ControllerSpec] = Field(min_length=1, max_length=MAX_CONTROLLERS)
+    scenario: ScenarioSpec = Field(default_factory=ScenarioSpec)
+    fs_hz: Finite = Field(default=10_000.0, ge=100.0, le=1e6)
+    settle_s: Finite | None = Field(default=None, ge=0)
+    quantization_um: Finite = Field(default=0.0, ge=0)
+    noise_rms_um: Finite = Field(default=0.0, ge=0)
+    noise_seed: int = Field(default=0, ge=0, le=2 ** 32 - 1)
+    max_points: int = Field(default=5000, ge=10, le=200_000)
+
+
+class TableRequest(Strict):
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    params: dict[str, float | bool] | None = None
+    duration_s: Finite = Field(default=60.0, ge=1.0, le=120)
+    quantization_um: Finite = Field(default=0.0, ge=0)

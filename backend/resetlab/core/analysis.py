@@ -1,0 +1,44 @@
+"""Frequency analysis of one controller on one plant: what the analyze endpoint and the UI show."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .controller import Controller
+from .describing import check_freq, hosidf_w
+from .loop import Margins, loop_margins, scaled_system, unwrapped_phase_deg
+from .plants import Plant
+
+
+@dataclass
+class Analysis:
+    freq_hz: np.ndarray
+    gain_scale: float
+    df: np.ndarray  # C_1(w), gain scale applied
+    hosidf: dict[int, np.ndarray]  # C_n(w), odd n >= 3
+    loop: np.ndarray  # L_1 = C_1 P(jw)
+    harmonic_loops: dict[int, np.ndarray]  # L_n = C_n(w) P(jnw)
+    loop_phase_deg: np.ndarray | None  # unwrapped (None when freq_hz is not ascending)
+    sensitivity: np.ndarray  # 1/(1 + L_1)
+    margins: Margins
+
+
+def analyze(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9) -> Analysis:
+    """DF, odd HOSIDFs up to ``harmonics``, DF and harmonic loops, sensitivity and margins."""
+    f = check_freq(freq_hz)
+    w = 2 * np.pi * f
+    sys, k = scaled_system(controller, plant)
+    orders = list(range(1, int(harmonics) + 1, 2))
+    H = hosidf_w(sys, w, orders)
+    P = plant.freqresp(w)
+    L = H[0] * P
+    hos = {n: H[i] for i, n in enumerate(orders) if n > 1}
+    hl = {n: hos[n] * plant.freqresp(n * w) for n in hos}
+    phase = None
+    if f.size > 1 and np.all(np.diff(f) > 0) and np.all(np.isfinite(L)):
+        phase = unwrapped_phase_deg(H[0] * plant.rational_freqresp(w), w, plant.delay_s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        S = 1.0 / (1.0 + L)
+    return Analysis(f, k, H[0], hos, L, hl, phase, S, loop_margins(sys, plant, gain_scale_used=k))

@@ -1,0 +1,24 @@
+"""Property fuzzing of the OpenAPI contract with schemathesis (bounded, seeded): no input produces a 5xx."""
+
+import schemathesis
+from hypothesis import HealthCheck, settings
+from schemathesis.checks import not_a_server_error
+
+from resetlab.api import create_app
+
+schema = schemathesis.openapi.from_asgi("/openapi.json", create_app(static_dir=None))
+FAST = schema.exclude(path="/api/table")
+TABLE = schema.include(path="/api/table")
+SETTINGS = dict(deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+
+
+@FAST.parametrize()
+@settings(max_examples=60, **SETTINGS)
+def test_no_server_errors(case):
+    case.call_and_validate(checks=[not_a_server_error])
+
+
+@TABLE.parametrize()
+@settings(max_examples=6, **SETTINGS)  # each example simulates 48 runs of up to 120 s
+def test_table_no_server_errors(case):
+    case.call_and_validate(checks=[not_a_server_error])

@@ -1,0 +1,97 @@
+// Shared helpers for the browser tests and the latency bench: Chromium through playwright-core (installed in
+// frontend/node_modules), the server URL from RESETLAB_URL.
+
+import { createRequire } from "node:module";
+import { fileURLToPath } from "node:url";
+import path from "node:path";
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const require = createRequire(path.join(here, "../../frontend/package.json"));
+const { chromium } = require("playwright-core");
+
+export const SCREENSHOT_DIR = path.join(here, "screenshots");
+
+export function serverUrl() {
+  const url = process.env.RESETLAB_URL;
+  if (!url) {
+    throw new Error("set RESETLAB_URL to a running ResetLab server, e.g. RESETLAB_URL=http://127.0.0.1:8766/");
+  }
+  return url.endsWith("/") ? url : url + "/";
+}
+
+export async function launchBrowser() {
+  return chromium.launch({
+    executablePath: process.env.CHROMIUM_PATH ?? "/usr/bin/chromium",
+    headless: true,
+    args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+      "--disable-sync", "--no-first-run"],
+  });
+}
+
+/** A page that records console errors and uncaught exceptions. */
+export async function newPage(browser, { width = 1500, height = 1000 } = {}) {
+  const context = await browser.newContext({ viewport: { width, height }, acceptDownloads: true });
+  const page = await context.newPage();
+  const problems = [];
+  page.on("console", (message) => {
+    if (message.type() === "error") problems.push(`console.error: ${message.text()}`);
+  });
+  page.on("pageerror", (error) => problems.push(`page error: ${error.message}`));
+  return { page, context, problems };
+}
+
+/** Open the app (optionally with a hash) and wait for the first frequency and time plots. */
+export async function openApp(page, hash = "") {
+  await page.goto(serverUrl() + hash);
+  await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+}
+
+const drawnKey = (channel) => `drawn${channel[0].toUpperCase()}${channel.slice(1)}`;
+
+/** Wait until every channel has drawn at least once and no request is in flight. */
+export async function waitForDrawn(page, channels = ["analyze"], timeoutMs = 60_000) {
+  await page.waitForFunction(
+    (keys) => keys.every((key) => document.body.dataset[key] !== undefined) &&
+      !document.getElementById("busy")?.hasAttribute("data-busy"),
+    channels.map(drawnKey),
+    { timeout: timeoutMs },
+  );
+}
+
+/** Wait for the analysis of a store revision newer than `afterRevision` to be drawn. */
+export async function waitForNewAnalysis(page, afterRevision, timeoutMs = 30_000) {
+  await page.waitForFunction(
+    (after) => Number(document.body.dataset.drawnAnalyze ?? -1) > after &&
+      !document.querySelector("[data-chart=bode-magnitude]")?.hasAttribute("data-busy"),
+    afterRevision,
+    { timeout: timeoutMs },
+  );
+}
+
+export async function drawnAnalysisRevision(page) {
+  return page.evaluate(() => Number(document.body.dataset.drawnAnalyze ?? -1));
+}
+
+export async function marginText(page, controller, metric) {
+  return page.locator(`[data-controller=${controller}] [data-metric=${metric}]`).first().innerText();
+}
+
+/** PNG bytes of a chart's canvas, to tell whether it was redrawn. */
+export async function chartPixels(page, key) {
+  return page.locator(`[data-chart=${key}] canvas`).first().screenshot();
+}
+
+/** Drag a range input's thumb by `fraction` of its width with the mouse (real pointer events). */
+export async function dragSlider(page, selector, fraction, steps = 12) {
+  const slider = page.locator(selector);
+  const box = await slider.boundingBox();
+  const { value, max } = await slider.evaluate((input) => ({ value: Number(input.value), max: Number(input.max) }));
+  const thumbHalfPx = 8;
+  const usable = box.width - 2 * thumbHalfPx;
+  const startX = box.x + thumbHalfPx + (usable * value) / max;
+  const y = box.y + box.height / 2;
+  await page.mouse.move(startX, y);
+  await page.mouse.down();
+  await page.mouse.move(startX + usable * fraction, y, { steps });
+  await page.mouse.up();
+}

@@ -1,0 +1,310 @@
+// Browser tests of the ResetLab tuning session against a live server: RESETLAB_URL=http://127.0.0.1:8766/
+// Run with `npm run test:browser` in frontend/.
+
+import { after, before, describe, test } from "node:test";
+import assert from "node:assert/strict";
+import path from "node:path";
+import {
+  chartPixels, dragSlider, drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR,
+  serverUrl, waitForDrawn, waitForNewAnalysis,
+} from "./helpers.mjs";
+
+const IDS = ["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"];
+let browser;
+
+before(async () => {
+  serverUrl(); // fail early and clearly without RESETLAB_URL
+  browser = await launchBrowser();
+});
+
+after(async () => {
+  await browser?.close();
+});
+
+async function withPage(fn, options) {
+  const session = await newPage(browser, options);
+  try {
+    await fn(session);
+  } finally {
+    await session.context.close();
+  }
+}
+
+const seriesShown = (page, chart) =>
+  page.locator(`[data-chart=${chart}]`).getAttribute("data-series-shown").then((text) => text.split(",").filter(Boolean));
+
+describe("ResetLab browser session", () => {
+  test("page loads with eight DF curves, margins, time plots and no console errors", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      assert.deepEqual(await seriesShown(page, "bode-magnitude"), IDS);
+      assert.deepEqual(await seriesShown(page, "bode-phase"), IDS);
+      assert.deepEqual(await seriesShown(page, "sensitivity"), IDS);
+      assert.deepEqual(await seriesShown(page, "nyquist"), IDS);
+      // the harmonic plot shows the six reset controllers, not the linear PID and PI²D
+      const harmonic = await seriesShown(page, "harmonic");
+      assert.equal(harmonic.length, 6);
+      assert.ok(!harmonic.includes("pid") && !harmonic.includes("pi2d"));
+      assert.deepEqual(await seriesShown(page, "step"), IDS);
+      for (const id of IDS) {
+        const pm = Number(await marginText(page, id, "pm"));
+        assert.ok(pm > 0 && pm < 90, `${id} phase margin ${pm}`);
+        const crossoverHz = Number(await marginText(page, id, "crossover"));
+        assert.ok(Math.abs(crossoverHz - 150) < 2, `${id} crossover ${crossoverHz} Hz (normalised to ω_c = 150 Hz)`);
+      }
+      assert.equal(Number(await marginText(page, "pid", "pm")).toFixed(0), "30"); // the paper's PID design
+      for (const handle of ["w_i_rad_s", "w_i2_rad_s", "w_r_rad_s", "w_b_rad_s"]) {
+        assert.ok(await page.locator(`[data-handle=${handle}]`).isVisible(), `handle ${handle}`);
+      }
+      await page.screenshot({ path: path.join(SCREENSHOT_DIR, "overview.png"), fullPage: true });
+      await page.locator("main").screenshot({ path: path.join(SCREENSHOT_DIR, "plots.png") });
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("moving the ω_r slider changes CgLp-PI²D's phase margin and redraws", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const pmBefore = await marginText(page, "cglp_pi2d", "pm");
+      const pidBefore = await marginText(page, "pid", "pm");
+      const pixelsBefore = await chartPixels(page, "bode-magnitude");
+      const wrBefore = await page.locator("[data-param=w_r_rad_s] input[type=number]").inputValue();
+      const revision = await drawnAnalysisRevision(page);
+      await dragSlider(page, "[data-param=w_r_rad_s] input[type=range]", -0.12);
+      await waitForNewAnalysis(page, revision);
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      const wrAfter = await page.locator("[data-param=w_r_rad_s] input[type=number]").inputValue();
+      assert.notEqual(wrAfter, wrBefore);
+      assert.ok(Number(wrAfter) < Number(wrBefore));
+      const pmAfter = await marginText(page, "cglp_pi2d", "pm");
+      assert.notEqual(pmAfter, pmBefore, "CgLp-PI²D phase margin should follow ω_r");
+      assert.equal(await marginText(page, "pid", "pm"), pidBefore, "PID does not depend on ω_r");
+      assert.ok(!(await chartPixels(page, "bode-magnitude")).equals(pixelsBefore), "Bode magnitude redrawn");
+      assert.match(await page.evaluate(() => location.hash), /w_r_rad_s=/);
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("dragging the ω_r handle on the Bode plot changes ω_r and CgLp-PI²D's phase margin", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const pmBefore = await marginText(page, "cglp_pi2d", "pm");
+      const wrBefore = Number(await page.evaluate(() => new URLSearchParams(location.hash.slice(1)).get("w_r_rad_s")));
+      const pixelsBefore = await chartPixels(page, "bode-magnitude");
+      const revision = await drawnAnalysisRevision(page);
+      const handle = page.locator("[data-handle=w_r_rad_s]");
+      const box = await handle.boundingBox();
+      const x = box.x + box.width / 2;
+      const y = box.y + box.height / 2;
+      await page.mouse.move(x, y);
+      await page.mouse.down();
+      await page.mouse.move(x + 40, y, { steps: 10 });
+      await page.mouse.up();
+      await waitForNewAnalysis(page, revision);
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      const wrAfter = Number(await page.evaluate(() => new URLSearchParams(location.hash.slice(1)).get("w_r_rad_s")));
+      assert.ok(wrAfter > wrBefore * 1.1, `ω_r should grow when dragged right: ${wrBefore} → ${wrAfter}`);
+      const shown = Number(await page.locator("[data-param=w_r_rad_s] input[type=number]").inputValue());
+      assert.ok(Math.abs(shown - wrAfter / (2 * Math.PI)) / shown < 1e-3, "numeric entry follows the handle (Hz)");
+      assert.notEqual(await marginText(page, "cglp_pi2d", "pm"), pmBefore);
+      assert.ok(!(await chartPixels(page, "bode-magnitude")).equals(pixelsBefore));
+      const boxAfter = await handle.boundingBox();
+      assert.ok(boxAfter.x > box.x + 20, "the handle moved with the pointer");
+      // keyboard: the handle is focusable and arrow keys move it
+      await handle.focus();
+      const revisionKey = await drawnAnalysisRevision(page);
+      await page.keyboard.press("Shift+ArrowLeft");
+      await waitForNewAnalysis(page, revisionKey);
+      const wrKey = Number(await page.evaluate(() => new URLSearchParams(location.hash.slice(1)).get("w_r_rad_s")));
+      assert.ok(Math.abs(wrKey / wrAfter - Math.pow(10, -0.1)) < 1e-3, `Shift+← is −0.1 decade: ${wrAfter} → ${wrKey}`);
+      await page.locator("[data-chart=bode-magnitude]").screenshot({ path: path.join(SCREENSHOT_DIR, "bode-handles.png") });
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("toggling a controller hides its curve everywhere", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const pixelsBefore = await chartPixels(page, "bode-magnitude");
+      await page.locator("[data-toggle=pid]").uncheck();
+      await page.waitForFunction(() => !document.querySelector("[data-chart=bode-magnitude]").dataset.seriesShown.split(",").includes("pid"));
+      for (const chart of ["bode-magnitude", "bode-phase", "sensitivity", "nyquist", "step", "sine-error", "cpsd"]) {
+        assert.deepEqual(await seriesShown(page, chart), IDS.filter((id) => id !== "pid"), chart);
+      }
+      assert.ok(!(await chartPixels(page, "bode-magnitude")).equals(pixelsBefore), "curve removed from the canvas");
+      assert.equal(await page.locator("[data-controller=pid][data-hidden]").count(), 1, "margins row dimmed");
+      assert.match(await page.evaluate(() => location.hash), /show=pi2d,/);
+      await page.locator("[data-toggle=pid]").check();
+      await page.waitForFunction(() => document.querySelector("[data-chart=bode-magnitude]").dataset.seriesShown.split(",").includes("pid"));
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("an invalid entry shows an inline error next to its control and the app keeps working", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const kp = page.locator("[data-param=k_p] input[type=number]");
+      const error = page.locator("[data-param=k_p] .param-error");
+      for (const bad of ["-1", "0"]) {
+        await kp.fill(bad);
+        await kp.press("Enter");
+        await error.waitFor({ state: "visible" });
+        assert.match(await error.innerText(), /k_p/);
+        assert.equal(await kp.getAttribute("aria-invalid"), "true");
+      }
+      await page.locator("[data-param=k_p]").screenshot({ path: path.join(SCREENSHOT_DIR, "inline-error.png") });
+      assert.match(await page.evaluate(() => location.hash), /k_p=3\.49/, "the invalid value is not applied");
+      // a valid value clears the error and updates the analysis
+      const revision = await drawnAnalysisRevision(page);
+      await kp.fill("4");
+      await kp.press("Enter");
+      await waitForNewAnalysis(page, revision);
+      assert.ok(await error.isHidden());
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("a 422 from the API (custom plant) is shown inline next to the plant and the app recovers", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      await page.locator("[data-plant-kind=tf]").check();
+      await page.locator("[data-plant=num]").fill("1, 2, 3");
+      await page.locator("[data-plant=den]").fill("1, 1");
+      await page.locator("[data-plant-apply=tf]").click();
+      const plantError = page.locator("[data-error-for=plant]");
+      await plantError.waitFor({ state: "visible", timeout: 30_000 });
+      assert.ok((await plantError.innerText()).length > 5);
+      // back to the stage model: the error goes, the plots come back
+      const revision = await drawnAnalysisRevision(page);
+      await page.locator("[data-plant-kind=stage]").check();
+      await waitForNewAnalysis(page, revision);
+      assert.ok(await plantError.isHidden());
+      assert.deepEqual(await seriesShown(page, "bode-magnitude"), IDS);
+      // the browser logs the failed HTTP request itself; nothing else may be logged
+      assert.deepEqual(problems.filter((p) => !/status of 422/.test(p)), []);
+    });
+  });
+
+  test("a measured FRF plant disables the time-domain plots with a reason", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const lines = ["freq_hz,mag_db,phase_deg"];
+      for (let i = 0; i <= 200; i++) {
+        const freqHz = 10 ** (-1 + (5 * i) / 200);
+        const w = 2 * Math.PI * freqHz;
+        const wn = 83.574;
+        // K/(s² + 2ζω_n s + ω_n²) with a delay, as a synthetic measurement
+        const re = wn * wn - w * w;
+        const im = 2 * 0.02 * wn * w;
+        const magDb = 20 * Math.log10(5.05e4 / Math.hypot(re, im));
+        const phaseDeg = (-Math.atan2(im, re) - w * 4.848e-4) * (180 / Math.PI);
+        lines.push(`${freqHz},${magDb},${phaseDeg}`);
+      }
+      const revision = await drawnAnalysisRevision(page);
+      await page.locator("[data-plant-kind=frd]").check();
+      await page.locator("[data-plant=frf-file]").setInputFiles({
+        name: "stage.csv", mimeType: "text/csv", buffer: Buffer.from(lines.join("\n")),
+      });
+      await waitForNewAnalysis(page, revision);
+      const message = page.locator("[data-chart=step] .chart-message");
+      assert.ok(await message.isVisible());
+      assert.match(await message.innerText(), /measured FRF has no time-domain model/);
+      assert.deepEqual(await seriesShown(page, "bode-magnitude"), IDS);
+      await page.screenshot({ path: path.join(SCREENSHOT_DIR, "frf-plant.png"), fullPage: false });
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("the URL hash holds the design: reload and a fresh page restore it", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const wr = page.locator("[data-param=w_r_rad_s] input[type=number]");
+      let revision = await drawnAnalysisRevision(page);
+      await wr.fill("250"); // Hz (the default display unit)
+      await wr.press("Enter");
+      await waitForNewAnalysis(page, revision);
+      await page.locator("[data-toggle=c_hpf]").uncheck();
+      await page.locator("label[for=units-rad_s]").click();
+      revision = await drawnAnalysisRevision(page);
+      await page.locator("[data-harmonic]").selectOption("5");
+      await waitForNewAnalysis(page, revision);
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      const hash = await page.evaluate(() => location.hash);
+      assert.match(hash, /w_r_rad_s=1570\.79/);
+      assert.match(hash, /units=rad_s/);
+      assert.match(hash, /n=5/);
+      const pm = await marginText(page, "cglp_pi2d", "pm");
+
+      const check = async (target) => {
+        assert.equal(await target.evaluate(() => location.hash), hash);
+        const shownRadS = Number(await target.locator("[data-param=w_r_rad_s] input[type=number]").inputValue());
+        assert.ok(Math.abs(shownRadS - 2 * Math.PI * 250) < 0.01, `ω_r restored in rad/s: ${shownRadS}`);
+        assert.equal(await target.locator("[data-toggle=c_hpf]").isChecked(), false);
+        assert.equal(await target.locator("[data-units=rad_s]").isChecked(), true);
+        assert.equal(await target.locator("[data-harmonic]").inputValue(), "5");
+        assert.equal(await marginText(target, "cglp_pi2d", "pm"), pm);
+        assert.ok(!(await seriesShown(target, "bode-magnitude")).includes("c_hpf"));
+      };
+      await page.reload();
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      await check(page);
+
+      const fresh = await newPage(browser);
+      try {
+        await openApp(fresh.page, hash);
+        await check(fresh.page);
+        assert.deepEqual(fresh.problems, []);
+      } finally {
+        await fresh.context.close();
+      }
+      // "paper defaults" resets the parameters (not the view)
+      revision = await drawnAnalysisRevision(page);
+      await page.locator("[data-action=defaults]").click();
+      await waitForNewAnalysis(page, revision);
+      assert.match(await page.evaluate(() => location.hash), /w_r_rad_s=1317&/);
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("a garbage hash falls back to the defaults with a notice", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page, "#k_p=banana&units=furlongs&n=4&show=pid,nobody");
+      assert.equal(await page.locator("[data-param=k_p] input[type=number]").inputValue(), "3.49");
+      assert.equal(await page.locator("[data-units=hz]").isChecked(), true);
+      assert.deepEqual(await seriesShown(page, "bode-magnitude"), ["pid"]);
+      assert.ok(await page.locator("#notice").isVisible());
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("design JSON, CSV and PNG exports download", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const save = page.waitForEvent("download");
+      await page.locator("[data-action=save]").click();
+      const designFile = await (await save).path();
+      const csv = page.waitForEvent("download");
+      await page.locator("[data-action=export-csv]").click();
+      const csvDownload = await csv;
+      assert.equal(csvDownload.suggestedFilename(), "resetlab-curves.csv");
+      const { readFile } = await import("node:fs/promises");
+      const csvText = await readFile(await csvDownload.path(), "utf8");
+      const [header, ...rows] = csvText.trim().split("\n");
+      assert.match(header, /^freq_hz,w_rad_s,pid_loop_mag_db,/);
+      assert.ok(rows.length > 100);
+      const png = page.waitForEvent("download");
+      await page.locator("[data-export-png=bode-magnitude]").click();
+      const pngBytes = await readFile(await (await png).path());
+      assert.equal(pngBytes.subarray(1, 4).toString(), "PNG");
+      // load the saved design after changing something: the change is undone
+      const revision = await drawnAnalysisRevision(page);
+      const kp = page.locator("[data-param=k_p] input[type=number]");
+      await kp.fill("5");
+      await kp.press("Enter");
+      await waitForNewAnalysis(page, revision);
+      await page.locator("#load-design").setInputFiles(designFile);
+      await page.waitForFunction(() => document.querySelector("[data-param=k_p] input[type=number]").value === "3.49");
+      assert.deepEqual(problems, []);
+    });
+  });
+});
