@@ -1,18 +1,42 @@
-# The README's two commands: `make run` and `make test`. Both set up .venv/ from nothing.
+# The README's two commands: `make run` and `make test`. Both set everything up from nothing:
+# Python deps into .venv/ (uv, locked), npm deps (npm ci, locked), the frontend build into static/,
+# and, for the browser tests, Debian's Chromium.
 PY ?= python3
 UV := $(PY) -m uv
+PORT ?= 8000
+TEST_PORT ?= 8765
 
-.PHONY: setup run test bench
+.PHONY: setup frontend chromium run test test-python test-frontend test-browser bench
 setup:
 	@$(PY) -m uv --version >/dev/null 2>&1 || $(PY) -m pip install --quiet uv
 	@$(UV) sync --frozen --quiet
+	@cd frontend && { [ -d node_modules ] && [ node_modules/.package-lock.json -nt package-lock.json ] || npm ci --no-audit --no-fund --loglevel=error; }
 
-run: setup
-	.venv/bin/resetlab margins
+frontend: setup
+	@cd frontend && npm run --silent build
 
-test: setup
+chromium:
+	@command -v /usr/bin/chromium >/dev/null 2>&1 || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+
+run: frontend
+	.venv/bin/resetlab serve --port $(PORT)
+
+test: test-python test-frontend test-browser
+
+test-python: setup
 	.venv/bin/python -m pytest
 
-bench: setup
+test-frontend: setup
+	cd frontend && npm test --silent
+
+# the browser tests drive Debian's Chromium against a live server started here and stopped afterwards
+test-browser: frontend chromium
+	@.venv/bin/resetlab serve --port $(TEST_PORT) > .browser-server.log 2>&1 & echo $$! > .browser-server.pid; \
+	for i in $$(seq 1 100); do curl -sf http://127.0.0.1:$(TEST_PORT)/api/health >/dev/null && break; sleep 0.2; done; \
+	cd frontend && RESETLAB_URL=http://127.0.0.1:$(TEST_PORT)/ npm run --silent test:browser; status=$$?; \
+	kill $$(cat ../.browser-server.pid) 2>/dev/null; rm -f ../.browser-server.pid; exit $$status
+
+bench: frontend
 	.venv/bin/python bench/bench_describing.py
 	.venv/bin/python bench/bench_simulate.py
+	.venv/bin/python bench/load.py

@@ -152,7 +152,7 @@ describe("ResetLab browser session", () => {
         assert.match(await error.innerText(), /k_p/);
         assert.equal(await kp.getAttribute("aria-invalid"), "true");
       }
-      await page.locator("[data-param=k_p]").screenshot({ path: path.join(SCREENSHOT_DIR, "inline-error.png") });
+      await page.locator("div[data-param=k_p]").screenshot({ path: path.join(SCREENSHOT_DIR, "inline-error.png") });
       assert.match(await page.evaluate(() => location.hash), /k_p=3\.49/, "the invalid value is not applied");
       // a valid value clears the error and updates the analysis
       const revision = await drawnAnalysisRevision(page);

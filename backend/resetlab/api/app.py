@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import threading
 from collections import OrderedDict
 from pathlib import Path
@@ -198,6 +199,57 @@ class BodyLimit:
             return await too_big(scope, receive, send)
 
 
+class ResponseCache:
+    """ASGI middleware: identical POST bodies to ``paths`` are answered from memory (200 responses only).
+
+    Analyses are pure functions of the request, so a design viewed by many clients, a reload or a shared
+    link costs one computation; the per-controller cache below it covers requests that differ.
+    """
+
+    def __init__(self, app, paths=("/api/analyze",), size: int = 64):
+        self.app, self.paths, self.cache = app, set(paths), _LRU(size)
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http" or scope["method"] != "POST" or scope["path"] not in self.paths:
+            return await self.app(scope, receive, send)
+        chunks = []
+        while True:
+            msg = await receive()
+            chunks.append(msg.get("body", b""))
+            if not msg.get("more_body"):
+                break
+        body = b"".join(chunks)
+        key = (scope["path"], hashlib.sha256(body).digest())
+        hit = self.cache.get(key)
+        if hit is not None:
+            await send({"type": "http.response.start", "status": 200,
+                        "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(hit)).encode())]})
+            await send({"type": "http.response.body", "body": hit})
+            return
+        sent = False
+
+        async def replay():
+            nonlocal sent
+            if sent:
+                return {"type": "http.disconnect"}
+            sent = True
+            return {"type": "http.request", "body": body, "more_body": False}
+
+        status, parts = 0, []
+
+        async def capture(msg):
+            nonlocal status
+            if msg["type"] == "http.response.start":
+                status = msg["status"]
+            elif msg["type"] == "http.response.body":
+                parts.append(msg.get("body", b""))
+                if not msg.get("more_body") and status == 200:
+                    self.cache.put(key, b"".join(parts))
+            await send(msg)
+
+        await self.app(scope, replay, capture)
+
+
 class _TooLarge(Exception):
     pass
 
@@ -254,7 +306,8 @@ def create_app(static_dir: Path | None = STATIC_DIR) -> FastAPI:
     def table(req: TableRequest) -> Response:
         return json_response(_table(req))
 
-    app.add_middleware(BodyLimit)
+    app.add_middleware(ResponseCache)
+    app.add_middleware(BodyLimit)  # outermost: bodies over the limit never reach the cache
     if static_dir is not None and Path(static_dir).is_dir():
         app.mount("/", StaticFiles(directory=str(static_dir), html=True), name="static")
     return app

@@ -11,6 +11,7 @@ the right states.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Sequence
@@ -159,50 +160,60 @@ def _replace(block: Block, **changes) -> Block:
     return dataclasses.replace(block, **changes)
 
 
+@functools.lru_cache(maxsize=4096)
+def _realise_tf(num: tuple[float, ...], den: tuple[float, ...]):
+    """python-control's realisation of num/den (tf2ss), cached: presets rebuild the same leaves on every change."""
+    s = control.ss(control.tf(list(num), list(den)))
+    n = s.nstates
+    mats = (np.asarray(s.A, float).reshape(n, n), np.asarray(s.B, float).reshape(n, 1),
+            np.asarray(s.C, float).reshape(1, n), np.asarray(s.D, float).reshape(1, 1))
+    for m in mats:
+        m.setflags(write=False)
+    return mats
+
+
 @dataclass(frozen=True, eq=False)
 class LTIBlock(Block):
-    """A SISO LTI leaf: a python-control ``TransferFunction`` or ``StateSpace``."""
+    """A SISO LTI leaf: a transfer function ``num/den`` or a state space ``(A, B, C, D)``.
 
-    sys: control.TransferFunction | control.StateSpace = None
+    ``sys`` is the python-control object (``TransferFunction`` or ``StateSpace``).
+    """
+
+    num: tuple[float, ...] | None = None
+    den: tuple[float, ...] | None = None
+    mats: tuple[np.ndarray, ...] | None = None
 
     def __post_init__(self):
-        sys = self.sys
-        if not isinstance(sys, (control.TransferFunction, control.StateSpace)):
-            raise InvalidSystemError("an LTI block needs a python-control TransferFunction or StateSpace")
-        if sys.ninputs != 1 or sys.noutputs != 1:
-            raise InvalidSystemError("blocks must be SISO")
-        if not sys.isctime():
-            raise InvalidSystemError("blocks must be continuous-time")
+        if (self.num is None) == (self.mats is None):
+            raise InvalidSystemError("an LTI block is either a transfer function or a state space")
         object.__setattr__(self, "reset", _check_gamma(self.reset, "reset"))
 
     @cached_property
-    def _ss(self) -> control.StateSpace:
-        if isinstance(self.sys, control.TransferFunction):
-            return control.ss(self.sys)  # python-control's realisation (tf2ss)
-        return self.sys
+    def sys(self) -> control.TransferFunction | control.StateSpace:
+        if self.num is not None:
+            return control.tf(list(self.num), list(self.den))
+        return control.ss(*self.mats)
 
     def _linear_parts(self):
-        s = self._ss
-        n = s.nstates
-        return (np.asarray(s.A, float).reshape(n, n), np.asarray(s.B, float).reshape(n, 1),
-                np.asarray(s.C, float).reshape(1, n), np.asarray(s.D, float).reshape(1, 1), [None] * n)
+        if self.num is not None:
+            A, B, C, D = _realise_tf(self.num, self.den)
+        else:
+            A, B, C, D = self.mats
+        return A, B, C, D, [None] * A.shape[0]
 
     def to_dict(self) -> dict[str, Any]:
-        if isinstance(self.sys, control.TransferFunction):
-            num, den = self.sys.num[0][0], self.sys.den[0][0]
-            d = {"tf": {"num": np.asarray(num, float).tolist(), "den": np.asarray(den, float).tolist()}}
+        if self.num is not None:
+            d = {"tf": {"num": list(self.num), "den": list(self.den)}}
         else:
-            s = self.sys
-            d = {"ss": {"A": np.asarray(s.A).tolist(), "B": np.asarray(s.B).tolist(),
-                        "C": np.asarray(s.C).tolist(), "D": np.asarray(s.D).tolist()}}
+            d = {"ss": {k: m.tolist() for k, m in zip("ABCD", self.mats)}}
         return self._meta(d)
 
     def describe(self) -> str:
         if self.label:
             return self.label
-        if isinstance(self.sys, control.TransferFunction):
-            return f"tf({np.asarray(self.sys.num[0][0]).tolist()}, {np.asarray(self.sys.den[0][0]).tolist()})"
-        return f"ss({self.sys.nstates} states)"
+        if self.num is not None:
+            return f"tf({list(self.num)}, {list(self.den)})"
+        return f"ss({self.mats[0].shape[0]} states)"
 
 
 @dataclass(frozen=True, eq=False)
@@ -294,13 +305,13 @@ def tf(num, den, reset: Reset = None, label: str | None = None) -> LTIBlock:
         raise InvalidSystemError(
             f"improper transfer function: numerator degree {num.size - 1} > denominator degree {den.size - 1}",
             "num")
-    return LTIBlock(sys=control.tf(num, den), reset=reset, label=label)
+    return LTIBlock(num=tuple(num.tolist()), den=tuple(den.tolist()), reset=reset, label=label)
 
 
 def ss_block(A, B, C, D, reset: Reset = None, label: str | None = None) -> LTIBlock:
     """State-space leaf block (use :func:`state_space` for a per-state reset list)."""
     s = ResetStateSpace(A, B, C, D, None)
-    return LTIBlock(sys=control.ss(s.A, s.B, s.C, s.D), reset=reset, label=label)
+    return LTIBlock(mats=(s.A, s.B, s.C, s.D), reset=reset, label=label)
 
 
 def gain(k: float, label: str | None = None) -> LTIBlock:

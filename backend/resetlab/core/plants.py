@@ -61,8 +61,8 @@ class TransferFunctionPlant(Plant):
         if not np.isfinite(d) or d < 0:
             raise InvalidSystemError(f"delay_s must be finite and >= 0, got {self.delay_s!r}", "delay_s")
         object.__setattr__(self, "delay_s", d)
-        object.__setattr__(self, "num", tuple(np.asarray(blk.sys.num[0][0], float)))
-        object.__setattr__(self, "den", tuple(np.asarray(blk.sys.den[0][0], float)))
+        object.__setattr__(self, "num", blk.num)
+        object.__setattr__(self, "den", blk.den)
 
     @cached_property
     def tf(self) -> control.TransferFunction:

@@ -1,0 +1,157 @@
+// Input → redraw latency of the tuning session in headless Chromium against a live server.
+//
+//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16]
+//
+// Drags ω_r through 50 positions, first with the slider, then with the Bode-plot handle, one pointer move every
+// ~16 ms (a 60 Hz mouse), and reads the app's trace (window.__resetlabTrace): for every input (a store
+// revision) the time until a frequency redraw of that revision or a later one, and until every plot
+// (frequency + step + sine with short horizons while dragging) shows it; the noise spectrum follows on release. A second pass moves one
+// position at a time and waits for the redraw (pure round trip, no queueing). Goals: frequency p95 ≤ 50 ms,
+// with time plots p95 ≤ 200 ms.
+
+import { launchBrowser, newPage, openApp, serverUrl } from "../../tests/browser/helpers.mjs";
+
+const args = process.argv.slice(2);
+const option = (name, fallback) => {
+  const at = args.indexOf(`--${name}`);
+  return at >= 0 ? Number(args[at + 1]) : fallback;
+};
+const MOVES = option("moves", 50);
+const INTERVAL_MS = option("interval-ms", 16);
+/** Time plots that follow a drag (short horizons); the noise spectrum is recomputed on release. */
+const LIVE_TIME_CHANNELS = ["step", "sine"];
+const TIME_CHANNELS = ["step", "sine", "noise"];
+
+const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
+
+function percentile(values, p) {
+  if (values.length === 0) return NaN;
+  const sorted = [...values].sort((a, b) => a - b);
+  return sorted[Math.min(sorted.length - 1, Math.ceil((p / 100) * sorted.length) - 1)];
+}
+
+/** Latency of each input (live store change after `since`) to the first draw covering it, per channel set. */
+function latencies(trace, since, channels) {
+  const inputs = trace.changes.filter((change) => change.t >= since && change.live);
+  const out = [];
+  for (const input of inputs) {
+    let done = -Infinity;
+    let complete = true;
+    for (const channel of channels) {
+      const draw = trace.draws.find((d) => d.channel === channel && d.revision >= input.revision && d.t >= input.t);
+      if (!draw) {
+        complete = false;
+        break;
+      }
+      done = Math.max(done, draw.t);
+    }
+    if (complete) out.push(done - input.t);
+  }
+  return { values: out, inputs: inputs.length };
+}
+
+async function pointerPath(page, kind) {
+  if (kind === "slider") {
+    const slider = page.locator("[data-param=w_r_rad_s] input[type=range]");
+    const box = await slider.boundingBox();
+    const { value, max } = await slider.evaluate((input) => ({ value: Number(input.value), max: Number(input.max) }));
+    const x = box.x + 8 + ((box.width - 16) * value) / max;
+    return { x, y: box.y + box.height / 2, stepPx: 1 };
+  }
+  const handle = page.locator("[data-handle=w_r_rad_s]");
+  const box = await handle.boundingBox();
+  return { x: box.x + box.width / 2, y: box.y + box.height / 2, stepPx: 3 };
+}
+
+async function pacedDrag(page, kind) {
+  const { x, y, stepPx } = await pointerPath(page, kind);
+  await page.mouse.move(x, y);
+  await page.mouse.down();
+  const since = await page.evaluate(() => performance.now());
+  for (let i = 1; i <= MOVES; i++) {
+    const started = Date.now();
+    const offset = i <= MOVES / 2 ? i : Math.max(5, MOVES - i); // out and back, staying near the design
+    await page.mouse.move(x + offset * stepPx, y);
+    await sleep(Math.max(0, INTERVAL_MS - (Date.now() - started)));
+  }
+  const dragEnd = await page.evaluate(() => performance.now());
+  const releasedAt = dragEnd;
+  await page.mouse.up();
+  await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"), null, { timeout: 60_000 });
+  await sleep(100);
+  const trace = await page.evaluate(() => window.__resetlabTrace);
+  const frequency = latencies(trace, since, ["analyze"]);
+  const all = latencies(trace, since, ["analyze", ...LIVE_TIME_CHANNELS]);
+  const frequencyDraws = trace.draws.filter((d) => d.channel === "analyze" && d.t >= since && d.t <= dragEnd + 1);
+  const fps = frequencyDraws.length / ((dragEnd - since) / 1000);
+  const fullDraws = TIME_CHANNELS.map((channel) =>
+    trace.draws.find((d) => d.channel === channel && !d.live && d.t >= releasedAt)?.t ?? NaN);
+  return { frequency, all, fps, releaseToFullMs: Math.max(...fullDraws) - releasedAt };
+}
+
+async function stepAndWait(page) {
+  const { x, y } = await pointerPath(page, "slider");
+  await page.mouse.move(x, y);
+  await page.mouse.down();
+  const frequencyMs = [];
+  const allMs = [];
+  for (let i = 1; i <= MOVES; i++) {
+    const offset = i <= MOVES / 2 ? i : Math.max(5, MOVES - i);
+    const before = await page.evaluate(() => Number(document.body.dataset.revision));
+    await page.mouse.move(x + offset, y);
+    const revision = await page.evaluate(() => Number(document.body.dataset.revision));
+    if (revision === before) continue; // the pixel did not change the slider position
+    await page.waitForFunction((r) => ["drawnAnalyze", "drawnStep", "drawnSine"]
+      .every((key) => Number(document.body.dataset[key]) >= r), revision, { timeout: 30_000 });
+    const trace = await page.evaluate(() => window.__resetlabTrace);
+    const input = trace.changes.find((c) => c.revision === revision);
+    const drawAt = (channel) => trace.draws.find((d) => d.channel === channel && d.revision >= revision).t;
+    frequencyMs.push(drawAt("analyze") - input.t);
+    allMs.push(Math.max(...["analyze", ...LIVE_TIME_CHANNELS].map(drawAt)) - input.t);
+  }
+  await page.mouse.up();
+  await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"), null, { timeout: 60_000 });
+  return { frequencyMs, allMs };
+}
+
+const fmt = (values) =>
+  `p50 ${percentile(values, 50).toFixed(1)} ms, p95 ${percentile(values, 95).toFixed(1)} ms, max ${Math.max(...values).toFixed(1)} ms (n=${values.length})`;
+
+async function main() {
+  console.log(`ResetLab UI latency, ${serverUrl()}, ${MOVES} positions, pointer move every ${INTERVAL_MS} ms`);
+  const browser = await launchBrowser();
+  try {
+    const { page, context, problems } = await newPage(browser);
+    await openApp(page);
+    // warm-up drag: compiles the server's kernels for these structures, fills caches
+    await pacedDrag(page, "slider");
+    await page.locator("[data-action=defaults]").click();
+    await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"));
+
+    let pass = true;
+    for (const kind of ["slider", "handle"]) {
+      const result = await pacedDrag(page, kind);
+      const p95Frequency = percentile(result.frequency.values, 95);
+      const p95All = percentile(result.all.values, 95);
+      console.log(`\nω_r ${kind}, paced drag (${result.frequency.inputs} inputs):`);
+      console.log(`  input → frequency plots redrawn: ${fmt(result.frequency.values)}  [goal p95 ≤ 50 ms]`);
+      console.log(`  input → frequency + step + sine plots (short horizons): ${fmt(result.all.values)}  [goal p95 ≤ 200 ms]`);
+      console.log(`  frequency redraws during the drag: ${result.fps.toFixed(1)} per second  [goal ≥ 20]`);
+      console.log(`  release → full-horizon step, sine and noise plots: ${result.releaseToFullMs.toFixed(0)} ms`);
+      pass &&= p95Frequency <= 50 && p95All <= 200 && result.fps >= 20;
+      await page.locator("[data-action=defaults]").click();
+      await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"));
+    }
+    const single = await stepAndWait(page);
+    console.log(`\nω_r slider, one position at a time (round trip without queueing):`);
+    console.log(`  input → frequency plots redrawn: ${fmt(single.frequencyMs)}`);
+    console.log(`  input → frequency + step + sine plots: ${fmt(single.allMs)}`);
+    if (problems.length) console.log(`\nconsole problems: ${problems.join("; ")}`);
+    console.log(`\n${pass ? "goals met" : "goals NOT met"} (paced drags)`);
+    await context.close();
+  } finally {
+    await browser.close();
+  }
+}
+
+await main();

@@ -1,0 +1,104 @@
+// Thin client of the ResetLab REST API (same origin, under /api). Every call takes an AbortSignal so the
+// schedulers in scheduler.ts can cancel requests whose answer is no longer wanted.
+
+import type {
+  AnalyzeRequest,
+  AnalyzeResponse,
+  PresetsResponse,
+  SimulateRequest,
+  SimulateResponse,
+  TableRequest,
+  TableResponse,
+  ValidationIssue,
+} from "./types";
+
+/** An HTTP error from the API, with the FastAPI validation issues when the body carried them. */
+export class ApiError extends Error {
+  readonly status: number;
+  readonly issues: ValidationIssue[];
+
+  constructor(status: number, issues: ValidationIssue[], message?: string) {
+    super(message ?? (issues.map((issue) => issue.msg).join("; ") || `HTTP ${status}`));
+    this.name = "ApiError";
+    this.status = status;
+    this.issues = issues;
+  }
+}
+
+/** Where an API validation issue belongs in the UI. */
+export type IssueTarget =
+  | { kind: "param"; name: string }
+  | { kind: "plant" }
+  | { kind: "scenario" }
+  | { kind: "general" };
+
+/** Map a FastAPI `loc` (e.g. ["body","controllers",7,"params","w_r_rad_s"]) to the control that caused it. */
+export function issueTarget(loc: readonly (string | number)[]): IssueTarget {
+  const paramsAt = loc.indexOf("params");
+  if (paramsAt >= 0 && typeof loc[paramsAt + 1] === "string") {
+    return { kind: "param", name: loc[paramsAt + 1] as string };
+  }
+  if (loc.includes("plant")) return { kind: "plant" };
+  if (loc.includes("scenario")) return { kind: "scenario" };
+  return { kind: "general" };
+}
+
+/** Turn any error body into validation issues: FastAPI's list form, a plain string detail, or raw text. */
+export function parseErrorBody(status: number, bodyText: string): ValidationIssue[] {
+  let body: unknown;
+  try {
+    body = JSON.parse(bodyText);
+  } catch {
+    return [{ loc: [], msg: bodyText.trim() || `HTTP ${status}` }];
+  }
+  const detail = (body as { detail?: unknown } | null)?.detail;
+  if (Array.isArray(detail)) {
+    return detail.map((item) => {
+      const entry = item as Partial<ValidationIssue>;
+      return {
+        loc: Array.isArray(entry.loc) ? entry.loc : [],
+        msg: typeof entry.msg === "string" ? entry.msg : JSON.stringify(item),
+        type: typeof entry.type === "string" ? entry.type : undefined,
+      };
+    });
+  }
+  if (typeof detail === "string") return [{ loc: [], msg: detail }];
+  return [{ loc: [], msg: `HTTP ${status}: ${bodyText.slice(0, 200)}` }];
+}
+
+async function requestJson<T>(path: string, init: RequestInit): Promise<T> {
+  const response = await fetch(path, init);
+  const text = await response.text();
+  if (!response.ok) {
+    throw new ApiError(response.status, parseErrorBody(response.status, text));
+  }
+  return JSON.parse(text) as T;
+}
+
+function postJson<T>(path: string, body: unknown, signal?: AbortSignal): Promise<T> {
+  return requestJson<T>(path, {
+    method: "POST",
+    headers: { "Content-Type": "application/json" },
+    body: JSON.stringify(body),
+    signal,
+  });
+}
+
+/** The API root, relative to the page so the app also works when served under a sub-path. */
+const API_ROOT = "api";
+
+export const api = {
+  health: (signal?: AbortSignal) =>
+    requestJson<{ status: string; version?: string }>(`${API_ROOT}/health`, { signal }),
+  presets: (signal?: AbortSignal) => requestJson<PresetsResponse>(`${API_ROOT}/presets`, { signal }),
+  analyze: (request: AnalyzeRequest, signal?: AbortSignal) =>
+    postJson<AnalyzeResponse>(`${API_ROOT}/analyze`, request, signal),
+  simulate: (request: SimulateRequest, signal?: AbortSignal) =>
+    postJson<SimulateResponse>(`${API_ROOT}/simulate`, request, signal),
+  table: (request: TableRequest, signal?: AbortSignal) =>
+    postJson<TableResponse>(`${API_ROOT}/table`, request, signal),
+};
+
+export function isAbortError(error: unknown): boolean {
+  return error instanceof DOMException && error.name === "AbortError";
+}

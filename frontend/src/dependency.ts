@@ -1,0 +1,61 @@
+// Which controllers a parameter enters, learned from the API's own answers, so a drag asks only for those.
+//
+// When two successive full analyses differ in exactly one parameter, the controllers whose analysed
+// response (fingerprint) changed are the ones that parameter enters, everything else being equal. While that
+// parameter is dragged with the rest of the design fixed, only those controllers are sent; the others'
+// results are reused from the last full answer (they depend on nothing that changed).
+
+import type { AnalyzeRequest, AnalyzeResponse } from "./types";
+
+type Params = Record<string, number | boolean>;
+
+/** The one parameter whose value differs between two requests for the same plant and grid, else null. */
+export function singleChangedParam(before: AnalyzeRequest, after: AnalyzeRequest): string | null {
+  if (JSON.stringify([before.plant, before.grid, before.harmonics]) !==
+      JSON.stringify([after.plant, after.grid, after.harmonics])) return null;
+  const ids = (request: AnalyzeRequest) => request.controllers.map((c) => c.preset).join();
+  if (ids(before) !== ids(after)) return null;
+  const paramsOf = (request: AnalyzeRequest): Params => request.controllers[0]?.params ?? {};
+  if (!before.controllers.every((c) => JSON.stringify(c.params) === JSON.stringify(paramsOf(before)))) return null;
+  if (!after.controllers.every((c) => JSON.stringify(c.params) === JSON.stringify(paramsOf(after)))) return null;
+  const a = paramsOf(before);
+  const b = paramsOf(after);
+  const names = new Set([...Object.keys(a), ...Object.keys(b)]);
+  const changed = [...names].filter((name) => a[name] !== b[name]);
+  return changed.length === 1 ? changed[0] : null;
+}
+
+/** Everything about a request except the value of `param`: dependencies hold while this stays the same. */
+export function contextKey(request: AnalyzeRequest, param: string): string {
+  const params = { ...(request.controllers[0]?.params ?? {}) };
+  delete params[param];
+  return JSON.stringify([param, request.plant, request.grid, request.harmonics,
+    request.controllers.map((c) => c.preset), params]);
+}
+
+/** Replace the results of `base` by those in `partial` (same grid), keeping the order of `base`. */
+export function mergeAnalysis(base: AnalyzeResponse, partial: AnalyzeResponse): AnalyzeResponse {
+  const fresh = new Map(partial.results.map((result) => [result.id, result]));
+  return { ...base, results: base.results.map((result) => fresh.get(result.id) ?? result) };
+}
+
+export class DependencyMap {
+  private readonly dependents = new Map<string, string[]>();
+
+  /** Learn from two successive full analyses (their requests and controller fingerprints). */
+  learn(before: AnalyzeRequest, beforePrints: string[], after: AnalyzeRequest, afterPrints: string[]): void {
+    const param = singleChangedParam(before, after);
+    if (param === null || beforePrints.length !== afterPrints.length) return;
+    const ids = after.controllers.map((c) => c.preset);
+    const changed = ids.filter((_id, i) => beforePrints[i] !== afterPrints[i]);
+    this.dependents.set(contextKey(after, param), changed);
+  }
+
+  /** Controllers that `next` must ask for, given `previous` was answered in full; null means all of them. */
+  needed(previous: AnalyzeRequest, next: AnalyzeRequest): string[] | null {
+    const param = singleChangedParam(previous, next);
+    if (param === null) return null;
+    const known = this.dependents.get(contextKey(next, param));
+    return known && known.length > 0 ? known : null;
+  }
+}

@@ -1,0 +1,681 @@
+// ResetLab browser tuning session: one store → API client (latest-wins channels) → uPlot charts and tables.
+
+import "uplot/dist/uPlot.min.css";
+import "./style.css";
+import uPlot from "uplot";
+import { api, ApiError, issueTarget } from "./api";
+import { controllerStyle } from "./controllers";
+import { frequencyCurvesCsv, PHASE_ANCHOR_DEG } from "./export";
+import { decodeDesign, encodeDesign } from "./hash";
+import {
+  isIdenticallyZero, magnitudeDb, phaseDeg, sensitivityDb, unitLabel, unwrapDeg, freqHzToDisplay,
+} from "./numeric";
+import { LatestRequestChannel, type Submission } from "./scheduler";
+import { DependencyMap, mergeAnalysis } from "./dependency";
+import { controllerFingerprint, hashString, SimulationCache } from "./simcache";
+import {
+  defaultDesign, designFromFile, designToFile, HARMONIC_ORDERS, plantRequest, plantSupportsTimeDomain,
+  specFromPresets, type DesignSpec, type DesignState, type HarmonicOrder,
+} from "./state";
+import { DesignStore, type Change } from "./store";
+import type {
+  AnalyzeRequest, AnalyzeResponse, PresetsResponse, ScenarioRequest, SimulateRequest, SimulateResponse,
+  SimulationResult, ValidationIssue,
+} from "./types";
+import { LineChart, NyquistChart, type CurveSpec } from "./ui/charts";
+import { download, el } from "./ui/dom";
+import { BodeHandles } from "./ui/handles";
+import { ControllerToggles, PlantPanel, ScenarioPanel } from "./ui/panels";
+import { ParamPanel } from "./ui/params";
+import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
+
+/** Frequency grid of every analysis: wide enough for ω_b = 0.01 Hz and the plant's delay (< 90° of delay phase per point). */
+const FREQUENCY_GRID = { f_min_hz: 1e-3, f_max_hz: 1e4, points: 320 };
+const SAMPLE_RATE_HZ = 10_000;
+const MAX_TIME_POINTS = 2000;
+/** Short horizons while dragging, so time plots keep up; the full ones come on release. */
+const LIVE_DURATION_S = { step: 0.05, sine: 0.5 };
+/** While dragging, time plots are asked for at most this often, so the frequency plots keep the server. */
+const LIVE_TIME_INTERVAL_MS = 100;
+/** Simulated while dragging; the noise spectrum needs a long record and follows on release. */
+const LIVE_TIME_CHANNELS = ["step", "sine"] as const;
+
+type TimeChannelName = "step" | "sine" | "noise";
+
+/** An analysis of the full design; during a drag `body` may ask only for the controllers that change. */
+interface AnalyzeJob {
+  full: AnalyzeRequest;
+  body: AnalyzeRequest;
+  /** The full answer the partial one is merged into (null when `body` is `full`). */
+  base: AnalyzeResponse | null;
+}
+
+/** A simulation request for the controllers missing from the cache, with every controller's cache key. */
+interface TimeJob {
+  body: SimulateRequest;
+  /** Cache keys of all controllers, in the order of the analysis. */
+  keys: string[];
+  /** Cache keys of the controllers in body.controllers, in that order. */
+  missing: string[];
+}
+type ChannelName = "analyze" | TimeChannelName;
+
+/** Timestamps for the latency bench and the browser tests: store revisions and what was drawn. */
+interface Trace {
+  changes: { revision: number; live: boolean; t: number }[];
+  draws: { channel: ChannelName; revision: number; live: boolean; t: number }[];
+  /** Main-thread time spent handling changes and drawing, for the bench. */
+  work: { task: string; ms: number; t: number }[];
+}
+
+declare global {
+  interface Window {
+    __resetlabTrace?: Trace;
+  }
+}
+
+const TRACE_LIMIT = 5000;
+const trace: Trace = { changes: [], draws: [], work: [] };
+window.__resetlabTrace = trace;
+
+/** Run `fn` and record how long it took on the main thread. */
+function timed<T>(task: string, fn: () => T): T {
+  const started = performance.now();
+  try {
+    return fn();
+  } finally {
+    pushBounded(trace.work, { task, ms: performance.now() - started, t: started });
+  }
+}
+
+function pushBounded<T>(list: T[], item: T): void {
+  list.push(item);
+  if (list.length > TRACE_LIMIT) list.splice(0, list.length - TRACE_LIMIT);
+}
+
+class App {
+  private readonly spec: DesignSpec;
+  private readonly defaults: DesignState;
+  private readonly store: DesignStore;
+  private readonly params: ParamPanel;
+  private readonly toggles: ControllerToggles;
+  private readonly plantPanel: PlantPanel;
+  private readonly scenarioPanel: ScenarioPanel;
+  private readonly margins: MarginsTable;
+  private readonly timeMetrics: TimeMetricsTable;
+  private readonly vibration: VibrationTable;
+  private readonly charts: {
+    magnitude: LineChart; phase: LineChart; harmonic: LineChart; sensitivity: LineChart; nyquist: NyquistChart;
+    step: LineChart; sine: LineChart; cpsd: LineChart;
+  };
+  private readonly analyzeChannel: LatestRequestChannel<AnalyzeJob, AnalyzeResponse>;
+  private readonly dependencies = new DependencyMap();
+  private readonly timeChannels: Record<TimeChannelName, LatestRequestChannel<TimeJob, SimulateResponse>>;
+  private readonly simulationCache = new SimulationCache();
+  private readonly lastRequestKey = new Map<ChannelName, string>();
+  private readonly issues = new Map<ChannelName, ValidationIssue[]>();
+  private readonly busyChannels = new Set<ChannelName>();
+  private readonly busyIndicator: HTMLElement;
+  private readonly generalError: HTMLElement;
+  private readonly notice: HTMLElement;
+  private analysis: AnalyzeResponse | null = null;
+  /** The analysis drawn last, with the request it answers: time plots are simulated for the same design. */
+  private latestAnalysis: { request: AnalyzeRequest; revision: number; fingerprints: string[] } | null = null;
+  /** Whether the last change was part of a drag (short time horizons). */
+  private dragging = false;
+  private lastLiveTimeRequestAt = -Infinity;
+  private liveTimeTimer: number | null = null;
+  private simulations: Partial<Record<TimeChannelName, SimulateResponse>> = {};
+  private writtenHash = "";
+
+  constructor(private readonly presets: PresetsResponse, root: HTMLElement) {
+    this.spec = specFromPresets(presets);
+    this.defaults = defaultDesign(this.spec);
+    const decoded = decodeDesign(location.hash, this.defaults, this.spec);
+    this.store = new DesignStore(decoded.design);
+
+    // ---- layout
+    this.busyIndicator = el("div", { id: "busy", class: "busy", role: "status", "aria-live": "polite" }, "idle");
+    this.generalError = el("div", { id: "api-error", class: "banner error", role: "alert", hidden: true });
+    this.notice = el("div", { id: "notice", class: "banner notice", role: "status", hidden: true });
+    const toolbar = this.buildToolbar();
+    const header = el("header", { class: "app-header" }, el("h1", {}, "ResetLab"),
+      el("span", { class: "subtitle" }, "loop shaping of reset controllers (Akyüz, Saikumar & HosseinNia 2019)"),
+      toolbar, this.busyIndicator);
+
+    const paramSection = el("section", { class: "panel-section", "aria-label": "Parameters" }, el("h2", {}, "Parameters"));
+    const controllerSection = el("section", { class: "panel-section", "aria-label": "Controllers" }, el("h2", {}, "Controllers"));
+    const plantSection = el("section", { class: "panel-section", "aria-label": "Plant" }, el("h2", {}, "Plant"));
+    const scenarioSection = el("section", { class: "panel-section", "aria-label": "Vibration scenario" },
+      el("h2", {}, "Vibration scenario"));
+    const aside = el("aside", { class: "controls", "aria-label": "Controls" },
+      paramSection, controllerSection, plantSection, scenarioSection);
+
+    const frequencyGrid = el("div", { class: "chart-grid" });
+    const timeGrid = el("div", { class: "chart-grid" });
+    const marginsHost = el("div", { class: "table-host" });
+    const timeMetricsHost = el("div", { class: "table-host" });
+    const vibrationHost = el("div", { class: "table-host" });
+    const main = el("main", { class: "plots" }, this.generalError, this.notice,
+      el("h2", {}, "Frequency domain (describing function)"), frequencyGrid, marginsHost,
+      el("h2", {}, "Time domain (closed-loop simulation at 10 kHz)"), timeGrid, timeMetricsHost,
+      el("h2", {}, "Vibration matrix (paper Table 1)"), vibrationHost);
+    root.replaceChildren(header, el("div", { class: "layout" }, aside, main));
+
+    // ---- panels
+    this.params = new ParamPanel(paramSection, this.spec, this.store);
+    this.toggles = new ControllerToggles(controllerSection, presets.controllers, this.store);
+    this.plantPanel = new PlantPanel(plantSection, this.store, this.stageHint());
+    this.scenarioPanel = new ScenarioPanel(scenarioSection, this.store);
+
+    // ---- charts
+    const onToggle = (id: string, shown: boolean) => {
+      if (this.store.state.visible[id] !== shown) this.store.setVisible(id, shown);
+    };
+    const frequencyChart = (key: string, title: string, yLabel: string, heightPx = 260, clamp: [number?, number?] = []) =>
+      new LineChart(frequencyGrid, { key, title, yLabel, logX: true, heightPx, syncKey: "frequency", onToggle,
+        yClampMin: clamp[0], yClampMax: clamp[1] });
+    const timeChart = (key: string, title: string, yLabel: string, logX = false) =>
+      new LineChart(timeGrid, { key, title, yLabel, logX, heightPx: 240, spanGaps: true, onToggle });
+    this.charts = {
+      magnitude: frequencyChart("bode-magnitude", "Open loop |L| = |DF·P| (drag ω_i, ω_I2, ω_r, ω_b)", "|L| (dB)", 300, [-120, 200]),
+      phase: frequencyChart("bode-phase", "Open loop phase ∠L (unwrapped)", "∠L (°)", 260, [-450, 45]),
+      harmonic: frequencyChart("harmonic", "Harmonic", "dB", 240, [-200, 200]),
+      sensitivity: frequencyChart("sensitivity", "Sensitivity |1/(1+L)|", "|S| (dB)", 240, [-150, 40]),
+      nyquist: new NyquistChart(frequencyGrid, { key: "nyquist", title: "Nyquist of the DF loop L", heightPx: 280 }),
+      step: timeChart("step", "Step response (reference 1 µm)", "y (µm)"),
+      sine: timeChart("sine-error", "Error, sine scenario", "e (µm)"),
+      cpsd: timeChart("cpsd", "Cumulative PSD of e, band-limited noise", "µm²", true),
+    };
+    new BodeHandles(this.charts.magnitude, this.store, this.spec);
+
+    // ---- tables
+    this.margins = new MarginsTable(marginsHost, presets.controllers);
+    this.timeMetrics = new TimeMetricsTable(timeMetricsHost, presets.controllers);
+    this.vibration = new VibrationTable(vibrationHost, presets.controllers, async (signal) => {
+      const design = this.store.state;
+      const response = await api.table({ plant: plantRequest(design.plant), params: design.params }, signal);
+      return response.cells;
+    });
+
+    // ---- channels
+    this.analyzeChannel = new LatestRequestChannel((job, signal) => api.analyze(job.body, signal), {
+      onResult: (answer, submission) => {
+        const job = submission.request;
+        const response = job.base ? mergeAnalysis(job.base, answer) : answer;
+        const fingerprints = timed("fingerprint", () => response.results.map(controllerFingerprint));
+        const previous = this.latestAnalysis;
+        if (previous && !job.base) this.dependencies.learn(previous.request, previous.fingerprints, job.full, fingerprints);
+        this.analysis = response;
+        this.latestAnalysis = { request: job.full, revision: submission.revision, fingerprints };
+        this.setIssues("analyze", []);
+        timed("draw frequency", () => this.drawFrequency());
+        this.traceDraw("analyze", { ...submission, request: null });
+        this.requestTime(submission.revision);
+      },
+      onError: (error) => this.onChannelError("analyze", error),
+      onBusyChange: (busy) => this.setBusy("analyze", busy),
+    });
+    const timeChannel = (name: TimeChannelName) =>
+      new LatestRequestChannel<TimeJob, SimulateResponse>((job, signal) => api.simulate(job.body, signal), {
+        onResult: (response, submission) => {
+          const job = submission.request;
+          response.results.forEach((result, i) => {
+            if (job.missing[i]) this.simulationCache.put(job.missing[i], result);
+          });
+          this.showSimulation(name, job.keys, submission);
+        },
+        onError: (error) => this.onChannelError(name, error),
+        onBusyChange: (busy) => this.setBusy(name, busy),
+      });
+    this.timeChannels = { step: timeChannel("step"), sine: timeChannel("sine"), noise: timeChannel("noise") };
+
+    this.store.subscribe((design, change) => timed("change", () => this.onChange(design, change)));
+    window.addEventListener("hashchange", () => this.onHashChange());
+    if (decoded.problems.length) this.showNotice(`Link partly ignored: ${decoded.problems.join("; ")}`);
+    this.writeHash(this.store.state);
+    this.requestAnalysis(this.store.state, this.store.revision, false);
+    this.updateTimeMessages(this.store.state);
+    this.refreshPanels(this.store.state);
+  }
+
+  // ------------------------------------------------------------------ toolbar
+
+  private buildToolbar(): HTMLElement {
+    const unitsGroup = el("div", { class: "segmented", role: "radiogroup", "aria-label": "Frequency unit" });
+    for (const [value, text] of [["hz", "Hz"], ["rad_s", "rad/s"]] as const) {
+      const id = `units-${value}`;
+      const radio = el("input", { type: "radio", name: "units", id, value, "data-units": value });
+      radio.addEventListener("change", () => radio.checked && this.store.update({ units: value }));
+      unitsGroup.append(radio, el("label", { for: id }, text));
+    }
+    const harmonicSelect = el("select", { id: "harmonic-n", "data-harmonic": "" },
+      ...HARMONIC_ORDERS.map((n) => el("option", { value: n }, `n = ${n}`)));
+    harmonicSelect.addEventListener("change", () =>
+      this.store.update({ harmonicN: Number(harmonicSelect.value) as HarmonicOrder }));
+
+    const button = (action: string, text: string, title: string, onClick: () => void) => {
+      const b = el("button", { type: "button", "data-action": action, title }, text);
+      b.addEventListener("click", onClick);
+      return b;
+    };
+    const loadInput = el("input", { type: "file", accept: ".json,application/json", id: "load-design",
+      "data-action": "load", class: "visually-hidden" });
+    loadInput.addEventListener("change", async () => {
+      const file = loadInput.files?.[0];
+      if (!file) return;
+      const { design, problems } = designFromFile(await file.text(), this.defaults, this.spec);
+      this.params.clearLocalErrors();
+      this.store.update(design);
+      this.showNotice(problems.length ? `Loaded ${file.name} with problems: ${problems.join("; ")}` : `Loaded ${file.name}`);
+      loadInput.value = "";
+    });
+    return el("div", { class: "toolbar" },
+      el("span", { class: "toolbar-label" }, "units"), unitsGroup,
+      el("label", { for: "harmonic-n", class: "toolbar-label" }, "harmonic"), harmonicSelect,
+      button("defaults", "paper defaults", "Reset every parameter to the paper's §4.1 values", () => {
+        this.params.clearLocalErrors();
+        this.store.update({ params: { ...this.defaults.params } });
+      }),
+      button("copy-link", "copy link", "Copy a link to this design", () => this.copyLink()),
+      button("save", "save design", "Download the design as JSON", () =>
+        download("resetlab-design.json", designToFile(this.store.state), "application/json")),
+      el("label", { for: "load-design", class: "button", tabindex: 0, role: "button",
+        title: "Load a design JSON file" }, "load design"), loadInput,
+      button("export-csv", "export CSV", "Download the current frequency curves", () => this.exportCsv()),
+    );
+  }
+
+  private copyLink(): void {
+    const link = location.href;
+    navigator.clipboard?.writeText(link).then(
+      () => this.showNotice("Link copied to the clipboard."),
+      () => this.showNotice(`Link: ${link}`),
+    ) ?? this.showNotice(`Link: ${link}`);
+  }
+
+  private exportCsv(): void {
+    if (!this.analysis) return this.showNotice("Nothing to export yet.");
+    const design = this.store.state;
+    const ids = this.presets.controllers.map((c) => c.id).filter((id) => design.visible[id]);
+    download("resetlab-curves.csv", frequencyCurvesCsv(this.analysis, ids, design.harmonicN), "text/csv");
+  }
+
+  private stageHint(): { num?: number[]; den?: number[]; delay_s?: number } | null {
+    for (const plant of this.presets.plants) {
+      const candidate = plant as { num?: unknown; den?: unknown; delay_s?: unknown };
+      if (Array.isArray(candidate.num) && Array.isArray(candidate.den)) {
+        return { num: candidate.num as number[], den: candidate.den as number[],
+          delay_s: typeof candidate.delay_s === "number" ? candidate.delay_s : 0 };
+      }
+    }
+    return null;
+  }
+
+  // ------------------------------------------------------------------ state → requests
+
+  private onChange(design: DesignState, change: Change): void {
+    pushBounded(trace.changes, { revision: change.revision, live: change.live, t: performance.now() });
+    document.body.dataset.revision = String(change.revision);
+    const parts = change.parts;
+    const commit = parts.size === 0;
+    this.dragging = change.live;
+    if (commit || parts.has("params") || parts.has("plant") || parts.has("harmonicN")) {
+      this.requestAnalysis(design, change.revision, change.live);
+    }
+    if (parts.has("plant")) this.updateTimeMessages(design);
+    // Time plots follow the analysis; without a parameter change (scenario edit, end of a drag) they are
+    // requested now, for the analysis already drawn, if it describes the current design.
+    const analysisCurrent = this.latestAnalysis !== null &&
+      JSON.stringify(this.latestAnalysis.request) === JSON.stringify(this.analyzeRequestFor(design));
+    if (analysisCurrent && (commit || parts.has("scenario"))) this.requestTime(change.revision);
+    if (parts.has("params") || parts.has("plant")) this.vibration.markStale();
+    if (parts.has("visible") || parts.has("units") || parts.has("harmonicN")) {
+      this.drawFrequency();
+      for (const name of ["step", "sine", "noise"] as const) this.drawTime(name);
+    }
+    if (parts.has("plant")) this.dropIssues((issue) => issueTarget(issue.loc).kind === "plant");
+    if (parts.has("scenario")) this.dropIssues((issue) => issueTarget(issue.loc).kind === "scenario");
+    this.refreshPanels(design);
+    if (!change.live) this.writeHash(design);
+  }
+
+  private refreshPanels(design: DesignState): void {
+    this.params.refresh(design);
+    this.toggles.refresh(design);
+    this.plantPanel.refresh(design);
+    this.scenarioPanel.refresh(design);
+    document.querySelectorAll<HTMLInputElement>("[data-units]").forEach((radio) => {
+      radio.checked = radio.value === design.units;
+    });
+    const harmonic = document.querySelector<HTMLSelectElement>("[data-harmonic]");
+    if (harmonic) harmonic.value = String(design.harmonicN);
+  }
+
+  private controllerRequests(design: DesignState) {
+    return this.presets.controllers.map((controller) => ({ preset: controller.id, params: { ...design.params } }));
+  }
+
+  private analyzeRequestFor(design: DesignState): AnalyzeRequest {
+    return {
+      plant: plantRequest(design.plant),
+      controllers: this.controllerRequests(design),
+      grid: FREQUENCY_GRID,
+      harmonics: design.harmonicN, // highest odd order: the response holds 3 … n
+    };
+  }
+
+  private requestAnalysis(design: DesignState, revision: number, live: boolean): void {
+    const full = this.analyzeRequestFor(design);
+    let job: AnalyzeJob = { full, body: full, base: null };
+    const previous = this.latestAnalysis;
+    if (live && previous && this.analysis) {
+      const needed = this.dependencies.needed(previous.request, full);
+      if (needed) {
+        job = { full, base: this.analysis,
+          body: { ...full, controllers: full.controllers.filter((c) => needed.includes(c.preset)) } };
+      }
+    }
+    this.submit("analyze", this.analyzeChannel, { request: job, revision, live }, JSON.stringify(full));
+  }
+
+  /**
+   * Simulate the design of the latest analysis (step, sine, noise). Controllers whose simulation is cached
+   * (same analysed response, plant and scenario) are not sent again; if all are cached the plot is drawn now.
+   */
+  private requestTime(revision: number): void {
+    const analysis = this.latestAnalysis;
+    const design = this.store.state;
+    if (!analysis || !this.analysis) return;
+    if (!plantSupportsTimeDomain(design.plant) || analysis.request.plant.kind === "frd") return;
+    if (this.liveTimeTimer !== null) {
+      clearTimeout(this.liveTimeTimer);
+      this.liveTimeTimer = null;
+    }
+    if (this.dragging) {
+      const waitMs = this.lastLiveTimeRequestAt + LIVE_TIME_INTERVAL_MS - performance.now();
+      if (waitMs > 0) {
+        this.liveTimeTimer = window.setTimeout(() => {
+          this.liveTimeTimer = null;
+          if (this.latestAnalysis) this.requestTime(this.latestAnalysis.revision);
+        }, waitMs);
+        return;
+      }
+      this.lastLiveTimeRequestAt = performance.now();
+    }
+    const channels = this.dragging ? LIVE_TIME_CHANNELS : (["step", "sine", "noise"] as const);
+    for (const name of channels) {
+      const scenario = this.scenarioRequest(name, design, this.dragging);
+      const context = JSON.stringify([analysis.request.plant, scenario, SAMPLE_RATE_HZ, MAX_TIME_POINTS]);
+      const keys = analysis.fingerprints.map((fingerprint) => `${fingerprint}|${hashString(context)}`);
+      const missingAt = keys.flatMap((key, i) => (this.simulationCache.has(key) ? [] : [i]));
+      const submission = { revision, live: this.dragging };
+      if (missingAt.length === 0) {
+        this.timeChannels[name].cancel(); // whatever is in flight is older than this
+        this.lastRequestKey.delete(name);
+        this.showSimulation(name, keys, { ...submission, request: null });
+        continue;
+      }
+      const body: SimulateRequest = {
+        plant: analysis.request.plant,
+        controllers: missingAt.map((i) => analysis.request.controllers[i]),
+        scenario,
+        fs_hz: SAMPLE_RATE_HZ,
+        quantization_um: 0,
+        max_points: MAX_TIME_POINTS,
+      };
+      this.submit(name, this.timeChannels[name], { ...submission, request: { body, keys, missing: missingAt.map((i) => keys[i]) } },
+        JSON.stringify(body));
+    }
+  }
+
+  /** Draw a time plot from the cache (every key of `keys` that is there). */
+  private showSimulation(name: TimeChannelName, keys: string[], submission: Submission<unknown>): void {
+    const results = keys.flatMap((key) => {
+      const hit = this.simulationCache.get(key);
+      return hit ? [hit] : [];
+    });
+    this.simulations[name] = { results };
+    this.setIssues(name, []);
+    timed(`draw ${name}`, () => this.drawTime(name));
+    this.traceDraw(name, submission);
+  }
+
+  private scenarioRequest(name: TimeChannelName, design: DesignState, live: boolean): ScenarioRequest {
+    const scenario = design.scenario;
+    const horizon = (full: number, short: number) => (live ? Math.min(full, short) : full);
+    if (name === "step") {
+      return { kind: "step", target: "reference", amplitude: 1,
+        duration_s: horizon(scenario.stepDurationS, LIVE_DURATION_S.step) };
+    }
+    if (name === "sine") {
+      return { kind: "sine", target: scenario.target, freq_hz: scenario.sineFreqHz, amplitude: scenario.sineAmplitude,
+        duration_s: horizon(scenario.sineDurationS, LIVE_DURATION_S.sine) };
+    }
+    return { kind: "noise", target: scenario.target, rms: scenario.noiseRms, band_hz: scenario.noiseBandHz,
+      duration_s: scenario.noiseDurationS, seed: 0 };
+  }
+
+  private submit<Request, Response>(
+    name: ChannelName,
+    channel: LatestRequestChannel<Request, Response>,
+    submission: Submission<Request>,
+    key = JSON.stringify(submission.request),
+  ): void {
+    if (this.lastRequestKey.get(name) === key) return;
+    this.lastRequestKey.set(name, key);
+    channel.submit(submission);
+  }
+
+  // ------------------------------------------------------------------ errors and busy state
+
+  private onChannelError(name: ChannelName, error: unknown): void {
+    this.lastRequestKey.delete(name); // allow the same request again (e.g. after a network error)
+    if (error instanceof ApiError) {
+      this.setIssues(name, error.issues.length ? error.issues : [{ loc: [], msg: error.message }]);
+    } else {
+      const message = error instanceof TypeError ? `cannot reach the ResetLab server (${error.message})` : String(error);
+      this.setIssues(name, [{ loc: [], msg: message }]);
+    }
+  }
+
+  /** Show every channel's current API issues next to the controls that caused them. */
+  private setIssues(name: ChannelName, issues: ValidationIssue[]): void {
+    this.issues.set(name, issues);
+    const paramErrors = new Map<string, string>();
+    const plantErrors: string[] = [];
+    const scenarioErrors: string[] = [];
+    const generalErrors: string[] = [];
+    for (const list of this.issues.values()) {
+      for (const issue of list) {
+        const target = issueTarget(issue.loc);
+        if (target.kind === "param" && this.params.hasRow(target.name)) paramErrors.set(target.name, issue.msg);
+        else if (target.kind === "plant") plantErrors.push(issue.msg);
+        else if (target.kind === "scenario") scenarioErrors.push(issue.msg);
+        else generalErrors.push(issue.loc.length ? `${issue.loc.join(".")}: ${issue.msg}` : issue.msg);
+      }
+    }
+    this.params.setServerErrors(paramErrors);
+    this.plantPanel.setServerError(plantErrors.length ? [...new Set(plantErrors)].join("; ") : null);
+    this.scenarioPanel.setServerError(scenarioErrors.length ? [...new Set(scenarioErrors)].join("; ") : null);
+    this.generalError.hidden = generalErrors.length === 0;
+    this.generalError.textContent = [...new Set(generalErrors)].join("; ");
+  }
+
+  /** Forget issues that no longer describe the design (e.g. about a plant that was replaced). */
+  private dropIssues(stale: (issue: ValidationIssue) => boolean): void {
+    for (const [name, list] of this.issues) this.setIssues(name, list.filter((issue) => !stale(issue)));
+  }
+
+  private setBusy(name: ChannelName, busy: boolean): void {
+    if (busy) this.busyChannels.add(name);
+    else this.busyChannels.delete(name);
+    const labels: Record<ChannelName, string> = { analyze: "frequency", step: "step", sine: "sine", noise: "noise" };
+    const active = [...this.busyChannels].map((channel) => labels[channel]);
+    this.busyIndicator.textContent = active.length ? `computing: ${active.join(", ")}…` : "idle";
+    this.busyIndicator.toggleAttribute("data-busy", active.length > 0);
+    const charts = name === "analyze"
+      ? [this.charts.magnitude, this.charts.phase, this.charts.harmonic, this.charts.sensitivity, this.charts.nyquist]
+      : [name === "step" ? this.charts.step : name === "sine" ? this.charts.sine : this.charts.cpsd];
+    for (const chart of charts) chart.setBusy(busy);
+  }
+
+  private showNotice(text: string): void {
+    this.notice.hidden = false;
+    this.notice.textContent = text;
+  }
+
+  private traceDraw(channel: ChannelName, submission: Submission<unknown>): void {
+    // uPlot draws in a microtask; the frame after that is when the user sees it.
+    requestAnimationFrame(() => {
+      pushBounded(trace.draws, { channel, revision: submission.revision, live: submission.live, t: performance.now() });
+      document.body.dataset[`drawn${channel[0].toUpperCase()}${channel.slice(1)}`] = String(submission.revision);
+    });
+  }
+
+  // ------------------------------------------------------------------ hash
+
+  private writeHash(design: DesignState): void {
+    const hash = encodeDesign(design);
+    if (hash === this.writtenHash) return;
+    this.writtenHash = hash;
+    history.replaceState(null, "", hash);
+  }
+
+  private onHashChange(): void {
+    if (location.hash === this.writtenHash) return;
+    const { design, problems } = decodeDesign(location.hash, this.defaults, this.spec);
+    this.params.clearLocalErrors();
+    this.store.update(design);
+    if (problems.length) this.showNotice(`Link partly ignored: ${problems.join("; ")}`);
+  }
+
+  // ------------------------------------------------------------------ drawing
+
+  private curveStyle(id: string, index: number) {
+    const controller = this.presets.controllers.find((c) => c.id === id);
+    return controllerStyle(id, index, controller?.name);
+  }
+
+  private drawFrequency(): void {
+    const analysis = this.analysis;
+    if (!analysis) return;
+    const design = this.store.state;
+    const x = analysis.freq_hz.map((f) => freqHzToDisplay(f, design.units));
+    const xLabel = `frequency (${unitLabel(design.units)})`;
+    const curves = (values: (result: AnalyzeResponse["results"][number]) => CurveSpec["values"]) =>
+      analysis.results.map((result, index): CurveSpec => {
+        const style = this.curveStyle(result.id, index);
+        return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
+          values: values(result), show: design.visible[result.id] ?? true };
+      });
+    this.charts.magnitude.render(x, curves((r) => magnitudeDb(r.loop)), xLabel);
+    this.charts.phase.render(x, curves((r) => unwrapDeg(phaseDeg(r.loop), PHASE_ANCHOR_DEG)), xLabel);
+    this.charts.sensitivity.render(x, curves((r) => sensitivityDb(r.loop)), xLabel);
+
+    this.charts.nyquist.render(analysis.results.map((result, index) => {
+      const style = this.curveStyle(result.id, index);
+      return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
+        re: result.loop.re, im: result.loop.im, show: design.visible[result.id] ?? true };
+    }));
+    this.margins.render(analysis.results, design);
+    this.drawHarmonic(analysis, design, x, xLabel);
+  }
+
+  /** n-th harmonic: the harmonic loop H_n(ω)·P(jnω) when the API sends it, else the controller's HOSIDF. */
+  private drawHarmonic(analysis: AnalyzeResponse, design: DesignState, x: number[], xLabel: string): void {
+    const n = String(design.harmonicN);
+    if (!analysis.results.some((r) => r.hosidf[n] || r.harmonic_loops?.[n])) {
+      return; // harmonic n not computed yet: the request for it is on its way
+    }
+    const withLoops = analysis.results.some((r) => r.harmonic_loops?.[n]);
+    const resetResults = analysis.results.filter((r) => !isIdenticallyZero(r.harmonic_loops?.[n] ?? r.hosidf[n]));
+    const harmonicCurves = resetResults.map((result): CurveSpec => {
+      const index = analysis.results.indexOf(result);
+      const style = this.curveStyle(result.id, index);
+      const series = (withLoops ? result.harmonic_loops?.[n] : result.hosidf[n])!;
+      return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
+        values: magnitudeDb(series), show: design.visible[result.id] ?? true };
+    });
+    this.charts.harmonic.card.querySelector("h3")!.textContent = withLoops
+      ? `Harmonic n = ${n}: |H${n}(ω)·P(j${n}ω)| of the reset controllers`
+      : `Harmonic n = ${n}: HOSIDF |H${n}(ω)| of the reset controllers`;
+    this.charts.harmonic.render(x, harmonicCurves, xLabel);
+  }
+
+  private updateTimeMessages(design: DesignState): void {
+    const allowed = plantSupportsTimeDomain(design.plant);
+    const message = allowed ? null
+      : "Time-domain plots are off: a measured FRF has no time-domain model to simulate. " +
+        "Use the stage model or a custom transfer function for step and vibration responses.";
+    for (const chart of [this.charts.step, this.charts.sine, this.charts.cpsd]) chart.setMessage(message);
+    if (!allowed) {
+      for (const name of ["step", "sine", "noise"] as const) {
+        this.timeChannels[name].cancel();
+        this.lastRequestKey.delete(name);
+        this.setIssues(name, []);
+      }
+      this.simulations = {};
+      this.charts.step.clear();
+      this.charts.sine.clear();
+      this.charts.cpsd.clear();
+      this.timeMetrics.render({}, design);
+    }
+  }
+
+  private drawTime(name: TimeChannelName): void {
+    const response = this.simulations[name];
+    const design = this.store.state;
+    if (!response || !plantSupportsTimeDomain(design.plant)) return;
+    const results = response.results;
+    const chart = name === "step" ? this.charts.step : name === "sine" ? this.charts.sine : this.charts.cpsd;
+    const styled = (result: SimulationResult, index: number) => {
+      const style = this.curveStyle(result.id, index);
+      return { id: result.id, label: result.stable ? style.name : `${style.name} (unstable)`, colour: style.colour,
+        dash: style.dash, show: design.visible[result.id] ?? true };
+    };
+    // Each controller has its own sample times (min/max decimation); uPlot.join aligns them on one x.
+    const tables = results.map((result): uPlot.AlignedData => {
+      if (name === "noise") {
+        const freqHz = result.cumulative_psd.freq_hz;
+        const keep = freqHz.flatMap((f, i) => (f > 0 ? [i] : [])); // log axis: drop DC
+        if (keep.length === 0) return [[1], [null]];
+        return [keep.map((i) => freqHzToDisplay(freqHz[i], design.units)),
+          keep.map((i) => (result.stable ? result.cumulative_psd.value[i] : null))];
+      }
+      const timeS = result.t_s;
+      if (timeS.length === 0) return [[0], [null]];
+      const signal = name === "step" ? result.y : result.e;
+      return [timeS, result.stable ? signal : timeS.map(() => null)];
+    });
+    const joined = uPlot.join(tables);
+    const curves = results.map((result, index): CurveSpec => ({ ...styled(result, index),
+      values: joined[index + 1] as CurveSpec["values"] }));
+    const xLabel = name === "noise" ? `frequency (${unitLabel(design.units)})` : "time (s)";
+    if (name === "sine") {
+      chart.card.querySelector("h3")!.textContent =
+        `Error e, ${design.scenario.sineFreqHz} Hz sine ${design.scenario.target} (${design.scenario.target === "reference" ? "µm" : "V"} amplitude ${design.scenario.sineAmplitude})`;
+    }
+    chart.render(joined[0] as number[], curves, xLabel);
+    this.timeMetrics.render({ step: this.simulations.step?.results, sine: this.simulations.sine?.results,
+      noise: this.simulations.noise?.results }, design);
+  }
+}
+
+async function boot(): Promise<void> {
+  const root = document.getElementById("app")!;
+  const status = el("div", { class: "boot", role: "status" }, "Loading presets from the ResetLab server…");
+  root.replaceChildren(status);
+  try {
+    const presets = await api.presets();
+    new App(presets, root);
+    document.body.dataset.ready = "true";
+  } catch (error) {
+    const retry = el("button", { type: "button" }, "retry");
+    retry.addEventListener("click", () => void boot());
+    const message = error instanceof ApiError ? error.message : `cannot reach the ResetLab server (${String(error)})`;
+    status.replaceChildren(el("p", { class: "banner error", role: "alert" }, `Could not load /api/presets: ${message}`), retry);
+  }
+}
+
+void boot();

@@ -1,0 +1,61 @@
+// Client-side cache of simulation results per controller.
+//
+// While ω_r is dragged only CgLp-PI²D changes; re-simulating the seven others would cost the server ~10 ms
+// each for nothing. A controller is identified by what the API says it is: its describing function, first
+// higher harmonic and gain scale on the analysis grid (two parameter sets giving bit-identical responses
+// are the same system for simulation, e.g. k_p under bandwidth normalisation). A simulation result is
+// reused when the controller, plant, scenario, sample rate and point budget are all the same.
+
+import type { AnalyzeResult, SimulationResult } from "./types";
+
+/** 53-bit string hash (cyrb53): cheap, and collisions on these inputs are not a practical concern. */
+export function hashString(text: string, seed = 0): string {
+  let h1 = 0xdeadbeef ^ seed;
+  let h2 = 0x41c6ce57 ^ seed;
+  for (let i = 0; i < text.length; i++) {
+    const code = text.charCodeAt(i);
+    h1 = Math.imul(h1 ^ code, 2654435761);
+    h2 = Math.imul(h2 ^ code, 1597334677);
+  }
+  h1 = Math.imul(h1 ^ (h1 >>> 16), 2246822507) ^ Math.imul(h2 ^ (h2 >>> 13), 3266489909);
+  h2 = Math.imul(h2 ^ (h2 >>> 16), 2246822507) ^ Math.imul(h1 ^ (h1 >>> 13), 3266489909);
+  return (4294967296 * (2097151 & h2) + (h1 >>> 0)).toString(36);
+}
+
+/** Identity of a controller as analysed (id, gain scale, DF and the lowest HOSIDF sent). */
+export function controllerFingerprint(result: AnalyzeResult): string {
+  const orders = Object.keys(result.hosidf).sort((a, b) => Number(a) - Number(b));
+  const harmonic = orders.length ? result.hosidf[orders[0]] : null;
+  return result.id + ":" + hashString(JSON.stringify([result.gain_scale, result.df.re, result.df.im, harmonic]));
+}
+
+export class SimulationCache {
+  private readonly entries = new Map<string, SimulationResult>();
+
+  constructor(private readonly capacity = 120) {}
+
+  get(key: string): SimulationResult | undefined {
+    const hit = this.entries.get(key);
+    if (hit) {
+      this.entries.delete(key);
+      this.entries.set(key, hit); // most recently used last
+    }
+    return hit;
+  }
+
+  has(key: string): boolean {
+    return this.entries.has(key);
+  }
+
+  put(key: string, result: SimulationResult): void {
+    this.entries.delete(key);
+    this.entries.set(key, result);
+    while (this.entries.size > this.capacity) {
+      this.entries.delete(this.entries.keys().next().value as string);
+    }
+  }
+
+  get size(): number {
+    return this.entries.size;
+  }
+}

@@ -1,0 +1,66 @@
+// One store holds the design; the API client and the charts subscribe to it. Every change bumps the
+// revision, so responses can be matched to the state they were computed from.
+
+import type { DesignState, ParamValue } from "./state";
+
+export type DesignPart = keyof DesignState;
+
+export interface Change {
+  revision: number;
+  /** True while a slider or handle is being dragged (throttled requests, short time horizons). */
+  live: boolean;
+  parts: ReadonlySet<DesignPart>;
+}
+
+export type Listener = (design: DesignState, change: Change) => void;
+
+export class DesignStore {
+  private design: DesignState;
+  private revisionCounter = 0;
+  private readonly listeners = new Set<Listener>();
+
+  constructor(initial: DesignState) {
+    this.design = initial;
+  }
+
+  get state(): DesignState {
+    return this.design;
+  }
+
+  get revision(): number {
+    return this.revisionCounter;
+  }
+
+  subscribe(listener: Listener): () => void {
+    this.listeners.add(listener);
+    return () => this.listeners.delete(listener);
+  }
+
+  /** Replace some parts of the design. Parts that are deep-equal to the current ones are not reported. */
+  update(patch: Partial<DesignState>, options: { live?: boolean } = {}): void {
+    const parts = new Set<DesignPart>();
+    for (const key of Object.keys(patch) as DesignPart[]) {
+      if (JSON.stringify(patch[key]) !== JSON.stringify(this.design[key])) parts.add(key);
+    }
+    const live = options.live ?? false;
+    // A release after a drag carries no new value but must still be announced (full time horizons).
+    if (parts.size === 0 && live) return;
+    this.design = { ...this.design, ...patch };
+    this.revisionCounter += 1;
+    const change: Change = { revision: this.revisionCounter, live, parts };
+    for (const listener of this.listeners) listener(this.design, change);
+  }
+
+  setParam(name: string, value: ParamValue, options: { live?: boolean } = {}): void {
+    this.update({ params: { ...this.design.params, [name]: value } }, options);
+  }
+
+  setVisible(id: string, shown: boolean): void {
+    this.update({ visible: { ...this.design.visible, [id]: shown } });
+  }
+
+  /** Announce the end of a drag: same design, not live, so the full time horizons are requested. */
+  commit(): void {
+    this.update({});
+  }
+}

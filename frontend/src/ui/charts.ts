@@ -1,0 +1,417 @@
+// uPlot charts: a card with a title, a PNG export button and a message overlay (busy, disabled, empty).
+// LineChart draws curves over a shared x (log frequency or time); NyquistChart draws Re/Im loci (uPlot
+// mode 2 with an xy path builder).
+
+import uPlot from "uplot";
+import { formatNumber, type Curve } from "../numeric";
+import { el } from "./dom";
+
+export interface CurveSpec {
+  id: string;
+  label: string;
+  colour: string;
+  dash?: number[];
+  values: Curve;
+  show: boolean;
+}
+
+export interface ChartOptions {
+  /** Stable hook: the card carries data-chart="<key>". */
+  key: string;
+  title: string;
+  yLabel: string;
+  logX: boolean;
+  heightPx: number;
+  /** Cursor sync group (frequency plots share one). */
+  syncKey?: string;
+  /** Connect points across nulls (time series joined from different sample times). */
+  spanGaps?: boolean;
+  /** Clamp the automatic y range (e.g. keep dB plots readable where integrators blow up). */
+  yClampMin?: number;
+  yClampMax?: number;
+  /** Called when the user toggles a series in the legend. */
+  onToggle?: (id: string, show: boolean) => void;
+}
+
+/** The card (title bar, PNG button, plot host, message overlay) shared by all charts. */
+abstract class ChartCard {
+  readonly card: HTMLElement;
+  protected readonly host: HTMLElement;
+  private readonly message: HTMLElement;
+  protected plot: uPlot | null = null;
+  private resizeObserver: ResizeObserver;
+
+  constructor(parent: HTMLElement, readonly options: { key: string; title: string; heightPx: number }) {
+    this.host = el("div", { class: "chart-host" });
+    this.message = el("div", { class: "chart-message", role: "status", hidden: true });
+    const pngButton = el("button", { type: "button", class: "small", "data-export-png": options.key,
+      title: `Save the ${options.title} plot as PNG` }, "PNG");
+    pngButton.addEventListener("click", () => this.downloadPng());
+    this.card = el("section", { class: "chart-card", "data-chart": options.key, "aria-label": options.title },
+      el("header", { class: "chart-title" }, el("h3", {}, options.title), pngButton),
+      this.host, this.message);
+    parent.append(this.card);
+    this.resizeObserver = new ResizeObserver(() => this.resize());
+    this.resizeObserver.observe(this.host);
+  }
+
+  protected width(): number {
+    return Math.max(200, Math.floor(this.host.clientWidth));
+  }
+
+  private resize(): void {
+    if (this.plot && Math.abs(this.plot.width - this.width()) > 1) {
+      this.plot.setSize({ width: this.width(), height: this.options.heightPx });
+    }
+  }
+
+  /** Show a message over the plot (null hides it). */
+  setMessage(text: string | null): void {
+    this.message.hidden = text === null;
+    this.message.textContent = text ?? "";
+    this.card.toggleAttribute("data-disabled", text !== null);
+  }
+
+  setBusy(busy: boolean): void {
+    this.card.toggleAttribute("data-busy", busy);
+  }
+
+  /** The plot as a PNG: the uPlot canvas on white with the title and a legend of the shown curves. */
+  toCanvas(): HTMLCanvasElement | null {
+    if (!this.plot) return null;
+    const source = this.plot.ctx.canvas;
+    const ratio = uPlot.pxRatio;
+    const titleHeight = Math.round(28 * ratio);
+    const canvas = document.createElement("canvas");
+    canvas.width = source.width;
+    canvas.height = source.height + titleHeight;
+    const ctx = canvas.getContext("2d")!;
+    ctx.fillStyle = "#ffffff";
+    ctx.fillRect(0, 0, canvas.width, canvas.height);
+    ctx.fillStyle = "#111111";
+    ctx.font = `${Math.round(14 * ratio)}px sans-serif`;
+    ctx.fillText(this.options.title, 8 * ratio, 19 * ratio);
+    ctx.drawImage(source, 0, titleHeight);
+    let legendX = canvas.width - 8 * ratio;
+    ctx.font = `${Math.round(11 * ratio)}px sans-serif`;
+    ctx.textAlign = "right";
+    for (const entry of [...this.legendEntries()].reverse()) {
+      ctx.fillStyle = entry.colour;
+      ctx.fillText(entry.label, legendX, 19 * ratio);
+      legendX -= ctx.measureText(entry.label).width + 12 * ratio;
+    }
+    return canvas;
+  }
+
+  protected abstract legendEntries(): { label: string; colour: string }[];
+
+  downloadPng(): void {
+    const canvas = this.toCanvas();
+    if (!canvas) return;
+    canvas.toBlob((blob) => {
+      if (!blob) return;
+      const url = URL.createObjectURL(blob);
+      const link = el("a", { href: url, download: `resetlab-${this.options.key}.png` });
+      document.body.append(link);
+      link.click();
+      link.remove();
+      setTimeout(() => URL.revokeObjectURL(url), 1000);
+    });
+  }
+
+  protected destroyPlot(): void {
+    this.plot?.destroy();
+    this.plot = null;
+  }
+}
+
+const axisFont = "11px system-ui, sans-serif";
+const gridStroke = "#e4e4e4";
+
+function numberTicks(_u: uPlot, splits: number[]): string[] {
+  return splits.map((value) => (value === null ? "" : formatNumber(value, 3)));
+}
+
+/** Decade ticks only on log axes, so labels never overlap. */
+function logTicks(_u: uPlot, splits: number[]): string[] {
+  return splits.map((value) => {
+    const exponent = Math.log10(value);
+    return Math.abs(exponent - Math.round(exponent)) < 1e-9 ? formatNumber(value, 3) : "";
+  });
+}
+
+export class LineChart extends ChartCard {
+  private ids: string[] = [];
+  private curves: CurveSpec[] = [];
+  private xLabel = "";
+  private x: number[] = [];
+  /** Extra drawing after the series (e.g. the Bode handles' guide lines). */
+  drawHooks: ((u: uPlot) => void)[] = [];
+  /** Called after every (re)build of the uPlot instance. */
+  onBuild: ((u: uPlot) => void) | null = null;
+
+  constructor(parent: HTMLElement, readonly chartOptions: ChartOptions) {
+    super(parent, chartOptions);
+  }
+
+  get uplot(): uPlot | null {
+    return this.plot;
+  }
+
+  /** Draw `curves` over `x`. Same curves as before: new data only; otherwise the chart is rebuilt. */
+  render(x: number[], curves: CurveSpec[], xLabel: string): void {
+    this.x = x;
+    this.curves = curves;
+    const ids = curves.map((curve) => curve.id + "|" + curve.label);
+    const data = [x, ...curves.map((curve) => curve.values)] as uPlot.AlignedData;
+    if (this.plot && xLabel === this.xLabel && ids.join() === this.ids.join()) {
+      this.plot.batch(() => {
+        curves.forEach((curve, i) => {
+          if (this.plot!.series[i + 1].show !== curve.show) this.plot!.setSeries(i + 1, { show: curve.show }, false);
+        });
+        this.plot!.setData(data);
+      });
+    } else {
+      this.destroyPlot();
+      this.ids = ids;
+      this.xLabel = xLabel;
+      this.plot = new uPlot(this.buildOptions(curves, xLabel), data, this.host);
+      this.onBuild?.(this.plot);
+    }
+    this.card.dataset.seriesShown = curves
+      .filter((curve) => curve.show && curve.values.some((value) => value !== null))
+      .map((curve) => curve.id)
+      .join(",");
+  }
+
+  clear(): void {
+    this.destroyPlot();
+    this.ids = [];
+    this.curves = [];
+    this.card.dataset.seriesShown = "";
+  }
+
+  /** The y value of curve `id` at x (linear interpolation on the shown data), or null. */
+  valueAt(id: string, xValue: number): number | null {
+    const index = this.curves.findIndex((curve) => curve.id === id);
+    if (index < 0 || !this.curves[index].show || this.x.length === 0) return null;
+    const values = this.curves[index].values;
+    let hi = this.x.findIndex((value) => value >= xValue);
+    if (hi <= 0) return hi === 0 ? values[0] : null;
+    const lo = hi - 1;
+    const a = values[lo];
+    const b = values[hi];
+    if (a === null || b === null) return a ?? b;
+    const fraction = this.chartOptions.logX
+      ? Math.log(xValue / this.x[lo]) / Math.log(this.x[hi] / this.x[lo])
+      : (xValue - this.x[lo]) / (this.x[hi] - this.x[lo]);
+    return a + fraction * (b - a);
+  }
+
+  protected legendEntries() {
+    return this.curves.filter((curve) => curve.show).map((curve) => ({ label: curve.label, colour: curve.colour }));
+  }
+
+  private buildOptions(curves: CurveSpec[], xLabel: string): uPlot.Options {
+    const { logX, heightPx, syncKey, spanGaps, yClampMin, yClampMax, yLabel, onToggle } = this.chartOptions;
+    const yRange: uPlot.Range.Function = (_u, dataMin, dataMax) => {
+      if (dataMin === null || dataMax === null || !Number.isFinite(dataMin) || !Number.isFinite(dataMax)) {
+        return [0, 1];
+      }
+      let low = yClampMin !== undefined ? Math.max(dataMin, yClampMin) : dataMin;
+      let high = yClampMax !== undefined ? Math.min(dataMax, yClampMax) : dataMax;
+      if (high <= low) high = low + 1;
+      const pad = 0.05 * (high - low);
+      const [niceLow, niceHigh] = uPlot.rangeNum(low - pad, high + pad, 0.05, true);
+      return [niceLow ?? low - pad, niceHigh ?? high + pad];
+    };
+    return {
+      width: this.width(),
+      height: heightPx,
+      pxAlign: 0,
+      legend: { show: true, live: true },
+      cursor: {
+        sync: syncKey ? { key: syncKey, setSeries: false } : undefined,
+        points: { size: 5 },
+        drag: { x: true, y: false, setScale: true },
+      },
+      scales: {
+        x: logX ? { time: false, distr: 3, log: 10 } : { time: false },
+        y: { range: yRange },
+      },
+      axes: [
+        { label: xLabel, font: axisFont, labelFont: axisFont, grid: { stroke: gridStroke, width: 1 },
+          ticks: { stroke: gridStroke }, values: logX ? logTicks : numberTicks, size: 36, labelSize: 16 },
+        { label: yLabel, font: axisFont, labelFont: axisFont, grid: { stroke: gridStroke, width: 1 },
+          ticks: { stroke: gridStroke }, values: numberTicks, size: 52, labelSize: 16 },
+      ],
+      series: [
+        { label: xLabel, value: (_u, value) => formatNumber(value, 4) },
+        ...curves.map((curve) => ({
+          label: curve.label,
+          stroke: curve.colour,
+          width: 1.6,
+          dash: curve.dash,
+          show: curve.show,
+          spanGaps: spanGaps ?? false,
+          points: { show: false },
+          value: (_u: uPlot, value: number | null) => formatNumber(value, 4),
+        })),
+      ],
+      hooks: {
+        draw: [(u) => this.drawHooks.forEach((hook) => hook(u))],
+        setSeries: [
+          (u, seriesIndex, opts) => {
+            if (seriesIndex === null || opts.show === undefined || !onToggle) return;
+            const curve = this.curves[seriesIndex - 1];
+            if (curve) onToggle(curve.id, u.series[seriesIndex].show ?? true);
+          },
+        ],
+      },
+    };
+  }
+}
+
+export interface NyquistCurve {
+  id: string;
+  label: string;
+  colour: string;
+  dash?: number[];
+  re: Curve;
+  im: Curve;
+  show: boolean;
+}
+
+/** Nyquist plot of the DF loop: each curve is drawn as a polyline in the Re/Im plane around −1. */
+export class NyquistChart extends ChartCard {
+  private curves: NyquistCurve[] = [];
+  private ids = "";
+  private spanRe: [number, number] = [-3, 1];
+  private spanIm: [number, number] = [-2.5, 1.5];
+
+  constructor(parent: HTMLElement, options: { key: string; title: string; heightPx: number }) {
+    super(parent, options);
+    const views: [string, [number, number], [number, number]][] = [
+      ["near −1", [-3, 1], [-2.5, 1.5]],
+      ["wide", [-12, 4], [-10, 6]],
+    ];
+    const select = el("select", { "aria-label": "Nyquist view", class: "small" },
+      ...views.map(([label], i) => el("option", { value: i }, label)));
+    select.addEventListener("change", () => {
+      const [, re, im] = views[Number(select.value)];
+      this.spanRe = re;
+      this.spanIm = im;
+      this.rebuild();
+    });
+    this.card.querySelector(".chart-title")!.insertBefore(select, this.card.querySelector("[data-export-png]"));
+  }
+
+  render(curves: NyquistCurve[]): void {
+    this.curves = curves;
+    const ids = curves.map((curve) => curve.id).join();
+    const data = [null, ...curves.map((curve) => [curve.re, curve.im])] as unknown as uPlot.AlignedData;
+    if (this.plot && ids === this.ids) {
+      this.plot.batch(() => {
+        curves.forEach((curve, i) => {
+          if (this.plot!.series[i + 1].show !== curve.show) this.plot!.setSeries(i + 1, { show: curve.show }, false);
+        });
+        this.plot!.setData(data, false);
+      });
+    } else {
+      this.ids = ids;
+      this.rebuild();
+    }
+    this.card.dataset.seriesShown = curves.filter((curve) => curve.show).map((curve) => curve.id).join(",");
+  }
+
+  private rebuild(): void {
+    this.destroyPlot();
+    const data = [null, ...this.curves.map((curve) => [curve.re, curve.im])] as unknown as uPlot.AlignedData;
+    this.plot = new uPlot(this.buildOptions(), data, this.host);
+  }
+
+  protected legendEntries() {
+    return this.curves.filter((curve) => curve.show).map((curve) => ({ label: curve.label, colour: curve.colour }));
+  }
+
+  private buildOptions(): uPlot.Options {
+    const xyPath: uPlot.Series.PathBuilder = (u, seriesIndex) => {
+      const [re, im] = u.data[seriesIndex] as unknown as [Curve, Curve];
+      const stroke = new Path2D();
+      let penDown = false;
+      for (let i = 0; i < re.length; i++) {
+        const x = re[i];
+        const y = im[i];
+        if (x === null || y === null) {
+          penDown = false;
+          continue;
+        }
+        const px = u.valToPos(x, "x", true);
+        const py = u.valToPos(y, "y", true);
+        if (penDown) stroke.lineTo(px, py);
+        else stroke.moveTo(px, py);
+        penDown = true;
+      }
+      const clip = new Path2D();
+      clip.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
+      return { stroke, fill: undefined, clip };
+    };
+    const drawCriticalPoint = (u: uPlot) => {
+      const ctx = u.ctx;
+      ctx.save();
+      const cx = u.valToPos(-1, "x", true);
+      const cy = u.valToPos(0, "y", true);
+      const radiusPx = Math.abs(u.valToPos(0, "x", true) - cx);
+      ctx.beginPath();
+      ctx.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
+      ctx.clip();
+      ctx.strokeStyle = "#999";
+      ctx.setLineDash([4, 4]);
+      ctx.beginPath();
+      ctx.arc(u.valToPos(0, "x", true), cy, radiusPx, 0, 2 * Math.PI); // unit circle
+      ctx.stroke();
+      ctx.setLineDash([]);
+      ctx.strokeStyle = "#d00";
+      ctx.lineWidth = 2 * uPlot.pxRatio;
+      const arm = 5 * uPlot.pxRatio;
+      ctx.beginPath();
+      ctx.moveTo(cx - arm, cy - arm);
+      ctx.lineTo(cx + arm, cy + arm);
+      ctx.moveTo(cx - arm, cy + arm);
+      ctx.lineTo(cx + arm, cy - arm);
+      ctx.stroke();
+      ctx.restore();
+    };
+    return {
+      mode: 2,
+      width: this.width(),
+      height: this.options.heightPx,
+      legend: { show: false },
+      cursor: { show: false },
+      scales: {
+        x: { time: false, auto: false, range: () => this.spanRe },
+        y: { auto: false, range: () => this.spanIm },
+      },
+      axes: [
+        { label: "Re L", font: axisFont, labelFont: axisFont, grid: { stroke: gridStroke }, values: numberTicks,
+          size: 36, labelSize: 16 },
+        { label: "Im L", font: axisFont, labelFont: axisFont, grid: { stroke: gridStroke }, values: numberTicks,
+          size: 44, labelSize: 16 },
+      ],
+      series: [
+        {},
+        ...this.curves.map((curve) => ({
+          label: curve.label,
+          stroke: curve.colour,
+          width: 1.6,
+          dash: curve.dash,
+          show: curve.show,
+          paths: xyPath,
+          points: { show: false },
+          facets: [{ scale: "x", auto: false }, { scale: "y", auto: false }],
+        })),
+      ] as uPlot.Series[],
+      hooks: { draw: [drawCriticalPoint] },
+    };
+  }
+}

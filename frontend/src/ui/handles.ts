@@ -1,0 +1,138 @@
+// Draggable handles on the Bode magnitude plot (like MATLAB's Control System Designer): each sits at a corner
+// frequency on the loop magnitude of the controller it shapes and moves that parameter when dragged
+// horizontally. Keyboard: focus a handle, ←/→ move it by 1/100 decade (Shift: 1/10 decade).
+
+import type uPlot from "uplot";
+import { controllerStyle } from "../controllers";
+import { displayToFreqHz, formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
+import type { DesignSpec, DesignState } from "../state";
+import type { DesignStore } from "../store";
+import type { LineChart } from "./charts";
+import { el } from "./dom";
+
+export interface HandleSpec {
+  param: string;
+  label: string;
+  /** Controller whose curve the handle sits on (the first visible of these). */
+  controllers: string[];
+}
+
+export const BODE_HANDLES: readonly HandleSpec[] = [
+  { param: "w_i_rad_s", label: "ω_i", controllers: ["pid", "pi2d", "cglp_pi2d"] },
+  { param: "w_i2_rad_s", label: "ω_I2", controllers: ["pi2d", "picid", "cglp_pi2d"] },
+  { param: "w_r_rad_s", label: "ω_r", controllers: ["cglp_pi2d"] },
+  { param: "w_b_rad_s", label: "ω_b", controllers: ["c_iblpf", "c_ibhpf", "c_lpf", "c_hpf"] },
+];
+
+const RAD_PER_HZ = 2 * Math.PI;
+
+interface HandleElement {
+  spec: HandleSpec;
+  knob: HTMLElement;
+  line: HTMLElement;
+}
+
+export class BodeHandles {
+  private handles: HandleElement[] = [];
+  private plot: uPlot | null = null;
+  private dragging: HandleElement | null = null;
+
+  constructor(
+    private readonly chart: LineChart,
+    private readonly store: DesignStore,
+    private readonly spec: DesignSpec,
+  ) {
+    chart.onBuild = (u) => this.attach(u);
+    chart.drawHooks.push(() => this.position());
+  }
+
+  private attach(u: uPlot): void {
+    this.plot = u;
+    this.handles = BODE_HANDLES.filter((handle) => handle.param in this.spec.params).map((handle) => {
+      const line = el("div", { class: "bode-handle-line", "aria-hidden": "true" });
+      const knob = el("div", {
+        class: "bode-handle", role: "slider", tabindex: 0, "data-handle": handle.param,
+        "aria-label": `${handle.label} handle on the Bode magnitude plot`,
+      }, handle.label);
+      this.bind(knob, handle);
+      u.over.append(line, knob);
+      return { spec: handle, knob, line };
+    });
+    this.position();
+  }
+
+  private bind(knob: HTMLElement, handle: HandleSpec): void {
+    const entry = () => this.handles.find((h) => h.spec === handle)!;
+    knob.addEventListener("pointerdown", (event) => {
+      event.preventDefault();
+      event.stopPropagation();
+      knob.setPointerCapture(event.pointerId);
+      this.dragging = entry();
+      knob.classList.add("dragging");
+    });
+    // Keep uPlot from starting a zoom, and from moving its (synced) cursor and legends on every drag step.
+    for (const type of ["mousedown", "mousemove", "mouseup"] as const) {
+      knob.addEventListener(type, (event) => event.stopPropagation());
+    }
+    knob.addEventListener("pointermove", (event) => {
+      if (this.dragging?.spec !== handle || !this.plot) return;
+      const rect = this.plot.over.getBoundingClientRect();
+      const xPx = Math.min(Math.max(event.clientX - rect.left, 0), rect.width);
+      const displayValue = this.plot.posToVal(xPx, "x");
+      this.setFrequency(handle, displayToFreqHz(displayValue, this.store.state.units) * RAD_PER_HZ, true);
+    });
+    const release = (event: PointerEvent) => {
+      if (this.dragging?.spec !== handle) return;
+      this.dragging = null;
+      knob.classList.remove("dragging");
+      if (knob.hasPointerCapture(event.pointerId)) knob.releasePointerCapture(event.pointerId);
+      this.store.commit();
+    };
+    knob.addEventListener("pointerup", release);
+    knob.addEventListener("pointercancel", release);
+    knob.addEventListener("keydown", (event) => {
+      if (event.key !== "ArrowLeft" && event.key !== "ArrowRight") return;
+      event.preventDefault();
+      const decades = (event.shiftKey ? 0.1 : 0.01) * (event.key === "ArrowRight" ? 1 : -1);
+      const current = this.store.state.params[handle.param] as number;
+      this.setFrequency(handle, current * Math.pow(10, decades), false);
+    });
+  }
+
+  private setFrequency(handle: HandleSpec, wRadS: number, live: boolean): void {
+    const paramSpec = this.spec.params[handle.param];
+    const clamped = Math.min(Math.max(wRadS, paramSpec.min ?? wRadS), paramSpec.max ?? wRadS);
+    this.store.setParam(handle.param, Number(clamped.toPrecision(6)), { live });
+    this.position();
+  }
+
+  /** Put every handle at its parameter's frequency, on the loop magnitude of its controller. */
+  position(design: DesignState = this.store.state): void {
+    const u = this.plot;
+    if (!u || u.scales.x.min === undefined) return;
+    const widthPx = u.over.clientWidth;
+    const heightPx = u.over.clientHeight;
+    for (const { spec, knob, line } of this.handles) {
+      const wRadS = design.params[spec.param];
+      if (typeof wRadS !== "number") continue;
+      const xValue = freqHzToDisplay(wRadS / RAD_PER_HZ, design.units);
+      const xPx = u.valToPos(xValue, "x");
+      const owner = spec.controllers.find((id) => design.visible[id]);
+      const magnitudeDb = owner ? this.chart.valueAt(owner, xValue) : null;
+      const inside = xPx >= 0 && xPx <= widthPx;
+      const yPx = magnitudeDb === null ? 14 : Math.min(Math.max(u.valToPos(magnitudeDb, "y"), 8), heightPx - 8);
+      knob.hidden = !inside;
+      line.hidden = !inside;
+      knob.style.left = `${xPx}px`;
+      knob.style.top = `${yPx}px`;
+      line.style.left = `${xPx}px`;
+      const colour = owner ? controllerStyle(owner).colour : "#666";
+      knob.style.borderColor = colour;
+      line.style.borderColor = colour;
+      const shown = `${formatNumber(xValue, 4)} ${unitLabel(design.units)}`;
+      knob.setAttribute("aria-valuenow", String(wRadS));
+      knob.setAttribute("aria-valuetext", `${spec.label} = ${shown}`);
+      knob.title = `${spec.label} = ${shown} (${spec.param}); drag horizontally`;
+    }
+  }
+}

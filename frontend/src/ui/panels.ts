@@ -1,0 +1,281 @@
+// Left-panel sections besides the parameters: controller visibility, plant, vibration scenario.
+
+import { controllerStyle } from "../controllers";
+import { parseFrfCsv, type FrfLayout } from "../frf";
+import { formatNumber } from "../numeric";
+import type { DesignState, PlantState, ScenarioState } from "../state";
+import type { DesignStore } from "../store";
+import type { ControllerSpec } from "../types";
+import { el, uniqueId } from "./dom";
+
+export class ControllerToggles {
+  private readonly boxes = new Map<string, HTMLInputElement>();
+
+  constructor(parent: HTMLElement, controllers: ControllerSpec[], store: DesignStore) {
+    const list = el("ul", { class: "toggle-list" });
+    controllers.forEach((controller, index) => {
+      const style = controllerStyle(controller.id, index, controller.name);
+      const id = uniqueId(`toggle-${controller.id}`);
+      const box = el("input", { type: "checkbox", id, "data-toggle": controller.id });
+      box.addEventListener("change", () => store.setVisible(controller.id, box.checked));
+      const swatch = el("span", { class: "swatch", "aria-hidden": "true" });
+      swatch.style.background = style.colour;
+      if (style.dash) swatch.classList.add("dashed");
+      list.append(el("li", {}, box, el("label", { for: id }, swatch, style.name)));
+      this.boxes.set(controller.id, box);
+    });
+    const all = el("button", { type: "button", class: "small" }, "all");
+    const none = el("button", { type: "button", class: "small" }, "none");
+    const setAll = (shown: boolean) =>
+      store.update({ visible: Object.fromEntries(controllers.map((c) => [c.id, shown])) });
+    all.addEventListener("click", () => setAll(true));
+    none.addEventListener("click", () => setAll(false));
+    parent.append(list, el("div", { class: "row-buttons" }, el("span", {}, "show "), all, none));
+    this.refresh(store.state);
+  }
+
+  refresh(design: DesignState): void {
+    for (const [id, box] of this.boxes) box.checked = design.visible[id] ?? false;
+  }
+}
+
+function parseCoefficients(text: string): number[] | null {
+  const items = text.split(/[\s,;]+/).filter((item) => item !== "");
+  const values = items.map(Number);
+  return values.length > 0 && values.every(Number.isFinite) ? values : null;
+}
+
+/** Plant: the stage model, a custom transfer function with delay, or a measured FRF (analysis only). */
+export class PlantPanel {
+  private readonly radios = new Map<PlantState["kind"], HTMLInputElement>();
+  private readonly numInput: HTMLInputElement;
+  private readonly denInput: HTMLInputElement;
+  private readonly delayInput: HTMLInputElement;
+  private readonly fileStatus: HTMLElement;
+  private readonly layoutSelect: HTMLSelectElement;
+  private readonly error: HTMLElement;
+  private readonly tfSection: HTMLElement;
+  private readonly frdSection: HTMLElement;
+  private loadedFrf: Extract<PlantState, { kind: "frd" }> | null = null;
+  private serverError: string | null = null;
+  private localError: string | null = null;
+
+  constructor(parent: HTMLElement, private readonly store: DesignStore, stageHint: { num?: number[]; den?: number[]; delay_s?: number } | null) {
+    const group = uniqueId("plant-kind");
+    const choices: [PlantState["kind"], string][] = [
+      ["stage", "stage model (paper)"],
+      ["tf", "custom transfer function"],
+      ["frd", "measured FRF (CSV)"],
+    ];
+    const radioList = el("div", { class: "radio-list", role: "radiogroup", "aria-label": "Plant" });
+    for (const [kind, text] of choices) {
+      const id = uniqueId(`plant-${kind}`);
+      const radio = el("input", { type: "radio", name: group, id, value: kind, "data-plant-kind": kind });
+      radio.addEventListener("change", () => this.choose(kind));
+      radioList.append(el("div", {}, radio, el("label", { for: id }, text)));
+      this.radios.set(kind, radio);
+    }
+
+    const numId = uniqueId("plant-num");
+    const denId = uniqueId("plant-den");
+    const delayId = uniqueId("plant-delay");
+    this.numInput = el("input", { type: "text", id: numId, "data-plant": "num", spellcheck: "false",
+      value: stageHint?.num?.join(", ") ?? "", placeholder: "e.g. 1" });
+    this.denInput = el("input", { type: "text", id: denId, "data-plant": "den", spellcheck: "false",
+      value: stageHint?.den?.join(", ") ?? "", placeholder: "e.g. 1, 2, 1" });
+    this.delayInput = el("input", { type: "number", id: delayId, step: "any", min: 0, "data-plant": "delay_s",
+      value: String(stageHint?.delay_s ?? 0) });
+    const applyTf = el("button", { type: "button", "data-plant-apply": "tf" }, "apply TF");
+    applyTf.addEventListener("click", () => this.applyTf());
+    for (const input of [this.numInput, this.denInput, this.delayInput]) {
+      input.addEventListener("keydown", (event) => {
+        if (event.key === "Enter") this.applyTf();
+      });
+    }
+    this.tfSection = el("div", { class: "plant-tf" },
+      el("label", { for: numId }, "num (descending powers of s)"), this.numInput,
+      el("label", { for: denId }, "den"), this.denInput,
+      el("label", { for: delayId }, "delay_s (s)"), this.delayInput, applyTf);
+
+    const fileId = uniqueId("plant-file");
+    const layoutId = uniqueId("plant-layout");
+    const fileInput = el("input", { type: "file", id: fileId, accept: ".csv,.txt,text/csv", "data-plant": "frf-file" });
+    this.layoutSelect = el("select", { id: layoutId, "data-plant": "frf-layout" },
+      el("option", { value: "mag_phase" }, "freq_hz, mag_db, phase_deg"),
+      el("option", { value: "re_im" }, "freq_hz, re, im"));
+    this.fileStatus = el("div", { class: "hint", role: "status" }, "no file loaded");
+    fileInput.addEventListener("change", async () => {
+      const file = fileInput.files?.[0];
+      if (file) this.loadFrf(file.name, await file.text());
+    });
+    this.frdSection = el("div", { class: "plant-frd" },
+      el("label", { for: fileId }, "FRF file"), fileInput,
+      el("label", { for: layoutId }, "columns (when the file has no header)"), this.layoutSelect,
+      this.fileStatus,
+      el("div", { class: "hint" }, "A measured FRF has no time-domain model: step and vibration plots are off."));
+
+    this.error = el("div", { class: "param-error", role: "alert", "data-error-for": "plant", hidden: true });
+    parent.append(radioList, this.tfSection, this.frdSection, this.error);
+    this.refresh(store.state);
+  }
+
+  /** Load FRF text (from the file input, or a test). */
+  loadFrf(name: string, text: string): void {
+    try {
+      const parsed = parseFrfCsv(text, this.layoutSelect.value as FrfLayout);
+      this.loadedFrf = { kind: "frd", name, freqHz: parsed.freqHz, re: parsed.re, im: parsed.im };
+      this.fileStatus.textContent = `${name}: ${parsed.freqHz.length} points, ${formatNumber(parsed.freqHz[0], 3)}–` +
+        `${formatNumber(parsed.freqHz[parsed.freqHz.length - 1], 3)} Hz (${parsed.layout === "re_im" ? "re/im" : "dB/deg"})`;
+      this.setLocalError(null);
+      this.store.update({ plant: this.loadedFrf });
+    } catch (error) {
+      this.setLocalError(`FRF: ${(error as Error).message}`);
+    }
+  }
+
+  private choose(kind: PlantState["kind"]): void {
+    this.setLocalError(null);
+    if (kind === "stage") this.store.update({ plant: { kind: "stage" } });
+    else if (kind === "tf") this.applyTf();
+    else if (this.loadedFrf) this.store.update({ plant: this.loadedFrf });
+    this.showSections(kind);
+  }
+
+  private applyTf(): void {
+    const num = parseCoefficients(this.numInput.value);
+    const den = parseCoefficients(this.denInput.value);
+    const delayS = this.delayInput.value.trim() === "" ? 0 : Number(this.delayInput.value);
+    if (!num) return this.setLocalError("num: enter numbers separated by commas");
+    if (!den) return this.setLocalError("den: enter numbers separated by commas");
+    if (!Number.isFinite(delayS) || delayS < 0) return this.setLocalError("delay_s must be a number ≥ 0");
+    this.setLocalError(null);
+    this.radios.get("tf")!.checked = true;
+    this.showSections("tf");
+    this.store.update({ plant: { kind: "tf", num, den, delayS } });
+  }
+
+  private setLocalError(message: string | null): void {
+    this.localError = message;
+    this.showError();
+  }
+
+  setServerError(message: string | null): void {
+    this.serverError = message;
+    this.showError();
+  }
+
+  private showError(): void {
+    const message = this.localError ?? this.serverError;
+    this.error.hidden = message === null;
+    this.error.textContent = message ?? "";
+  }
+
+  private showSections(kind: PlantState["kind"]): void {
+    this.tfSection.hidden = kind !== "tf";
+    this.frdSection.hidden = kind !== "frd";
+  }
+
+  refresh(design: DesignState): void {
+    const plant = design.plant;
+    this.radios.get(plant.kind)!.checked = true;
+    this.showSections(plant.kind);
+    if (plant.kind === "tf") {
+      this.numInput.value = plant.num.join(", ");
+      this.denInput.value = plant.den.join(", ");
+      this.delayInput.value = String(plant.delayS);
+    } else if (plant.kind === "frd" && plant !== this.loadedFrf) {
+      this.loadedFrf = plant;
+      this.fileStatus.textContent = `${plant.name}: ${plant.freqHz.length} points`;
+    }
+  }
+}
+
+type ScenarioNumberKey = Exclude<keyof ScenarioState, "target" | "noiseBandHz">;
+
+/** The vibration scenario: target, sine frequency and amplitude, noise level and band, durations. */
+export class ScenarioPanel {
+  private readonly target: HTMLSelectElement;
+  private readonly inputs = new Map<ScenarioNumberKey | "bandLowHz" | "bandHighHz", HTMLInputElement>();
+  private readonly error: HTMLElement;
+  private serverError: string | null = null;
+  private localError: string | null = null;
+
+  constructor(parent: HTMLElement, private readonly store: DesignStore) {
+    const targetId = uniqueId("scenario-target");
+    this.target = el("select", { id: targetId, "data-scenario": "target" },
+      el("option", { value: "reference" }, "reference (position locking), µm"),
+      el("option", { value: "disturbance" }, "disturbance at plant input, V"));
+    this.target.addEventListener("change", () => this.apply());
+    const grid = el("div", { class: "scenario-grid" }, el("label", { for: targetId }, "vibration enters as"), this.target);
+    const fields: [ScenarioNumberKey | "bandLowHz" | "bandHighHz", string][] = [
+      ["sineFreqHz", "sine frequency (Hz)"],
+      ["sineAmplitude", "sine amplitude"],
+      ["sineDurationS", "sine duration (s)"],
+      ["noiseRms", "noise rms"],
+      ["bandLowHz", "noise band low (Hz)"],
+      ["bandHighHz", "noise band high (Hz)"],
+      ["noiseDurationS", "noise duration (s)"],
+      ["stepDurationS", "step duration (s)"],
+    ];
+    for (const [key, text] of fields) {
+      const id = uniqueId(`scenario-${key}`);
+      const input = el("input", { type: "number", id, step: "any", min: 0, "data-scenario": key });
+      input.addEventListener("change", () => this.apply());
+      grid.append(el("label", { for: id }, text), input);
+      this.inputs.set(key, input);
+    }
+    this.error = el("div", { class: "param-error", role: "alert", "data-error-for": "scenario", hidden: true });
+    parent.append(grid, this.error);
+    this.refresh(store.state);
+  }
+
+  private apply(): void {
+    const read = (key: ScenarioNumberKey | "bandLowHz" | "bandHighHz") => Number(this.inputs.get(key)!.value);
+    const scenario: ScenarioState = {
+      target: this.target.value === "disturbance" ? "disturbance" : "reference",
+      sineFreqHz: read("sineFreqHz"),
+      sineAmplitude: read("sineAmplitude"),
+      sineDurationS: read("sineDurationS"),
+      noiseRms: read("noiseRms"),
+      noiseBandHz: [read("bandLowHz"), read("bandHighHz")],
+      noiseDurationS: read("noiseDurationS"),
+      stepDurationS: read("stepDurationS"),
+    };
+    const positive = Object.entries(scenario).filter(([key]) => key !== "target" && key !== "noiseBandHz");
+    const bad = positive.find(([, value]) => !(Number.isFinite(value) && (value as number) > 0));
+    if (bad) return this.setLocalError(`${bad[0]} must be a positive number`);
+    const [low, high] = scenario.noiseBandHz;
+    if (!(low > 0 && high > low)) return this.setLocalError("noise band needs 0 < low < high");
+    this.setLocalError(null);
+    this.store.update({ scenario });
+  }
+
+  private setLocalError(message: string | null): void {
+    this.localError = message;
+    this.showError();
+  }
+
+  setServerError(message: string | null): void {
+    this.serverError = message;
+    this.showError();
+  }
+
+  private showError(): void {
+    const message = this.localError ?? this.serverError;
+    this.error.hidden = message === null;
+    this.error.textContent = message ?? "";
+  }
+
+  refresh(design: DesignState): void {
+    const scenario = design.scenario;
+    this.target.value = scenario.target;
+    const values: Record<string, number> = {
+      ...scenario,
+      bandLowHz: scenario.noiseBandHz[0],
+      bandHighHz: scenario.noiseBandHz[1],
+    } as unknown as Record<string, number>;
+    for (const [key, input] of this.inputs) {
+      if (document.activeElement !== input) input.value = String(values[key]);
+    }
+  }
+}

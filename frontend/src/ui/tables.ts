@@ -1,0 +1,222 @@
+// Tables: DF margins per controller, time-domain metrics, and the paper's 60 s vibration matrix.
+// Margin rows carry data-controller="<id>", cells data-metric="crossover|pm|gm|peak_s|gain_scale".
+
+import { controllerStyle } from "../controllers";
+import { formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
+import type { DesignState } from "../state";
+import type { AnalyzeResult, ControllerSpec, SimulationResult, TableCell } from "../types";
+import { el } from "./dom";
+
+function controllerCell(id: string, index: number, name: string): HTMLTableCellElement {
+  const style = controllerStyle(id, index, name);
+  const swatch = el("span", { class: "swatch", "aria-hidden": "true" });
+  swatch.style.background = style.colour;
+  return el("th", { scope: "row" }, swatch, style.name);
+}
+
+export class MarginsTable {
+  private readonly rows = new Map<string, HTMLTableRowElement>();
+  private readonly crossoverHeader: HTMLElement;
+
+  constructor(parent: HTMLElement, private readonly controllers: ControllerSpec[]) {
+    this.crossoverHeader = el("th", { scope: "col" }, "crossover (Hz)");
+    const head = el("thead", {}, el("tr", {}, el("th", { scope: "col" }, "controller"), this.crossoverHeader,
+      el("th", { scope: "col", title: "DF phase margin at the first gain crossover" }, "PM (°)"),
+      el("th", { scope: "col", title: "smallest upward DF gain margin (all in the tooltip)" }, "GM (dB)"),
+      el("th", { scope: "col", title: "peak of |1/(1+L)|" }, "peak |S| (dB)"),
+      el("th", { scope: "col", title: "output scale from bandwidth normalisation" }, "gain scale")));
+    const body = el("tbody");
+    controllers.forEach((controller, index) => {
+      const row = el("tr", { "data-controller": controller.id }, controllerCell(controller.id, index, controller.name),
+        ...["crossover", "pm", "gm", "peak_s", "gain_scale"].map((metric) => el("td", { "data-metric": metric }, "—")));
+      this.rows.set(controller.id, row);
+      body.append(row);
+    });
+    parent.append(el("table", { class: "data-table", "data-table": "margins" },
+      el("caption", {}, "DF loop margins (describing function of each controller × plant)"), head, body));
+  }
+
+  render(results: AnalyzeResult[], design: DesignState): void {
+    this.crossoverHeader.textContent = `crossover (${unitLabel(design.units)})`;
+    for (const controller of this.controllers) {
+      const row = this.rows.get(controller.id)!;
+      row.toggleAttribute("data-hidden", !design.visible[controller.id]);
+      const result = results.find((r) => r.id === controller.id);
+      const cell = (metric: string) => row.querySelector<HTMLElement>(`[data-metric="${metric}"]`)!;
+      if (!result) {
+        for (const metric of ["crossover", "pm", "gm", "peak_s", "gain_scale"]) cell(metric).textContent = "—";
+        continue;
+      }
+      const margins = result.margins;
+      const first = margins.crossovers[0];
+      cell("crossover").textContent = first ? formatNumber(freqHzToDisplay(first.freq_hz, design.units), 4) : "none";
+      cell("pm").textContent = first ? formatNumber(first.phase_margin_deg, 4) : "—";
+      const extra = margins.crossovers.slice(1);
+      cell("pm").title = extra.length
+        ? `${margins.crossovers.length} crossovers: ` + margins.crossovers
+          .map((c) => `${formatNumber(c.freq_hz, 4)} Hz → ${formatNumber(c.phase_margin_deg, 4)}°`).join(", ")
+        : "";
+      // The gain margin that matters is the smallest upward one (how much more gain is tolerated); a loop
+      // that is only conditionally stable also has downward (negative) ones, listed in the tooltip.
+      const gms = margins.gain_margins;
+      const upward = gms.filter((g) => g.gain_margin_db > 0);
+      const shown = upward.length
+        ? upward.reduce((a, b) => (b.gain_margin_db < a.gain_margin_db ? b : a))
+        : gms.reduce<typeof gms[number] | null>((a, b) => (a === null || b.gain_margin_db > a.gain_margin_db ? b : a), null);
+      cell("gm").textContent = shown ? formatNumber(shown.gain_margin_db, 4) : "∞";
+      cell("gm").title = gms.length
+        ? gms.map((g) => `${formatNumber(g.gain_margin_db, 4)} dB at ${formatNumber(g.freq_hz, 4)} Hz`).join(", ")
+        : "no phase crossover";
+      cell("peak_s").textContent = formatNumber(margins.peak_sensitivity_db, 4);
+      cell("gain_scale").textContent = formatNumber(result.gain_scale, 5);
+    }
+  }
+}
+
+export interface TimeMetrics {
+  step?: SimulationResult[];
+  sine?: SimulationResult[];
+  noise?: SimulationResult[];
+}
+
+export class TimeMetricsTable {
+  private readonly body: HTMLTableSectionElement;
+
+  constructor(parent: HTMLElement, private readonly controllers: ControllerSpec[]) {
+    this.body = el("tbody");
+    const head = el("thead", {}, el("tr", {}, ...["controller", "step overshoot (%)", "rise (ms)", "settling (ms)",
+      "sine rms (µm)", "sine max (µm)", "noise rms (µm)", "resets (sine)"].map((text) => el("th", { scope: "col" }, text))));
+    parent.append(el("table", { class: "data-table", "data-table": "time-metrics" },
+      el("caption", {}, "Simulated closed loop (steady-state window)"), head, this.body));
+  }
+
+  render(metrics: TimeMetrics, design: DesignState): void {
+    this.body.replaceChildren();
+    this.controllers.forEach((controller, index) => {
+      if (!design.visible[controller.id]) return;
+      const find = (list?: SimulationResult[]) => list?.find((r) => r.id === controller.id);
+      const step = find(metrics.step);
+      const sine = find(metrics.sine);
+      const noise = find(metrics.noise);
+      const ms = (value: number | null | undefined) => (value === null || value === undefined ? null : value * 1e3);
+      const unstable = [step, sine, noise].some((r) => r && !r.stable);
+      const cells = [
+        formatNumber(step?.metrics.overshoot_pct, 3), formatNumber(ms(step?.metrics.rise_time_s), 3),
+        formatNumber(ms(step?.metrics.settling_time_s), 3), formatNumber(sine?.metrics.rms, 4),
+        formatNumber(sine?.metrics.max, 4), formatNumber(noise?.metrics.rms, 4),
+        sine?.metrics.resets === null || sine?.metrics.resets === undefined ? "—" : String(sine.metrics.resets),
+      ];
+      const row = el("tr", { "data-controller": controller.id }, controllerCell(controller.id, index, controller.name),
+        ...cells.map((text) => el("td", {}, text)));
+      if (unstable) row.append(el("td", { class: "warning" }, "unstable"));
+      this.body.append(row);
+    });
+  }
+}
+
+const TABLE_FREQS_HZ = [0.5, 10, 20];
+const TABLE_TARGETS = ["reference", "disturbance"] as const;
+
+type VibrationMetric = "rms" | "max" | "rms_ratio";
+
+/** The 60 s vibration matrix of the paper's Table 1: simulated (predicted) next to measured, in 100 nm. */
+export class VibrationTable {
+  private readonly table: HTMLTableElement;
+  private readonly status: HTMLElement;
+  private readonly runButton: HTMLButtonElement;
+  private readonly metricSelect: HTMLSelectElement;
+  private cells: TableCell[] = [];
+  private abort: AbortController | null = null;
+
+  constructor(
+    parent: HTMLElement,
+    private readonly controllers: ControllerSpec[],
+    private readonly run: (signal: AbortSignal) => Promise<TableCell[]>,
+  ) {
+    this.runButton = el("button", { type: "button", "data-action": "run-table" }, "run 60 s vibration matrix");
+    this.runButton.addEventListener("click", () => (this.abort ? this.cancel() : this.start()));
+    this.metricSelect = el("select", { "aria-label": "table metric" },
+      el("option", { value: "rms" }, "RMS"), el("option", { value: "max" }, "max"),
+      el("option", { value: "rms_ratio" }, "RMS / PID"));
+    this.metricSelect.addEventListener("change", () => this.draw());
+    this.status = el("span", { class: "hint", role: "status", "data-table-status": "" },
+      "not run yet (8 controllers × 6 scenarios × 60 s at 10 kHz)");
+    this.table = el("table", { class: "data-table vibration", "data-table": "vibration" });
+    parent.append(el("div", { class: "row-buttons" }, this.runButton, this.metricSelect, this.status), this.table);
+    this.draw();
+  }
+
+  private async start(): Promise<void> {
+    this.abort = new AbortController();
+    this.runButton.textContent = "cancel";
+    this.table.parentElement?.setAttribute("data-busy", "");
+    const started = performance.now();
+    const timer = setInterval(() => {
+      this.status.textContent = `simulating… ${((performance.now() - started) / 1000).toFixed(0)} s`;
+    }, 250);
+    this.status.textContent = "simulating…";
+    try {
+      this.cells = await this.run(this.abort.signal);
+      this.status.textContent = `done in ${((performance.now() - started) / 1000).toFixed(1)} s; units 100 nm ` +
+        "(sinusoid amplitudes scaled so PID's simulated RMS equals the measured one)";
+      this.draw();
+    } catch (error) {
+      const aborted = error instanceof DOMException && error.name === "AbortError";
+      this.status.textContent = aborted ? "cancelled" : `failed: ${(error as Error).message}`;
+    } finally {
+      clearInterval(timer);
+      this.abort = null;
+      this.runButton.textContent = "run 60 s vibration matrix";
+      this.table.parentElement?.removeAttribute("data-busy");
+    }
+  }
+
+  cancel(): void {
+    this.abort?.abort();
+  }
+
+  /** The design changed: the matrix no longer describes it. */
+  markStale(): void {
+    if (this.cells.length) this.status.textContent = "the design changed since this run: run again to update";
+  }
+
+  private value(cell: TableCell | undefined, source: "predicted" | "measured", metric: VibrationMetric) {
+    if (!cell) return null;
+    if (metric === "rms") return source === "predicted" ? cell.predicted_rms : cell.measured_rms;
+    if (metric === "max") return source === "predicted" ? cell.predicted_max : cell.measured_max;
+    return source === "predicted" ? cell.predicted_rms_ratio : cell.measured_rms_ratio;
+  }
+
+  private draw(): void {
+    const metric = this.metricSelect.value as VibrationMetric;
+    const groupRow = el("tr", {}, el("th", { rowspan: 3, scope: "col" }, "controller"),
+      ...TABLE_TARGETS.map((target) => el("th", { colspan: 6, scope: "colgroup" },
+        target === "reference" ? "reference tracking" : "disturbance rejection")));
+    const freqRow = el("tr", {}, ...TABLE_TARGETS.flatMap(() =>
+      TABLE_FREQS_HZ.map((freqHz) => el("th", { colspan: 2, scope: "colgroup" }, `${freqHz} Hz`))));
+    const sourceRow = el("tr", {}, ...TABLE_TARGETS.flatMap(() => TABLE_FREQS_HZ.flatMap(() =>
+      [el("th", { scope: "col", title: "simulated on the plant model" }, "sim"),
+        el("th", { scope: "col", title: "measured (paper Table 1)" }, "paper")])));
+    const body = el("tbody");
+    this.controllers.forEach((controller, index) => {
+      const row = el("tr", { "data-controller": controller.id }, controllerCell(controller.id, index, controller.name));
+      for (const target of TABLE_TARGETS) {
+        for (const freqHz of TABLE_FREQS_HZ) {
+          const cell = this.cells.find((c) => c.preset === controller.id && c.target === target &&
+            Math.abs(c.freq_hz - freqHz) < 1e-9);
+          const digits = metric === "max" ? 3 : 4;
+          const unstable = cell?.stable === false;
+          row.append(
+            el("td", { "data-source": "predicted", "data-target": target, "data-freq-hz": freqHz,
+              class: unstable ? "warning" : null }, unstable ? "unstable" : formatNumber(this.value(cell, "predicted", metric), digits)),
+            el("td", { "data-source": "measured", "data-target": target, "data-freq-hz": freqHz, class: "measured" },
+              formatNumber(this.value(cell, "measured", metric), digits)));
+        }
+      }
+      body.append(row);
+    });
+    this.table.replaceChildren(
+      el("caption", {}, "Vibration matrix, 60 s sinusoids (error in 100 nm): simulation next to the paper's measurement"),
+      el("thead", {}, groupRow, freqRow, sourceRow), body);
+  }
+}

@@ -1,0 +1,40 @@
+import { describe, expect, it } from "vitest";
+import { contextKey, DependencyMap, mergeAnalysis, singleChangedParam } from "../src/dependency";
+import type { AnalyzeRequest, AnalyzeResponse, AnalyzeResult } from "../src/types";
+
+const request = (params: Record<string, number | boolean>, plant: AnalyzeRequest["plant"] = { kind: "stage" }): AnalyzeRequest => ({
+  plant, grid: { f_min_hz: 1, f_max_hz: 10, points: 3 }, harmonics: 3,
+  controllers: ["pid", "pi2d", "cglp_pi2d"].map((preset) => ({ preset, params })),
+});
+
+const result = (id: string, value: number): AnalyzeResult => ({
+  id, name: id, gain_scale: 1, df: { re: [value], im: [0] }, hosidf: {}, loop: { re: [value], im: [0] },
+  margins: { crossovers: [], gain_margins: [], peak_sensitivity_db: null },
+});
+
+describe("dependency learning", () => {
+  it("finds the single changed parameter", () => {
+    expect(singleChangedParam(request({ a: 1, b: 2 }), request({ a: 1, b: 3 }))).toBe("b");
+    expect(singleChangedParam(request({ a: 1, b: 2 }), request({ a: 2, b: 3 }))).toBeNull();
+    expect(singleChangedParam(request({ a: 1 }), request({ a: 1 }))).toBeNull();
+    expect(singleChangedParam(request({ a: 1 }), request({ a: 2 }, { kind: "tf", num: [1], den: [1, 1], delay_s: 0 })))
+      .toBeNull();
+  });
+
+  it("learns which controllers a parameter enters and asks only for those while the rest is fixed", () => {
+    const map = new DependencyMap();
+    map.learn(request({ w_r: 1, k: 1 }), ["p", "q", "r1"], request({ w_r: 2, k: 1 }), ["p", "q", "r2"]);
+    expect(map.needed(request({ w_r: 2, k: 1 }), request({ w_r: 3, k: 1 }))).toEqual(["cglp_pi2d"]);
+    // another parameter, or the same one in another context: unknown, so everything
+    expect(map.needed(request({ w_r: 2, k: 1 }), request({ w_r: 2, k: 2 }))).toBeNull();
+    expect(map.needed(request({ w_r: 2, k: 5 }), request({ w_r: 3, k: 5 }))).toBeNull();
+    expect(contextKey(request({ w_r: 2, k: 1 }), "w_r")).toBe(contextKey(request({ w_r: 9, k: 1 }), "w_r"));
+  });
+
+  it("merges a partial answer into the full one, keeping the order", () => {
+    const base: AnalyzeResponse = { freq_hz: [1], results: [result("pid", 1), result("pi2d", 2), result("cglp_pi2d", 3)] };
+    const merged = mergeAnalysis(base, { freq_hz: [1], results: [result("cglp_pi2d", 30)] });
+    expect(merged.results.map((r) => r.df.re[0])).toEqual([1, 2, 30]);
+    expect(base.results[2].df.re[0]).toBe(3);
+  });
+});
