@@ -212,3 +212,31 @@ def test_two_simulations_overlap_in_time():
     assert b0 < a1  # the second started before the first ended
     overlap = (min(a1, b1) - b0) / single
     assert overlap > 0.3, (overlap, single)
+
+
+def test_analyze_carries_the_closed_loop(client):
+    r = client.post("/api/analyze", json={"controllers": [{"preset": "cglp_pi2d"}], "freq_hz": [150.0, 300.0]})
+    cl = r.json()["results"][0]["closed_loop"]
+    assert set(cl) == {"e1", "harmonics", "pseudo_sensitivity_db", "assumption"} and "two resets" in cl["assumption"]
+    assert set(cl["harmonics"]) == {"3", "5", "7", "9"}
+    assert r.json()["results"][0]["closed_loop_disturbance"]["pseudo_sensitivity_db"][0] is not None
+
+
+def test_closed_loop_check_route(client):
+    r = client.post("/api/closed_loop_check", json={"controllers": [{"preset": "picid"}], "freq_hz": [150.0, 5.0]})
+    assert r.status_code == 200
+    p150, p5 = r.json()["results"][0]["points"]
+    assert abs(p150["deviation_db"]) < 1 and p150["resets_as_assumed"] is True
+    assert p5["resets_as_assumed"] is False and p5["resets_per_period"] > 2.5
+    frd = {"kind": "frd", "freq_hz": [1, 2], "re": [1, 1], "im": [0, 0]}
+    r = client.post("/api/closed_loop_check", json={"plant": frd, "controllers": [{"preset": "pid"}], "freq_hz": [10]})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "plant"]
+
+
+def test_design_route(client):
+    r = client.post("/api/design/cglp", json={"target_lead_deg": 11.0, "solve_for": "w_r_rad_s"})
+    assert r.status_code == 200
+    body = r.json()
+    assert body["lead_deg"] == pytest.approx(11.0, abs=1e-9) and body["params"]["w_r_rad_s"] == body["value"]
+    r = client.post("/api/design/cglp", json={"target_lead_deg": 80.0})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "target_lead_deg"]

@@ -16,13 +16,16 @@ from fastapi.responses import JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 from .. import __version__
+from ..core import closedloop
 from ..core.analysis import analyze as core_analyze
+from ..core.design import solve_cglp
 from ..core.errors import ResetLabError
 from ..core.plants import stage_plant
 from ..core.presets import PARAMS, PRESETS, structure
 from ..core.simulate import MAX_SAMPLES, Scenario, simulate as core_simulate
 from ..core.table1 import UNIT_UM, vibration_table
-from .schemas import AnalyzeRequest, FieldError, SimulateRequest, TableRequest, domain
+from .schemas import (AnalyzeRequest, CglpDesignRequest, ClosedLoopCheckRequest, FieldError, SimulateRequest,
+                      TableRequest, domain)
 
 MAX_BODY_BYTES = 2 * 1024 * 1024
 STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
@@ -94,6 +97,7 @@ def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int) -> d
         return hit
     a = core_analyze(c, plant, f, harmonics)
     m = a.margins
+    cl = {t: closedloop.closed_loop(c, plant, f, harmonics, t) for t in ("reference", "disturbance")}
     out = {
         "gain_scale": a.gain_scale,
         "df": cjson(a.df), "hosidf": {str(n): cjson(v) for n, v in a.hosidf.items()},
@@ -109,6 +113,9 @@ def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int) -> d
             "phase_margin_deg": fnum(m.phase_margin_deg),
         },
     }
+    for t, name in (("reference", "closed_loop"), ("disturbance", "closed_loop_disturbance")):
+        out[name] = {"e1": cjson(cl[t].e1), "harmonics": {str(n): cjson(v) for n, v in cl[t].harmonics.items()},
+                     "pseudo_sensitivity_db": flist(cl[t].pseudo_sensitivity_db), "assumption": closedloop.ASSUMPTION}
     _ANALYSES.put(key, out)
     return out
 
@@ -162,6 +169,40 @@ def _table(req: TableRequest) -> dict[str, Any]:
         raise domain(() if field.startswith("params") else (), exc) from None
     return {"unit": "100 nm", "unit_um": UNIT_UM, "duration_s": req.duration_s,
             "cells": [{k: (fnum(v) if isinstance(v, float) else v) for k, v in vars(c).items()} for c in cells]}
+
+
+def _closed_loop_check(req: ClosedLoopCheckRequest) -> dict[str, Any]:
+    plant = req.plant.to_core()
+    if plant.kind == "frd":
+        raise FieldError(("body", "plant"), "the check simulates the loop: a measured FRF can be used for "
+                                            "frequency analysis only")
+    results = []
+    for i, spec in enumerate(req.controllers):
+        c = spec.to_core(i)
+        try:
+            pts = closedloop.check(c, plant, req.freq_hz, req.harmonics, req.target)
+        except ResetLabError as exc:
+            raise domain(("controllers", i), exc) from None
+        results.append({"id": c.id, "name": c.name, "points": [{
+            "freq_hz": p.freq_hz,
+            "predicted_peak_db": fnum(20 * np.log10(p.predicted_peak)) if p.predicted_peak > 0 else None,
+            "simulated_peak_db": fnum(20 * np.log10(p.simulated_peak)) if p.simulated_peak > 0 else None,
+            "deviation_db": fnum(p.deviation_db), "resets_per_period": fnum(p.resets_per_period),
+            "resets_as_assumed": p.resets_as_assumed, "stable": p.stable,
+            "predicted_harmonics": {str(n): {"re": v.real, "im": v.imag} for n, v in p.predicted_harmonics.items()},
+            "simulated_harmonics": {str(n): {"re": v.real, "im": v.imag} for n, v in p.simulated_harmonics.items()},
+        } for p in pts]})
+    return {"assumption": closedloop.ASSUMPTION, "target": req.target, "results": results}
+
+
+def _design_cglp(req: CglpDesignRequest) -> dict[str, Any]:
+    plant = req.plant.to_core()
+    try:
+        d = solve_cglp(req.target_lead_deg, plant, req.solve_for, **(req.params or {}))
+    except ResetLabError as exc:
+        raise domain((), exc) from None
+    return {"solve_for": d.solve_for, "value": d.value, "lead_deg": d.lead_deg,
+            "phase_margin_deg": fnum(d.phase_margin_deg), "params": d.params}
 
 
 # ------------------------------------------------------------------------------------------------
@@ -305,6 +346,14 @@ def create_app(static_dir: Path | None = STATIC_DIR) -> FastAPI:
     @app.post("/api/table")
     def table(req: TableRequest) -> Response:
         return json_response(_table(req))
+
+    @app.post("/api/closed_loop_check")
+    def closed_loop_check(req: ClosedLoopCheckRequest) -> Response:
+        return json_response(_closed_loop_check(req))
+
+    @app.post("/api/design/cglp")
+    def design_cglp(req: CglpDesignRequest) -> Response:
+        return json_response(_design_cglp(req))
 
     app.add_middleware(ResponseCache)
     app.add_middleware(BodyLimit)  # outermost: bodies over the limit never reach the cache

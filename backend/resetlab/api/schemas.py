@@ -237,3 +237,23 @@ class TableRequest(Strict):
     params: dict[str, float | bool] | None = None
     duration_s: Finite = Field(default=60.0, ge=1.0, le=120)
     quantization_um: Finite = Field(default=0.0, ge=0)
+
+
+class ClosedLoopCheckRequest(Strict):
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    controllers: list[ControllerSpec] = Field(min_length=1, max_length=MAX_CONTROLLERS)
+    freq_hz: list[Annotated[float, Field(ge=0.1, le=2000.0, allow_inf_nan=False)]] = Field(min_length=1, max_length=12)
+    harmonics: int = Field(default=9, ge=1, le=99)
+    target: Literal["reference", "disturbance"] = "reference"
+
+    @model_validator(mode="after")
+    def _odd(self):
+        _odd_harmonics(self.harmonics)
+        return self
+
+
+class CglpDesignRequest(Strict):
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    params: dict[str, float | bool] | None = None
+    target_lead_deg: Finite = Field(ge=-90, le=90)
+    solve_for: Literal["w_r_rad_s", "gamma"] = "w_r_rad_s"
