@@ -240,3 +240,26 @@ def test_design_route(client):
     assert body["lead_deg"] == pytest.approx(11.0, abs=1e-9) and body["params"]["w_r_rad_s"] == body["value"]
     r = client.post("/api/design/cglp", json={"target_lead_deg": 80.0})
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "target_lead_deg"]
+
+
+def test_stability_route(client):
+    r = client.post("/api/stability", json={"controllers": [{"preset": "pid"}, {"preset": "c_hpf"}], "pade_order": 2})
+    assert r.status_code == 200
+    a, b = r.json()["results"]
+    assert a["verdict"] == "certified" and b["verdict"] == "not certified" and "H_beta" in a["test"]
+    assert any("order 2" in s for s in a["assumptions"])
+
+
+def test_tune_job_route(client):
+    r = client.post("/api/tune", json={"maxiter": 1, "popsize": 3, "duration_s": 2.0, "pm_floor_deg": 22})
+    assert r.status_code == 202
+    job = r.json()["job_id"]
+    for _ in range(600):
+        s = client.get(f"/api/tune/{job}").json()
+        if s["status"] != "running":
+            break
+        time.sleep(0.1)
+    assert s["status"] == "done" and s["progress"] == 1.0 and s["best"]["phase_margin_deg"] >= 22
+    assert len(s["trajectory"]) >= 6 and s["params"]["w_r_rad_s"] == s["best"]["w_r_rad_s"]
+    assert client.get("/api/tune/doesnotexist").status_code == 404
+    assert client.post("/api/tune", json={"pm_floor_deg": 95}).status_code == 422

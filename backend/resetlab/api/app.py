@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import threading
+import uuid
 from collections import OrderedDict
 from pathlib import Path
 from typing import Any
@@ -19,13 +20,15 @@ from .. import __version__
 from ..core import closedloop
 from ..core.analysis import analyze as core_analyze
 from ..core.design import solve_cglp
+from ..core.stability import h_beta
+from ..core.tuning import tune_cglp
 from ..core.errors import ResetLabError
 from ..core.plants import stage_plant
 from ..core.presets import PARAMS, PRESETS, structure
 from ..core.simulate import MAX_SAMPLES, Scenario, simulate as core_simulate
 from ..core.table1 import UNIT_UM, vibration_table
 from .schemas import (AnalyzeRequest, CglpDesignRequest, ClosedLoopCheckRequest, FieldError, SimulateRequest,
-                      TableRequest, domain)
+                      StabilityRequest, TableRequest, TuneRequest, domain)
 
 MAX_BODY_BYTES = 2 * 1024 * 1024
 STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
@@ -205,6 +208,81 @@ def _design_cglp(req: CglpDesignRequest) -> dict[str, Any]:
             "phase_margin_deg": fnum(d.phase_margin_deg), "params": d.params}
 
 
+def _stability(req: StabilityRequest) -> dict[str, Any]:
+    plant = req.plant.to_core()
+    if plant.kind == "frd":
+        raise FieldError(("body", "plant"), "the stability test needs a model (state space) of the plant: a measured "
+                                            "FRF can be used for frequency analysis only")
+    results = []
+    for i, spec in enumerate(req.controllers):
+        c = spec.to_core(i)
+        try:
+            cert = h_beta(c, plant, req.pade_order)
+        except ResetLabError as exc:
+            raise domain(("controllers", i), exc) from None
+        results.append({"id": c.id, "name": c.name} | vars(cert))
+    return {"results": results}
+
+
+class _Jobs:
+    """Background tuning jobs: bounded in number, each in its own thread, polled by id."""
+
+    MAX_RUNNING, KEEP = 2, 16
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.jobs: OrderedDict[str, dict[str, Any]] = OrderedDict()
+
+    def start(self, req: TuneRequest) -> str:
+        plant = req.plant.to_core()
+        if plant.kind == "frd":
+            raise FieldError(("body", "plant"), "tuning simulates the loop: a measured FRF can be used for "
+                                                "frequency analysis only")
+        with self.lock:
+            if sum(j["status"] == "running" for j in self.jobs.values()) >= self.MAX_RUNNING:
+                raise _Busy()
+            job_id = uuid.uuid4().hex[:12]
+            self.jobs[job_id] = job = {"status": "running", "progress": 0.0, "trajectory": [], "best": None,
+                                       "baseline": None, "params": None, "message": "", "error": None}
+            while len(self.jobs) > self.KEEP:
+                oldest = next(iter(self.jobs))
+                if self.jobs[oldest]["status"] == "running":
+                    break
+                self.jobs.pop(oldest)
+
+        def progress(frac, trajectory):
+            job["progress"] = frac
+            job["trajectory"] = [vars(t) for t in trajectory]
+
+        def run():
+            try:
+                r = tune_cglp(plant, req.params, req.pm_floor_deg, req.rms, tuple(req.band_hz), req.duration_s,
+                              req.seed, req.maxiter, req.popsize, progress=progress)
+                job.update(best=vars(r.best) if r.best else None, baseline=vars(r.baseline) if r.baseline else None,
+                           params=r.params, message=r.message, trajectory=[vars(t) for t in r.trajectory])
+                job["status"] = "done"
+            except ResetLabError as exc:
+                job.update(status="error", error={"loc": ["body"] + [p for p in (exc.field or "").split(".") if p],
+                                                  "msg": str(exc)})
+            except Exception as exc:  # noqa: BLE001 - reported to the poller, the server keeps running
+                job.update(status="error", error={"loc": ["body"], "msg": f"tuning failed: {exc}"})
+
+        threading.Thread(target=run, daemon=True, name=f"tune-{job_id}").start()
+        return job_id
+
+    def get(self, job_id: str) -> dict[str, Any] | None:
+        with self.lock:
+            job = self.jobs.get(job_id)
+            return None if job is None else dict(job)
+
+
+class _Busy(Exception):
+    pass
+
+
+JOBS = _Jobs()
+
+
 # ------------------------------------------------------------------------------------------------
 # Application
 
@@ -354,6 +432,27 @@ def create_app(static_dir: Path | None = STATIC_DIR) -> FastAPI:
     @app.post("/api/design/cglp")
     def design_cglp(req: CglpDesignRequest) -> Response:
         return json_response(_design_cglp(req))
+
+    @app.post("/api/stability")
+    def stability(req: StabilityRequest) -> Response:
+        return json_response(_stability(req))
+
+    @app.post("/api/tune", status_code=202)
+    def tune(req: TuneRequest) -> Response:
+        try:
+            job_id = JOBS.start(req)
+        except _Busy:
+            return JSONResponse({"detail": [{"loc": ["body"], "msg": f"{_Jobs.MAX_RUNNING} tuning jobs are running; "
+                                             "poll them or try again shortly", "type": "busy"}]}, status_code=429)
+        return JSONResponse({"job_id": job_id, "poll": f"/api/tune/{job_id}"}, status_code=202)
+
+    @app.get("/api/tune/{job_id}")
+    def tune_status(job_id: str) -> Response:
+        job = JOBS.get(job_id)
+        if job is None:
+            return JSONResponse({"detail": [{"loc": ["path", "job_id"], "msg": "no such tuning job",
+                                             "type": "not_found"}]}, status_code=404)
+        return json_response(job)
 
     app.add_middleware(ResponseCache)
     app.add_middleware(BodyLimit)  # outermost: bodies over the limit never reach the cache

@@ -257,3 +257,21 @@ class CglpDesignRequest(Strict):
     params: dict[str, float | bool] | None = None
     target_lead_deg: Finite = Field(ge=-90, le=90)
     solve_for: Literal["w_r_rad_s", "gamma"] = "w_r_rad_s"
+
+
+class StabilityRequest(Strict):
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    controllers: list[ControllerSpec] = Field(min_length=1, max_length=MAX_CONTROLLERS)
+    pade_order: int = Field(default=3, ge=1, le=8)
+
+
+class TuneRequest(Strict):
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    params: dict[str, float | bool] | None = None
+    pm_floor_deg: Finite = Field(default=25.0, gt=-180, lt=90)
+    rms: Finite = Field(default=0.01, gt=0, le=1e3)
+    band_hz: tuple[Finite, Finite] = (0.5, 30.0)
+    duration_s: Finite = Field(default=10.0, ge=1.0, le=30.0)
+    seed: int = Field(default=0, ge=0, le=2 ** 32 - 1)
+    maxiter: int = Field(default=8, ge=1, le=20)
+    popsize: int = Field(default=6, ge=3, le=15)
