@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import orjson
 from fastapi import FastAPI, Request
+from pydantic import ValidationError
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
@@ -20,6 +21,7 @@ from .. import __version__
 from ..core import closedloop
 from ..core.analysis import analyze as core_analyze
 from ..core.design import solve_cglp
+from ..core.export import export_controller
 from ..core.stability import h_beta
 from ..core.tuning import tune_cglp
 from ..core.errors import ResetLabError
@@ -27,8 +29,8 @@ from ..core.plants import stage_plant
 from ..core.presets import PARAMS, PRESETS, structure
 from ..core.simulate import MAX_SAMPLES, Scenario, simulate as core_simulate
 from ..core.table1 import UNIT_UM, vibration_table
-from .schemas import (AnalyzeRequest, CglpDesignRequest, ClosedLoopCheckRequest, FieldError, SimulateRequest,
-                      StabilityRequest, TableRequest, TuneRequest, domain)
+from .schemas import (AnalyzeRequest, CglpDesignRequest, ClosedLoopCheckRequest, ControllerSpec, ExportRequest,
+                      FieldError, PlantSpec, SimulateRequest, StabilityRequest, TableRequest, TuneRequest, domain)
 
 MAX_BODY_BYTES = 2 * 1024 * 1024
 STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
@@ -206,6 +208,20 @@ def _design_cglp(req: CglpDesignRequest) -> dict[str, Any]:
         raise domain((), exc) from None
     return {"solve_for": d.solve_for, "value": d.value, "lead_deg": d.lead_deg,
             "phase_margin_deg": fnum(d.phase_margin_deg), "params": d.params}
+
+
+def _export(plant_spec: PlantSpec, spec: ControllerSpec, fs_hz: float, name: str):
+    plant = plant_spec.to_core()
+    c = spec.to_core(0)
+    try:
+        return export_controller(c, plant, fs_hz, name)
+    except ResetLabError as exc:
+        raise domain(("controller",), exc) from None
+
+
+def _export_files(ex) -> dict[str, str]:
+    return {f"{ex.name}.h": ex.header, f"{ex.name}.c": ex.source,
+            f"{ex.name}.json": orjson.dumps(ex.json, option=orjson.OPT_INDENT_2).decode()}
 
 
 def _stability(req: StabilityRequest) -> dict[str, Any]:
@@ -432,6 +448,40 @@ def create_app(static_dir: Path | None = STATIC_DIR) -> FastAPI:
     @app.post("/api/design/cglp")
     def design_cglp(req: CglpDesignRequest) -> Response:
         return json_response(_design_cglp(req))
+
+    @app.post("/api/export")
+    def export(req: ExportRequest) -> Response:
+        ex = _export(req.plant, req.controller, req.fs_hz, req.name)
+        return json_response({"name": ex.name, "fs_hz": ex.fs_hz, "gain_scale": ex.gain_scale,
+                              "files": _export_files(ex), "json": ex.json})
+
+    @app.get("/api/export/{preset_id}/{filename}")
+    def export_file(preset_id: str, filename: str, request: Request) -> Response:
+        """Download ``resetlab.h``, ``resetlab.c`` or ``resetlab.json`` of a preset on the stage model.
+
+        Query: ``fs_hz`` and any preset parameter by name (e.g. ``?w_r_rad_s=1500&gamma=0.2``)."""
+        q = dict(request.query_params)
+        try:
+            fs = float(q.pop("fs_hz", 10_000.0))
+            params = {k: (v.lower() in ("1", "true", "yes") if k == "normalize" else float(v)) for k, v in q.items()}
+        except ValueError:
+            raise FieldError(("query",), "fs_hz and parameters must be numbers") from None
+        stem, _, ext = filename.rpartition(".")
+        if ext not in ("h", "c", "json") or not stem:
+            raise FieldError(("path", "filename"), "filename must be NAME.h, NAME.c or NAME.json")
+        try:
+            spec = ControllerSpec(preset=preset_id, params=params)
+            req = ExportRequest(controller=spec, fs_hz=fs, name=stem)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            where = "preset_id" if "preset" in err["loc"] else ("filename" if "name" in err["loc"] else "query")
+            raise FieldError(("path", where) if where != "query" else ("query",), err["msg"]) from None
+        try:
+            text = _export_files(_export(req.plant, req.controller, req.fs_hz, req.name))[filename]
+        except FieldError as exc:  # a parameter of the query string
+            raise FieldError(("query",) + tuple(exc.loc[-1:]) if "params" in exc.loc else exc.loc, exc.msg) from None
+        media = "application/json" if ext == "json" else "text/x-c"
+        return Response(text, media_type=media, headers={"Content-Disposition": f'attachment; filename="{filename}"'})
 
     @app.post("/api/stability")
     def stability(req: StabilityRequest) -> Response:

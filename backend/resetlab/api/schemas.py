@@ -275,3 +275,10 @@ class TuneRequest(Strict):
     seed: int = Field(default=0, ge=0, le=2 ** 32 - 1)
     maxiter: int = Field(default=8, ge=1, le=20)
     popsize: int = Field(default=6, ge=3, le=15)
+
+
+class ExportRequest(Strict):
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    controller: ControllerSpec
+    fs_hz: Finite = Field(default=10_000.0, ge=100.0, le=1e6)
+    name: str = Field(default="resetlab", pattern=r"^[A-Za-z_][A-Za-z0-9_]{0,40}$")

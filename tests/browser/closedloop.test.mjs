@@ -1,0 +1,162 @@
+// Browser tests of the closed-loop (pseudo-sensitivity) plot, its check against simulation, and the CgLp design
+// helper, against a live server: RESETLAB_URL=http://127.0.0.1:8766/ (run with `npm run test:browser`).
+
+import { after, before, describe, test } from "node:test";
+import assert from "node:assert/strict";
+import path from "node:path";
+import {
+  drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR, serverUrl, waitForNewAnalysis,
+} from "./helpers.mjs";
+
+const RESET_IDS = ["picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"];
+let browser;
+
+before(async () => {
+  serverUrl();
+  browser = await launchBrowser();
+});
+
+after(async () => {
+  await browser?.close();
+});
+
+async function withPage(fn) {
+  const session = await newPage(browser);
+  try {
+    await fn(session);
+  } finally {
+    await session.context.close();
+  }
+}
+
+const seriesShown = (page) => page.locator("[data-plot=pseudo_sensitivity] [data-chart=pseudo-sensitivity]")
+  .getAttribute("data-series-shown").then((text) => (text ?? "").split(",").filter(Boolean));
+
+describe("closed-loop harmonics and design helper", () => {
+  test("the pseudo-sensitivity plot shows S∞ and the DF sensitivity of the reset controllers", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const panel = page.locator("[data-plot=pseudo_sensitivity]");
+      await panel.waitFor({ state: "visible" });
+      const shown = await seriesShown(page);
+      for (const id of RESET_IDS) {
+        assert.ok(shown.includes(id), `S∞ curve of ${id}: ${shown}`);
+        assert.ok(shown.includes(`${id}~df`), `DF curve of ${id}`);
+      }
+      assert.match(await panel.locator("h3").innerText(), /pseudo-sensitivity S∞ \(HOSIDF\) vs DF sensitivity/);
+      assert.match(await panel.locator("[data-closed-loop-assumption]").innerText(), /Assumption: .*reset/i);
+      // it sits right after the DF sensitivity plot
+      const order = await page.evaluate(() => [...document.querySelector("[data-chart=sensitivity]").parentElement.children]
+        .map((node) => node.dataset.chart ?? node.dataset.plot));
+      assert.equal(order[order.indexOf("sensitivity") + 1], "pseudo_sensitivity");
+      // the disturbance toggle redraws the same controllers for a plant-input disturbance
+      await panel.locator("[data-closed-loop-target]").selectOption("disturbance");
+      assert.match(await panel.locator("h3").innerText(), /disturbance/);
+      assert.ok((await seriesShown(page)).includes("cglp_pi2d"));
+      // hiding a controller hides its two curves
+      await page.locator("[data-toggle=c_hpf]").uncheck();
+      await page.waitForFunction(() => !document.querySelector("[data-chart=pseudo-sensitivity]").dataset.seriesShown
+        .split(",").some((id) => id.startsWith("c_hpf")));
+      await panel.locator("[data-closed-loop-target]").selectOption("reference");
+      await panel.screenshot({ path: path.join(SCREENSHOT_DIR, "pseudo-sensitivity.png") });
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("check against simulation fills the table; CgLp-PI²D deviates by less than 1 dB", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const panel = page.locator("[data-plot=pseudo_sensitivity]");
+      await panel.locator("[data-check-input=freq_hz]").fill("150, 300");
+      await panel.locator("[data-action=closed-loop-check]").click();
+      const rows = page.locator("[data-check-controller]");
+      await page.waitForFunction(() => document.querySelectorAll("[data-check-controller]").length > 0, null,
+        { timeout: 60_000 });
+      // one row per visible reset controller and frequency, none for the linear PID and PI²D
+      assert.equal(await rows.count(), RESET_IDS.length * 2);
+      assert.equal(await page.locator("[data-check-controller=pid], [data-check-controller=pi2d]").count(), 0);
+      for (const id of RESET_IDS) {
+        for (const freq of ["150", "300"]) {
+          const text = await page.locator(`[data-check-controller=${id}][data-freq="${freq}"] [data-metric=deviation_db]`).innerText();
+          assert.ok(Number.isFinite(Number(text)), `${id} at ${freq} Hz: deviation ${text}`);
+        }
+      }
+      for (const freq of ["150", "300"]) {
+        const deviation = Number(await page.locator(
+          `[data-check-controller=cglp_pi2d][data-freq="${freq}"] [data-metric=deviation_db]`).innerText());
+        assert.ok(Math.abs(deviation) < 1, `CgLp-PI²D at ${freq} Hz deviates ${deviation} dB`);
+      }
+      // a row the HOSIDF assumption does not hold for is flagged in red
+      const flagged = page.locator("[data-check-controller][data-resets-as-assumed=false] [data-metric=flag].warning");
+      const unflagged = page.locator("[data-check-controller][data-resets-as-assumed=true] [data-metric=flag].warning");
+      assert.equal(await unflagged.count(), 0);
+      for (const cell of await flagged.all()) assert.match(await cell.innerText(), /≠ 2 resets\/period|unstable/);
+      assert.ok(await page.locator("#busy:not([data-busy])").count());
+      await panel.screenshot({ path: path.join(SCREENSHOT_DIR, "closed-loop-check.png") });
+
+      // an invalid list is refused inline, without a request
+      await panel.locator("[data-check-input=freq_hz]").fill("150, fast");
+      await panel.locator("[data-action=closed-loop-check]").click();
+      const error = panel.locator("[data-error-for=closed-loop-check]");
+      await error.waitFor({ state: "visible" });
+      assert.match(await error.innerText(), /fast/);
+      // a design change marks the check stale
+      const revision = await drawnAnalysisRevision(page);
+      const wr = page.locator("[data-param=w_r_rad_s] input[type=number]");
+      await wr.fill("300");
+      await wr.press("Enter");
+      await waitForNewAnalysis(page, revision);
+      assert.match(await page.locator("[data-table=closed-loop-check] caption").innerText(), /design changed/);
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("the design helper solves ω_r for a target lead and apply updates ω_r and CgLp-PI²D's PM", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const wr = page.locator("[data-param=w_r_rad_s] input[type=number]");
+      const wrBefore = Number(await wr.inputValue());
+      const pmBefore = await marginText(page, "cglp_pi2d", "pm");
+      const pidBefore = await marginText(page, "pid", "pm");
+      await page.locator("[data-design=target_lead_deg]").fill("11");
+      await page.locator("select[data-design=solve_for]").selectOption("w_r_rad_s");
+      await page.locator("[data-action=design-solve]").click();
+      const value = page.locator("[data-design-result=value]");
+      await page.waitForFunction(() => {
+        const text = document.querySelector("[data-design-result=value]")?.textContent ?? "—";
+        return text !== "—" && Number.isFinite(Number(text));
+      }, null, { timeout: 30_000 });
+      const solvedHz = Number(await value.innerText());
+      const lead = Number(await page.locator("[data-design-result=lead_deg]").innerText());
+      const pmSolved = Number(await page.locator("[data-design-result=phase_margin_deg]").innerText());
+      assert.ok(Math.abs(lead - 11) < 0.1, `achieved lead ${lead}°`);
+      assert.ok(pmSolved > 0 && pmSolved < 90, `PM ${pmSolved}°`);
+      assert.ok(Math.abs(solvedHz - wrBefore) > 1, `solved ω_r ${solvedHz} Hz differs from ${wrBefore} Hz`);
+      await page.locator("[data-design-helper], .design-helper").first()
+        .screenshot({ path: path.join(SCREENSHOT_DIR, "design-helper.png") });
+
+      const revision = await drawnAnalysisRevision(page);
+      await page.locator("[data-action=design-apply]").click();
+      await waitForNewAnalysis(page, revision);
+      const wrAfter = Number(await wr.inputValue());
+      assert.ok(Math.abs(wrAfter - solvedHz) / solvedHz < 1e-3, `ω_r entry ${wrAfter} Hz = solved ${solvedHz} Hz`);
+      const pmAfter = await marginText(page, "cglp_pi2d", "pm");
+      assert.notEqual(pmAfter, pmBefore, "CgLp-PI²D phase margin follows the applied ω_r");
+      assert.ok(Math.abs(Number(pmAfter) - pmSolved) < 0.5, `margins table PM ${pmAfter}° vs design helper ${pmSolved}°`);
+      assert.equal(await marginText(page, "pid", "pm"), pidBefore);
+      const wrHash = Number(await page.evaluate(() => new URLSearchParams(location.hash.slice(1)).get("w_r_rad_s")));
+      assert.ok(Math.abs(wrHash / (2 * Math.PI * solvedHz) - 1) < 1e-3, `URL hash holds the solved ω_r: ${wrHash} rad/s`);
+      assert.ok(await page.locator("[data-action=design-apply]").isDisabled(), "applied: nothing left to apply");
+
+      // a target that cannot be reached: the 422 is shown next to the field
+      await page.locator("[data-design=target_lead_deg]").fill("80");
+      await page.locator("select[data-design=solve_for]").selectOption("gamma");
+      await page.locator("[data-action=design-solve]").click();
+      const error = page.locator("[data-error-for=design]");
+      await error.waitFor({ state: "visible", timeout: 30_000 });
+      assert.match(await error.innerText(), /not reachable|reach/i);
+      assert.equal(await page.locator("[data-design=target_lead_deg]").getAttribute("aria-invalid"), "true");
+      assert.deepEqual(problems.filter((p) => !/status of 422/.test(p)), []);
+    });
+  });
+});

@@ -1,0 +1,51 @@
+"""The exported C controller, compiled with gcc, reproduces the simulator's controller output."""
+
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from resetlab.core.export import export_controller
+from resetlab.core.presets import preset
+from resetlab.core.simulate import Scenario, simulate
+
+pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not installed")
+
+DRIVER = r"""
+#include <stdio.h>
+#include "ctl.h"
+int main(void) {
+    ctl_state_t s; double e; ctl_init(&s);
+    while (scanf("%lf", &e) == 1) printf("%.17g\n", ctl_step(&s, e));
+    fprintf(stderr, "%lu\n", s.resets);
+    return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("pid", ["cglp_pi2d", "picid", "c_hpf", "pid"])
+def test_c_export_matches_the_simulator(tmp_path, stage, pid):
+    c = preset(pid)
+    ex = export_controller(c, stage, 10_000.0, name="ctl")
+    (tmp_path / "ctl.h").write_text(ex.header)
+    (tmp_path / "ctl.c").write_text(ex.source)
+    (tmp_path / "main.c").write_text(DRIVER)
+    subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Werror", "-pedantic", "-o", str(tmp_path / "ctl"),
+                    str(tmp_path / "main.c"), str(tmp_path / "ctl.c")], check=True)
+    r = simulate([c], stage, Scenario("noise", "disturbance", rms=0.05, duration_s=0.5, seed=4), max_points=None)[0]
+    e = r.e
+    run = subprocess.run([str(tmp_path / "ctl")], input="\n".join(f"{v:.17g}" for v in e), capture_output=True,
+                         text=True, check=True)
+    u_c = np.array(run.stdout.split(), float)
+    assert u_c.size == e.size
+    assert np.max(np.abs(u_c - r.u)) <= 1e-9 * np.max(np.abs(r.u))
+    assert int(run.stderr.strip()) == (r.metrics["resets"] if c.system.reset_indices.size else int(run.stderr.strip()))
+    assert ex.json["gain_scale"] == pytest.approx(r.gain_scale) and ex.json["fs_hz"] == 10_000.0
+
+
+def test_export_validates_the_name(stage):
+    from resetlab.core.errors import ResetLabError
+
+    with pytest.raises(ResetLabError, match="C identifier"):
+        export_controller(preset("pid"), stage, name="9lives")
