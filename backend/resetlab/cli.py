@@ -37,6 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     sp = sub.add_parser("serve", help="start the web app (API + browser UI)")
     sp.add_argument("--host", default="127.0.0.1", help="bind address (default loopback)")
     sp.add_argument("--port", type=int, default=8000)
+    sp.add_argument("--viser-port", type=int, default=8080, help="port of the 3D stage view (viser)")
+    sp.add_argument("--no-viser", action="store_true", help="do not start the 3D stage view")
     tp = sub.add_parser("table", help="the paper's Table 1 side by side with the simulated vibration matrix")
     tp.add_argument("--csv", action="store_true", help="CSV instead of markdown")
     tp.add_argument("--quantization-um", type=float, default=0.0, help="encoder step (the paper's is 0.1 µm)")
@@ -51,8 +53,18 @@ def main(argv: list[str] | None = None) -> int:
         from .api import create_app
 
         shown = "localhost" if args.host in ("127.0.0.1", "0.0.0.0") else args.host
-        print(f"ResetLab {__version__} on http://{shown}:{args.port}/  (API docs: /docs)", flush=True)
-        uvicorn.run(create_app(), host=args.host, port=args.port, log_level="warning")
+        view = None
+        if not args.no_viser:
+            from .viz import StageView
+
+            view = StageView(host=args.host, port=args.viser_port)
+        print(f"ResetLab {__version__} on http://{shown}:{args.port}/  (API docs: /docs)"
+              + (f"; 3D stage view on http://{shown}:{args.viser_port}/" if view else ""), flush=True)
+        try:
+            uvicorn.run(create_app(stage_view=view), host=args.host, port=args.port, log_level="warning")
+        finally:
+            if view is not None:
+                view.stop()
         return 0
     if args.command == "table":
         from .core.table1 import table_csv, table_markdown, vibration_table

@@ -4,6 +4,10 @@
 import type {
   AnalyzeRequest,
   AnalyzeResponse,
+  ClosedLoopCheckRequest,
+  ClosedLoopCheckResponse,
+  DesignCglpRequest,
+  DesignCglpResponse,
   PresetsResponse,
   SimulateRequest,
   SimulateResponse,
@@ -97,6 +101,10 @@ export const api = {
     postJson<SimulateResponse>(`${API_ROOT}/simulate`, request, signal),
   table: (request: TableRequest, signal?: AbortSignal) =>
     postJson<TableResponse>(`${API_ROOT}/table`, request, signal),
+  closedLoopCheck: (request: ClosedLoopCheckRequest, signal?: AbortSignal) =>
+    postJson<ClosedLoopCheckResponse>(`${API_ROOT}/closed_loop_check`, request, signal),
+  designCglp: (request: DesignCglpRequest, signal?: AbortSignal) =>
+    postJson<DesignCglpResponse>(`${API_ROOT}/design/cglp`, request, signal),
 };
 
 export function isAbortError(error: unknown): boolean {

@@ -19,8 +19,8 @@ import {
 } from "./state";
 import { DesignStore, type Change } from "./store";
 import type {
-  AnalyzeRequest, AnalyzeResponse, PresetsResponse, ScenarioRequest, SimulateRequest, SimulateResponse,
-  SimulationResult, ValidationIssue,
+  AnalyzeRequest, AnalyzeResponse, PresetsResponse, ScenarioRequest, ScenarioTarget, SimulateRequest,
+  SimulateResponse, SimulationResult, ValidationIssue,
 } from "./types";
 import { LineChart, NyquistChart, type CurveSpec } from "./ui/charts";
 import { download, el } from "./ui/dom";
@@ -28,6 +28,9 @@ import { BodeHandles } from "./ui/handles";
 import { ControllerToggles, PlantPanel, ScenarioPanel } from "./ui/panels";
 import { ParamPanel } from "./ui/params";
 import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
+import { ClosedLoopPanel } from "./ui/closedloop";
+import { DesignHelper } from "./ui/design";
+import { CHECK_HARMONICS, isResetResult } from "./closedloop";
 
 /** Frequency grid of every analysis: wide enough for ω_b = 0.01 Hz and the plant's delay (< 90° of delay phase per point). */
 const FREQUENCY_GRID = { f_min_hz: 1e-3, f_max_hz: 1e4, points: 320 };
@@ -59,6 +62,8 @@ interface TimeJob {
   missing: string[];
 }
 type ChannelName = "analyze" | TimeChannelName;
+/** One-off requests the user starts (not channels): shown in the busy indicator too. */
+type TaskName = "check" | "design";
 
 /** Timestamps for the latency bench and the browser tests: store revisions and what was drawn. */
 interface Trace {
@@ -104,6 +109,9 @@ class App {
   private readonly margins: MarginsTable;
   private readonly timeMetrics: TimeMetricsTable;
   private readonly vibration: VibrationTable;
+  private readonly closedLoop: ClosedLoopPanel;
+  private readonly designHelper: DesignHelper;
+  private readonly busyTasks = new Set<TaskName>();
   private readonly charts: {
     magnitude: LineChart; phase: LineChart; harmonic: LineChart; sensitivity: LineChart; nyquist: NyquistChart;
     step: LineChart; sine: LineChart; cpsd: LineChart;
@@ -144,12 +152,14 @@ class App {
       toolbar, this.busyIndicator);
 
     const paramSection = el("section", { class: "panel-section", "aria-label": "Parameters" }, el("h2", {}, "Parameters"));
+    const designSection = el("section", { class: "panel-section", "aria-label": "CgLp design helper" },
+      el("h2", {}, "CgLp design helper"));
     const controllerSection = el("section", { class: "panel-section", "aria-label": "Controllers" }, el("h2", {}, "Controllers"));
     const plantSection = el("section", { class: "panel-section", "aria-label": "Plant" }, el("h2", {}, "Plant"));
     const scenarioSection = el("section", { class: "panel-section", "aria-label": "Vibration scenario" },
       el("h2", {}, "Vibration scenario"));
     const aside = el("aside", { class: "controls", "aria-label": "Controls" },
-      paramSection, controllerSection, plantSection, scenarioSection);
+      paramSection, designSection, controllerSection, plantSection, scenarioSection);
 
     const frequencyGrid = el("div", { class: "chart-grid" });
     const timeGrid = el("div", { class: "chart-grid" });
@@ -188,6 +198,30 @@ class App {
       cpsd: timeChart("cpsd", "Cumulative PSD of e, band-limited noise", "µm²", true),
     };
     new BodeHandles(this.charts.magnitude, this.store, this.spec);
+
+    // ---- closed loop (pseudo-sensitivity and its check against simulation), next to the DF sensitivity
+    this.closedLoop = new ClosedLoopPanel(frequencyGrid, {
+      curveStyle: (id, index) => this.curveStyle(id, index),
+      onToggle,
+      runCheck: (freqHz, target, signal) => this.runClosedLoopCheck(freqHz, target, signal),
+      onBusy: (busy) => this.setTaskBusy("check", busy),
+    });
+    frequencyGrid.insertBefore(this.closedLoop.container, this.charts.nyquist.card);
+    this.closedLoop.setDesignKey(this.checkKey(this.store.state));
+
+    // ---- design helper
+    this.designHelper = new DesignHelper(designSection, this.store, this.spec, async (targetLeadDeg, solveFor, signal) => {
+      const design = this.store.state;
+      const params = { ...design.params };
+      const plant = plantRequest(design.plant);
+      this.setTaskBusy("design", true);
+      try {
+        const response = await api.designCglp({ plant, params, target_lead_deg: targetLeadDeg, solve_for: solveFor }, signal);
+        return { response, params, plantKey: JSON.stringify(plant) };
+      } finally {
+        this.setTaskBusy("design", false);
+      }
+    }, () => JSON.stringify(plantRequest(this.store.state.plant)));
 
     // ---- tables
     this.margins = new MarginsTable(marginsHost, presets.controllers);
@@ -301,6 +335,29 @@ class App {
     download("resetlab-curves.csv", frequencyCurvesCsv(this.analysis, ids, design.harmonicN), "text/csv");
   }
 
+  /** What a closed-loop check depends on besides its frequencies: plant and parameters. */
+  private checkKey(design: DesignState): string {
+    return JSON.stringify([plantRequest(design.plant), design.params]);
+  }
+
+  /** POST /api/closed_loop_check for the visible reset controllers of the current design. */
+  private async runClosedLoopCheck(freqHz: number[], target: ScenarioTarget, signal: AbortSignal) {
+    const design = this.store.state;
+    if (!plantSupportsTimeDomain(design.plant)) {
+      throw new Error("the check simulates the loop: a measured FRF has no time-domain model (use the stage model or a transfer function)");
+    }
+    const analysis = this.analysis;
+    if (!analysis) throw new Error("no analysis yet: wait for the plots");
+    const resetIds = new Set(analysis.results.filter(isResetResult).map((result) => result.id));
+    const controllers = this.controllerRequests(design)
+      .filter((controller) => resetIds.has(controller.preset) && design.visible[controller.preset]);
+    if (controllers.length === 0) throw new Error("no visible reset controller to check: show one in Controllers");
+    const key = this.checkKey(design);
+    const response = await api.closedLoopCheck({ plant: plantRequest(design.plant), controllers, freq_hz: freqHz,
+      harmonics: CHECK_HARMONICS, target }, signal);
+    return { response, target, key };
+  }
+
   private stageHint(): { num?: number[]; den?: number[]; delay_s?: number } | null {
     for (const plant of this.presets.plants) {
       const candidate = plant as { num?: unknown; den?: unknown; delay_s?: unknown };
@@ -329,7 +386,10 @@ class App {
     const analysisCurrent = this.latestAnalysis !== null &&
       JSON.stringify(this.latestAnalysis.request) === JSON.stringify(this.analyzeRequestFor(design));
     if (analysisCurrent && (commit || parts.has("scenario"))) this.requestTime(change.revision);
-    if (parts.has("params") || parts.has("plant")) this.vibration.markStale();
+    if (parts.has("params") || parts.has("plant")) {
+      this.vibration.markStale();
+      this.closedLoop.setDesignKey(this.checkKey(design));
+    }
     if (parts.has("visible") || parts.has("units") || parts.has("harmonicN")) {
       this.drawFrequency();
       for (const name of ["step", "sine", "noise"] as const) this.drawTime(name);
@@ -342,6 +402,7 @@ class App {
 
   private refreshPanels(design: DesignState): void {
     this.params.refresh(design);
+    this.designHelper.refresh(design);
     this.toggles.refresh(design);
     this.plantPanel.refresh(design);
     this.scenarioPanel.refresh(design);
@@ -510,14 +571,26 @@ class App {
   private setBusy(name: ChannelName, busy: boolean): void {
     if (busy) this.busyChannels.add(name);
     else this.busyChannels.delete(name);
-    const labels: Record<ChannelName, string> = { analyze: "frequency", step: "step", sine: "sine", noise: "noise" };
-    const active = [...this.busyChannels].map((channel) => labels[channel]);
-    this.busyIndicator.textContent = active.length ? `computing: ${active.join(", ")}…` : "idle";
-    this.busyIndicator.toggleAttribute("data-busy", active.length > 0);
+    this.showBusy();
     const charts = name === "analyze"
-      ? [this.charts.magnitude, this.charts.phase, this.charts.harmonic, this.charts.sensitivity, this.charts.nyquist]
+      ? [this.charts.magnitude, this.charts.phase, this.charts.harmonic, this.charts.sensitivity, this.charts.nyquist,
+        this.closedLoop.chart]
       : [name === "step" ? this.charts.step : name === "sine" ? this.charts.sine : this.charts.cpsd];
     for (const chart of charts) chart.setBusy(busy);
+  }
+
+  private setTaskBusy(name: TaskName, busy: boolean): void {
+    if (busy) this.busyTasks.add(name);
+    else this.busyTasks.delete(name);
+    this.showBusy();
+  }
+
+  private showBusy(): void {
+    const labels: Record<ChannelName | TaskName, string> = { analyze: "frequency", step: "step", sine: "sine",
+      noise: "noise", check: "closed-loop check", design: "design helper" };
+    const active = [...this.busyChannels, ...this.busyTasks].map((name) => labels[name]);
+    this.busyIndicator.textContent = active.length ? `computing: ${active.join(", ")}…` : "idle";
+    this.busyIndicator.toggleAttribute("data-busy", active.length > 0);
   }
 
   private showNotice(text: string): void {
@@ -579,6 +652,7 @@ class App {
         re: result.loop.re, im: result.loop.im, show: design.visible[result.id] ?? true };
     }));
     this.margins.render(analysis.results, design);
+    this.closedLoop.render(analysis, design);
     this.drawHarmonic(analysis, design, x, xLabel);
   }
 

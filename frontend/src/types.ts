@@ -74,6 +74,22 @@ export interface AnalyzeResult {
   loop: ComplexSeries;
   harmonic_loops?: Record<string, ComplexSeries>;
   margins: Margins;
+  /** HOSIDF closed-loop error harmonics for a unit sine reference (absent from servers before [5/6]). */
+  closed_loop?: ClosedLoop;
+  /** The same for a unit sine disturbance at the plant input. */
+  closed_loop_disturbance?: ClosedLoop;
+}
+
+/**
+ * Closed-loop error of a reset loop for a unit sine input at each analysis frequency: the first harmonic
+ * E_1 (the DF prediction), the higher odd harmonics E_n, and the pseudo-sensitivity S∞ (peak of their sum).
+ */
+export interface ClosedLoop {
+  e1: ComplexSeries;
+  harmonics: Record<string, ComplexSeries>;
+  /** S∞ in dB on the grid of `freq_hz`; null where undefined. */
+  pseudo_sensitivity_db: (number | null)[];
+  assumption: string;
 }
 
 export interface AnalyzeResponse {
@@ -151,6 +167,46 @@ export interface TableCell {
 
 export interface TableResponse {
   cells: TableCell[];
+}
+
+export interface ClosedLoopCheckRequest {
+  plant: PlantRequest;
+  controllers: ControllerRequest[];
+  freq_hz: number[];
+  harmonics: number;
+  target: ScenarioTarget;
+}
+
+export interface ClosedLoopCheckPoint {
+  freq_hz: number;
+  predicted_peak_db: number | null;
+  simulated_peak_db: number | null;
+  deviation_db: number | null;
+  resets_per_period: number | null;
+  resets_as_assumed: boolean;
+  stable: boolean;
+}
+
+export interface ClosedLoopCheckResponse {
+  assumption: string;
+  results: { id: string; name: string; points: ClosedLoopCheckPoint[] }[];
+}
+
+export type DesignSolveFor = "w_r_rad_s" | "gamma";
+
+export interface DesignCglpRequest {
+  plant: PlantRequest;
+  params: Record<string, number | boolean>;
+  target_lead_deg: number;
+  solve_for: DesignSolveFor;
+}
+
+export interface DesignCglpResponse {
+  solve_for: DesignSolveFor;
+  value: number;
+  lead_deg: number | null;
+  phase_margin_deg: number | null;
+  params: Record<string, number | boolean>;
 }
 
 /** One entry of a FastAPI 422 body: {"detail": [{"loc": [...], "msg": "...", "type": "..."}]}. */

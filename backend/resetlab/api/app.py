@@ -30,7 +30,8 @@ from ..core.presets import PARAMS, PRESETS, structure
 from ..core.simulate import MAX_SAMPLES, Scenario, simulate as core_simulate
 from ..core.table1 import UNIT_UM, vibration_table
 from .schemas import (AnalyzeRequest, CglpDesignRequest, ClosedLoopCheckRequest, ControllerSpec, ExportRequest,
-                      FieldError, PlantSpec, SimulateRequest, StabilityRequest, TableRequest, TuneRequest, domain)
+                      FieldError, PlantSpec, SimulateRequest, StabilityRequest, TableRequest, TuneRequest, VizRequest,
+                      domain)
 
 MAX_BODY_BYTES = 2 * 1024 * 1024
 STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
@@ -93,16 +94,17 @@ class _LRU:
 _ANALYSES = _LRU(512)
 
 
-def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int) -> dict[str, Any]:
+def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int, with_closed_loop: bool) -> dict[str, Any]:
     s = c.system
     key = (s.A.tobytes(), s.A.shape, s.B.tobytes(), s.C.tobytes(), s.D.tobytes(), s.reset, c.normalize,
-           c.w_c_rad_s if c.normalize else None, plant_key, f.tobytes(), harmonics)
+           c.w_c_rad_s if c.normalize else None, plant_key, f.tobytes(), harmonics, with_closed_loop)
     hit = _ANALYSES.get(key)
     if hit is not None:
         return hit
     a = core_analyze(c, plant, f, harmonics)
     m = a.margins
-    cl = {t: closedloop.closed_loop(c, plant, f, harmonics, t) for t in ("reference", "disturbance")}
+    cl = {t: closedloop.closed_loop(c, plant, f, harmonics, t) for t in ("reference", "disturbance")
+          if with_closed_loop}
     out = {
         "gain_scale": a.gain_scale,
         "df": cjson(a.df), "hosidf": {str(n): cjson(v) for n, v in a.hosidf.items()},
@@ -119,6 +121,8 @@ def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int) -> d
         },
     }
     for t, name in (("reference", "closed_loop"), ("disturbance", "closed_loop_disturbance")):
+        if t not in cl:
+            continue
         out[name] = {"e1": cjson(cl[t].e1), "harmonics": {str(n): cjson(v) for n, v in cl[t].harmonics.items()},
                      "pseudo_sensitivity_db": flist(cl[t].pseudo_sensitivity_db), "assumption": closedloop.ASSUMPTION}
     _ANALYSES.put(key, out)
@@ -133,7 +137,7 @@ def _analyze(req: AnalyzeRequest) -> dict[str, Any]:
     for i, spec in enumerate(req.controllers):
         c = spec.to_core(i)
         try:
-            body = _analysis_json(c, plant, plant_key, f, req.harmonics)
+            body = _analysis_json(c, plant, plant_key, f, req.harmonics, req.closed_loop)
         except ResetLabError as exc:
             raise domain(("controllers", i), exc) from None
         results.append({"id": c.id, "name": c.name} | body)
@@ -389,7 +393,8 @@ class _TooLarge(Exception):
     pass
 
 
-def create_app(static_dir: Path | None = STATIC_DIR) -> FastAPI:
+def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None) -> FastAPI:
+    """The app; ``stage_view`` is the running :class:`resetlab.viz.StageView` (3D view), if any."""
     app = FastAPI(title="ResetLab", version=__version__,
                   description="Describing functions, harmonics, margins and simulation of reset control loops.")
 
@@ -448,6 +453,27 @@ def create_app(static_dir: Path | None = STATIC_DIR) -> FastAPI:
     @app.post("/api/design/cglp")
     def design_cglp(req: CglpDesignRequest) -> Response:
         return json_response(_design_cglp(req))
+
+    @app.get("/api/viz")
+    def viz_state() -> Response:
+        """Where the 3D stage view (viser) listens and what it shows; ``port`` null when it is not running."""
+        if stage_view is None:
+            return json_response({"port": None, "scenarios": [], "controllers": None, "scenario": None})
+        from ..viz.stage3d import SCENARIOS
+
+        return json_response({"port": stage_view.port, "scenarios": list(SCENARIOS),
+                              "controllers": list(stage_view.controllers), "scenario": stage_view.scenario,
+                              "nodes": len(stage_view.node_names)})
+
+    @app.post("/api/viz")
+    def viz_set(req: VizRequest) -> Response:
+        if stage_view is None:
+            raise FieldError(("body",), "the 3D view is not running (start the server without --no-viser)")
+        try:
+            stage_view.set_design(tuple(req.controllers), req.scenario)
+        except ValueError as exc:
+            raise FieldError(("body", "scenario"), str(exc)) from None
+        return viz_state()
 
     @app.post("/api/export")
     def export(req: ExportRequest) -> Response:

@@ -197,6 +197,7 @@ class AnalyzeRequest(Strict):
                                                                                       max_length=MAX_FREQS)
     grid: GridSpec | None = None
     harmonics: int = Field(default=9, ge=1, le=99, description="highest odd harmonic order")
+    closed_loop: bool = Field(default=True, description="include closed_loop / closed_loop_disturbance")
 
     @model_validator(mode="after")
     def _grid(self):
@@ -282,3 +283,8 @@ class ExportRequest(Strict):
     controller: ControllerSpec
     fs_hz: Finite = Field(default=10_000.0, ge=100.0, le=1e6)
     name: str = Field(default="resetlab", pattern=r"^[A-Za-z_][A-Za-z0-9_]{0,40}$")
+
+
+class VizRequest(Strict):
+    controllers: tuple[PresetId, PresetId] = ("pi2d", "cglp_pi2d")
+    scenario: str = Field(default="step 1 µm (reference)", max_length=80)

@@ -13,6 +13,8 @@ export interface CurveSpec {
   dash?: number[];
   values: Curve;
   show: boolean;
+  /** false: no legend entry (e.g. a companion curve explained in the caption). */
+  legend?: boolean;
 }
 
 export interface ChartOptions {
@@ -176,6 +178,10 @@ export class LineChart extends ChartCard {
       this.ids = ids;
       this.xLabel = xLabel;
       this.plot = new uPlot(this.buildOptions(curves, xLabel), data, this.host);
+      const legendRows = this.plot.root.querySelectorAll<HTMLElement>(".u-legend .u-series");
+      curves.forEach((curve, i) => {
+        if (curve.legend === false && legendRows[i + 1]) legendRows[i + 1].hidden = true;
+      });
       this.onBuild?.(this.plot);
     }
     this.card.dataset.seriesShown = curves
@@ -209,7 +215,8 @@ export class LineChart extends ChartCard {
   }
 
   protected legendEntries() {
-    return this.curves.filter((curve) => curve.show).map((curve) => ({ label: curve.label, colour: curve.colour }));
+    return this.curves.filter((curve) => curve.show && curve.legend !== false)
+      .map((curve) => ({ label: curve.label, colour: curve.colour }));
   }
 
   private buildOptions(curves: CurveSpec[], xLabel: string): uPlot.Options {

@@ -1,0 +1,5 @@
+"""3D view of the stage (viser)."""
+
+from .stage3d import StageView
+
+__all__ = ["StageView"]

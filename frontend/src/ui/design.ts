@@ -1,0 +1,157 @@
+// CgLp design helper: ask the server (POST /api/design/cglp) for the ω_r or γ that gives a target phase lead
+// of the CgLp element at ω_c, show the achieved lead and the resulting phase margin, and apply the value to
+// the design (store → URL hash → replot).
+
+import { sameParamsExcept, solvedValue } from "../closedloop";
+import { formatNumber, radSToDisplay, unitLabel } from "../numeric";
+import type { DesignSpec, DesignState, ParamValue } from "../state";
+import type { DesignStore } from "../store";
+import type { DesignCglpResponse, DesignSolveFor } from "../types";
+import { describeError } from "./closedloop";
+import { el, uniqueId } from "./dom";
+
+export interface DesignSolve {
+  response: DesignCglpResponse;
+  /** The parameters the request was made with (to tell when the answer no longer fits the design). */
+  params: Record<string, ParamValue>;
+  /** The plant the request was made with, as JSON. */
+  plantKey: string;
+}
+
+export type DesignSolver = (
+  targetLeadDeg: number, solveFor: DesignSolveFor, signal: AbortSignal,
+) => Promise<DesignSolve>;
+
+const SOLVE_CHOICES: [DesignSolveFor, string][] = [["w_r_rad_s", "solve for ω_r"], ["gamma", "solve for γ"]];
+
+export class DesignHelper {
+  private readonly leadInput: HTMLInputElement;
+  private readonly solveFor: HTMLSelectElement;
+  private readonly solveButton: HTMLButtonElement;
+  private readonly applyButton: HTMLButtonElement;
+  private readonly error: HTMLElement;
+  private readonly status: HTMLElement;
+  private readonly results: HTMLElement;
+  private readonly valueLabel: HTMLElement;
+  private readonly cells: Record<"value" | "lead_deg" | "phase_margin_deg", HTMLElement>;
+  private solved: DesignSolve | null = null;
+  private abort: AbortController | null = null;
+
+  constructor(
+    parent: HTMLElement,
+    private readonly store: DesignStore,
+    private readonly spec: DesignSpec,
+    private readonly solve: DesignSolver,
+    private readonly plantKey: () => string,
+  ) {
+    const leadId = uniqueId("design-lead");
+    this.leadInput = el("input", { type: "number", id: leadId, step: "any", placeholder: "e.g. 11",
+      "data-design": "target_lead_deg", "aria-describedby": null });
+    this.solveFor = el("select", { "data-design": "solve_for", "aria-label": "parameter to solve for" },
+      ...SOLVE_CHOICES.map(([value, text]) => el("option", { value }, text)));
+    this.solveButton = el("button", { type: "button", "data-action": "design-solve" }, "solve");
+    this.applyButton = el("button", { type: "button", "data-action": "design-apply", disabled: true,
+      title: "Set the solved value in the design" }, "apply");
+    this.error = el("div", { class: "param-error", role: "alert", "data-error-for": "design", hidden: true });
+    this.error.id = uniqueId("design-error");
+    this.status = el("span", { class: "hint", role: "status", "data-design-status": "" });
+    this.valueLabel = el("th", { scope: "row" }, "ω_r");
+    this.cells = {
+      value: el("td", { "data-design-result": "value" }, "—"),
+      lead_deg: el("td", { "data-design-result": "lead_deg" }, "—"),
+      phase_margin_deg: el("td", { "data-design-result": "phase_margin_deg" }, "—"),
+    };
+    this.results = el("table", { class: "data-table design-results", "data-design-results": "", hidden: true },
+      el("tbody", {},
+        el("tr", {}, this.valueLabel, this.cells.value),
+        el("tr", {}, el("th", { scope: "row", title: "phase lead of the CgLp element's DF at ω_c" }, "lead at ω_c (°)"),
+          this.cells.lead_deg),
+        el("tr", {}, el("th", { scope: "row", title: "DF phase margin of CgLp-PI²D with the solved value" }, "PM (°)"),
+          this.cells.phase_margin_deg)));
+
+    this.solveButton.addEventListener("click", () => (this.abort ? this.abort.abort() : void this.start()));
+    this.leadInput.addEventListener("keydown", (event) => {
+      if (event.key === "Enter" && !this.abort) void this.start();
+    });
+    this.leadInput.addEventListener("input", () => this.setError(null));
+    this.applyButton.addEventListener("click", () => this.apply());
+
+    parent.append(el("div", { class: "design-helper" },
+      el("label", { for: leadId }, "target lead at ω_c (°)"),
+      el("div", { class: "design-inputs" }, this.leadInput, this.solveFor, this.solveButton),
+      this.error, this.results,
+      el("div", { class: "row-buttons" }, this.applyButton, this.status)));
+  }
+
+  private setError(message: string | null): void {
+    this.error.hidden = message === null;
+    this.error.textContent = message ?? "";
+    this.leadInput.setAttribute("aria-invalid", String(message !== null));
+    if (message !== null) this.leadInput.setAttribute("aria-describedby", this.error.id);
+    else this.leadInput.removeAttribute("aria-describedby");
+  }
+
+  private async start(): Promise<void> {
+    const text = this.leadInput.value.trim();
+    const target = Number(text);
+    if (text === "" || this.leadInput.validity.badInput || !Number.isFinite(target)) {
+      this.setError("enter the target phase lead in degrees");
+      return;
+    }
+    this.setError(null);
+    const abort = new AbortController();
+    this.abort = abort;
+    this.solveButton.textContent = "solving… (cancel)";
+    this.solveButton.setAttribute("data-busy", "");
+    this.status.textContent = "";
+    try {
+      this.solved = await this.solve(target, this.solveFor.value as DesignSolveFor, abort.signal);
+      this.refresh(this.store.state);
+    } catch (error) {
+      const aborted = error instanceof DOMException && error.name === "AbortError";
+      if (!aborted) {
+        this.solved = null;
+        this.setError(describeError(error));
+        this.refresh(this.store.state);
+      }
+    } finally {
+      this.abort = null;
+      this.solveButton.textContent = "solve";
+      this.solveButton.removeAttribute("data-busy");
+    }
+  }
+
+  private apply(): void {
+    if (!this.solved) return;
+    const chosen = solvedValue(this.solved.response, this.spec.params);
+    if ("error" in chosen) {
+      this.setError(chosen.error);
+      return;
+    }
+    if (this.store.state.params[chosen.name] !== chosen.value) this.store.setParam(chosen.name, chosen.value);
+  }
+
+  /** Show the answer in the current units, and whether it still fits (and is already in) the design. */
+  refresh(design: DesignState): void {
+    const solved = this.solved;
+    this.results.hidden = solved === null;
+    if (!solved) {
+      this.applyButton.disabled = true;
+      return;
+    }
+    const { response } = solved;
+    const angular = response.solve_for === "w_r_rad_s";
+    this.valueLabel.textContent = angular ? `ω_r (${unitLabel(design.units)})` : "γ";
+    this.cells.value.textContent = formatNumber(angular ? radSToDisplay(response.value, design.units) : response.value, 5);
+    this.cells.value.title = angular ? `${formatNumber(response.value, 6)} rad/s` : "";
+    this.cells.lead_deg.textContent = formatNumber(response.lead_deg, 4);
+    this.cells.phase_margin_deg.textContent = formatNumber(response.phase_margin_deg, 4);
+    const fits = sameParamsExcept(solved.params, design.params, response.solve_for) &&
+      solved.plantKey === this.plantKey();
+    const chosen = solvedValue(response, this.spec.params);
+    const applied = fits && !("error" in chosen) && design.params[chosen.name] === chosen.value;
+    this.applyButton.disabled = !fits || applied;
+    this.status.textContent = !fits ? "the design changed since this solve: solve again"
+      : applied ? "applied" : "";
+  }
+}

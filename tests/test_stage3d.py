@@ -1,0 +1,62 @@
+"""The 3D stage view: the viser server answers, the scene holds the stage, the animation follows the scenario."""
+
+import socket
+import time
+import urllib.request
+
+import pytest
+from fastapi.testclient import TestClient
+
+from resetlab.api import create_app
+from resetlab.viz import StageView
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def view():
+    v = StageView(port=_free_port())
+    yield v
+    v.stop()
+
+
+def test_viser_server_answers(view):
+    with urllib.request.urlopen(f"http://127.0.0.1:{view.port}/", timeout=5) as r:
+        assert r.status == 200 and b"<html" in r.read(2000).lower()
+
+
+def test_scene_holds_the_stage(view):
+    for side in ("a", "b"):
+        for arm in ("1A", "1B", "1C"):
+            for part in (f"mass_{arm}/body", f"actuator_{arm}", f"encoder_{arm}", f"flexure_{arm}_0"):
+                assert f"/stage_{side}/{part}" in view.node_names
+        assert f"/stage_{side}/central_mass" in view.node_names
+
+
+def test_animation_advances_and_follows_the_scenario(view):
+    view.gui_speed.value = 0.1
+    view.set_design(("pid", "cglp_pi2d"), "sine 10 Hz 1 µm (reference)")
+    t0, f0 = view.time_s, view.frames
+    time.sleep(0.5)
+    assert view.time_s > t0 and view.frames > f0
+    t_pid, y_pid = view.traces["a"]
+    assert abs(y_pid).max() == pytest.approx(1.0, rel=0.1)  # tracks the 1 µm sine
+    x_before = tuple(view.moving["a"].position)
+    time.sleep(0.3)
+    assert tuple(view.moving["a"].position) != tuple(x_before)  # the controlled mass moves
+    view.set_design(("pi2d", "picid"), "step 1 µm (reference)")
+    assert view.time_s < 0.05 and view.labels["b"].text == "PI(CI)D" and view.gui_b.value == "picid"
+
+
+def test_api_drives_the_view(view):
+    client = TestClient(create_app(static_dir=None, stage_view=view))
+    state = client.get("/api/viz").json()
+    assert state["port"] == view.port and len(state["scenarios"]) == 5
+    r = client.post("/api/viz", json={"controllers": ["pid", "c_lpf"], "scenario": "sine 20 Hz 0.05 V (disturbance)"})
+    assert r.status_code == 200 and r.json()["controllers"] == ["pid", "c_lpf"]
+    assert client.post("/api/viz", json={"scenario": "ramp"}).status_code == 422
+    assert TestClient(create_app(static_dir=None)).get("/api/viz").json()["port"] is None
