@@ -4,9 +4,11 @@
 PY ?= python3
 UV := $(PY) -m uv
 PORT ?= 8000
+VISER_PORT ?= 8080
 TEST_PORT ?= 8765
+TEST_VISER_PORT ?= 8764
 
-.PHONY: setup frontend chromium run test test-python test-frontend test-browser bench
+.PHONY: setup frontend chromium run test lint test-python test-frontend test-browser bench
 setup:
 	@$(PY) -m uv --version >/dev/null 2>&1 || $(PY) -m pip install --quiet uv
 	@$(UV) sync --frozen --quiet
@@ -19,9 +21,12 @@ chromium:
 	@command -v /usr/bin/chromium >/dev/null 2>&1 || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
 
 run: frontend
-	.venv/bin/resetlab serve --port $(PORT)
+	.venv/bin/resetlab serve --port $(PORT) --viser-port $(VISER_PORT)
 
-test: test-python test-frontend test-browser
+test: lint test-python test-frontend test-browser
+
+lint: setup
+	.venv/bin/hadolint Dockerfile
 
 test-python: setup
 	.venv/bin/python -m pytest
@@ -31,7 +36,7 @@ test-frontend: setup
 
 # the browser tests drive Debian's Chromium against a live server started here and stopped afterwards
 test-browser: frontend chromium
-	@.venv/bin/resetlab serve --port $(TEST_PORT) > .browser-server.log 2>&1 & echo $$! > .browser-server.pid; \
+	@.venv/bin/resetlab serve --port $(TEST_PORT) --viser-port $(TEST_VISER_PORT) > .browser-server.log 2>&1 & echo $$! > .browser-server.pid; \
 	for i in $$(seq 1 100); do curl -sf http://127.0.0.1:$(TEST_PORT)/api/health >/dev/null && break; sleep 0.2; done; \
 	cd frontend && RESETLAB_URL=http://127.0.0.1:$(TEST_PORT)/ npm run --silent test:browser; status=$$?; \
 	kill $$(cat ../.browser-server.pid) 2>/dev/null; rm -f ../.browser-server.pid; exit $$status
