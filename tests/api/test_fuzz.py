@@ -7,8 +7,9 @@ from schemathesis.checks import not_a_server_error
 from resetlab.api import create_app
 
 schema = schemathesis.openapi.from_asgi("/openapi.json", create_app(static_dir=None))
-FAST = schema.exclude(path="/api/table")
-TABLE = schema.include(path="/api/table")
+SLOW = ("/api/table", "/api/tune", "/api/closed_loop_check")
+FAST = schema.exclude(path=list(SLOW))
+SLOW_OPS = schema.include(path=list(SLOW))
 SETTINGS = dict(deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
 
 
@@ -18,7 +19,7 @@ def test_no_server_errors(case):
     case.call_and_validate(checks=[not_a_server_error])
 
 
-@TABLE.parametrize()
-@settings(max_examples=6, **SETTINGS)  # each example simulates 48 runs of up to 120 s
-def test_table_no_server_errors(case):
+@SLOW_OPS.parametrize()
+@settings(max_examples=5, **SETTINGS)  # each example simulates for seconds (table: 48 runs of up to 120 s)
+def test_slow_operations_no_server_errors(case):
     case.call_and_validate(checks=[not_a_server_error])

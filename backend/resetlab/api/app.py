@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import threading
+import time
 import uuid
 from collections import OrderedDict
 from pathlib import Path
@@ -27,7 +28,7 @@ from ..core.tuning import tune_cglp
 from ..core.errors import ResetLabError
 from ..core.plants import stage_plant
 from ..core.presets import PARAMS, PRESETS, structure
-from ..core.simulate import MAX_SAMPLES, Scenario, simulate as core_simulate
+from ..core.simulate import FS_HZ, MAX_SAMPLES, Scenario, simulate as core_simulate
 from ..core.table1 import UNIT_UM, vibration_table
 from .schemas import (AnalyzeRequest, CglpDesignRequest, ClosedLoopCheckRequest, ControllerSpec, ExportRequest,
                       FieldError, PlantSpec, SimulateRequest, StabilityRequest, TableRequest, TuneRequest, VizRequest,
@@ -185,6 +186,10 @@ def _closed_loop_check(req: ClosedLoopCheckRequest) -> dict[str, Any]:
     if plant.kind == "frd":
         raise FieldError(("body", "plant"), "the check simulates the loop: a measured FRF can be used for "
                                             "frequency analysis only")
+    samples = len(req.controllers) * closedloop.check_samples(req.freq_hz, FS_HZ)
+    if samples > MAX_SAMPLES:
+        raise FieldError(("body", "freq_hz"), f"the check would simulate {samples:,} samples (more than "
+                                              f"{MAX_SAMPLES:,}): fewer controllers or higher frequencies")
     results = []
     for i, spec in enumerate(req.controllers):
         c = spec.to_core(i)
@@ -247,7 +252,7 @@ def _stability(req: StabilityRequest) -> dict[str, Any]:
 class _Jobs:
     """Background tuning jobs: bounded in number, each in its own thread, polled by id."""
 
-    MAX_RUNNING, KEEP = 2, 16
+    MAX_RUNNING, KEEP, MAX_SECONDS = 2, 16, 300
 
     def __init__(self):
         self.lock = threading.Lock()
@@ -270,9 +275,14 @@ class _Jobs:
                     break
                 self.jobs.pop(oldest)
 
+        deadline = time.monotonic() + self.MAX_SECONDS
+
         def progress(frac, trajectory):
             job["progress"] = frac
             job["trajectory"] = [vars(t) for t in trajectory]
+            if time.monotonic() > deadline:
+                raise ResetLabError(f"tuning stopped after {self.MAX_SECONDS} s (lower maxiter, popsize or "
+                                    "duration_s)", "maxiter")
 
         def run():
             try:

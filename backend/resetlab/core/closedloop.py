@@ -108,6 +108,18 @@ def _periods_window(f_hz: float, fs_hz: float, min_periods: int) -> int:
     return int(round(min_periods * fs_hz / f_hz))
 
 
+def _check_run(f_hz: float, fs_hz: float, periods: int) -> tuple[float, int, float]:
+    """(settling time, window samples, duration) of the simulation that checks frequency f_hz."""
+    settle = max(1.0, 30.0 / f_hz)
+    n_win = _periods_window(f_hz, fs_hz, periods)
+    return settle, n_win, settle + n_win / fs_hz
+
+
+def check_samples(freq_hz, fs_hz: float = FS_HZ, periods: int = 20) -> int:
+    """Samples :func:`check` simulates per controller."""
+    return int(sum(round(_check_run(float(f), fs_hz, periods)[2] * fs_hz) for f in check_freq(freq_hz)))
+
+
 def check(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, target: str = "reference",
           fs_hz: float = FS_HZ, periods: int = 20) -> list[CheckPoint]:
     """Simulate a unit sine at each frequency; compare the steady-state error peak and harmonics (FFT over an
@@ -116,9 +128,7 @@ def check(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, tar
     pred = closed_loop(controller, plant, f, harmonics, target)
     out = []
     for k, fk in enumerate(f):
-        settle = max(1.0, 30.0 / fk)
-        n_win = _periods_window(fk, fs_hz, periods)
-        duration = settle + n_win / fs_hz
+        settle, n_win, duration = _check_run(float(fk), fs_hz, periods)
         r = simulate([controller], plant, Scenario("sine", target, 1.0, float(fk), duration_s=duration),
                      fs_hz=fs_hz, settle_s=settle, max_points=None)[0]
         if not r.stable:
