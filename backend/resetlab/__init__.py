@@ -25,7 +25,13 @@ from .core.loop import Margins
 from .core.plants import FrdPlant, Plant, TransferFunctionPlant, frd_plant, stage_plant, tf_plant
 from .core.presets import PARAMS, PRESETS
 from .core.presets import preset as _preset
+from .core.closedloop import check as closed_loop_check
+from .core.closedloop import closed_loop
+from .core.design import solve_cglp
+from .core.export import export_controller
 from .core.simulate import Scenario, SimResult
+from .core.stability import h_beta
+from .core.tuning import tune_cglp
 from .core.simulate import simulate as _simulate
 
 __version__ = "0.1.0"
@@ -34,7 +40,8 @@ __all__ = [
     "Block", "Controller", "FrdPlant", "InvalidFrequencyError", "InvalidSystemError", "Margins", "PARAMS",
     "PRESETS", "Plant", "PlantError", "ResetLabError", "ResetStateSpace", "SingularResetError",
     "TransferFunctionPlant", "UnstableModeError", "blocks", "frd_plant", "gain", "hosidf", "margins",
-    "parallel", "preset", "Scenario", "series", "SimResult", "simulate", "ss_block", "stage_plant", "state_space", "tf", "tf_plant",
+    "parallel", "preset", "Scenario", "series", "SimResult", "simulate", "closed_loop", "closed_loop_check",
+    "solve_cglp", "export_controller", "h_beta", "tune_cglp", "ss_block", "stage_plant", "state_space", "tf", "tf_plant",
 ]
 
 
