@@ -10,9 +10,20 @@ Quick use::
 
 from __future__ import annotations
 
-from typing import Sequence
+import os
 
-import numpy as np
+# The numerics work on many small matrices: a multi-threaded BLAS only spins there, and on a loaded 2-core machine
+# its threads thrash (measured: the DF/HOSIDF benchmark 5x slower). One BLAS thread, set before numpy loads it,
+# and enforced with threadpoolctl when numpy was imported first.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("MKL_NUM_THREADS", "1")
+
+from typing import Sequence  # noqa: E402
+
+import numpy as np  # noqa: E402
+from threadpoolctl import threadpool_limits  # noqa: E402
+
+threadpool_limits(limits=int(os.environ["OPENBLAS_NUM_THREADS"]), user_api="blas")
 
 from .core import describing as _describing
 from .core import loop as _loop
