@@ -6,7 +6,8 @@ from schemathesis.checks import not_a_server_error
 
 from resetlab.api import create_app
 
-schema = schemathesis.openapi.from_asgi("/openapi.json", create_app(static_dir=None))
+# tuning jobs the fuzzer starts stop after 2 s instead of running on behind the rest of the suite
+schema = schemathesis.openapi.from_asgi("/openapi.json", create_app(static_dir=None, tune_seconds=2.0))
 SLOW = ("/api/table", "/api/tune", "/api/closed_loop_check")
 FAST = schema.exclude(path=list(SLOW))
 SLOW_OPS = schema.include(path=list(SLOW))

@@ -56,7 +56,7 @@ describe("ResetLab browser session", () => {
       for (const handle of ["w_i_rad_s", "w_i2_rad_s", "w_r_rad_s", "w_b_rad_s"]) {
         assert.ok(await page.locator(`[data-handle=${handle}]`).isVisible(), `handle ${handle}`);
       }
-      await page.screenshot({ path: path.join(SCREENSHOT_DIR, "overview.png"), fullPage: true });
+      // overview.png (the whole page) is taken by tools.test.mjs, with a tuning run and the 3D view
       await page.locator("main").screenshot({ path: path.join(SCREENSHOT_DIR, "plots.png") });
       assert.deepEqual(problems, []);
     });

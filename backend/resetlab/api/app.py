@@ -252,9 +252,10 @@ def _stability(req: StabilityRequest) -> dict[str, Any]:
 class _Jobs:
     """Background tuning jobs: bounded in number, each in its own thread, polled by id."""
 
-    MAX_RUNNING, KEEP, MAX_SECONDS = 2, 16, 300
+    MAX_RUNNING, KEEP = 2, 16
 
-    def __init__(self):
+    def __init__(self, max_seconds: float = 300.0):
+        self.MAX_SECONDS = max_seconds
         self.lock = threading.Lock()
         self.jobs: OrderedDict[str, dict[str, Any]] = OrderedDict()
 
@@ -308,9 +309,6 @@ class _Jobs:
 
 class _Busy(Exception):
     pass
-
-
-JOBS = _Jobs()
 
 
 # ------------------------------------------------------------------------------------------------
@@ -403,8 +401,10 @@ class _TooLarge(Exception):
     pass
 
 
-def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None) -> FastAPI:
-    """The app; ``stage_view`` is the running :class:`resetlab.viz.StageView` (3D view), if any."""
+def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_seconds: float = 300.0) -> FastAPI:
+    """The app; ``stage_view`` is the running :class:`resetlab.viz.StageView` (3D view), if any; tuning jobs
+    stop after ``tune_seconds``."""
+    jobs = _Jobs(tune_seconds)
     app = FastAPI(title="ResetLab", version=__version__,
                   description="Describing functions, harmonics, margins and simulation of reset control loops.")
 
@@ -526,7 +526,7 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None) -> FastAPI
     @app.post("/api/tune", status_code=202)
     def tune(req: TuneRequest) -> Response:
         try:
-            job_id = JOBS.start(req)
+            job_id = jobs.start(req)
         except _Busy:
             return JSONResponse({"detail": [{"loc": ["body"], "msg": f"{_Jobs.MAX_RUNNING} tuning jobs are running; "
                                              "poll them or try again shortly", "type": "busy"}]}, status_code=429)
@@ -534,7 +534,7 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None) -> FastAPI
 
     @app.get("/api/tune/{job_id}")
     def tune_status(job_id: str) -> Response:
-        job = JOBS.get(job_id)
+        job = jobs.get(job_id)
         if job is None:
             return JSONResponse({"detail": [{"loc": ["path", "job_id"], "msg": "no such tuning job",
                                              "type": "not_found"}]}, status_code=404)

@@ -1,0 +1,299 @@
+// Browser tests of the stability badges, the CgLp tuner, the controller export and the 3D stage view, against a
+// live server: RESETLAB_URL=http://127.0.0.1:8766/ (run with `npm run test:browser` in frontend/).
+
+import { after, before, describe, test } from "node:test";
+import assert from "node:assert/strict";
+import path from "node:path";
+import { readFile } from "node:fs/promises";
+import {
+  drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR, serverUrl, waitForDrawn,
+  waitForNewAnalysis,
+} from "./helpers.mjs";
+
+const IDS = ["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"];
+let browser;
+
+before(async () => {
+  serverUrl();
+  browser = await launchBrowser();
+});
+
+after(async () => {
+  await browser?.close();
+});
+
+async function withPage(fn, options) {
+  const session = await newPage(browser, options);
+  try {
+    await fn(session);
+  } finally {
+    await session.context.close();
+  }
+}
+
+const stabilityCell = (page, id) => page.locator(`[data-table=margins] [data-controller=${id}] [data-metric=stability]`);
+
+async function waitForStability(page, timeoutMs = 30_000) {
+  await page.waitForFunction(() => {
+    const cells = [...document.querySelectorAll("[data-table=margins] [data-metric=stability]")];
+    return cells.length === 8 && cells.every((cell) => cell.querySelector(".badge") && !cell.hasAttribute("data-stale"));
+  }, null, { timeout: timeoutMs });
+}
+
+async function getViz() {
+  const response = await fetch(new URL("api/viz", serverUrl()));
+  return response.json();
+}
+
+describe("ResetLab tools: stability, tuning, export, 3D view", () => {
+  test("the stability column shows H_β certified for PID and a badge in all eight rows; FRF → needs a model", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      await waitForStability(page);
+      assert.match(await stabilityCell(page, "pid").innerText(), /H_β certified/);
+      for (const id of IDS) {
+        const text = await stabilityCell(page, id).innerText();
+        assert.match(text, /certified/, `${id}: ${text}`);
+        const title = await stabilityCell(page, id).getAttribute("title");
+        assert.match(title, /test: .*H_beta/, `${id} tooltip names the test`);
+        assert.match(title, /assumptions:/);
+      }
+      // a base-linear unstable loop gets the red badge
+      const unstable = await page.locator("[data-metric=stability] .badge-bad").count();
+      const flagged = await page.locator("[data-metric=stability][data-base-linear-stable=false]").count();
+      assert.equal(unstable, flagged);
+      // a change of a parameter re-tests on commit (release / entry), not while dragging
+      const requests = [];
+      page.on("request", (request) => request.url().endsWith("/api/stability") && requests.push(request.postDataJSON()));
+      const revision = await drawnAnalysisRevision(page);
+      const kp = page.locator("[data-param=k_p] input[type=number]");
+      await kp.fill("4");
+      await kp.press("Enter");
+      await waitForNewAnalysis(page, revision);
+      await waitForStability(page);
+      assert.equal(requests.length, 1);
+      assert.equal(requests[0].controllers.length, 8);
+      assert.equal(requests[0].controllers[0].params.k_p, 4);
+      // a measured FRF cannot be tested
+      const lines = ["freq_hz,mag_db,phase_deg"];
+      for (let i = 0; i <= 100; i++) {
+        const freqHz = 10 ** (-1 + (5 * i) / 100);
+        const w = 2 * Math.PI * freqHz;
+        const re = 83.574 ** 2 - w * w;
+        const im = 2 * 0.02 * 83.574 * w;
+        lines.push(`${freqHz},${20 * Math.log10(5.05e4 / Math.hypot(re, im))},${(-Math.atan2(im, re) - w * 4.848e-4) * 180 / Math.PI}`);
+      }
+      await page.locator("[data-plant-kind=frd]").check();
+      await page.locator("[data-plant=frf-file]").setInputFiles({
+        name: "stage.csv", mimeType: "text/csv", buffer: Buffer.from(lines.join("\n")),
+      });
+      await page.waitForFunction(() => document.querySelector("[data-controller=pid] [data-metric=stability]")
+        ?.textContent.includes("needs a model"));
+      for (const id of IDS) assert.match(await stabilityCell(page, id).innerText(), /needs a model/);
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("a drag asks /api/analyze without closed_loop and no stability test; the release asks for both", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      await waitForStability(page);
+      const analyze = [];
+      const stability = [];
+      page.on("request", (request) => {
+        if (request.url().endsWith("/api/analyze")) analyze.push(request.postDataJSON());
+        if (request.url().endsWith("/api/stability")) stability.push(Date.now());
+      });
+      const pseudoBefore = await page.locator("[data-chart=pseudo-sensitivity]").getAttribute("data-series-shown");
+      const slider = page.locator("[data-param=w_r_rad_s] input[type=range]");
+      const box = await slider.boundingBox();
+      const { value, max } = await slider.evaluate((input) => ({ value: Number(input.value), max: Number(input.max) }));
+      const x = box.x + 8 + ((box.width - 16) * value) / max;
+      const y = box.y + box.height / 2;
+      await page.mouse.move(x, y);
+      await page.mouse.down();
+      for (let i = 1; i <= 15; i++) {
+        await page.mouse.move(x - 2 * i, y);
+        await page.waitForTimeout(40);
+      }
+      // while dragging: no stability test, the pseudo-sensitivity plot keeps its curves
+      await page.waitForFunction(() => !document.querySelector("[data-chart=bode-magnitude]").hasAttribute("data-busy"));
+      assert.equal(stability.length, 0, "no stability test during a drag");
+      assert.equal(await page.locator("[data-chart=pseudo-sensitivity]").getAttribute("data-series-shown"), pseudoBefore);
+      assert.ok(await page.locator("[data-metric=stability][data-stale]").count() > 0, "verdicts dimmed while dragging");
+      const live = analyze.length;
+      assert.ok(live >= 1 && analyze.every((body) => body.closed_loop === false), "live requests leave out closed_loop");
+      await page.mouse.up();
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      await waitForStability(page);
+      assert.ok(analyze.length > live);
+      const last = analyze.at(-1);
+      assert.notEqual(last.closed_loop, false, "the release asks for the closed loop");
+      assert.equal(last.controllers.length, 8);
+      assert.equal(stability.length, 1, "one stability test on release");
+      assert.equal(await page.locator("[data-chart=pseudo-sensitivity]").getAttribute("data-series-shown"), pseudoBefore);
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("tuning CgLp (maxiter 1, popsize 3, 2 s) finishes, plots the designs, and apply changes ω_r and the PM", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const wrInput = page.locator("[data-param=w_r_rad_s] input[type=number]");
+      const wrBefore = await wrInput.inputValue();
+      const pmBefore = await marginText(page, "cglp_pi2d", "pm");
+      await page.locator("[data-tune-input=maxiter]").fill("1");
+      await page.locator("[data-tune-input=popsize]").fill("3");
+      await page.locator("[data-tune-input=duration_s]").fill("2");
+      const polls = [];
+      page.on("request", (request) => /\/api\/tune\/[0-9a-f]+$/.test(request.url()) && polls.push(Date.now()));
+      const started = page.waitForRequest((request) => request.url().endsWith("/api/tune") && request.method() === "POST");
+      await page.locator("[data-action=tune-start]").click();
+      const body = (await started).postDataJSON();
+      assert.equal(body.maxiter, 1);
+      assert.equal(body.popsize, 3);
+      assert.equal(body.duration_s, 2);
+      assert.equal(body.pm_floor_deg, 25);
+      assert.deepEqual(body.band_hz, [0.5, 30]);
+      assert.ok(Math.abs(body.params.w_r_rad_s / (2 * Math.PI) - Number(wrBefore)) < 0.01, "tunes from the current design");
+      await page.waitForSelector("[data-panel=tune][data-done]", { timeout: 120_000 });
+      assert.ok(polls.length >= 1);
+      assert.equal(await page.locator("[data-tune=progress]").evaluate((bar) => bar.value), 1);
+      const points = Number(await page.locator("[data-chart=tune-scatter]").getAttribute("data-points"));
+      assert.ok(points >= 3, `scatter points ${points}`);
+      assert.ok(await page.locator("[data-chart=tune-scatter] canvas").first().isVisible());
+      for (const key of ["w_r_rad_s", "gamma", "rms", "phase_margin_deg"]) {
+        const text = await page.locator(`[data-tune-result=${key}]`).innerText();
+        assert.ok(Number.isFinite(Number(text)), `best ${key}: ${text}`);
+      }
+      const apply = page.locator("[data-action=tune-apply]");
+      assert.ok(await apply.isEnabled());
+      const bestWr = Number(await page.locator("[data-tune-result=w_r_rad_s]").innerText()); // display unit (Hz)
+      const revision = await drawnAnalysisRevision(page);
+      await apply.click();
+      await waitForNewAnalysis(page, revision);
+      await waitForDrawn(page, ["analyze"]);
+      const wrAfter = await wrInput.inputValue();
+      assert.notEqual(wrAfter, wrBefore);
+      assert.ok(Math.abs(Number(wrAfter) - bestWr) / bestWr < 1e-3, `ω_r ${wrAfter} vs best ${bestWr}`);
+      const pmAfter = await marginText(page, "cglp_pi2d", "pm");
+      assert.notEqual(pmAfter, pmBefore);
+      const bestPm = Number(await page.locator("[data-tune-result=phase_margin_deg]").innerText());
+      assert.ok(Math.abs(Number(pmAfter) - bestPm) < 0.5, `PM ${pmAfter} vs tuned ${bestPm}`);
+      assert.ok(await apply.isDisabled(), "apply is disabled once applied");
+      assert.match(location(page), /w_r_rad_s=/);
+      await page.locator("[data-panel=tune]").screenshot({ path: path.join(SCREENSHOT_DIR, "tune.png") });
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("export: .json has fs_hz 10000 for CgLp-PI²D; .h and .c download together", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      assert.equal(await page.locator("[data-export=controller]").inputValue(), "cglp_pi2d");
+      const json = page.waitForEvent("download");
+      await page.locator("[data-action=export-json]").click();
+      const jsonDownload = await json;
+      assert.equal(jsonDownload.suggestedFilename(), "resetlab.json");
+      const description = JSON.parse(await readFile(await jsonDownload.path(), "utf8"));
+      assert.equal(description.fs_hz, 10000);
+      assert.equal(description.controller, "CgLp-PI²D");
+      // another controller and sample rate, C files
+      await page.locator("[data-export=controller]").selectOption("pid");
+      await page.locator("[data-export=fs_hz]").fill("20000");
+      const files = [];
+      page.on("download", (download) => files.push(download));
+      await page.locator("[data-action=export-c]").click();
+      await page.waitForFunction(() => document.querySelector("[data-export-status]")?.textContent.includes(".c"));
+      await expectCount(() => files.length, 2);
+      const names = files.map((d) => d.suggestedFilename()).sort();
+      assert.deepEqual(names, ["resetlab.c", "resetlab.h"]);
+      const header = await readFile(await files.find((d) => d.suggestedFilename() === "resetlab.h").path(), "utf8");
+      assert.match(header, /resetlab/);
+      // an invalid sample rate is refused inline
+      await page.locator("[data-export=fs_hz]").fill("5");
+      await page.locator("[data-action=export-json]").click();
+      assert.ok(await page.locator("[data-error-for=export]").isVisible());
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("the 3D panel embeds the viser view; the scenario selector sets what it animates", async () => {
+    await withPage(async ({ page }) => {
+      await openApp(page);
+      const initial = await getViz();
+      const panel = page.locator("[data-panel=stage3d]");
+      await panel.scrollIntoViewIfNeeded();
+      if (initial.port === null) {
+        assert.match(await panel.innerText(), /3D view not running/);
+        return;
+      }
+      const iframe = panel.locator("iframe");
+      await iframe.waitFor({ timeout: 10_000 });
+      assert.equal(await iframe.getAttribute("src"), `http://127.0.0.1:${initial.port}/`);
+      const frame = await (await iframe.elementHandle()).contentFrame();
+      await frame.waitForFunction(() => document.title.length > 0 || document.querySelector("canvas") !== null,
+        null, { timeout: 30_000 });
+      assert.equal(await page.locator("[data-viz=left]").inputValue(), initial.controllers[0]);
+      assert.equal(await page.locator("[data-viz=right]").inputValue(), initial.controllers[1]);
+      const options = await page.locator("[data-viz=scenario] option").allInnerTexts();
+      assert.deepEqual(options, initial.scenarios);
+      const other = initial.scenarios.find((s) => s !== initial.scenario);
+      try {
+        const posted = page.waitForResponse((r) => r.url().endsWith("/api/viz") && r.request().method() === "POST");
+        await page.locator("[data-viz=scenario]").selectOption(other);
+        assert.equal((await posted).status(), 200);
+        assert.equal((await getViz()).scenario, other);
+        // the controllers too
+        const postedB = page.waitForResponse((r) => r.url().endsWith("/api/viz") && r.request().method() === "POST");
+        await page.locator("[data-viz=left]").selectOption("pid");
+        await postedB;
+        assert.deepEqual((await getViz()).controllers, ["pid", initial.controllers[1]]);
+        await page.waitForTimeout(1500); // let the scene draw
+        await panel.screenshot({ path: path.join(SCREENSHOT_DIR, "stage3d.png") });
+      } finally {
+        // leave the shared 3D view as it was
+        await fetch(new URL("api/viz", serverUrl()), { method: "POST", headers: { "Content-Type": "application/json" },
+          body: JSON.stringify({ controllers: initial.controllers, scenario: initial.scenario }) });
+      }
+    });
+  });
+
+  test("overview: the whole page with badges, a tuning run and the 3D view", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      await waitForStability(page);
+      await page.locator("[data-tune-input=maxiter]").fill("1");
+      await page.locator("[data-tune-input=popsize]").fill("3");
+      await page.locator("[data-tune-input=duration_s]").fill("2");
+      await page.locator("[data-action=tune-start]").click();
+      await page.waitForSelector("[data-panel=tune][data-done]", { timeout: 120_000 });
+      await page.locator("[data-panel=stage3d]").scrollIntoViewIfNeeded();
+      const iframe = page.locator("[data-panel=stage3d] iframe");
+      if (await iframe.count()) {
+        const frame = await (await iframe.elementHandle()).contentFrame();
+        await frame.waitForFunction(() => document.querySelector("canvas") !== null, null, { timeout: 30_000 });
+        await page.waitForTimeout(1500);
+      }
+      await page.evaluate(() => window.scrollTo(0, 0));
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      // a viewport as tall as the page (rather than fullPage) so the WebGL iframe and the sticky side panel are drawn
+      const height = await page.evaluate(() => document.documentElement.scrollHeight);
+      await page.setViewportSize({ width: 1500, height });
+      await page.waitForTimeout(2000);
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      await page.screenshot({ path: path.join(SCREENSHOT_DIR, "overview.png") });
+      assert.deepEqual(problems.filter((p) => !/WebGL|GPU/i.test(p)), []);
+    });
+  });
+});
+
+function location(page) {
+  return page.url();
+}
+
+async function expectCount(read, count, timeoutMs = 10_000) {
+  const until = Date.now() + timeoutMs;
+  while (read() < count && Date.now() < until) await new Promise((resolve) => setTimeout(resolve, 50));
+  assert.equal(read(), count);
+}
