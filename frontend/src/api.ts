@@ -8,12 +8,21 @@ import type {
   ClosedLoopCheckResponse,
   DesignCglpRequest,
   DesignCglpResponse,
+  ExportRequest,
+  ExportResponse,
   PresetsResponse,
+  StabilityRequest,
+  StabilityResponse,
   SimulateRequest,
   SimulateResponse,
   TableRequest,
   TableResponse,
+  TuneRequest,
+  TuneStarted,
+  TuneStatus,
   ValidationIssue,
+  VizRequest,
+  VizState,
 } from "./types";
 
 /** An HTTP error from the API, with the FastAPI validation issues when the body carried them. */
@@ -105,6 +114,16 @@ export const api = {
     postJson<ClosedLoopCheckResponse>(`${API_ROOT}/closed_loop_check`, request, signal),
   designCglp: (request: DesignCglpRequest, signal?: AbortSignal) =>
     postJson<DesignCglpResponse>(`${API_ROOT}/design/cglp`, request, signal),
+  stability: (request: StabilityRequest, signal?: AbortSignal) =>
+    postJson<StabilityResponse>(`${API_ROOT}/stability`, request, signal),
+  /** Start a tuning job (202); a 429 means the server already runs its maximum number of jobs. */
+  tune: (request: TuneRequest, signal?: AbortSignal) => postJson<TuneStarted>(`${API_ROOT}/tune`, request, signal),
+  tuneStatus: (jobId: string, signal?: AbortSignal) =>
+    requestJson<TuneStatus>(`${API_ROOT}/tune/${encodeURIComponent(jobId)}`, { signal }),
+  exportController: (request: ExportRequest, signal?: AbortSignal) =>
+    postJson<ExportResponse>(`${API_ROOT}/export`, request, signal),
+  viz: (signal?: AbortSignal) => requestJson<VizState>(`${API_ROOT}/viz`, { signal }),
+  setViz: (request: VizRequest, signal?: AbortSignal) => postJson<VizState>(`${API_ROOT}/viz`, request, signal),
 };
 
 export function isAbortError(error: unknown): boolean {

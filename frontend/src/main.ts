@@ -31,6 +31,10 @@ import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
 import { ClosedLoopPanel } from "./ui/closedloop";
 import { DesignHelper } from "./ui/design";
 import { CHECK_HARMONICS, isResetResult } from "./closedloop";
+import { TunePanel } from "./ui/tune";
+import { ExportPanel } from "./ui/codeexport";
+import { Stage3dPanel } from "./ui/stage3d";
+import type { StabilityView } from "./ui/tables";
 
 /** Frequency grid of every analysis: wide enough for ω_b = 0.01 Hz and the plant's delay (< 90° of delay phase per point). */
 const FREQUENCY_GRID = { f_min_hz: 1e-3, f_max_hz: 1e4, points: 320 };
@@ -63,7 +67,9 @@ interface TimeJob {
 }
 type ChannelName = "analyze" | TimeChannelName;
 /** One-off requests the user starts (not channels): shown in the busy indicator too. */
-type TaskName = "check" | "design";
+type TaskName = "check" | "design" | "stability" | "tune" | "export";
+/** Padé order of the plant delay in the stability test. */
+const STABILITY_PADE_ORDER = 3;
 
 /** Timestamps for the latency bench and the browser tests: store revisions and what was drawn. */
 interface Trace {
@@ -111,6 +117,11 @@ class App {
   private readonly vibration: VibrationTable;
   private readonly closedLoop: ClosedLoopPanel;
   private readonly designHelper: DesignHelper;
+  private readonly tunePanel: TunePanel;
+  /** The last analysis that carried closed_loop (a committed one): drawn in the pseudo-sensitivity plot. */
+  private closedLoopAnalysis: AnalyzeResponse | null = null;
+  private stabilityAbort: AbortController | null = null;
+  private stabilityKey = "";
   private readonly busyTasks = new Set<TaskName>();
   private readonly charts: {
     magnitude: LineChart; phase: LineChart; harmonic: LineChart; sensitivity: LineChart; nyquist: NyquistChart;
@@ -158,18 +169,24 @@ class App {
     const plantSection = el("section", { class: "panel-section", "aria-label": "Plant" }, el("h2", {}, "Plant"));
     const scenarioSection = el("section", { class: "panel-section", "aria-label": "Vibration scenario" },
       el("h2", {}, "Vibration scenario"));
+    const exportSection = el("section", { class: "panel-section", "aria-label": "Export controller" },
+      el("h2", {}, "Export controller"));
     const aside = el("aside", { class: "controls", "aria-label": "Controls" },
-      paramSection, designSection, controllerSection, plantSection, scenarioSection);
+      paramSection, designSection, controllerSection, plantSection, scenarioSection, exportSection);
 
     const frequencyGrid = el("div", { class: "chart-grid" });
     const timeGrid = el("div", { class: "chart-grid" });
     const marginsHost = el("div", { class: "table-host" });
     const timeMetricsHost = el("div", { class: "table-host" });
     const vibrationHost = el("div", { class: "table-host" });
+    const tuneHost = el("div", { class: "table-host" });
+    const stageHost = el("div", {});
     const main = el("main", { class: "plots" }, this.generalError, this.notice,
       el("h2", {}, "Frequency domain (describing function)"), frequencyGrid, marginsHost,
       el("h2", {}, "Time domain (closed-loop simulation at 10 kHz)"), timeGrid, timeMetricsHost,
-      el("h2", {}, "Vibration matrix (paper Table 1)"), vibrationHost);
+      el("h2", {}, "Vibration matrix (paper Table 1)"), vibrationHost,
+      el("h2", {}, "Tune CgLp for the vibration spectrum"), tuneHost,
+      el("h2", {}, "Stage in 3D"), stageHost);
     root.replaceChildren(header, el("div", { class: "layout" }, aside, main));
 
     // ---- panels
@@ -232,6 +249,42 @@ class App {
       return response.cells;
     });
 
+    // ---- tuning, export, 3D view
+    this.tunePanel = new TunePanel(tuneHost, this.store, this.spec, {
+      request: (form) => {
+        const design = this.store.state;
+        return { plant: plantRequest(design.plant), params: { ...design.params }, pm_floor_deg: form.pm_floor_deg,
+          rms: form.rms, band_hz: [...design.scenario.noiseBandHz] as [number, number], duration_s: form.duration_s,
+          seed: form.seed, maxiter: form.maxiter, popsize: form.popsize };
+      },
+      unavailable: () => plantSupportsTimeDomain(this.store.state.plant) ? null
+        : "tuning simulates the loop: a measured FRF has no time-domain model (use the stage model or a transfer function)",
+      plantKey: () => JSON.stringify(plantRequest(this.store.state.plant)),
+      start: (request, signal) => api.tune(request, signal),
+      poll: (jobId, signal) => api.tuneStatus(jobId, signal),
+      onBusy: (busy) => this.setTaskBusy("tune", busy),
+    });
+    new ExportPanel(exportSection, presets.controllers, {
+      request: (id, fsHz, name) => {
+        const design = this.store.state;
+        return { plant: plantRequest(design.plant), controller: { preset: id, params: { ...design.params } },
+          fs_hz: fsHz, name };
+      },
+      run: async (request, signal) => {
+        this.setTaskBusy("export", true);
+        try {
+          return await api.exportController(request, signal);
+        } finally {
+          this.setTaskBusy("export", false);
+        }
+      },
+      onBusy: () => undefined,
+    });
+    new Stage3dPanel(stageHost, presets.controllers, {
+      get: (signal) => api.viz(signal),
+      set: (request, signal) => api.setViz(request, signal),
+    });
+
     // ---- channels
     this.analyzeChannel = new LatestRequestChannel((job, signal) => api.analyze(job.body, signal), {
       onResult: (answer, submission) => {
@@ -241,6 +294,7 @@ class App {
         const previous = this.latestAnalysis;
         if (previous && !job.base) this.dependencies.learn(previous.request, previous.fingerprints, job.full, fingerprints);
         this.analysis = response;
+        if (job.body.closed_loop !== false) this.closedLoopAnalysis = response;
         this.latestAnalysis = { request: job.full, revision: submission.revision, fingerprints };
         this.setIssues("analyze", []);
         timed("draw frequency", () => this.drawFrequency());
@@ -269,6 +323,7 @@ class App {
     if (decoded.problems.length) this.showNotice(`Link partly ignored: ${decoded.problems.join("; ")}`);
     this.writeHash(this.store.state);
     this.requestAnalysis(this.store.state, this.store.revision, false);
+    this.requestStability(this.store.state);
     this.updateTimeMessages(this.store.state);
     this.refreshPanels(this.store.state);
   }
@@ -381,6 +436,8 @@ class App {
       this.requestAnalysis(design, change.revision, change.live);
     }
     if (parts.has("plant")) this.updateTimeMessages(design);
+    if (!change.live && (commit || parts.has("params") || parts.has("plant"))) this.requestStability(design);
+    else if (change.live && parts.has("params")) this.markStabilityStale(design);
     // Time plots follow the analysis; without a parameter change (scenario edit, end of a drag) they are
     // requested now, for the analysis already drawn, if it describes the current design.
     const analysisCurrent = this.latestAnalysis !== null &&
@@ -403,6 +460,7 @@ class App {
   private refreshPanels(design: DesignState): void {
     this.params.refresh(design);
     this.designHelper.refresh(design);
+    this.tunePanel.refresh(design);
     this.toggles.refresh(design);
     this.plantPanel.refresh(design);
     this.scenarioPanel.refresh(design);
@@ -411,6 +469,57 @@ class App {
     });
     const harmonic = document.querySelector<HTMLSelectElement>("[data-harmonic]");
     if (harmonic) harmonic.value = String(design.harmonicN);
+  }
+
+  /** What the stability test depends on: plant and parameters (all eight controllers are tested). */
+  private stabilityKeyFor(design: DesignState): string {
+    return JSON.stringify([plantRequest(design.plant), design.params]);
+  }
+
+  /** POST /api/stability for a committed design (never during a drag); a FRF plant has no model to test. */
+  private requestStability(design: DesignState): void {
+    const key = this.stabilityKeyFor(design);
+    if (key === this.stabilityKey) {
+      this.margins.setStabilityStale(false);
+      return;
+    }
+    this.stabilityKey = key;
+    this.stabilityAbort?.abort();
+    if (design.plant.kind === "frd") {
+      this.stabilityAbort = null;
+      this.setTaskBusy("stability", false);
+      this.margins.renderStability({ kind: "error", text: "needs a model",
+        title: "The H_β stability test needs a state-space model of the plant; a measured FRF has none " +
+          "(use the stage model or a transfer function)." });
+      return;
+    }
+    const abort = new AbortController();
+    this.stabilityAbort = abort;
+    this.margins.setStabilityStale(true);
+    this.setTaskBusy("stability", true);
+    api.stability({ plant: plantRequest(design.plant), controllers: this.controllerRequests(design),
+      pade_order: STABILITY_PADE_ORDER }, abort.signal).then(
+      (response) => this.margins.renderStability({ kind: "results", results: response.results }),
+      (error: unknown) => {
+        if (abort.signal.aborted) return;
+        this.stabilityKey = ""; // allow a retry on the next commit
+        const view: StabilityView = error instanceof ApiError && error.status === 422 &&
+          error.issues.some((issue) => issue.loc.includes("plant"))
+          ? { kind: "error", text: "needs a model", title: error.issues.map((issue) => issue.msg).join("; ") }
+          : { kind: "error", text: "test failed", title: describeApiError(error) };
+        this.margins.renderStability(view);
+      },
+    ).finally(() => {
+      if (this.stabilityAbort === abort) {
+        this.stabilityAbort = null;
+        this.setTaskBusy("stability", false);
+      }
+    });
+  }
+
+  /** During a drag the verdicts describe the design before it: dim them until the release re-tests. */
+  private markStabilityStale(design: DesignState): void {
+    this.margins.setStabilityStale(this.stabilityKeyFor(design) !== this.stabilityKey);
   }
 
   private controllerRequests(design: DesignState) {
@@ -428,16 +537,20 @@ class App {
 
   private requestAnalysis(design: DesignState, revision: number, live: boolean): void {
     const full = this.analyzeRequestFor(design);
-    let job: AnalyzeJob = { full, body: full, base: null };
+    // While dragging, the closed-loop harmonics (~40 % of the answer) are left out: the pseudo-sensitivity
+    // plot keeps the last committed analysis until the release asks for the full one.
+    let job: AnalyzeJob = { full, body: live ? { ...full, closed_loop: false } : full, base: null };
     const previous = this.latestAnalysis;
     if (live && previous && this.analysis) {
       const needed = this.dependencies.needed(previous.request, full);
       if (needed) {
-        job = { full, base: this.analysis,
-          body: { ...full, controllers: full.controllers.filter((c) => needed.includes(c.preset)) } };
+        job = { full, base: this.analysis, body: { ...full, closed_loop: false,
+          controllers: full.controllers.filter((c) => needed.includes(c.preset)) } };
       }
     }
-    this.submit("analyze", this.analyzeChannel, { request: job, revision, live }, JSON.stringify(full));
+    // A live answer lacks closed_loop, so the committed request after it is a different one.
+    this.submit("analyze", this.analyzeChannel, { request: job, revision, live },
+      JSON.stringify(full) + (live ? "|live" : ""));
   }
 
   /**
@@ -587,7 +700,8 @@ class App {
 
   private showBusy(): void {
     const labels: Record<ChannelName | TaskName, string> = { analyze: "frequency", step: "step", sine: "sine",
-      noise: "noise", check: "closed-loop check", design: "design helper" };
+      noise: "noise", check: "closed-loop check", design: "design helper", stability: "stability",
+      tune: "tuning", export: "export" };
     const active = [...this.busyChannels, ...this.busyTasks].map((name) => labels[name]);
     this.busyIndicator.textContent = active.length ? `computing: ${active.join(", ")}…` : "idle";
     this.busyIndicator.toggleAttribute("data-busy", active.length > 0);
@@ -652,7 +766,7 @@ class App {
         re: result.loop.re, im: result.loop.im, show: design.visible[result.id] ?? true };
     }));
     this.margins.render(analysis.results, design);
-    this.closedLoop.render(analysis, design);
+    if (this.closedLoopAnalysis) this.closedLoop.render(this.closedLoopAnalysis, design);
     this.drawHarmonic(analysis, design, x, xLabel);
   }
 
@@ -734,6 +848,11 @@ class App {
     this.timeMetrics.render({ step: this.simulations.step?.results, sine: this.simulations.sine?.results,
       noise: this.simulations.noise?.results }, design);
   }
+}
+
+function describeApiError(error: unknown): string {
+  if (error instanceof ApiError) return error.issues.map((issue) => issue.msg).join("; ") || error.message;
+  return error instanceof TypeError ? `cannot reach the ResetLab server (${error.message})` : String(error);
 }
 
 async function boot(): Promise<void> {

@@ -47,6 +47,8 @@ export interface AnalyzeRequest {
   controllers: ControllerRequest[];
   grid: FrequencyGrid;
   harmonics: number;
+  /** false: leave out closed_loop / closed_loop_disturbance (~40 % of the response), used while dragging. */
+  closed_loop?: boolean;
 }
 
 export interface Crossover {
@@ -214,4 +216,90 @@ export interface ValidationIssue {
   loc: (string | number)[];
   msg: string;
   type?: string;
+}
+
+export interface StabilityRequest {
+  plant: PlantRequest;
+  controllers: ControllerRequest[];
+  pade_order: number;
+}
+
+export type StabilityVerdict = "certified" | "not certified";
+
+export interface StabilityResult {
+  id: string;
+  name: string;
+  test: string;
+  verdict: StabilityVerdict;
+  base_linear_stable: boolean;
+  assumptions: string[];
+  detail: string;
+  beta: number[] | null;
+}
+
+export interface StabilityResponse {
+  results: StabilityResult[];
+}
+
+export interface TuneRequest {
+  plant: PlantRequest;
+  params: Record<string, number | boolean>;
+  pm_floor_deg: number;
+  rms: number;
+  band_hz: [number, number];
+  duration_s: number;
+  seed: number;
+  maxiter: number;
+  popsize: number;
+}
+
+export interface TuneStarted {
+  job_id: string;
+  poll: string;
+}
+
+export interface TunePoint {
+  w_r_rad_s: number;
+  gamma: number;
+  rms: number | null;
+  phase_margin_deg: number | null;
+  feasible: boolean;
+}
+
+export interface TuneStatus {
+  status: "running" | "done" | "error";
+  progress: number;
+  trajectory: TunePoint[];
+  best: TunePoint | null;
+  baseline: TunePoint | null;
+  params: Record<string, number | boolean> | null;
+  message: string;
+  error: ValidationIssue | null;
+}
+
+export interface ExportRequest {
+  plant: PlantRequest;
+  controller: ControllerRequest;
+  fs_hz: number;
+  name: string;
+}
+
+export interface ExportResponse {
+  name: string;
+  fs_hz: number;
+  gain_scale: number | null;
+  files: Record<string, string>;
+  json: Record<string, unknown>;
+}
+
+export interface VizState {
+  port: number | null;
+  scenarios: string[];
+  controllers: string[] | null;
+  scenario: string | null;
+}
+
+export interface VizRequest {
+  controllers: [string, string];
+  scenario: string;
 }

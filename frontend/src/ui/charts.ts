@@ -36,7 +36,7 @@ export interface ChartOptions {
 }
 
 /** The card (title bar, PNG button, plot host, message overlay) shared by all charts. */
-abstract class ChartCard {
+export abstract class ChartCard {
   readonly card: HTMLElement;
   protected readonly host: HTMLElement;
   private readonly message: HTMLElement;

@@ -1,10 +1,10 @@
 // Tables: DF margins per controller, time-domain metrics, and the paper's 60 s vibration matrix.
-// Margin rows carry data-controller="<id>", cells data-metric="crossover|pm|gm|peak_s|gain_scale".
+// Margin rows carry data-controller="<id>", cells data-metric="crossover|pm|gm|peak_s|gain_scale|stability".
 
 import { controllerStyle } from "../controllers";
 import { formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
 import type { DesignState } from "../state";
-import type { AnalyzeResult, ControllerSpec, SimulationResult, TableCell } from "../types";
+import type { AnalyzeResult, ControllerSpec, SimulationResult, StabilityResult, TableCell } from "../types";
 import { el } from "./dom";
 
 function controllerCell(id: string, index: number, name: string): HTMLTableCellElement {
@@ -12,6 +12,16 @@ function controllerCell(id: string, index: number, name: string): HTMLTableCellE
   const swatch = el("span", { class: "swatch", "aria-hidden": "true" });
   swatch.style.background = style.colour;
   return el("th", { scope: "row" }, swatch, style.name);
+}
+
+/** What the stability column shows: verdicts, an error for all rows (e.g. FRF plant), or nothing yet. */
+export type StabilityView =
+  | { kind: "results"; results: StabilityResult[] }
+  | { kind: "error"; text: string; title: string }
+  | { kind: "pending" };
+
+function badge(kind: "ok" | "muted" | "bad", text: string): HTMLElement {
+  return el("span", { class: `badge badge-${kind}` }, text);
 }
 
 export class MarginsTable {
@@ -24,11 +34,14 @@ export class MarginsTable {
       el("th", { scope: "col", title: "DF phase margin at the first gain crossover" }, "PM (°)"),
       el("th", { scope: "col", title: "smallest upward DF gain margin (all in the tooltip)" }, "GM (dB)"),
       el("th", { scope: "col", title: "peak of |1/(1+L)|" }, "peak |S| (dB)"),
-      el("th", { scope: "col", title: "output scale from bandwidth normalisation" }, "gain scale")));
+      el("th", { scope: "col", title: "output scale from bandwidth normalisation" }, "gain scale"),
+      el("th", { scope: "col", title: "H_β stability test of the reset loop (POST /api/stability); details in each tooltip" },
+        "stability")));
     const body = el("tbody");
     controllers.forEach((controller, index) => {
       const row = el("tr", { "data-controller": controller.id }, controllerCell(controller.id, index, controller.name),
-        ...["crossover", "pm", "gm", "peak_s", "gain_scale"].map((metric) => el("td", { "data-metric": metric }, "—")));
+        ...["crossover", "pm", "gm", "peak_s", "gain_scale"].map((metric) => el("td", { "data-metric": metric }, "—")),
+        el("td", { "data-metric": "stability", class: "stability" }, "—"));
       this.rows.set(controller.id, row);
       body.append(row);
     });
@@ -69,6 +82,48 @@ export class MarginsTable {
         : "no phase crossover";
       cell("peak_s").textContent = formatNumber(margins.peak_sensitivity_db, 4);
       cell("gain_scale").textContent = formatNumber(result.gain_scale, 5);
+    }
+  }
+  /** The stability column: H_β verdict badges (tooltip: test, detail, assumptions) or one message for all rows. */
+  renderStability(view: StabilityView): void {
+    for (const [id, row] of this.rows) {
+      const cell = row.querySelector<HTMLElement>('[data-metric="stability"]')!;
+      cell.removeAttribute("data-stale");
+      if (view.kind === "pending") {
+        cell.replaceChildren("…");
+        cell.title = "stability test running";
+        cell.dataset.verdict = "";
+        continue;
+      }
+      if (view.kind === "error") {
+        cell.replaceChildren(badge("muted", view.text));
+        cell.title = view.title;
+        cell.dataset.verdict = "error";
+        continue;
+      }
+      const result = view.results.find((r) => r.id === id);
+      if (!result) {
+        cell.replaceChildren("—");
+        cell.title = "";
+        cell.dataset.verdict = "";
+        continue;
+      }
+      const certified = result.verdict === "certified";
+      const parts: HTMLElement[] = [badge(certified ? "ok" : "muted", certified ? "H_β certified" : "not certified")];
+      if (!result.base_linear_stable) parts.push(badge("bad", "base-linear unstable"));
+      cell.replaceChildren(...parts);
+      cell.dataset.verdict = result.verdict;
+      cell.dataset.baseLinearStable = String(result.base_linear_stable);
+      cell.title = [`${result.name}: ${result.verdict}`, `test: ${result.test}`, `detail: ${result.detail}`,
+        ...(result.beta ? [`β: ${result.beta.map((b) => formatNumber(b, 4)).join(", ")}`] : []),
+        "assumptions:", ...result.assumptions.map((a) => `• ${a}`)].join("\n");
+    }
+  }
+
+  /** Dim the verdicts while they describe an earlier design (a drag, or a test on its way). */
+  setStabilityStale(stale: boolean): void {
+    for (const row of this.rows.values()) {
+      row.querySelector('[data-metric="stability"]')!.toggleAttribute("data-stale", stale);
     }
   }
 }

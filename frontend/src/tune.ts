@@ -1,0 +1,106 @@
+// Tuning CgLp for the vibration spectrum (POST /api/tune, polled at GET /api/tune/{id}): the form's fields and
+// their limits (those of the API's TuneRequest), the tried designs as scatter data, and whether a result still
+// fits the design it was computed for.
+
+import { radSToDisplay } from "./numeric";
+import type { FrequencyUnit, ParamValue } from "./state";
+import type { TunePoint } from "./types";
+
+export type TuneField = "pm_floor_deg" | "rms" | "duration_s" | "seed" | "maxiter" | "popsize";
+
+export interface TuneFieldSpec {
+  name: TuneField;
+  label: string;
+  value: number;
+  /** Inclusive bounds unless `exclusive` says otherwise. */
+  min: number;
+  max: number;
+  exclusiveMin?: boolean;
+  exclusiveMax?: boolean;
+  integer?: boolean;
+  step: string;
+  title: string;
+}
+
+export const TUNE_FIELDS: readonly TuneFieldSpec[] = [
+  { name: "pm_floor_deg", label: "PM floor (°)", value: 25, min: -180, max: 90, exclusiveMin: true, exclusiveMax: true,
+    step: "any", title: "designs whose DF phase margin is below this are infeasible" },
+  { name: "rms", label: "disturbance rms (V)", value: 0.01, min: 0, max: 1000, exclusiveMin: true, step: "any",
+    title: "rms of the band-limited noise at the plant input" },
+  { name: "duration_s", label: "duration (s)", value: 10, min: 1, max: 30, step: "any",
+    title: "simulated time per candidate design" },
+  { name: "seed", label: "seed", value: 0, min: 0, max: 4294967295, integer: true, step: "1",
+    title: "seed of the noise record and the optimiser" },
+  { name: "maxiter", label: "maxiter", value: 8, min: 1, max: 20, integer: true, step: "1",
+    title: "differential-evolution generations" },
+  { name: "popsize", label: "popsize", value: 6, min: 3, max: 15, integer: true, step: "1",
+    title: "population size factor of differential evolution" },
+];
+
+/** The problem with a field's text, or its value. */
+export function parseTuneField(spec: TuneFieldSpec, text: string): { value: number } | { error: string } {
+  const trimmed = text.trim();
+  const value = Number(trimmed);
+  if (trimmed === "" || !Number.isFinite(value)) return { error: `${spec.label}: enter a number` };
+  if (spec.integer && !Number.isInteger(value)) return { error: `${spec.label}: enter a whole number` };
+  const belowMin = spec.exclusiveMin ? value <= spec.min : value < spec.min;
+  const aboveMax = spec.exclusiveMax ? value >= spec.max : value > spec.max;
+  if (belowMin) return { error: `${spec.label} must be ${spec.exclusiveMin ? ">" : "≥"} ${spec.min}` };
+  if (aboveMax) return { error: `${spec.label} must be ${spec.exclusiveMax ? "<" : "≤"} ${spec.max}` };
+  return { value };
+}
+
+export interface ScatterData {
+  /** ω_r in the display unit, ascending. */
+  x: number[];
+  feasible: (number | null)[];
+  infeasible: (number | null)[];
+  best: (number | null)[];
+  baseline: (number | null)[];
+  /** The trajectory point behind each x (for the hover read-out). */
+  points: TunePoint[];
+}
+
+const samePoint = (a: TunePoint | null, b: TunePoint) =>
+  a !== null && a.w_r_rad_s === b.w_r_rad_s && a.gamma === b.gamma;
+
+/** The tried designs as uPlot data on an ascending x (ω_r), one series per kind, γ where a point is. */
+export function scatterData(
+  trajectory: TunePoint[], best: TunePoint | null, baseline: TunePoint | null, units: FrequencyUnit,
+): ScatterData {
+  const points = trajectory.filter((p) => Number.isFinite(p.w_r_rad_s) && p.w_r_rad_s > 0 && Number.isFinite(p.gamma));
+  for (const extra of [best, baseline]) {
+    if (extra && extra.w_r_rad_s > 0 && !points.some((p) => samePoint(extra, p))) points.push(extra);
+  }
+  points.sort((a, b) => a.w_r_rad_s - b.w_r_rad_s);
+  return {
+    x: points.map((p) => radSToDisplay(p.w_r_rad_s, units)),
+    feasible: points.map((p) => (p.feasible ? p.gamma : null)),
+    infeasible: points.map((p) => (p.feasible ? null : p.gamma)),
+    best: points.map((p) => (samePoint(best, p) ? p.gamma : null)),
+    baseline: points.map((p) => (samePoint(baseline, p) ? p.gamma : null)),
+    points,
+  };
+}
+
+/** The parameters the tuner may change; a result fits a design that differs only in these. */
+export const TUNED_PARAMS = ["w_r_rad_s", "gamma"] as const;
+
+export function sameParamsExceptTuned(a: Record<string, ParamValue>, b: Record<string, ParamValue>): boolean {
+  const names = new Set([...Object.keys(a), ...Object.keys(b)]);
+  return [...names].every((name) => (TUNED_PARAMS as readonly string[]).includes(name) || a[name] === b[name]);
+}
+
+/** The values "apply best" writes: six significant digits (like the sliders), inside the parameters' bounds. */
+export function tunedValues(
+  best: TunePoint, bounds: Record<string, { min: number | null; max: number | null }>,
+): Record<(typeof TUNED_PARAMS)[number], number> {
+  const clamp = (name: string, value: number) => {
+    const spec = bounds[name];
+    let v = Number(value.toPrecision(6));
+    if (spec?.min !== null && spec?.min !== undefined) v = Math.max(v, spec.min);
+    if (spec?.max !== null && spec?.max !== undefined) v = Math.min(v, spec.max);
+    return v;
+  };
+  return { w_r_rad_s: clamp("w_r_rad_s", best.w_r_rad_s), gamma: clamp("gamma", best.gamma) };
+}

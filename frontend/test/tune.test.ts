@@ -1,0 +1,62 @@
+import { describe, expect, it } from "vitest";
+import { parseTuneField, sameParamsExceptTuned, scatterData, TUNE_FIELDS, tunedValues } from "../src/tune";
+import type { TunePoint } from "../src/types";
+
+const field = (name: string) => TUNE_FIELDS.find((f) => f.name === name)!;
+const point = (w: number, gamma: number, feasible: boolean): TunePoint =>
+  ({ w_r_rad_s: w, gamma, rms: 1e-3, phase_margin_deg: feasible ? 30 : 10, feasible });
+
+describe("tuning form", () => {
+  it("has the API's defaults", () => {
+    expect(Object.fromEntries(TUNE_FIELDS.map((f) => [f.name, f.value]))).toEqual(
+      { pm_floor_deg: 25, rms: 0.01, duration_s: 10, seed: 0, maxiter: 8, popsize: 6 });
+  });
+
+  it("checks numbers, integers and the (exclusive) bounds", () => {
+    expect(parseTuneField(field("maxiter"), "1")).toEqual({ value: 1 });
+    expect(parseTuneField(field("maxiter"), "1.5")).toHaveProperty("error");
+    expect(parseTuneField(field("maxiter"), "21")).toHaveProperty("error");
+    expect(parseTuneField(field("popsize"), "2")).toHaveProperty("error");
+    expect(parseTuneField(field("rms"), "0")).toHaveProperty("error"); // exclusive minimum
+    expect(parseTuneField(field("rms"), "1000")).toEqual({ value: 1000 });
+    expect(parseTuneField(field("pm_floor_deg"), "90")).toHaveProperty("error");
+    expect(parseTuneField(field("duration_s"), "")).toHaveProperty("error");
+    expect(parseTuneField(field("duration_s"), "abc")).toHaveProperty("error");
+  });
+});
+
+describe("scatter data", () => {
+  it("sorts by ω_r, splits feasible / infeasible and marks best and baseline", () => {
+    const best = point(600, 0.1, true);
+    const baseline = point(1317, 0, false);
+    const data = scatterData([point(4000, 0.4, false), best, point(300, 0.3, true), baseline], best, baseline, "rad_s");
+    expect(data.x).toEqual([300, 600, 1317, 4000]);
+    expect(data.feasible).toEqual([0.3, 0.1, null, null]);
+    expect(data.infeasible).toEqual([null, null, 0, 0.4]);
+    expect(data.best).toEqual([null, 0.1, null, null]);
+    expect(data.baseline).toEqual([null, null, 0, null]);
+  });
+
+  it("converts ω_r to Hz and adds best/baseline missing from the trajectory", () => {
+    const baseline = point(2 * Math.PI * 200, 0, false);
+    const data = scatterData([point(2 * Math.PI * 100, 0.2, true)], null, baseline, "hz");
+    expect(data.x.map((x) => Math.round(x))).toEqual([100, 200]);
+    expect(data.baseline).toEqual([null, 0]);
+    expect(data.best).toEqual([null, null]);
+  });
+});
+
+describe("applying a tuned design", () => {
+  it("fits a design that differs only in ω_r and γ", () => {
+    const a = { k_p: 3.49, w_r_rad_s: 1317, gamma: 0 };
+    expect(sameParamsExceptTuned(a, { ...a, w_r_rad_s: 600, gamma: 0.1 })).toBe(true);
+    expect(sameParamsExceptTuned(a, { ...a, k_p: 4 })).toBe(false);
+  });
+
+  it("rounds to six digits inside the parameters' bounds", () => {
+    const bounds = { w_r_rad_s: { min: 0.01, max: 1e6 }, gamma: { min: -0.99, max: 0.99 } };
+    expect(tunedValues(point(653.6861871038061, 0.06918303172915496, true), bounds))
+      .toEqual({ w_r_rad_s: 653.686, gamma: 0.069183 });
+    expect(tunedValues(point(2e6, 1.2, true), bounds)).toEqual({ w_r_rad_s: 1e6, gamma: 0.99 });
+  });
+});
