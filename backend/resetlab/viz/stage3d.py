@@ -69,6 +69,8 @@ class StageView:
     def _build_scene(self):
         sc = self.server.scene
         sc.set_up_direction("+z")
+        cam = self.server.initial_camera  # both stages in view, seen from the front and above
+        cam.position, cam.look_at, cam.up = (0.0, -0.85, 0.75), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0)
         self._add("grid", "/floor", width=2.0, height=1.0, cell_size=0.05, position=(0, 0, -0.03))
         self.moving: dict[str, viser.SceneNodeHandle] = {}
         self.labels: dict[str, viser.LabelHandle] = {}
