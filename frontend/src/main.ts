@@ -289,7 +289,13 @@ class App {
     this.analyzeChannel = new LatestRequestChannel((job, signal) => api.analyze(job.body, signal), {
       onResult: (answer, submission) => {
         const job = submission.request;
-        const response = job.base ? mergeAnalysis(job.base, answer) : answer;
+        let response = job.base ? mergeAnalysis(job.base, answer) : answer;
+        if (job.body.margins === false && this.analysis) {
+          // a live answer has no margins: keep the last known ones per controller until the release
+          const known = new Map(this.analysis.results.map((r) => [r.id, r.margins]));
+          response = { ...response, results: response.results.map((r) =>
+            (r.margins ? r : { ...r, margins: known.get(r.id) ?? { crossovers: [], gain_margins: [], peak_sensitivity_db: null } })) };
+        }
         const fingerprints = timed("fingerprint", () => response.results.map(controllerFingerprint));
         const previous = this.latestAnalysis;
         if (previous && !job.base) this.dependencies.learn(previous.request, previous.fingerprints, job.full, fingerprints);
@@ -539,12 +545,13 @@ class App {
     const full = this.analyzeRequestFor(design);
     // While dragging, the closed-loop harmonics (~40 % of the answer) are left out: the pseudo-sensitivity
     // plot keeps the last committed analysis until the release asks for the full one.
-    let job: AnalyzeJob = { full, body: live ? { ...full, closed_loop: false } : full, base: null };
+    // Margins are left out too (the table keeps the last committed ones, refreshed on release).
+    let job: AnalyzeJob = { full, body: live ? { ...full, closed_loop: false, margins: false } : full, base: null };
     const previous = this.latestAnalysis;
     if (live && previous && this.analysis) {
       const needed = this.dependencies.needed(previous.request, full);
       if (needed) {
-        job = { full, base: this.analysis, body: { ...full, closed_loop: false,
+        job = { full, base: this.analysis, body: { ...full, closed_loop: false, margins: false,
           controllers: full.controllers.filter((c) => needed.includes(c.preset)) } };
       }
     }

@@ -49,6 +49,8 @@ export interface AnalyzeRequest {
   harmonics: number;
   /** false: leave out closed_loop / closed_loop_disturbance (~40 % of the response), used while dragging. */
   closed_loop?: boolean;
+  /** false: the server skips the margins (null in the answer), used while dragging. */
+  margins?: boolean;
 }
 
 export interface Crossover {

@@ -277,3 +277,9 @@ def test_export_routes(client):
     assert client.get("/api/export/pid/ctl.exe").status_code == 422
     bad = client.get("/api/export/pid/ctl.c?k_p=-1").json()["detail"][0]
     assert bad["loc"] == ["query", "k_p"] and "outside" in bad["msg"]
+
+
+def test_analyze_without_margins_or_closed_loop(client):
+    body = {"controllers": [{"preset": "cglp_pi2d"}], "freq_hz": [10.0, 150.0], "closed_loop": False, "margins": False}
+    res = client.post("/api/analyze", json=body).json()["results"][0]
+    assert res["margins"] is None and "closed_loop" not in res and res["df"]["re"][0] is not None

@@ -95,14 +95,15 @@ class _LRU:
 _ANALYSES = _LRU(512)
 
 
-def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int, with_closed_loop: bool) -> dict[str, Any]:
+def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int, with_closed_loop: bool,
+                   with_margins: bool = True) -> dict[str, Any]:
     s = c.system
     key = (s.A.tobytes(), s.A.shape, s.B.tobytes(), s.C.tobytes(), s.D.tobytes(), s.reset, c.normalize,
-           c.w_c_rad_s if c.normalize else None, plant_key, f.tobytes(), harmonics, with_closed_loop)
+           c.w_c_rad_s if c.normalize else None, plant_key, f.tobytes(), harmonics, with_closed_loop, with_margins)
     hit = _ANALYSES.get(key)
     if hit is not None:
         return hit
-    a = core_analyze(c, plant, f, harmonics)
+    a = core_analyze(c, plant, f, harmonics, with_margins)
     m = a.margins
     cl = {t: closedloop.closed_loop(c, plant, f, harmonics, t) for t in ("reference", "disturbance")
           if with_closed_loop}
@@ -113,7 +114,7 @@ def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int, with
         "loop_phase_deg": flist(a.loop_phase_deg) if a.loop_phase_deg is not None else None,
         "sensitivity": cjson(a.sensitivity),
         "undefined_points": int(np.count_nonzero(~np.isfinite(a.loop))),
-        "margins": {
+        "margins": None if m is None else {
             "crossovers": [{"freq_hz": x.freq_hz, "phase_margin_deg": x.phase_margin_deg} for x in m.crossovers],
             "gain_margins": [{"freq_hz": g.freq_hz, "gain_margin_db": g.gain_margin_db} for g in m.gain_margins],
             "peak_sensitivity_db": fnum(m.peak_sensitivity_db),
@@ -138,7 +139,7 @@ def _analyze(req: AnalyzeRequest) -> dict[str, Any]:
     for i, spec in enumerate(req.controllers):
         c = spec.to_core(i)
         try:
-            body = _analysis_json(c, plant, plant_key, f, req.harmonics, req.closed_loop)
+            body = _analysis_json(c, plant, plant_key, f, req.harmonics, req.closed_loop, req.margins)
         except ResetLabError as exc:
             raise domain(("controllers", i), exc) from None
         results.append({"id": c.id, "name": c.name} | body)

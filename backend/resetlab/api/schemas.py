@@ -198,6 +198,7 @@ class AnalyzeRequest(Strict):
     grid: GridSpec | None = None
     harmonics: int = Field(default=9, ge=1, le=99, description="highest odd harmonic order")
     closed_loop: bool = Field(default=True, description="include closed_loop / closed_loop_disturbance")
+    margins: bool = Field(default=True, description="compute margins (false: margins null, e.g. while dragging)")
 
     @model_validator(mode="after")
     def _grid(self):

@@ -22,10 +22,10 @@ class Analysis:
     harmonic_loops: dict[int, np.ndarray]  # L_n = C_n(w) P(jnw)
     loop_phase_deg: np.ndarray | None  # unwrapped (None when freq_hz is not ascending)
     sensitivity: np.ndarray  # 1/(1 + L_1)
-    margins: Margins
+    margins: Margins | None
 
 
-def analyze(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9) -> Analysis:
+def analyze(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, with_margins: bool = True) -> Analysis:
     """DF, odd HOSIDFs up to ``harmonics``, DF and harmonic loops, sensitivity and margins."""
     f = check_freq(freq_hz)
     w = 2 * np.pi * f
@@ -41,4 +41,5 @@ def analyze(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9) -
         phase = unwrapped_phase_deg(H[0] * plant.rational_freqresp(w), w, plant.delay_s)
     with np.errstate(divide="ignore", invalid="ignore"):
         S = 1.0 / (1.0 + L)
-    return Analysis(f, k, H[0], hos, L, hl, phase, S, loop_margins(sys, plant, gain_scale_used=k))
+    m = loop_margins(sys, plant, gain_scale_used=k) if with_margins else None
+    return Analysis(f, k, H[0], hos, L, hl, phase, S, m)
