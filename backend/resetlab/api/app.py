@@ -103,10 +103,8 @@ def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int, with
     hit = _ANALYSES.get(key)
     if hit is not None:
         return hit
-    a = core_analyze(c, plant, f, harmonics, with_margins)
-    m = a.margins
-    cl = {t: closedloop.closed_loop(c, plant, f, harmonics, t) for t in ("reference", "disturbance")
-          if with_closed_loop}
+    a = core_analyze(c, plant, f, harmonics, with_margins, with_closed_loop)
+    m, cl = a.margins, a.closed_loop
     out = {
         "gain_scale": a.gain_scale,
         "df": cjson(a.df), "hosidf": {str(n): cjson(v) for n, v in a.hosidf.items()},

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import closedloop
+from .closedloop import ClosedLoop
 from .controller import Controller
 from .describing import check_freq, hosidf_w
 from .loop import Margins, loop_margins, scaled_system, unwrapped_phase_deg
@@ -23,10 +25,12 @@ class Analysis:
     loop_phase_deg: np.ndarray | None  # unwrapped (None when freq_hz is not ascending)
     sensitivity: np.ndarray  # 1/(1 + L_1)
     margins: Margins | None
+    closed_loop: dict[str, ClosedLoop]  # "reference", "disturbance" (empty when not asked for)
 
 
-def analyze(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, with_margins: bool = True) -> Analysis:
-    """DF, odd HOSIDFs up to ``harmonics``, DF and harmonic loops, sensitivity and margins."""
+def analyze(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, with_margins: bool = True,
+            with_closed_loop: bool = False) -> Analysis:
+    """DF, odd HOSIDFs up to ``harmonics``, DF and harmonic loops, sensitivity, margins and closed-loop harmonics."""
     f = check_freq(freq_hz)
     w = 2 * np.pi * f
     sys, k = scaled_system(controller, plant)
@@ -42,4 +46,5 @@ def analyze(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, w
     with np.errstate(divide="ignore", invalid="ignore"):
         S = 1.0 / (1.0 + L)
     m = loop_margins(sys, plant, gain_scale_used=k) if with_margins else None
-    return Analysis(f, k, H[0], hos, L, hl, phase, S, m)
+    cl = {t: closedloop.from_hosidf(sys, plant, f, H, t) for t in ("reference", "disturbance")} if with_closed_loop else {}
+    return Analysis(f, k, H[0], hos, L, hl, phase, S, m, cl)

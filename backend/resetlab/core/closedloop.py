@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .blocks import ResetStateSpace
 from .controller import Controller
 from .describing import check_freq, hosidf_w
 from .loop import scaled_system
@@ -69,7 +70,15 @@ def closed_loop(controller: Controller, plant: Plant, freq_hz, harmonics: int = 
     w = 2 * np.pi * f
     sys, _ = scaled_system(controller, plant)
     orders = list(range(1, int(harmonics) + 1, 2))
-    H = hosidf_w(sys, w, orders)
+    return from_hosidf(sys, plant, f, hosidf_w(sys, w, orders), target)
+
+
+def from_hosidf(sys: ResetStateSpace, plant: Plant, freq_hz: np.ndarray, H: np.ndarray,
+                target: str = "reference") -> ClosedLoop:
+    """The closed-loop harmonics from the (scaled) controller's DF and HOSIDFs H (rows n = 1, 3, 5, ...)."""
+    f = np.asarray(freq_hz, float)
+    w = 2 * np.pi * f
+    orders = range(1, 2 * H.shape[0], 2)
     P1 = plant.freqresp(w)
     with np.errstate(divide="ignore", invalid="ignore"):
         e1 = 1.0 / (1.0 + H[0] * P1)
@@ -77,12 +86,13 @@ def closed_loop(controller: Controller, plant: Plant, freq_hz, harmonics: int = 
             e1 = -P1 * e1
         base = sys.base_linear()
         out = {}
-        for i, n in enumerate(orders[1:], start=1):
+        for i, n in enumerate(orders):
+            if n == 1:
+                continue
             Pn = plant.freqresp(n * w)
-            Cbl = np.asarray(base(1j * n * w)).reshape(-1)
-            S_bl = 1.0 / (1.0 + Cbl * Pn)
+            S_bl = 1.0 / (1.0 + np.asarray(base(1j * n * w)).reshape(-1) * Pn)  # base-linear sensitivity at nw
             out[n] = -H[i] * Pn * S_bl * np.abs(e1) * np.exp(1j * n * np.angle(e1))
-    E = np.vstack([e1] + [out[n] for n in orders[1:]])
+    E = np.vstack([e1] + [out[n] for n in orders if n > 1])
     return ClosedLoop(f, target, e1, out, peak_of_harmonics(E))
 
 
