@@ -136,29 +136,34 @@ class _Spectral:
         self.cX_s = self.c_s[:, None] * np.concatenate([self.b_s[:, None], self.Ur_s], 1)  # (ns, 1 + nr)
         self.clusters = [_Cluster(T, mu, b[idx], c[idx], Ur[idx], Vr[:, idx]) for idx, T, mu in clusters]
 
-    def _resolvent_terms(self, s: np.ndarray):
-        """c (sI - A)^-1 B and c (sI - A)^-1 U for an array of s (shapes s.shape and s.shape + (nr,))."""
+    def _resolvent_terms(self, s: np.ndarray, with_b: bool = True):
+        """c (sI - A)^-1 [B, U] for an array of s, shape s.shape + (1 + nr,); only the U columns if not with_b."""
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             res = 1.0 / (s[..., None] - self.lam)  # singleton modes
-        cy = res @ self.cX_s  # c (sI - A)^-1 [B, U] of the singleton modes
+        cy = res @ (self.cX_s if with_b else self.cX_s[:, 1:])
         for cl in self.clusters:
-            cy = cy + cl.resolvent_cX(s)
-        lin, cu = cy[..., 0], cy[..., 1:]
-        if not np.all(np.isfinite(lin)):
-            bad = ~np.isfinite(lin)
+            cy = cy + cl.resolvent_cX(s, with_b)
+        if not np.all(np.isfinite(cy)):
+            bad = ~np.isfinite(cy).all(-1)
             _raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
-        return lin, cu
+        return cy
 
     def evaluate(self, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
         nr = self.p.size
         if not nr:  # linear controller: the DF is the frequency response, harmonics vanish
             out = np.zeros((orders.size, w.size), complex)
             if (orders == 1).any():
-                out[orders == 1] = self._resolvent_terms(1j * w)[0] + self.D
+                out[orders == 1] = self._resolvent_terms(1j * w)[..., 0] + self.D
             return out
         w2 = w ** 2
         t = np.pi / w
-        lin, cu = self._resolvent_terms(1j * orders[:, None] * w[None, :])  # (H, F), (H, F, nr)
+        # c (jnwI - A)^-1 [B, U]: the B column only for the DF (n = 1), the U columns for every order
+        jnw = 1j * orders[:, None] * w[None, :]
+        first = self._resolvent_terms(jnw[:1], with_b=orders[0] == 1)
+        rest = self._resolvent_terms(jnw[1:], with_b=False) if orders.size > 1 else np.zeros((0, w.size, nr), complex)
+        cu = np.concatenate([first[..., -nr:], rest], axis=0)
+        lin = first[..., 0] if orders[0] == 1 else np.zeros((1, w.size), complex)
+        lin = np.concatenate([lin, np.zeros((orders.size - 1, w.size), complex)], axis=0)  # (H, F)
         # singleton modes: Lambda^-1 = (w^2 + lam^2)^-1, e^{tA}(I + e^{tA})^-1 = logistic
         with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
             et = np.exp(t[:, None] * self.lam)
@@ -169,11 +174,10 @@ class _Spectral:
         diag_delta = [delta]
         for cl in self.clusters:
             g = g + cl.lambda_inv_b(w2)
-            m = cl.T.shape[0]
-            Dm = np.eye(m) + _expm_triu(cl, t)  # Delta on the cluster (F, m, m), upper triangular
-            K = K + cl.Vr @ cl.fU(Dm)
+            fU, dd = _cluster_delta(cl, t)  # f(T) Ur and the diagonal of Delta on the cluster
+            K = K + cl.Vr @ fU
             diag_lam.append(w2[:, None] + np.diag(cl.T) ** 2)
-            diag_delta.append(np.diagonal(Dm, axis1=-2, axis2=-1))
+            diag_delta.append(dd)
         # Lambda and Delta are triangular in these coordinates: singular where a diagonal entry vanishes
         dl = np.concatenate(diag_lam, 1)
         bad = np.abs(dl) <= 1e-13 * (w2[:, None] + np.abs(dl - w2[:, None]))
@@ -196,7 +200,7 @@ class _Cluster:
     """One upper-triangular block T = mu I + N of the decomposition, with the projections it feeds.
 
     Resolvents and Lambda^-1 are back substitutions (compiled, :func:`_triu_apply`); e^{tT} is a
-    Taylor series in N (:func:`_expm_triu`) whose powers are formed here once.
+    Taylor series in N (:func:`_cluster_delta`) whose powers are formed here once.
     """
 
     def __init__(self, T, mu, b, c, Ur, Vr):
@@ -209,8 +213,10 @@ class _Cluster:
         for _ in range(K):
             powers.append(powers[-1] @ self.N)
         self.powers = np.array(powers)
+        self.power_norms = np.abs(self.powers).max(axis=(1, 2))  # max |N^k|, to cut the Taylor series early
         self.c = np.ascontiguousarray(c[None, :])
         self.X = np.ascontiguousarray(np.concatenate([b[:, None], Ur], axis=1))  # [b, Ur]  (m, 1 + nr)
+        self.XU = np.ascontiguousarray(self.X[:, 1:])
         self.b = np.ascontiguousarray(b[:, None])
         self.T2 = T @ T
 
@@ -219,16 +225,12 @@ class _Cluster:
         diag = np.ascontiguousarray(w2[:, None] + np.diag(self.T2)[None, :], complex)
         return _triu_apply(diag, np.triu(self.T2, 1), self.b, self.Vr)
 
-    def resolvent_cX(self, s: np.ndarray) -> np.ndarray:
-        """c (sI - T)^-1 [b, Ur] for an array of s."""
+    def resolvent_cX(self, s: np.ndarray, with_b: bool = True) -> np.ndarray:
+        """c (sI - T)^-1 [b, Ur] (or only c (sI - T)^-1 Ur) for an array of s."""
         flat = np.asarray(s, complex).ravel()
         diag = np.ascontiguousarray(flat[:, None] - np.diag(self.T)[None, :])
-        return _triu_apply(diag, -np.triu(self.T, 1), self.X, self.c).reshape(np.shape(s) + (-1,))
-
-    def fU(self, Dm: np.ndarray) -> np.ndarray:
-        """f(T) Ur = Ur - (I + E)^-1 Ur for each frequency, Dm = I + e^{tT} upper triangular."""
-        return self.Ur[None] - _triu_solve(Dm, self.Ur)
-
+        X = self.X if with_b else self.XU
+        return _triu_apply(diag, -np.triu(self.T, 1), X, self.c).reshape(np.shape(s) + (-1,))
 
 @numba.njit(cache=True, nogil=True)
 def _triu_apply(diag, upper, R, L):
@@ -265,22 +267,6 @@ def _check_delta_r(S: np.ndarray, K: np.ndarray, w: np.ndarray):
         _raise_singular(w, bad, "Delta_R = I + A_R e^{A pi/w}")
 
 
-@numba.njit(cache=True, nogil=True)
-def _triu_solve(M, R):
-    """Back substitution M[p]^-1 R for a batch of upper-triangular M (P, m, m); (P, m, k)."""
-    P, m, _ = M.shape
-    k = R.shape[1]
-    Y = np.empty((P, m, k), dtype=np.complex128)
-    for p in range(P):
-        for i in range(m - 1, -1, -1):
-            for c in range(k):
-                acc = R[i, c]
-                for j in range(i + 1, m):
-                    acc -= M[p, i, j] * Y[p, j, c]
-                Y[p, i, c] = acc / M[p, i, i]
-    return Y
-
-
 def _series_terms(m: int, q: float, factorial: bool = False) -> int:
     """Highest power needed in a series in N (m x m, nilpotent part exact) whose tail ratio is q <= 1/4.
 
@@ -297,38 +283,89 @@ def _series_terms(m: int, q: float, factorial: bool = False) -> int:
     return m - 1 + j
 
 
-def _expm_triu(cl: "_Cluster", t: np.ndarray) -> np.ndarray:
-    """e^{tT} for an upper-triangular cluster block T = mu I + N and all t: e^{t mu} e^{tN}.
+def _cluster_delta(cl: "_Cluster", t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For all t: f(T) Ur = Ur - (I + e^{tT})^-1 Ur and the diagonal of Delta = I + e^{tT} on the cluster.
 
-    N has a small spectral radius rho (the cluster's spread) and a nilpotent off-diagonal part, so the
-    Taylor series sum_k (t^k/k!) N^k is cut where the tail (t rho)^j falls below 1e-17 (m terms when the
-    cluster is exact). The powers N^k do not depend on t and are formed once per cluster; frequencies
-    with t rho > 1/4 are scaled by 2^-s and squared s times; where the result underflows it is 0.
+    e^{tT} = e^{t mu} e^{tN}, T = mu I + N upper triangular: N has a small spectral radius rho (the cluster's spread)
+    and a nilpotent off-diagonal part, so the Taylor series sum_k (t^k/k!) N^k is cut where the tail (t rho)^j / j!
+    falls below 1e-17 (m terms when the cluster is exact); the powers N^k are formed once per cluster. Frequencies
+    with t rho > 1/4 are scaled by 2^-s and squared s times; where e^{tT} underflows it is 0.
     """
     m = cl.T.shape[0]
     rho = cl.rho
-    if rho == 0:  # exact cluster: e^{tN} = sum_{k<m} (tN)^k / k!
-        tk = t[:, None] ** np.arange(m) / np.cumprod(np.r_[1.0, np.arange(1, m)])
-        with np.errstate(under="ignore"):
-            return np.exp(t * cl.mu)[:, None, None] * (tk @ cl.powers[:m].reshape(m, m * m)).reshape(-1, m, m)
     K = _series_terms(m, min(0.25, float(t.max()) * rho), factorial=True)
-    powers = cl.powers[:K + 1].reshape(K + 1, m * m)
-    inv_fact = 1.0 / np.cumprod(np.r_[1.0, np.arange(1, K + 1)])
-    s_f = np.zeros(t.size, int) if rho == 0 else np.maximum(0, np.ceil(np.log2(np.maximum(4 * t * rho, 1e-300)))).astype(int)
-    # where e^{t Re mu} (1 + t||N||)^{m-1} e^{t rho} underflows, e^{tT} is exactly 0 in double precision
+    if rho == 0:
+        s_f = np.zeros(t.size, np.int64)
+    else:
+        s_f = np.maximum(0, np.ceil(np.log2(np.maximum(4 * t * rho, 1e-300)))).astype(np.int64)
     nrm = float(np.abs(cl.N).sum(0).max())
-    s_f[t * cl.mu.real + (m - 1) * np.log1p(t * nrm) + t * rho < -760.0] = -1
-    E = np.zeros((t.size, m, m), dtype=complex)
-    for s in np.unique(s_f[s_f >= 0]):
-        idx = np.flatnonzero(s_f == s)
-        tt = t[idx] / 2.0 ** s
-        tk = np.cumprod(np.concatenate([np.ones((tt.size, 1)), np.broadcast_to(tt[:, None], (tt.size, K))], 1), 1)
-        Es = ((tk * inv_fact) @ powers).reshape(-1, m, m)
-        for _ in range(int(s)):
-            Es = Es @ Es
-        E[idx] = Es
-    with np.errstate(under="ignore"):
-        return np.exp(t * cl.mu)[:, None, None] * E
+    with np.errstate(divide="ignore"):
+        s_f[t * cl.mu.real + (m - 1) * np.log1p(t * nrm) + t * rho < -760.0] = -1
+    return _delta_kernel(np.ascontiguousarray(t), complex(cl.mu), cl.powers, cl.power_norms, K, s_f,
+                         cl.Ur.astype(complex))
+
+
+@numba.njit(cache=True, nogil=True)
+def _delta_kernel(t, mu, powers, pnorm, K, s_f, Ur):
+    F = t.size
+    m = powers.shape[1]
+    nr = Ur.shape[1]
+    fU = np.empty((F, m, nr), dtype=np.complex128)
+    dd = np.empty((F, m), dtype=np.complex128)
+    E = np.empty((m, m), dtype=np.complex128)
+    E2 = np.empty((m, m), dtype=np.complex128)
+    y = np.empty((m, nr), dtype=np.complex128)
+    for f in range(F):
+        if s_f[f] < 0:  # e^{tT} underflows: Delta = I, f(T) = 0
+            for i in range(m):
+                dd[f, i] = 1.0
+                for c in range(nr):
+                    fU[f, i, c] = 0.0
+            continue
+        tt = t[f] / 2.0 ** s_f[f]
+        for i in range(m):
+            for j in range(m):
+                E[i, j] = 0.0
+        coef = 1.0
+        emax = 0.0
+        for k in range(K + 1):  # sum_k tt^k / k! N^k (upper triangle), cut once the terms are negligible
+            if k > 0:
+                coef *= tt / k
+            if k >= m and coef * pnorm[k] <= 1e-17 * emax:
+                break
+            for i in range(m):
+                for j in range(i, m):
+                    E[i, j] += coef * powers[k, i, j]
+            if k == m - 1:
+                for i in range(m):
+                    for j in range(i, m):
+                        emax = max(emax, abs(E[i, j]))
+        for _ in range(s_f[f]):  # squaring, upper-triangular products
+            for i in range(m):
+                for j in range(i, m):
+                    acc = 0j
+                    for q in range(i, j + 1):
+                        acc += E[i, q] * E[q, j]
+                    E2[i, j] = acc
+            for i in range(m):
+                for j in range(i, m):
+                    E[i, j] = E2[i, j]
+        scale = np.exp(t[f] * mu)
+        for i in range(m):
+            for j in range(i, m):
+                E[i, j] *= scale
+            E[i, i] += 1.0  # Delta = I + e^{tT}
+            dd[f, i] = E[i, i]
+        for i in range(m - 1, -1, -1):  # (I + E) y = Ur
+            for c in range(nr):
+                acc = Ur[i, c]
+                for j in range(i + 1, m):
+                    acc -= E[i, j] * y[j, c]
+                y[i, c] = acc / E[i, i]
+        for i in range(m):
+            for c in range(nr):
+                fU[f, i, c] = Ur[i, c] - y[i, c]
+    return fU, dd
 
 
 def _cluster(lam: np.ndarray, scale: float) -> list[np.ndarray]:
