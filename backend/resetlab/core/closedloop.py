@@ -49,16 +49,25 @@ class ClosedLoop:
 def peak_of_harmonics(E: np.ndarray, points: int = 256) -> np.ndarray:
     """max over theta of |sum_n Im(E_n e^{j n theta})|; E has shape (orders, F) for n = 1, 3, 5, ...
 
-    Sampled on ``points`` angles, then refined on a fine grid around each maximum (relative error ~1e-9).
+    Sampled on ``points`` angles, then refined on a fine grid (1/64 of a step) around each maximum; e^{jn theta}
+    from powers of e^{j theta} (relative error ~1e-9).
     """
-    n = np.arange(1, 2 * E.shape[0], 2)
-
-    def signal(theta):  # theta (F, K) -> |s| (F, K)
-        return np.abs(np.einsum("nf,fkn->fk", E, np.exp(1j * n[None, None, :] * theta[..., None])).imag)
-
+    orders, F = E.shape
     step = 2 * np.pi / points
-    coarse = np.broadcast_to(np.arange(points) * step, (E.shape[1], points))
-    i = signal(coarse).argmax(axis=1)
+
+    def signal(theta):  # theta (F, K) -> |s| (F, K), with e^{jn theta} = z (z^2)^((n-1)/2)
+        z = np.exp(1j * theta)
+        z2 = z * z
+        zn = z.copy()
+        acc = E[0][:, None] * zn
+        for k in range(1, orders):
+            zn *= z2
+            acc += E[k][:, None] * zn
+        return np.abs(acc.imag)
+
+    n = np.arange(1, 2 * orders, 2)
+    basis = np.exp(1j * n[:, None] * (np.arange(points) * step)[None, :])  # (orders, points), shared by all F
+    i = np.abs((E.T @ basis).imag).argmax(axis=1)
     fine = (i * step)[:, None] + np.linspace(-step, step, 129)[None, :]
     return signal(fine).max(axis=1)
 
@@ -84,13 +93,15 @@ def from_hosidf(sys: ResetStateSpace, plant: Plant, freq_hz: np.ndarray, H: np.n
         e1 = 1.0 / (1.0 + H[0] * P1)
         if target == "disturbance":
             e1 = -P1 * e1
-        base = sys.base_linear()
+        base = ResetStateSpace(sys.A, sys.B, sys.C, sys.D, None)  # the same controller without reset
+        nw = np.concatenate([n * w for n in orders if n > 1]) if H.shape[0] > 1 else np.zeros(0)
+        C_bl = hosidf_w(base, nw, [1])[0].reshape(-1, w.size) if nw.size else np.zeros((0, w.size))
         out = {}
         for i, n in enumerate(orders):
             if n == 1:
                 continue
             Pn = plant.freqresp(n * w)
-            S_bl = 1.0 / (1.0 + np.asarray(base(1j * n * w)).reshape(-1) * Pn)  # base-linear sensitivity at nw
+            S_bl = 1.0 / (1.0 + C_bl[i - 1] * Pn)  # base-linear sensitivity at nw
             out[n] = -H[i] * Pn * S_bl * np.abs(e1) * np.exp(1j * n * np.angle(e1))
     E = np.vstack([e1] + [out[n] for n in orders if n > 1])
     return ClosedLoop(f, target, e1, out, peak_of_harmonics(E))
