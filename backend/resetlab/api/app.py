@@ -174,8 +174,7 @@ def _table(req: TableRequest) -> dict[str, Any]:
         cells = vibration_table(plant, duration_s=req.duration_s, quantization_um=req.quantization_um,
                                 **(req.params or {}))
     except ResetLabError as exc:
-        field = exc.field or ""
-        raise domain(() if field.startswith("params") else (), exc) from None
+        raise domain((), exc) from None
     return {"unit": "100 nm", "unit_um": UNIT_UM, "duration_s": req.duration_s,
             "cells": [{k: (fnum(v) if isinstance(v, float) else v) for k, v in vars(c).items()} for c in cells]}
 
