@@ -6,28 +6,11 @@ import assert from "node:assert/strict";
 import path from "node:path";
 import {
   drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR, serverUrl, waitForNewAnalysis,
+  PRESET_IDS, sharedBrowser,
 } from "./helpers.mjs";
 
 const RESET_IDS = ["picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"];
-let browser;
-
-before(async () => {
-  serverUrl();
-  browser = await launchBrowser();
-});
-
-after(async () => {
-  await browser?.close();
-});
-
-async function withPage(fn) {
-  const session = await newPage(browser);
-  try {
-    await fn(session);
-  } finally {
-    await session.context.close();
-  }
-}
+const { withPage } = sharedBrowser();
 
 const seriesShown = (page) => page.locator("[data-plot=pseudo_sensitivity] [data-chart=pseudo-sensitivity]")
   .getAttribute("data-series-shown").then((text) => (text ?? "").split(",").filter(Boolean));

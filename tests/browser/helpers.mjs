@@ -2,6 +2,7 @@
 // frontend/node_modules), the server URL from RESETLAB_URL.
 
 import { createRequire } from "node:module";
+import { after, before } from "node:test";
 import { fileURLToPath } from "node:url";
 import path from "node:path";
 
@@ -94,4 +95,35 @@ export async function dragSlider(page, selector, fraction, steps = 12) {
   await page.mouse.down();
   await page.mouse.move(startX + usable * fraction, y, { steps });
   await page.mouse.up();
+}
+
+/** The eight preset ids, in the API's order. */
+export const PRESET_IDS = ["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"];
+
+/**
+ * One Chromium for the test file (launched before its tests, closed after) and `withPage(fn, options)`,
+ * which runs `fn` on a fresh page and always closes its context.
+ */
+export function sharedBrowser() {
+  let browser;
+  before(async () => {
+    serverUrl(); // fail early and clearly without RESETLAB_URL
+    browser = await launchBrowser();
+  });
+  after(async () => {
+    await browser?.close();
+  });
+  return {
+    get browser() {
+      return browser;
+    },
+    async withPage(fn, options) {
+      const session = await newPage(browser, options);
+      try {
+        await fn(session);
+      } finally {
+        await session.context.close();
+      }
+    },
+  };
 }

@@ -7,28 +7,12 @@ import path from "node:path";
 import {
   chartPixels, dragSlider, drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR,
   serverUrl, waitForDrawn, waitForNewAnalysis,
+  PRESET_IDS, sharedBrowser,
 } from "./helpers.mjs";
 
-const IDS = ["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"];
-let browser;
-
-before(async () => {
-  serverUrl(); // fail early and clearly without RESETLAB_URL
-  browser = await launchBrowser();
-});
-
-after(async () => {
-  await browser?.close();
-});
-
-async function withPage(fn, options) {
-  const session = await newPage(browser, options);
-  try {
-    await fn(session);
-  } finally {
-    await session.context.close();
-  }
-}
+const IDS = PRESET_IDS;
+const shared = sharedBrowser();
+const { withPage } = shared;
 
 const seriesShown = (page, chart) =>
   page.locator(`[data-chart=${chart}]`).getAttribute("data-series-shown").then((text) => text.split(",").filter(Boolean));
@@ -249,7 +233,7 @@ describe("ResetLab browser session", () => {
       await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
       await check(page);
 
-      const fresh = await newPage(browser);
+      const fresh = await newPage(shared.browser);
       try {
         await openApp(fresh.page, hash);
         await check(fresh.page);

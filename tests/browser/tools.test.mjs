@@ -8,28 +8,11 @@ import { readFile } from "node:fs/promises";
 import {
   drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR, serverUrl, waitForDrawn,
   waitForNewAnalysis,
+  PRESET_IDS, sharedBrowser,
 } from "./helpers.mjs";
 
-const IDS = ["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"];
-let browser;
-
-before(async () => {
-  serverUrl();
-  browser = await launchBrowser();
-});
-
-after(async () => {
-  await browser?.close();
-});
-
-async function withPage(fn, options) {
-  const session = await newPage(browser, options);
-  try {
-    await fn(session);
-  } finally {
-    await session.context.close();
-  }
-}
+const IDS = PRESET_IDS;
+const { withPage } = sharedBrowser();
 
 const stabilityCell = (page, id) => page.locator(`[data-table=margins] [data-controller=${id}] [data-metric=stability]`);
 

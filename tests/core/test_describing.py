@@ -152,3 +152,18 @@ def test_output_gain_scales_every_harmonic():
     a = describing.hosidf_w(sys, W_GRID[:20], [1, 3, 5])
     b = describing.hosidf_w(sys.scaled(2.5), W_GRID[:20], [1, 3, 5])
     np.testing.assert_allclose(b, 2.5 * a, rtol=1e-13)
+
+
+@pytest.mark.parametrize("pid,params", [
+    ("cglp_pi2d", {"w_r_rad_s": 20.0}), ("cglp_pi2d", {"w_r_rad_s": 100.0}), ("cglp_pi2d", {"w_r_rad_s": 8000.0}),
+    ("cglp_pi2d", {"gamma": 0.5}), ("cglp_pi2d", {"gamma": -0.5}), ("c_lpf", {"w_b_rad_s": 1.0}),
+    ("c_ibhpf", {"w_b_rad_s": 100.0}), ("picid", {"w_i2_rad_s": 2000.0}), ("c_hpf", {"w_b_rad_s": 1e-3}),
+])
+def test_parameter_sweeps_stay_accurate(pid, params):
+    # moving a slider merges or splits pole clusters (e.g. the CgLp lag pole next to the integrators):
+    # the decomposition must stay accurate and never overflow at low frequencies
+    sys = preset(pid, **params).system
+    w = 2 * np.pi * np.logspace(-2, 4, 120)
+    fast = describing.hosidf_w(sys, w, [1, 3])
+    for i, n in enumerate((1, 3)):
+        assert rel_norm_err(fast[i], describing.hosidf_reference(sys, w, n)) < 1e-9, (pid, params, n)

@@ -433,7 +433,10 @@ def _build_spectral(sys: ResetStateSpace) -> _Spectral | None:
         m = g.size
         cols.append(Z[:, :m])
         Tc = np.triu(T[:m, :m])
-        clusters.append((np.arange(pos, pos + m), Tc, complex(np.mean(np.diag(Tc)))))
+        # shift by the eigenvalue of largest real part: N = T - mu I then has Re(eig) <= 0 and e^{tN} cannot
+        # overflow for large t (a mean shift can: e^{t rho} with t = pi/w at low frequency)
+        dg = np.diag(Tc)
+        clusters.append((np.arange(pos, pos + m), Tc, complex(dg[np.argmax(dg.real)])))
         pos += m
     V = np.hstack(cols)
     if np.linalg.cond(V) > 1e8:
