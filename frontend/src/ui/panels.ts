@@ -46,6 +46,33 @@ function parseCoefficients(text: string): number[] | null {
 }
 
 /** Plant: the stage model, a custom transfer function with delay, or a measured FRF (analysis only). */
+/** An inline error next to a panel: the panel's own check wins over the server's 422 until it clears. */
+class InlineError {
+  readonly element: HTMLElement;
+  private local: string | null = null;
+  private server: string | null = null;
+
+  constructor(errorFor: string) {
+    this.element = el("div", { class: "param-error", role: "alert", "data-error-for": errorFor, hidden: true });
+  }
+
+  setLocal(message: string | null): void {
+    this.local = message;
+    this.show();
+  }
+
+  setServer(message: string | null): void {
+    this.server = message;
+    this.show();
+  }
+
+  private show(): void {
+    const message = this.local ?? this.server;
+    this.element.hidden = message === null;
+    this.element.textContent = message ?? "";
+  }
+}
+
 export class PlantPanel {
   private readonly radios = new Map<PlantState["kind"], HTMLInputElement>();
   private readonly numInput: HTMLInputElement;
@@ -53,12 +80,10 @@ export class PlantPanel {
   private readonly delayInput: HTMLInputElement;
   private readonly fileStatus: HTMLElement;
   private readonly layoutSelect: HTMLSelectElement;
-  private readonly error: HTMLElement;
+  private readonly error: InlineError;
   private readonly tfSection: HTMLElement;
   private readonly frdSection: HTMLElement;
   private loadedFrf: Extract<PlantState, { kind: "frd" }> | null = null;
-  private serverError: string | null = null;
-  private localError: string | null = null;
 
   constructor(parent: HTMLElement, private readonly store: DesignStore, stageHint: { num?: number[]; den?: number[]; delay_s?: number } | null) {
     const group = uniqueId("plant-kind");
@@ -114,8 +139,8 @@ export class PlantPanel {
       this.fileStatus,
       el("div", { class: "hint" }, "A measured FRF has no time-domain model: step and vibration plots are off."));
 
-    this.error = el("div", { class: "param-error", role: "alert", "data-error-for": "plant", hidden: true });
-    parent.append(radioList, this.tfSection, this.frdSection, this.error);
+    this.error = new InlineError("plant");
+    parent.append(radioList, this.tfSection, this.frdSection, this.error.element);
     this.refresh(store.state);
   }
 
@@ -155,19 +180,11 @@ export class PlantPanel {
   }
 
   private setLocalError(message: string | null): void {
-    this.localError = message;
-    this.showError();
+    this.error.setLocal(message);
   }
 
   setServerError(message: string | null): void {
-    this.serverError = message;
-    this.showError();
-  }
-
-  private showError(): void {
-    const message = this.localError ?? this.serverError;
-    this.error.hidden = message === null;
-    this.error.textContent = message ?? "";
+    this.error.setServer(message);
   }
 
   private showSections(kind: PlantState["kind"]): void {
@@ -196,9 +213,7 @@ type ScenarioNumberKey = Exclude<keyof ScenarioState, "target" | "noiseBandHz">;
 export class ScenarioPanel {
   private readonly target: HTMLSelectElement;
   private readonly inputs = new Map<ScenarioNumberKey | "bandLowHz" | "bandHighHz", HTMLInputElement>();
-  private readonly error: HTMLElement;
-  private serverError: string | null = null;
-  private localError: string | null = null;
+  private readonly error: InlineError;
 
   constructor(parent: HTMLElement, private readonly store: DesignStore) {
     const targetId = uniqueId("scenario-target");
@@ -224,8 +239,8 @@ export class ScenarioPanel {
       grid.append(el("label", { for: id }, text), input);
       this.inputs.set(key, input);
     }
-    this.error = el("div", { class: "param-error", role: "alert", "data-error-for": "scenario", hidden: true });
-    parent.append(grid, this.error);
+    this.error = new InlineError("scenario");
+    parent.append(grid, this.error.element);
     this.refresh(store.state);
   }
 
@@ -251,19 +266,11 @@ export class ScenarioPanel {
   }
 
   private setLocalError(message: string | null): void {
-    this.localError = message;
-    this.showError();
+    this.error.setLocal(message);
   }
 
   setServerError(message: string | null): void {
-    this.serverError = message;
-    this.showError();
-  }
-
-  private showError(): void {
-    const message = this.localError ?? this.serverError;
-    this.error.hidden = message === null;
-    this.error.textContent = message ?? "";
+    this.error.setServer(message);
   }
 
   refresh(design: DesignState): void {
