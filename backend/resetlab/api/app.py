@@ -179,11 +179,18 @@ def _table(req: TableRequest) -> dict[str, Any]:
             "cells": [{k: (fnum(v) if isinstance(v, float) else v) for k, v in vars(c).items()} for c in cells]}
 
 
+def _model_plant(spec: PlantSpec, why: str):
+    """The plant of a request that needs a time-domain model: a measured FRF is refused with a 422 on `plant`."""
+    plant = spec.to_core()
+    try:
+        plant.simulation_model()
+    except ResetLabError as exc:
+        raise FieldError(("body", "plant"), f"{why}: {exc}") from None
+    return plant
+
+
 def _closed_loop_check(req: ClosedLoopCheckRequest) -> dict[str, Any]:
-    plant = req.plant.to_core()
-    if plant.kind == "frd":
-        raise FieldError(("body", "plant"), "the check simulates the loop: a measured FRF can be used for "
-                                            "frequency analysis only")
+    plant = _model_plant(req.plant, "the check simulates the loop")
     samples = len(req.controllers) * closedloop.check_samples(req.freq_hz, FS_HZ)
     if samples > MAX_SAMPLES:
         raise FieldError(("body", "freq_hz"), f"the check would simulate {samples:,} samples (more than "
@@ -232,10 +239,7 @@ def _export_files(ex) -> dict[str, str]:
 
 
 def _stability(req: StabilityRequest) -> dict[str, Any]:
-    plant = req.plant.to_core()
-    if plant.kind == "frd":
-        raise FieldError(("body", "plant"), "the stability test needs a model (state space) of the plant: a measured "
-                                            "FRF can be used for frequency analysis only")
+    plant = _model_plant(req.plant, "the stability test needs a model (state space) of the plant")
     results = []
     for i, spec in enumerate(req.controllers):
         c = spec.to_core(i)
@@ -258,10 +262,7 @@ class _Jobs:
         self.jobs: OrderedDict[str, dict[str, Any]] = OrderedDict()
 
     def start(self, req: TuneRequest) -> str:
-        plant = req.plant.to_core()
-        if plant.kind == "frd":
-            raise FieldError(("body", "plant"), "tuning simulates the loop: a measured FRF can be used for "
-                                                "frequency analysis only")
+        plant = _model_plant(req.plant, "tuning simulates the loop")
         with self.lock:
             if sum(j["status"] == "running" for j in self.jobs.values()) >= self.MAX_RUNNING:
                 raise _Busy()
