@@ -23,7 +23,7 @@ import type {
   SimulateResponse, SimulationResult, ValidationIssue,
 } from "./types";
 import { LineChart, NyquistChart, type CurveSpec } from "./ui/charts";
-import { download, el } from "./ui/dom";
+import { download, el, setText, setHidden } from "./ui/dom";
 import { BodeHandles } from "./ui/handles";
 import { ControllerToggles, PlantPanel, ScenarioPanel } from "./ui/panels";
 import { ParamPanel } from "./ui/params";
@@ -679,8 +679,8 @@ class App {
     this.params.setServerErrors(paramErrors);
     this.plantPanel.setServerError(plantErrors.length ? [...new Set(plantErrors)].join("; ") : null);
     this.scenarioPanel.setServerError(scenarioErrors.length ? [...new Set(scenarioErrors)].join("; ") : null);
-    this.generalError.hidden = generalErrors.length === 0;
-    this.generalError.textContent = [...new Set(generalErrors)].join("; ");
+    setHidden(this.generalError, generalErrors.length === 0);
+    setText(this.generalError, [...new Set(generalErrors)].join("; "));
   }
 
   /** Forget issues that no longer describe the design (e.g. about a plant that was replaced). */
@@ -710,13 +710,13 @@ class App {
       noise: "noise", check: "closed-loop check", design: "design helper", stability: "stability",
       tune: "tuning", export: "export" };
     const active = [...this.busyChannels, ...this.busyTasks].map((name) => labels[name]);
-    this.busyIndicator.textContent = active.length ? `computing: ${active.join(", ")}…` : "idle";
+    setText(this.busyIndicator, active.length ? `computing: ${active.join(", ")}…` : "idle");
     this.busyIndicator.toggleAttribute("data-busy", active.length > 0);
   }
 
   private showNotice(text: string): void {
-    this.notice.hidden = false;
-    this.notice.textContent = text;
+    setHidden(this.notice, false);
+    setText(this.notice, text);
   }
 
   private traceDraw(channel: ChannelName, submission: Submission<unknown>): void {
@@ -792,9 +792,9 @@ class App {
       return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
         values: magnitudeDb(series), show: design.visible[result.id] ?? true };
     });
-    this.charts.harmonic.card.querySelector("h3")!.textContent = withLoops
+    setText(this.charts.harmonic.card.querySelector("h3")!, withLoops
       ? `Harmonic n = ${n}: |H${n}(ω)·P(j${n}ω)| of the reset controllers`
-      : `Harmonic n = ${n}: HOSIDF |H${n}(ω)| of the reset controllers`;
+      : `Harmonic n = ${n}: HOSIDF |H${n}(ω)| of the reset controllers`);
     this.charts.harmonic.render(x, harmonicCurves, xLabel);
   }
 

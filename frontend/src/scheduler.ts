@@ -4,7 +4,8 @@
 // (the server cannot cancel work it has started, so aborting it would only queue more work behind it) and
 // only the newest waiting submission is sent next: older waiting ones are dropped unsent. A committed
 // submission (release, numeric entry, toggle) aborts the stale request in flight with its AbortController
-// and is sent at once. A response older than one already applied is never applied.
+// and is sent at once. A response older than one already applied is never applied. When an answer arrives,
+// the newest waiting submission is sent before the answer is applied, so drawing overlaps the next request.
 
 import { isAbortError } from "./api";
 
@@ -89,6 +90,9 @@ export class LatestRequestChannel<Request, Response> {
       (response) => {
         if (this.inFlight !== flight) return; // aborted or superseded
         this.inFlight = null;
+        // The next request goes out before this answer is applied: the server computes it while the
+        // browser draws this one (still one request in flight).
+        this.startWaiting();
         if (submission.revision > this.lastAppliedRevision) {
           this.lastAppliedRevision = submission.revision;
           this.handlers.onResult(response, submission);
@@ -98,6 +102,7 @@ export class LatestRequestChannel<Request, Response> {
       (error: unknown) => {
         if (this.inFlight !== flight) return;
         this.inFlight = null;
+        this.startWaiting();
         if (!isAbortError(error) && submission.revision > this.lastAppliedRevision) {
           this.lastAppliedRevision = submission.revision;
           this.handlers.onError(error, submission);
@@ -108,10 +113,7 @@ export class LatestRequestChannel<Request, Response> {
   }
 
   private afterFlight(): void {
-    if (this.waiting !== null) {
-      this.startWaiting();
-    } else {
-      this.handlers.onBusyChange?.(false);
-    }
+    if (this.inFlight === null && this.waiting !== null) this.startWaiting();
+    if (!this.busy) this.handlers.onBusyChange?.(false);
   }
 }

@@ -42,6 +42,25 @@ describe("LatestRequestChannel", () => {
     expect(channel.busy).toBe(false);
   });
 
+  it("sends the waiting request before applying the answer in flight", async () => {
+    const startedWhenApplied: number[] = [];
+    const started: Pending[] = [];
+    const channel = new LatestRequestChannel<number, string>(
+      (request, signal) => new Promise<string>((resolve, reject) => started.push({ request, signal, resolve, reject })),
+      { onResult: () => startedWhenApplied.push(started.length), onError: () => undefined },
+    );
+    channel.submit({ request: 1, revision: 1, live: true });
+    channel.submit({ request: 2, revision: 2, live: true });
+    started[0].resolve("r1");
+    await tick();
+    expect(startedWhenApplied).toEqual([2]); // request 2 was on its way while r1 was applied
+    expect(channel.busy).toBe(true);
+    started[1].resolve("r2");
+    await tick();
+    expect(startedWhenApplied).toEqual([2, 2]);
+    expect(channel.busy).toBe(false);
+  });
+
   it("aborts the stale request in flight on a committed change", async () => {
     const { channel, started, applied } = harness();
     channel.submit({ request: 1, revision: 1, live: true });

@@ -4,7 +4,7 @@
 
 import uPlot from "uplot";
 import { formatNumber, type Curve } from "../numeric";
-import { el } from "./dom";
+import { el, setText, setHidden } from "./dom";
 
 export interface CurveSpec {
   id: string;
@@ -69,8 +69,8 @@ export abstract class ChartCard {
 
   /** Show a message over the plot (null hides it). */
   setMessage(text: string | null): void {
-    this.message.hidden = text === null;
-    this.message.textContent = text ?? "";
+    setHidden(this.message, text === null);
+    setText(this.message, text ?? "");
     this.card.toggleAttribute("data-disabled", text !== null);
   }
 

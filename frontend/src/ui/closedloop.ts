@@ -13,7 +13,7 @@ import { formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
 import type { DesignState } from "../state";
 import type { AnalyzeResponse, ClosedLoopCheckResponse, ScenarioTarget } from "../types";
 import { LineChart, type CurveSpec } from "./charts";
-import { el, uniqueId } from "./dom";
+import { el, setAttr, setHidden, setText, uniqueId } from "./dom";
 
 /** Suffix of the DF curve's series id: `<controller>~df`. */
 export const DF_SUFFIX = "~df";
@@ -119,8 +119,12 @@ export class ClosedLoopPanel {
   }
 
   render(analysis: AnalyzeResponse, design: DesignState): void {
+    // During a drag the plot keeps the last committed analysis: nothing it shows changed, skip the redraw.
+    const unchanged = analysis === this.analysis && design.visible === this.design?.visible &&
+      design.units === this.design?.units;
     this.analysis = analysis;
     this.design = design;
+    if (unchanged) return;
     this.draw();
     if (this.check) this.drawTable(); // visibility may have changed
   }
@@ -130,13 +134,13 @@ export class ClosedLoopPanel {
     const design = this.design;
     if (!analysis || !design) return;
     const target = this.target;
-    this.chart.card.querySelector("h3")!.textContent = TITLES[target];
+    setText(this.chart.card.querySelector("h3")!, TITLES[target]);
     const withClosedLoop = analysis.results.filter((r) => closedLoopOf(r, target));
     if (withClosedLoop.length === 0) {
       this.chart.clear();
       this.chart.setMessage("This server's /api/analyze sends no closed-loop harmonics (closed_loop) yet.");
-      this.caption.textContent = "";
-      this.gapLine.textContent = "";
+      setText(this.caption, "");
+      setText(this.gapLine, "");
       return;
     }
     this.chart.setMessage(null);
@@ -161,11 +165,11 @@ export class ClosedLoopPanel {
     });
     this.chart.render(x, curves, `frequency (${unitLabel(design.units)})`);
     const assumption = withClosedLoop.map((r) => closedLoopOf(r, target)!.assumption).find(Boolean) ?? "";
-    this.caption.textContent = "Solid: S∞, peak of the closed-loop error with its higher harmonics; dashed: the DF " +
+    setText(this.caption, "Solid: S∞, peak of the closed-loop error with its higher harmonics; dashed: the DF " +
       `prediction |E₁|; markers: a check against simulation (ring predicted, dot simulated).` +
-      (assumption ? ` Assumption: ${assumption}.` : "");
-    this.caption.title = assumption;
-    this.gapLine.textContent = gaps.length ? `Largest S∞ − DF: ${gaps.join(" · ")}` : "";
+      (assumption ? ` Assumption: ${assumption}.` : ""));
+    setAttr(this.caption, "title", assumption);
+    setText(this.gapLine, gaps.length ? `Largest S∞ − DF: ${gaps.join(" · ")}` : "");
   }
 
   private stale(): boolean {
@@ -184,7 +188,7 @@ export class ClosedLoopPanel {
     const abort = new AbortController();
     this.abort = abort;
     const target = this.target;
-    this.checkButton.textContent = "cancel check";
+    setText(this.checkButton, "cancel check");
     this.container.setAttribute("data-busy", "");
     this.options.onBusy(true);
     const started = performance.now();
@@ -201,31 +205,31 @@ export class ClosedLoopPanel {
         this.targetSelect.value = this.target;
         this.draw();
       }
-      this.status.textContent = `checked in ${((performance.now() - started) / 1000).toFixed(1)} s`;
+      setText(this.status, `checked in ${((performance.now() - started) / 1000).toFixed(1)} s`);
       this.drawTable();
       this.chart.uplot?.redraw(false, false);
     } catch (error) {
       const aborted = error instanceof DOMException && error.name === "AbortError";
-      this.status.textContent = aborted ? "check cancelled" : "";
+      setText(this.status, aborted ? "check cancelled" : "");
       if (!aborted) this.showError(describeError(error));
     } finally {
       clearInterval(timer);
       this.abort = null;
-      this.checkButton.textContent = "check against simulation";
+      setText(this.checkButton, "check against simulation");
       this.container.removeAttribute("data-busy");
       this.options.onBusy(false);
     }
   }
 
   private showError(message: string | null): void {
-    this.error.hidden = message === null;
-    this.error.textContent = message ?? "";
+    setHidden(this.error, message === null);
+    setText(this.error, message ?? "");
   }
 
   private drawTable(): void {
     const check = this.check;
     if (!check) {
-      this.table.hidden = true;
+      setHidden(this.table, true);
       return;
     }
     const design = this.design;
@@ -268,7 +272,7 @@ export class ClosedLoopPanel {
     this.table.replaceChildren(
       el("caption", {}, "Trust check: simulated error peak vs S∞", el("div", { class: "hint" }, notes.join(". "))),
       head, body);
-    this.table.hidden = false;
+    setHidden(this.table, false);
     this.table.toggleAttribute("data-stale", this.stale());
   }
 

@@ -4,7 +4,7 @@
 import type { ControllerSpec, ExportRequest, ExportResponse } from "../types";
 import { formatNumber } from "../numeric";
 import { describeError } from "./closedloop";
-import { download, el, uniqueId } from "./dom";
+import { download, el, uniqueId, setText, setHidden } from "./dom";
 
 export interface ExportContext {
   /** The request for controller `id` of the current design. */
@@ -57,8 +57,8 @@ export class ExportPanel {
   }
 
   private setError(message: string | null): void {
-    this.error.hidden = message === null;
-    this.error.textContent = message ?? "";
+    setHidden(this.error, message === null);
+    setText(this.error, message ?? "");
   }
 
   private async export(kinds: ("h" | "c" | "json")[]): Promise<void> {
@@ -79,7 +79,7 @@ export class ExportPanel {
     const abort = new AbortController();
     this.abort = abort;
     this.buttons.forEach((b) => b.setAttribute("data-busy", ""));
-    this.status.textContent = "exporting…";
+    setText(this.status, "exporting…");
     this.context.onBusy(true);
     try {
       const response = await this.context.run(this.context.request(this.controller.value, fsHz, name), abort.signal);
@@ -97,7 +97,7 @@ export class ExportPanel {
       const aborted = error instanceof DOMException && error.name === "AbortError";
       if (!aborted) {
         this.setError(describeError(error));
-        this.status.textContent = "";
+        setText(this.status, "");
       }
     } finally {
       if (this.abort === abort) {

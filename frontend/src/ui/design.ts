@@ -8,7 +8,7 @@ import type { DesignSpec, DesignState, ParamValue } from "../state";
 import type { DesignStore } from "../store";
 import type { DesignCglpResponse, DesignSolveFor } from "../types";
 import { describeError } from "./closedloop";
-import { el, uniqueId } from "./dom";
+import { el, uniqueId, setText, setHidden } from "./dom";
 
 export interface DesignSolve {
   response: DesignCglpResponse;
@@ -84,8 +84,8 @@ export class DesignHelper {
   }
 
   private setError(message: string | null): void {
-    this.error.hidden = message === null;
-    this.error.textContent = message ?? "";
+    setHidden(this.error, message === null);
+    setText(this.error, message ?? "");
     this.leadInput.setAttribute("aria-invalid", String(message !== null));
     if (message !== null) this.leadInput.setAttribute("aria-describedby", this.error.id);
     else this.leadInput.removeAttribute("aria-describedby");
@@ -101,9 +101,9 @@ export class DesignHelper {
     this.setError(null);
     const abort = new AbortController();
     this.abort = abort;
-    this.solveButton.textContent = "solving… (cancel)";
+    setText(this.solveButton, "solving… (cancel)");
     this.solveButton.setAttribute("data-busy", "");
-    this.status.textContent = "";
+    setText(this.status, "");
     try {
       this.solved = await this.solve(target, this.solveFor.value as DesignSolveFor, abort.signal);
       this.refresh(this.store.state);
@@ -116,7 +116,7 @@ export class DesignHelper {
       }
     } finally {
       this.abort = null;
-      this.solveButton.textContent = "solve";
+      setText(this.solveButton, "solve");
       this.solveButton.removeAttribute("data-busy");
     }
   }
@@ -134,24 +134,23 @@ export class DesignHelper {
   /** Show the answer in the current units, and whether it still fits (and is already in) the design. */
   refresh(design: DesignState): void {
     const solved = this.solved;
-    this.results.hidden = solved === null;
+    setHidden(this.results, solved === null);
     if (!solved) {
       this.applyButton.disabled = true;
       return;
     }
     const { response } = solved;
     const angular = response.solve_for === "w_r_rad_s";
-    this.valueLabel.textContent = angular ? `ω_r (${unitLabel(design.units)})` : "γ";
-    this.cells.value.textContent = formatNumber(angular ? radSToDisplay(response.value, design.units) : response.value, 5);
+    setText(this.valueLabel, angular ? `ω_r (${unitLabel(design.units)})` : "γ");
+    setText(this.cells.value, formatNumber(angular ? radSToDisplay(response.value, design.units) : response.value, 5));
     this.cells.value.title = angular ? `${formatNumber(response.value, 6)} rad/s` : "";
-    this.cells.lead_deg.textContent = formatNumber(response.lead_deg, 4);
-    this.cells.phase_margin_deg.textContent = formatNumber(response.phase_margin_deg, 4);
+    setText(this.cells.lead_deg, formatNumber(response.lead_deg, 4));
+    setText(this.cells.phase_margin_deg, formatNumber(response.phase_margin_deg, 4));
     const fits = sameParamsExcept(solved.params, design.params, response.solve_for) &&
       solved.plantKey === this.plantKey();
     const chosen = solvedValue(response, this.spec.params);
     const applied = fits && !("error" in chosen) && design.params[chosen.name] === chosen.value;
     this.applyButton.disabled = !fits || applied;
-    this.status.textContent = !fits ? "the design changed since this solve: solve again"
-      : applied ? "applied" : "";
+    setText(this.status, !fits ? "the design changed since this solve: solve again" : applied ? "applied" : "");
   }
 }

@@ -36,3 +36,21 @@ export function download(fileName: string, content: Blob | string, mimeType = "t
   link.remove();
   setTimeout(() => URL.revokeObjectURL(url), 1000);
 }
+
+// Writes that skip equal values: an equal assignment still replaces the text node (or re-sets the
+// attribute), which invalidates style and layout; the live paths (drags) call these many times a second.
+
+/** Set an element's text content only when it differs. */
+export function setText(element: HTMLElement, text: string): void {
+  if (element.textContent !== text) element.textContent = text;
+}
+
+/** Set `hidden` only when it differs. */
+export function setHidden(element: HTMLElement, hidden: boolean): void {
+  if (element.hidden !== hidden) element.hidden = hidden;
+}
+
+/** Set an attribute only when it differs. */
+export function setAttr(element: Element, name: string, value: string): void {
+  if (element.getAttribute(name) !== value) element.setAttribute(name, value);
+}

@@ -2,13 +2,13 @@
 // frequency on the loop magnitude of the controller it shapes and moves that parameter when dragged
 // horizontally. Keyboard: focus a handle, ←/→ move it by 1/100 decade (Shift: 1/10 decade).
 
-import type uPlot from "uplot";
+import uPlot from "uplot";
 import { controllerStyle } from "../controllers";
 import { displayToFreqHz, formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
 import type { DesignSpec, DesignState } from "../state";
 import type { DesignStore } from "../store";
 import type { LineChart } from "./charts";
-import { el } from "./dom";
+import { el, setAttr, setHidden } from "./dom";
 
 export interface HandleSpec {
   param: string;
@@ -110,8 +110,10 @@ export class BodeHandles {
   position(design: DesignState = this.store.state): void {
     const u = this.plot;
     if (!u || u.scales.x.min === undefined) return;
-    const widthPx = u.over.clientWidth;
-    const heightPx = u.over.clientHeight;
+    // The plotting area in CSS pixels from uPlot's own geometry: reading the overlay's size here, in a draw
+    // hook after DOM writes, would force a synchronous layout on every redraw of a drag.
+    const widthPx = u.bbox.width / uPlot.pxRatio;
+    const heightPx = u.bbox.height / uPlot.pxRatio;
     for (const { spec, knob, line } of this.handles) {
       const wRadS = design.params[spec.param];
       if (typeof wRadS !== "number") continue;
@@ -121,18 +123,18 @@ export class BodeHandles {
       const magnitudeDb = owner ? this.chart.valueAt(owner, xValue) : null;
       const inside = xPx >= 0 && xPx <= widthPx;
       const yPx = magnitudeDb === null ? 14 : Math.min(Math.max(u.valToPos(magnitudeDb, "y"), 8), heightPx - 8);
-      knob.hidden = !inside;
-      line.hidden = !inside;
-      knob.style.left = `${xPx}px`;
-      knob.style.top = `${yPx}px`;
-      line.style.left = `${xPx}px`;
+      setHidden(knob, !inside);
+      setHidden(line, !inside);
+      // transforms, not left/top: moving a handle then needs no layout
+      knob.style.transform = `translate(${xPx}px, ${yPx}px) translate(-50%, -50%)`;
+      line.style.transform = `translateX(${xPx}px)`;
       const colour = owner ? controllerStyle(owner).colour : "#666";
       knob.style.borderColor = colour;
       line.style.borderColor = colour;
       const shown = `${formatNumber(xValue, 4)} ${unitLabel(design.units)}`;
-      knob.setAttribute("aria-valuenow", String(wRadS));
-      knob.setAttribute("aria-valuetext", `${spec.label} = ${shown}`);
-      knob.title = `${spec.label} = ${shown} (${spec.param}); drag horizontally`;
+      setAttr(knob, "aria-valuenow", String(wRadS));
+      setAttr(knob, "aria-valuetext", `${spec.label} = ${shown}`);
+      setAttr(knob, "title", `${spec.label} = ${shown} (${spec.param}); drag horizontally`);
     }
   }
 }

@@ -6,7 +6,7 @@ import { formatNumber } from "../numeric";
 import type { DesignState, PlantState, ScenarioState } from "../state";
 import type { DesignStore } from "../store";
 import type { ControllerSpec } from "../types";
-import { el, uniqueId } from "./dom";
+import { el, uniqueId, setText, setHidden } from "./dom";
 
 export class ControllerToggles {
   private readonly boxes = new Map<string, HTMLInputElement>();
@@ -68,8 +68,8 @@ class InlineError {
 
   private show(): void {
     const message = this.local ?? this.server;
-    this.element.hidden = message === null;
-    this.element.textContent = message ?? "";
+    setHidden(this.element, message === null);
+    setText(this.element, message ?? "");
   }
 }
 
@@ -188,8 +188,8 @@ export class PlantPanel {
   }
 
   private showSections(kind: PlantState["kind"]): void {
-    this.tfSection.hidden = kind !== "tf";
-    this.frdSection.hidden = kind !== "frd";
+    setHidden(this.tfSection, kind !== "tf");
+    setHidden(this.frdSection, kind !== "frd");
   }
 
   refresh(design: DesignState): void {
@@ -202,7 +202,7 @@ export class PlantPanel {
       this.delayInput.value = String(plant.delayS);
     } else if (plant.kind === "frd" && plant !== this.loadedFrf) {
       this.loadedFrf = plant;
-      this.fileStatus.textContent = `${plant.name}: ${plant.freqHz.length} points`;
+      setText(this.fileStatus, `${plant.name}: ${plant.freqHz.length} points`);
     }
   }
 }

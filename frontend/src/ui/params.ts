@@ -11,7 +11,7 @@ import {
 import { isAngularFrequency, isLogScale, paramProblem, type DesignState, type DesignSpec } from "../state";
 import type { DesignStore } from "../store";
 import type { ParamSpec } from "../types";
-import { el, uniqueId } from "./dom";
+import { el, uniqueId, setText, setHidden, setAttr } from "./dom";
 
 /** Slider resolution: 100 positions per decade on log sliders. */
 const POSITIONS_PER_DECADE = 100;
@@ -127,10 +127,10 @@ export class ParamPanel {
     const entry = this.rows.get(name);
     if (!entry) return;
     const message = this.localErrors.get(name) ?? this.serverErrors.get(name) ?? null;
-    entry.error.hidden = message === null;
-    entry.error.textContent = message ?? "";
+    setHidden(entry.error, message === null);
+    setText(entry.error, message ?? "");
     entry.row.toggleAttribute("data-invalid", message !== null);
-    entry.number?.setAttribute("aria-invalid", String(message !== null));
+    if (entry.number) setAttr(entry.number, "aria-invalid", String(message !== null));
     if (message !== null) entry.number?.setAttribute("aria-describedby", entry.error.id || this.errorId(entry));
   }
 
@@ -164,8 +164,8 @@ export class ParamPanel {
           input.value = text;
         }
       }
-      if (entry.unit) entry.unit.textContent = angular ? unitLabel(design.units) : entry.spec.unit;
-      entry.slider!.setAttribute("aria-valuetext", `${formatNumber(shown, 4)} ${entry.unit?.textContent ?? ""}`.trim());
+      if (entry.unit) setText(entry.unit, angular ? unitLabel(design.units) : entry.spec.unit);
+      setAttr(entry.slider!, "aria-valuetext", `${formatNumber(shown, 4)} ${entry.unit?.textContent ?? ""}`.trim());
     }
   }
 

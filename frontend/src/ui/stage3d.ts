@@ -5,7 +5,7 @@
 
 import type { ControllerSpec, VizRequest, VizState } from "../types";
 import { describeError } from "./closedloop";
-import { el, uniqueId } from "./dom";
+import { el, uniqueId, setText, setHidden } from "./dom";
 
 export interface Stage3dContext {
   get(signal?: AbortSignal): Promise<VizState>;
@@ -71,8 +71,8 @@ export class Stage3dPanel {
   }
 
   private setError(message: string | null): void {
-    this.error.hidden = message === null;
-    this.error.textContent = message ?? "";
+    setHidden(this.error, message === null);
+    setText(this.error, message ?? "");
   }
 
   private async load(): Promise<void> {
@@ -82,18 +82,18 @@ export class Stage3dPanel {
       if (state.port === null) {
         this.frameHost.replaceChildren(el("div", { class: "stage3d-off", "data-viz-off": "" }, "3D view not running " +
           "(the server was started without it: `resetlab serve` starts it unless --no-viser is given)"));
-        this.status.textContent = "";
+        setText(this.status, "");
         return;
       }
       this.scenario.replaceChildren(...state.scenarios.map((s) => el("option", { value: s }, s)));
       this.show(state);
       for (const select of [this.left, this.right, this.scenario]) select.disabled = false;
-      this.status.textContent = "";
+      setText(this.status, "");
       if (this.visible) this.ensureFrame();
       else this.frameHost.replaceChildren(el("div", { class: "stage3d-off" }, "the 3D view loads when you scroll here"));
       this.scheduleSync();
     } catch (error) {
-      this.status.textContent = "";
+      setText(this.status, "");
       this.setError(`3D view: ${describeError(error)}`);
     }
   }
@@ -119,14 +119,14 @@ export class Stage3dPanel {
     const request: VizRequest = { controllers: [this.left.value, this.right.value], scenario: this.scenario.value };
     this.posting += 1;
     this.setError(null);
-    this.status.textContent = "simulating for the 3D view…";
+    setText(this.status, "simulating for the 3D view…");
     this.container.setAttribute("data-busy", "");
     try {
       const state = await this.context.set(request);
       this.show(state);
-      this.status.textContent = "";
+      setText(this.status, "");
     } catch (error) {
-      this.status.textContent = "";
+      setText(this.status, "");
       this.setError(describeError(error));
     } finally {
       this.posting -= 1;

@@ -5,7 +5,7 @@ import { controllerStyle } from "../controllers";
 import { formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
 import type { DesignState } from "../state";
 import type { AnalyzeResult, ControllerSpec, SimulationResult, StabilityResult, TableCell } from "../types";
-import { el } from "./dom";
+import { el, setAttr, setHidden, setText } from "./dom";
 
 function controllerCell(id: string, index: number, name: string): HTMLTableCellElement {
   const style = controllerStyle(id, index, name);
@@ -50,25 +50,25 @@ export class MarginsTable {
   }
 
   render(results: AnalyzeResult[], design: DesignState): void {
-    this.crossoverHeader.textContent = `crossover (${unitLabel(design.units)})`;
+    setText(this.crossoverHeader, `crossover (${unitLabel(design.units)})`);
     for (const controller of this.controllers) {
       const row = this.rows.get(controller.id)!;
       row.toggleAttribute("data-hidden", !design.visible[controller.id]);
       const result = results.find((r) => r.id === controller.id);
       const cell = (metric: string) => row.querySelector<HTMLElement>(`[data-metric="${metric}"]`)!;
       if (!result) {
-        for (const metric of ["crossover", "pm", "gm", "peak_s", "gain_scale"]) cell(metric).textContent = "—";
+        for (const metric of ["crossover", "pm", "gm", "peak_s", "gain_scale"]) setText(cell(metric), "—");
         continue;
       }
       const margins = result.margins;
       const first = margins.crossovers[0];
-      cell("crossover").textContent = first ? formatNumber(freqHzToDisplay(first.freq_hz, design.units), 4) : "none";
-      cell("pm").textContent = first ? formatNumber(first.phase_margin_deg, 4) : "—";
+      setText(cell("crossover"), first ? formatNumber(freqHzToDisplay(first.freq_hz, design.units), 4) : "none");
+      setText(cell("pm"), first ? formatNumber(first.phase_margin_deg, 4) : "—");
       const extra = margins.crossovers.slice(1);
-      cell("pm").title = extra.length
+      setAttr(cell("pm"), "title", extra.length
         ? `${margins.crossovers.length} crossovers: ` + margins.crossovers
           .map((c) => `${formatNumber(c.freq_hz, 4)} Hz → ${formatNumber(c.phase_margin_deg, 4)}°`).join(", ")
-        : "";
+        : "");
       // The gain margin that matters is the smallest upward one (how much more gain is tolerated); a loop
       // that is only conditionally stable also has downward (negative) ones, listed in the tooltip.
       const gms = margins.gain_margins;
@@ -76,12 +76,12 @@ export class MarginsTable {
       const shown = upward.length
         ? upward.reduce((a, b) => (b.gain_margin_db < a.gain_margin_db ? b : a))
         : gms.reduce<typeof gms[number] | null>((a, b) => (a === null || b.gain_margin_db > a.gain_margin_db ? b : a), null);
-      cell("gm").textContent = shown ? formatNumber(shown.gain_margin_db, 4) : "∞";
-      cell("gm").title = gms.length
+      setText(cell("gm"), shown ? formatNumber(shown.gain_margin_db, 4) : "∞");
+      setAttr(cell("gm"), "title", gms.length
         ? gms.map((g) => `${formatNumber(g.gain_margin_db, 4)} dB at ${formatNumber(g.freq_hz, 4)} Hz`).join(", ")
-        : "no phase crossover";
-      cell("peak_s").textContent = formatNumber(margins.peak_sensitivity_db, 4);
-      cell("gain_scale").textContent = formatNumber(result.gain_scale, 5);
+        : "no phase crossover");
+      setText(cell("peak_s"), formatNumber(margins.peak_sensitivity_db, 4));
+      setText(cell("gain_scale"), formatNumber(result.gain_scale, 5));
     }
   }
   /** The stability column: H_β verdict badges (tooltip: test, detail, assumptions) or one message for all rows. */
@@ -135,37 +135,43 @@ export interface TimeMetrics {
 }
 
 export class TimeMetricsTable {
-  private readonly body: HTMLTableSectionElement;
+  /** One row per controller, built once; render() only rewrites the cells whose text changed. */
+  private readonly rows = new Map<string, { row: HTMLTableRowElement; cells: HTMLTableCellElement[]; warning: HTMLTableCellElement }>();
 
   constructor(parent: HTMLElement, private readonly controllers: ControllerSpec[]) {
-    this.body = el("tbody");
+    const body = el("tbody");
     const head = el("thead", {}, el("tr", {}, ...["controller", "step overshoot (%)", "rise (ms)", "settling (ms)",
-      "sine rms (µm)", "sine max (µm)", "noise rms (µm)", "resets (sine)"].map((text) => el("th", { scope: "col" }, text))));
+      "sine rms (µm)", "sine max (µm)", "noise rms (µm)", "resets (sine)", ""].map((text) => el("th", { scope: "col" }, text))));
+    controllers.forEach((controller, index) => {
+      const cells = Array.from({ length: 7 }, () => el("td", {}, "—"));
+      const warning = el("td", { class: "warning" });
+      const row = el("tr", { "data-controller": controller.id }, controllerCell(controller.id, index, controller.name),
+        ...cells, warning);
+      this.rows.set(controller.id, { row, cells, warning });
+      body.append(row);
+    });
     parent.append(el("table", { class: "data-table", "data-table": "time-metrics" },
-      el("caption", {}, "Simulated closed loop (steady-state window)"), head, this.body));
+      el("caption", {}, "Simulated closed loop (steady-state window)"), head, body));
   }
 
   render(metrics: TimeMetrics, design: DesignState): void {
-    this.body.replaceChildren();
-    this.controllers.forEach((controller, index) => {
-      if (!design.visible[controller.id]) return;
+    for (const controller of this.controllers) {
+      const { row, cells, warning } = this.rows.get(controller.id)!;
+      setHidden(row, !design.visible[controller.id]);
       const find = (list?: SimulationResult[]) => list?.find((r) => r.id === controller.id);
       const step = find(metrics.step);
       const sine = find(metrics.sine);
       const noise = find(metrics.noise);
       const ms = (value: number | null | undefined) => (value === null || value === undefined ? null : value * 1e3);
-      const unstable = [step, sine, noise].some((r) => r && !r.stable);
-      const cells = [
+      const texts = [
         formatNumber(step?.metrics.overshoot_pct, 3), formatNumber(ms(step?.metrics.rise_time_s), 3),
         formatNumber(ms(step?.metrics.settling_time_s), 3), formatNumber(sine?.metrics.rms, 4),
         formatNumber(sine?.metrics.max, 4), formatNumber(noise?.metrics.rms, 4),
         sine?.metrics.resets === null || sine?.metrics.resets === undefined ? "—" : String(sine.metrics.resets),
       ];
-      const row = el("tr", { "data-controller": controller.id }, controllerCell(controller.id, index, controller.name),
-        ...cells.map((text) => el("td", {}, text)));
-      if (unstable) row.append(el("td", { class: "warning" }, "unstable"));
-      this.body.append(row);
-    });
+      texts.forEach((text, i) => setText(cells[i], text));
+      setText(warning, [step, sine, noise].some((r) => r && !r.stable) ? "unstable" : "");
+    }
   }
 }
 
@@ -203,13 +209,13 @@ export class VibrationTable {
 
   private async start(): Promise<void> {
     this.abort = new AbortController();
-    this.runButton.textContent = "cancel";
+    setText(this.runButton, "cancel");
     this.table.parentElement?.setAttribute("data-busy", "");
     const started = performance.now();
     const timer = setInterval(() => {
-      this.status.textContent = `simulating… ${((performance.now() - started) / 1000).toFixed(0)} s`;
+      setText(this.status, `simulating… ${((performance.now() - started) / 1000).toFixed(0)} s`);
     }, 250);
-    this.status.textContent = "simulating…";
+    setText(this.status, "simulating…");
     try {
       this.cells = await this.run(this.abort.signal);
       this.status.textContent = `done in ${((performance.now() - started) / 1000).toFixed(1)} s; units 100 nm ` +
@@ -217,11 +223,11 @@ export class VibrationTable {
       this.draw();
     } catch (error) {
       const aborted = error instanceof DOMException && error.name === "AbortError";
-      this.status.textContent = aborted ? "cancelled" : `failed: ${(error as Error).message}`;
+      setText(this.status, aborted ? "cancelled" : `failed: ${(error as Error).message}`);
     } finally {
       clearInterval(timer);
       this.abort = null;
-      this.runButton.textContent = "run 60 s vibration matrix";
+      setText(this.runButton, "run 60 s vibration matrix");
       this.table.parentElement?.removeAttribute("data-busy");
     }
   }
@@ -232,7 +238,7 @@ export class VibrationTable {
 
   /** The design changed: the matrix no longer describes it. */
   markStale(): void {
-    if (this.cells.length) this.status.textContent = "the design changed since this run: run again to update";
+    if (this.cells.length) setText(this.status, "the design changed since this run: run again to update");
   }
 
   private value(cell: TableCell | undefined, source: "predicted" | "measured", metric: VibrationMetric) {

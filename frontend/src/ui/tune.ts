@@ -13,7 +13,7 @@ import {
 import type { TunePoint, TuneRequest, TuneStarted, TuneStatus } from "../types";
 import { ChartCard } from "./charts";
 import { describeError } from "./closedloop";
-import { el, uniqueId } from "./dom";
+import { el, uniqueId, setText, setHidden } from "./dom";
 
 export const TUNE_POLL_MS = 500;
 
@@ -210,14 +210,14 @@ export class TunePanel {
 
   private setFieldError(name: TuneField, message: string | null): void {
     const error = this.fieldErrors.get(name)!;
-    error.hidden = message === null;
-    error.textContent = message ?? "";
+    setHidden(error, message === null);
+    setText(error, message ?? "");
     this.inputs.get(name)!.setAttribute("aria-invalid", String(message !== null));
   }
 
   private setError(message: string | null): void {
-    this.error.hidden = message === null;
-    this.error.textContent = message ?? "";
+    setHidden(this.error, message === null);
+    setText(this.error, message ?? "");
   }
 
   /** A 422 names its field (…pm_floor_deg → that entry); anything else goes under the button. */
@@ -264,10 +264,10 @@ export class TunePanel {
     this.run = { params: { ...request.params }, plantKey: this.context.plantKey(), status: null };
     this.container.setAttribute("data-busy", "");
     this.container.removeAttribute("data-done");
-    this.startButton.textContent = "stop watching";
+    setText(this.startButton, "stop watching");
     this.startButton.title = "Stop polling (the server finishes the job in the background)";
     this.progress.value = 0;
-    this.status.textContent = "starting…";
+    setText(this.status, "starting…");
     this.scatter.clear();
     this.scatter.setMessage("waiting for the first designs…");
     this.refresh(this.store.state);
@@ -283,7 +283,7 @@ export class TunePanel {
         const seconds = ((performance.now() - started) / 1000).toFixed(0);
         if (status.status === "error") {
           this.showIssue(new ApiError(422, [status.error ?? { loc: [], msg: "tuning failed" }]));
-          this.status.textContent = `failed after ${seconds} s`;
+          setText(this.status, `failed after ${seconds} s`);
           break;
         }
         if (status.status === "done") {
@@ -298,14 +298,14 @@ export class TunePanel {
       }
     } catch (error) {
       const aborted = error instanceof DOMException && error.name === "AbortError";
-      if (aborted) this.status.textContent = "stopped watching (the server finishes the job)";
+      if (aborted) setText(this.status, "stopped watching (the server finishes the job)");
       else {
         this.showIssue(error);
-        this.status.textContent = "failed";
+        setText(this.status, "failed");
       }
     } finally {
       this.abort = null;
-      this.startButton.textContent = "start tuning";
+      setText(this.startButton, "start tuning");
       this.startButton.title = "";
       this.container.removeAttribute("data-busy");
       this.context.onBusy(false);
@@ -326,15 +326,15 @@ export class TunePanel {
     for (const kind of ["best", "baseline"] as const) {
       const point = status[kind];
       const cells = this.cells[kind];
-      cells.w_r_rad_s.textContent = point ? formatNumber(radSToDisplay(point.w_r_rad_s, units), 5) : "—";
+      setText(cells.w_r_rad_s, point ? formatNumber(radSToDisplay(point.w_r_rad_s, units), 5) : "—");
       cells.w_r_rad_s.title = point ? `${formatNumber(point.w_r_rad_s, 6)} rad/s` : "";
-      cells.gamma.textContent = point ? formatNumber(point.gamma, 4) : "—";
-      cells.rms.textContent = point ? formatNumber(point.rms, 4) : "—";
-      cells.phase_margin_deg.textContent = point ? formatNumber(point.phase_margin_deg, 4) : "—";
-      cells.feasible.textContent = point ? (point.feasible ? "yes" : "no") : "—";
+      setText(cells.gamma, point ? formatNumber(point.gamma, 4) : "—");
+      setText(cells.rms, point ? formatNumber(point.rms, 4) : "—");
+      setText(cells.phase_margin_deg, point ? formatNumber(point.phase_margin_deg, 4) : "—");
+      setText(cells.feasible, point ? (point.feasible ? "yes" : "no") : "—");
       cells.feasible.classList.toggle("warning", point !== null && !point.feasible);
     }
-    this.wrHeader.textContent = `ω_r (${unitLabel(units)})`;
+    setText(this.wrHeader, `ω_r (${unitLabel(units)})`);
   }
 
   private showHover(point: TunePoint | null): void {
@@ -362,16 +362,16 @@ export class TunePanel {
     const best = run?.status?.status === "done" ? run.status.best : null;
     if (!run || !best) {
       this.applyButton.disabled = true;
-      this.message.textContent = run?.status?.status === "done" ? "no feasible design found: lower the PM floor or " +
-        "raise maxiter / popsize" : "";
+      setText(this.message, run?.status?.status === "done" ? "no feasible design found: lower the PM floor or " +
+        "raise maxiter / popsize" : "");
       return;
     }
     const fits = sameParamsExceptTuned(run.params, design.params) && run.plantKey === this.context.plantKey();
     const values = tunedValues(best, this.spec.params);
     const applied = fits && design.params.w_r_rad_s === values.w_r_rad_s && design.params.gamma === values.gamma;
     this.applyButton.disabled = !fits || applied;
-    this.message.textContent = !fits ? "the design changed since this run (other parameters or plant): tune again"
-      : applied ? "applied" : "";
+    setText(this.message, !fits ? "the design changed since this run (other parameters or plant): tune again"
+      : applied ? "applied" : "");
   }
 }
 
