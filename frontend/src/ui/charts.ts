@@ -128,6 +128,12 @@ export abstract class ChartCard {
 }
 
 const axisFont = "11px system-ui, sans-serif";
+/**
+ * Curve width in CSS pixels. One device pixel at ratio 1 is drawn by Skia's hairline path, 8× faster than
+ * 1.6 px in a software-rendered canvas (measured: 0.43 vs 3.4 ms for 8 curves × 320 points), which is what
+ * lets every frequency plot follow a drag.
+ */
+const CURVE_WIDTH_PX = 1;
 const gridStroke = "#e4e4e4";
 
 function numberTicks(_u: uPlot, splits: number[]): string[] {
@@ -257,7 +263,7 @@ export class LineChart extends ChartCard {
         ...curves.map((curve) => ({
           label: curve.label,
           stroke: curve.colour,
-          width: 1.6,
+          width: CURVE_WIDTH_PX,
           dash: curve.dash,
           show: curve.show,
           spanGaps: spanGaps ?? false,
@@ -410,7 +416,7 @@ export class NyquistChart extends ChartCard {
         ...this.curves.map((curve) => ({
           label: curve.label,
           stroke: curve.colour,
-          width: 1.6,
+          width: CURVE_WIDTH_PX,
           dash: curve.dash,
           show: curve.show,
           paths: xyPath,
