@@ -149,9 +149,14 @@ def test_singular_delta_r_names_the_frequency():
 
 def test_output_gain_scales_every_harmonic():
     sys = preset("cglp_pi2d").system
-    a = describing.hosidf_w(sys, W_GRID[:20], [1, 3, 5])
-    b = describing.hosidf_w(sys.scaled(2.5), W_GRID[:20], [1, 3, 5])
-    np.testing.assert_allclose(b, 2.5 * a, rtol=1e-13)
+    scaled = sys.scaled(2.5)
+    b = describing.hosidf_w(scaled, W_GRID, [1, 3, 5])
+    # the scaled system reuses sys's decomposition; the same matrices built afresh are evaluated on their own
+    assert "_spectral_cache" not in scaled.__dict__ and "_spectral_cache" in sys.__dict__
+    fresh = state_space(scaled.A, scaled.B, scaled.C, scaled.D, scaled.reset)
+    np.testing.assert_allclose(b, describing.hosidf_w(fresh, W_GRID, [1, 3, 5]), rtol=1e-12)
+    for i, n in enumerate([1, 3, 5]):
+        assert rel_norm_err(b[i], 2.5 * describing.hosidf_reference(sys, W_GRID, n)) <= 1e-9
 
 
 @pytest.mark.parametrize("pid,params", [

@@ -94,8 +94,13 @@ class ResetStateSpace:
         return np.diag([1.0 if g is None else g for g in self.reset])
 
     def scaled(self, k: float) -> "ResetStateSpace":
-        """Output scaled by k: DF and every HOSIDF scale by k, the reset trigger e is unchanged."""
-        return ResetStateSpace(self.A, self.B, k * self.C, k * self.D, self.reset)
+        """Output scaled by k: DF and every HOSIDF scale by k, the reset trigger e is unchanged.
+
+        The result remembers (self, k) so the describing functions reuse this system's decomposition of A.
+        """
+        out = ResetStateSpace(self.A, self.B, k * self.C, k * self.D, self.reset)
+        object.__setattr__(out, "_scaled_from", (self, float(k)))
+        return out
 
     def base_linear(self) -> control.StateSpace:
         """The same controller with no reset (its base-linear system)."""

@@ -77,6 +77,10 @@ def hosidf(sys: ResetStateSpace, freq_hz, n: int | Sequence[int] = 1) -> np.ndar
 
 def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -> np.ndarray:
     """Core evaluation on angular frequencies; returns an array ``(len(orders), F)``."""
+    scaled_from = sys.__dict__.get("_scaled_from")
+    if scaled_from is not None:  # k times a system whose decomposition may be cached: eqs. 2, 4 are linear in C, D
+        base, k = scaled_from
+        return k * hosidf_w(base, w_rad_s, orders)
     w = np.asarray(w_rad_s, dtype=float)
     orders = np.asarray(list(orders), dtype=int)
     out = np.zeros((orders.size, w.size), dtype=complex)
