@@ -283,3 +283,21 @@ def test_analyze_without_margins_or_closed_loop(client):
     body = {"controllers": [{"preset": "cglp_pi2d"}], "freq_hz": [10.0, 150.0], "closed_loop": False, "margins": False}
     res = client.post("/api/analyze", json=body).json()["results"][0]
     assert res["margins"] is None and "closed_loop" not in res and res["df"]["re"][0] is not None
+
+
+def test_compiled_controllers_are_shared_only_by_equal_specs():
+    from resetlab.api.app import _controller
+    from resetlab.api.schemas import ControllerSpec
+    spec = lambda **p: ControllerSpec.model_validate({"preset": "cglp_pi2d", "params": p})
+    a, b = _controller(spec(w_r_rad_s=1000.0), 0), _controller(spec(w_r_rad_s=1000.0), 3)
+    c = _controller(spec(w_r_rad_s=1000.0001), 0)
+    assert a is b and c is not a
+    assert not np.array_equal(a.system.A, c.system.A)
+    np.testing.assert_array_equal(a.system.A, preset("cglp_pi2d", w_r_rad_s=1000.0).system.A)
+    # a simulation right after an analysis of the same design reuses its decomposition of A
+    client = TestClient(create_app())
+    ctl = [{"preset": "picid", "params": {"w_c_rad_s": 901.25}}]
+    client.post("/api/analyze", json={"controllers": ctl, "freq_hz": [10.0], "margins": False})
+    assert "_spectral_cache" in _controller(ControllerSpec.model_validate(ctl[0]), 0).system.__dict__
+    sim = client.post("/api/simulate", json={"controllers": ctl, "scenario": {"kind": "step", "duration_s": 0.02}})
+    assert sim.status_code == 200 and sim.json()["results"][0]["stable"]

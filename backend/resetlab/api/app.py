@@ -21,6 +21,7 @@ from fastapi.staticfiles import StaticFiles
 from .. import __version__
 from ..core import closedloop
 from ..core.analysis import analyze as core_analyze
+from ..core.controller import Controller
 from ..core.design import solve_cglp
 from ..core.export import export_controller
 from ..core.stability import h_beta
@@ -90,6 +91,20 @@ class _LRU:
                 self.data.popitem(last=False)
 
 
+# Compiled controllers by their request JSON: the analysis and the simulations of one design compile it once
+# and share its decomposition of A (cached on the system), e.g. the step and sine plots after a drag step.
+_CONTROLLERS = _LRU(256)
+
+
+def _controller(spec: ControllerSpec, index: int) -> Controller:
+    key = spec.model_dump_json()
+    hit = _CONTROLLERS.get(key)
+    if hit is None:
+        hit = spec.to_core(index)
+        _CONTROLLERS.put(key, hit)
+    return hit
+
+
 # Analyses are pure functions of (compiled controller, normalisation, plant, grid, harmonics): while a user drags
 # one parameter, the controllers it does not enter are served from here.
 _ANALYSES = _LRU(512)
@@ -135,7 +150,7 @@ def _analyze(req: AnalyzeRequest) -> dict[str, Any]:
     f = req.frequencies()
     results = []
     for i, spec in enumerate(req.controllers):
-        c = spec.to_core(i)
+        c = _controller(spec, i)
         try:
             body = _analysis_json(c, plant, plant_key, f, req.harmonics, req.closed_loop, req.margins)
         except ResetLabError as exc:
@@ -146,7 +161,7 @@ def _analyze(req: AnalyzeRequest) -> dict[str, Any]:
 
 def _simulate(req: SimulateRequest) -> dict[str, Any]:
     plant = req.plant.to_core()
-    controllers = [s.to_core(i) for i, s in enumerate(req.controllers)]
+    controllers = [_controller(s, i) for i, s in enumerate(req.controllers)]
     sc = req.scenario
     try:
         scenario = Scenario(sc.kind, sc.target, sc.amplitude, sc.freq_hz, sc.rms, tuple(sc.band_hz), sc.duration_s,
@@ -197,7 +212,7 @@ def _closed_loop_check(req: ClosedLoopCheckRequest) -> dict[str, Any]:
                                               f"{MAX_SAMPLES:,}): fewer controllers or higher frequencies")
     results = []
     for i, spec in enumerate(req.controllers):
-        c = spec.to_core(i)
+        c = _controller(spec, i)
         try:
             pts = closedloop.check(c, plant, req.freq_hz, req.harmonics, req.target)
         except ResetLabError as exc:
@@ -226,7 +241,7 @@ def _design_cglp(req: CglpDesignRequest) -> dict[str, Any]:
 
 def _export(plant_spec: PlantSpec, spec: ControllerSpec, fs_hz: float, name: str):
     plant = plant_spec.to_core()
-    c = spec.to_core(0)
+    c = _controller(spec, 0)
     try:
         return export_controller(c, plant, fs_hz, name)
     except ResetLabError as exc:
@@ -242,7 +257,7 @@ def _stability(req: StabilityRequest) -> dict[str, Any]:
     plant = _model_plant(req.plant, "the stability test needs a model (state space) of the plant")
     results = []
     for i, spec in enumerate(req.controllers):
-        c = spec.to_core(i)
+        c = _controller(spec, i)
         try:
             cert = h_beta(c, plant, req.pade_order)
         except ResetLabError as exc:
