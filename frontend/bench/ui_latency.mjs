@@ -1,9 +1,9 @@
 // Input → redraw latency of the tuning session in headless Chromium against a live server.
 //
-//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16]
+//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--param w_r_rad_s]
 //
-// Drags ω_r through 50 positions, first with the slider, then with the Bode-plot handle, one pointer move every
-// ~16 ms (a 60 Hz mouse), and reads the app's trace (window.__resetlabTrace): for every input (a store
+// Drags ω_r (or --param: any parameter; the handle pass only for ω_i, ω_I2, ω_r, ω_b) through 50 positions,
+// first with the slider, then with the Bode-plot handle, one pointer move every ~16 ms (a 60 Hz mouse), and reads the app's trace (window.__resetlabTrace): for every input (a store
 // revision) the time until a frequency redraw of that revision or a later one, and until every plot
 // (frequency + step + sine with short horizons while dragging) shows it; the noise spectrum follows on release. A second pass moves one
 // position at a time and waits for the redraw (pure round trip, no queueing). Goals: frequency p95 ≤ 50 ms,
@@ -14,10 +14,12 @@ import { launchBrowser, newPage, openApp, serverUrl } from "../../tests/browser/
 const args = process.argv.slice(2);
 const option = (name, fallback) => {
   const at = args.indexOf(`--${name}`);
-  return at >= 0 ? Number(args[at + 1]) : fallback;
+  return at >= 0 ? args[at + 1] : fallback;
 };
-const MOVES = option("moves", 50);
-const INTERVAL_MS = option("interval-ms", 16);
+const MOVES = Number(option("moves", 50));
+const INTERVAL_MS = Number(option("interval-ms", 16));
+const PARAM = option("param", "w_r_rad_s");
+const HANDLE_PARAMS = ["w_i_rad_s", "w_i2_rad_s", "w_r_rad_s", "w_b_rad_s"];
 /** Time plots that follow a drag (short horizons); the noise spectrum is recomputed on release. */
 const LIVE_TIME_CHANNELS = ["step", "sine"];
 const TIME_CHANNELS = ["step", "sine", "noise"];
@@ -52,18 +54,19 @@ function latencies(trace, since, channels) {
 
 async function pointerPath(page, kind) {
   if (kind === "slider") {
-    const slider = page.locator("[data-param=w_r_rad_s] input[type=range]");
+    const slider = page.locator(`[data-param=${PARAM}] input[type=range]`);
     const box = await slider.boundingBox();
     const { value, max } = await slider.evaluate((input) => ({ value: Number(input.value), max: Number(input.max) }));
     const x = box.x + 8 + ((box.width - 16) * value) / max;
     return { x, y: box.y + box.height / 2, stepPx: 1 };
   }
-  const handle = page.locator("[data-handle=w_r_rad_s]");
+  const handle = page.locator(`[data-handle=${PARAM}]`);
   const box = await handle.boundingBox();
   return { x: box.x + box.width / 2, y: box.y + box.height / 2, stepPx: 3 };
 }
 
-async function pacedDrag(page, kind) {
+/** Drag out and back; `direction` −1 (the warm-up) visits other positions, so the measured ones hit no cache. */
+async function pacedDrag(page, kind, direction = 1) {
   const { x, y, stepPx } = await pointerPath(page, kind);
   await page.mouse.move(x, y);
   await page.mouse.down();
@@ -71,7 +74,7 @@ async function pacedDrag(page, kind) {
   for (let i = 1; i <= MOVES; i++) {
     const started = Date.now();
     const offset = i <= MOVES / 2 ? i : Math.max(5, MOVES - i); // out and back, staying near the design
-    await page.mouse.move(x + offset * stepPx, y);
+    await page.mouse.move(x + direction * offset * stepPx, y);
     await sleep(Math.max(0, INTERVAL_MS - (Date.now() - started)));
   }
   const dragEnd = await page.evaluate(() => performance.now());
@@ -118,22 +121,22 @@ const fmt = (values) =>
   `p50 ${percentile(values, 50).toFixed(1)} ms, p95 ${percentile(values, 95).toFixed(1)} ms, max ${Math.max(...values).toFixed(1)} ms (n=${values.length})`;
 
 async function main() {
-  console.log(`ResetLab UI latency, ${serverUrl()}, ${MOVES} positions, pointer move every ${INTERVAL_MS} ms`);
+  console.log(`ResetLab UI latency, ${serverUrl()}, ${PARAM}, ${MOVES} positions, pointer move every ${INTERVAL_MS} ms`);
   const browser = await launchBrowser();
   try {
     const { page, context, problems } = await newPage(browser);
     await openApp(page);
-    // warm-up drag: compiles the server's kernels for these structures, fills caches
-    await pacedDrag(page, "slider");
+    // warm-up drag (the other way): compiles the server's kernels for these structures, warms the browser
+    await pacedDrag(page, "slider", -1);
     await page.locator("[data-action=defaults]").click();
     await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"));
 
     let pass = true;
-    for (const kind of ["slider", "handle"]) {
+    for (const kind of HANDLE_PARAMS.includes(PARAM) ? ["slider", "handle"] : ["slider"]) {
       const result = await pacedDrag(page, kind);
       const p95Frequency = percentile(result.frequency.values, 95);
       const p95All = percentile(result.all.values, 95);
-      console.log(`\nω_r ${kind}, paced drag (${result.frequency.inputs} inputs):`);
+      console.log(`\n${PARAM} ${kind}, paced drag (${result.frequency.inputs} inputs):`);
       console.log(`  input → frequency plots redrawn: ${fmt(result.frequency.values)}  [goal p95 ≤ 50 ms]`);
       console.log(`  input → frequency + step + sine plots (short horizons): ${fmt(result.all.values)}  [goal p95 ≤ 200 ms]`);
       console.log(`  frequency redraws during the drag: ${result.fps.toFixed(1)} per second  [goal ≥ 20]`);
@@ -143,7 +146,7 @@ async function main() {
       await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"));
     }
     const single = await stepAndWait(page);
-    console.log(`\nω_r slider, one position at a time (round trip without queueing):`);
+    console.log(`\n${PARAM} slider, one position at a time (round trip without queueing):`);
     console.log(`  input → frequency plots redrawn: ${fmt(single.frequencyMs)}`);
     console.log(`  input → frequency + step + sine plots: ${fmt(single.allMs)}`);
     if (problems.length) console.log(`\nconsole problems: ${problems.join("; ")}`);

@@ -20,7 +20,7 @@ import {
 import { DesignStore, type Change } from "./store";
 import type {
   AnalyzeRequest, AnalyzeResponse, PresetsResponse, ScenarioRequest, ScenarioTarget, SimulateRequest,
-  SimulateResponse, SimulationResult, ValidationIssue,
+  SimulateResponse, SimulationResult, SimulationSignal, ValidationIssue,
 } from "./types";
 import { LineChart, NyquistChart, type CurveSpec } from "./ui/charts";
 import { download, el, setText, setHidden } from "./ui/dom";
@@ -40,6 +40,10 @@ import type { StabilityView } from "./ui/tables";
 const FREQUENCY_GRID = { f_min_hz: 1e-3, f_max_hz: 1e4, points: 320 };
 const SAMPLE_RATE_HZ = 10_000;
 const MAX_TIME_POINTS = 2000;
+/** While dragging, fewer points (min/max decimated, so peaks stay): a quarter of the JSON to encode and parse. */
+const LIVE_MAX_TIME_POINTS = 500;
+/** Each time plot asks only for the signal it draws. */
+const PLOT_SIGNALS: Record<TimeChannelName, SimulationSignal[]> = { step: ["y"], sine: ["e"], noise: ["cumulative_psd"] };
 /** Short horizons while dragging, so time plots keep up; the full ones come on release. */
 const LIVE_DURATION_S = { step: 0.05, sine: 0.5 };
 /** While dragging, time plots are asked for at most this often, so the frequency plots keep the server. */
@@ -587,7 +591,8 @@ class App {
     const channels = this.dragging ? LIVE_TIME_CHANNELS : (["step", "sine", "noise"] as const);
     for (const name of channels) {
       const scenario = this.scenarioRequest(name, design, this.dragging);
-      const context = JSON.stringify([analysis.request.plant, scenario, SAMPLE_RATE_HZ, MAX_TIME_POINTS]);
+      const maxPoints = this.dragging ? LIVE_MAX_TIME_POINTS : MAX_TIME_POINTS;
+      const context = JSON.stringify([analysis.request.plant, scenario, SAMPLE_RATE_HZ, maxPoints, PLOT_SIGNALS[name]]);
       const keys = analysis.fingerprints.map((fingerprint) => `${fingerprint}|${hashString(context)}`);
       const missingAt = keys.flatMap((key, i) => (this.simulationCache.has(key) ? [] : [i]));
       const submission = { revision, live: this.dragging };
@@ -603,7 +608,8 @@ class App {
         scenario,
         fs_hz: SAMPLE_RATE_HZ,
         quantization_um: 0,
-        max_points: MAX_TIME_POINTS,
+        max_points: maxPoints,
+        signals: PLOT_SIGNALS[name],
       };
       this.submit(name, this.timeChannels[name], { ...submission, request: { body, keys, missing: missingAt.map((i) => keys[i]) } },
         JSON.stringify(body));
@@ -832,15 +838,15 @@ class App {
     // Each controller has its own sample times (min/max decimation); uPlot.join aligns them on one x.
     const tables = results.map((result): uPlot.AlignedData => {
       if (name === "noise") {
-        const freqHz = result.cumulative_psd.freq_hz;
-        const keep = freqHz.flatMap((f, i) => (f > 0 ? [i] : [])); // log axis: drop DC
+        const psd = result.cumulative_psd ?? { freq_hz: [], value: [] };
+        const keep = psd.freq_hz.flatMap((f, i) => (f > 0 ? [i] : [])); // log axis: drop DC
         if (keep.length === 0) return [[1], [null]];
-        return [keep.map((i) => freqHzToDisplay(freqHz[i], design.units)),
-          keep.map((i) => (result.stable ? result.cumulative_psd.value[i] : null))];
+        return [keep.map((i) => freqHzToDisplay(psd.freq_hz[i], design.units)),
+          keep.map((i) => (result.stable ? psd.value[i] : null))];
       }
       const timeS = result.t_s;
       if (timeS.length === 0) return [[0], [null]];
-      const signal = name === "step" ? result.y : result.e;
+      const signal = (name === "step" ? result.y : result.e) ?? timeS.map(() => null);
       return [timeS, result.stable ? signal : timeS.map(() => null)];
     });
     const joined = uPlot.join(tables);

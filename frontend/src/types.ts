@@ -123,7 +123,11 @@ export interface SimulateRequest {
   settle_s?: number;
   quantization_um: number;
   max_points: number;
+  /** What each result carries besides its metrics (default all four). */
+  signals?: SimulationSignal[];
 }
+
+export type SimulationSignal = "e" | "y" | "u" | "cumulative_psd";
 
 export interface SimulationMetrics {
   rms: number | null;
@@ -140,10 +144,11 @@ export interface SimulationResult {
   stable: boolean;
   metrics: SimulationMetrics;
   t_s: number[];
-  e: (number | null)[];
-  y: (number | null)[];
-  u: (number | null)[];
-  cumulative_psd: { freq_hz: number[]; value: (number | null)[] };
+  /** Present when asked for in `signals` (all by default). */
+  e?: (number | null)[];
+  y?: (number | null)[];
+  u?: (number | null)[];
+  cumulative_psd?: { freq_hz: number[]; value: (number | null)[] };
 }
 
 export interface SimulateResponse {

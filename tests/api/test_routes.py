@@ -151,6 +151,23 @@ def test_simulate_step_and_sine(client):
     assert m["max"] == pytest.approx(S, rel=0.01)
 
 
+def test_simulate_signals_select_what_results_carry(client):
+    body = {"controllers": [{"preset": "picid"}], "scenario": {"kind": "sine", "freq_hz": 20.0, "duration_s": 0.5},
+            "max_points": 300}
+    full = client.post("/api/simulate", json=body).json()["results"][0]
+    only_e = client.post("/api/simulate", json=body | {"signals": ["e"]}).json()["results"][0]
+    assert {"e", "y", "u", "cumulative_psd"} <= set(full) and "y" not in only_e and "cumulative_psd" not in only_e
+    assert only_e["metrics"] == full["metrics"]  # metrics do not depend on what is sent
+    # decimated on e alone: its extrema are those of the undecimated e (min/max buckets)
+    dense = client.post("/api/simulate", json=body | {"signals": ["e"], "max_points": 200_000}).json()["results"][0]
+    assert max(only_e["e"]) == max(dense["e"]) and min(only_e["e"]) == min(dense["e"])
+    assert len(only_e["t_s"]) == len(only_e["e"]) <= 300
+    psd = client.post("/api/simulate", json=body | {"signals": ["cumulative_psd"]}).json()["results"][0]
+    assert psd["t_s"] == [] and psd["cumulative_psd"] == full["cumulative_psd"]
+    bad = client.post("/api/simulate", json=body | {"signals": ["x"]})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][:2] == ["body", "signals"]
+
+
 def test_simulate_unstable_is_a_result(client):
     r = client.post("/api/simulate", json={"controllers": [{"preset": "pid", "params": {"k_p": 30, "normalize": False}}],
                                            "scenario": {"kind": "step", "duration_s": 1.0}})

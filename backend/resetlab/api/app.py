@@ -172,15 +172,23 @@ def _simulate(req: SimulateRequest) -> dict[str, Any]:
                                 f"{MAX_SAMPLES:,} per request", "scenario.duration_s")
         results = core_simulate(controllers, plant, scenario, fs_hz=req.fs_hz, settle_s=req.settle_s,
                                 quantization_um=req.quantization_um, noise_rms_um=req.noise_rms_um,
-                                noise_seed=req.noise_seed, max_points=req.max_points)
+                                noise_seed=req.noise_seed, max_points=req.max_points, signals=req.signals)
     except ResetLabError as exc:
         raise domain((), exc) from None
-    return {"fs_hz": req.fs_hz, "results": [{
-        "id": r.id, "name": r.name, "stable": r.stable, "gain_scale": r.gain_scale,
-        "metrics": {k: (fnum(v) if isinstance(v, float) else v) for k, v in r.metrics.items()},
-        "t_s": flist(r.t_s), "e": flist(r.e), "y": flist(r.y), "u": flist(r.u),
-        "cumulative_psd": {"freq_hz": flist(r.cumulative_psd["freq_hz"]), "value": flist(r.cumulative_psd["value"])},
-    } for r in results]}
+
+    def result(r) -> dict[str, Any]:
+        out = {"id": r.id, "name": r.name, "stable": r.stable, "gain_scale": r.gain_scale,
+               "metrics": {k: (fnum(v) if isinstance(v, float) else v) for k, v in r.metrics.items()},
+               "t_s": flist(r.t_s)}
+        for k in ("e", "y", "u"):
+            if getattr(r, k) is not None:
+                out[k] = flist(getattr(r, k))
+        if r.cumulative_psd is not None:
+            out["cumulative_psd"] = {"freq_hz": flist(r.cumulative_psd["freq_hz"]),
+                                     "value": flist(r.cumulative_psd["value"])}
+        return out
+
+    return {"fs_hz": req.fs_hz, "results": [result(r) for r in results]}
 
 
 def _table(req: TableRequest) -> dict[str, Any]:

@@ -232,6 +232,9 @@ class SimulateRequest(Strict):
     noise_rms_um: Finite = Field(default=0.0, ge=0)
     noise_seed: int = Field(default=0, ge=0, le=2 ** 32 - 1)
     max_points: int = Field(default=5000, ge=10, le=200_000)
+    signals: list[Literal["e", "y", "u", "cumulative_psd"]] = Field(
+        default=["e", "y", "u", "cumulative_psd"], max_length=4,
+        description="what each result carries besides its metrics; t_s comes with e, y, u (empty without them)")
 
 
 class TableRequest(Strict):

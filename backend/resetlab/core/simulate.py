@@ -298,10 +298,10 @@ class SimResult:
     stable: bool
     metrics: dict[str, float | int | None]
     t_s: np.ndarray
-    e: np.ndarray
-    y: np.ndarray
-    u: np.ndarray
-    cumulative_psd: dict[str, np.ndarray] = field(default_factory=dict)
+    e: np.ndarray | None  # None: not asked for (``signals``)
+    y: np.ndarray | None
+    u: np.ndarray | None
+    cumulative_psd: dict[str, np.ndarray] | None = field(default_factory=dict)
     gain_scale: float = 1.0
 
 
@@ -426,11 +426,22 @@ def _check_common(fs_hz: float, quantization_um: float, noise_rms_um: float):
         raise ResetLabError("noise_rms_um must be >= 0", "noise_rms_um")
 
 
+SIGNALS = ("e", "y", "u", "cumulative_psd")
+
+
 def simulate(controllers: Sequence[Controller | ResetStateSpace], plant: Plant, scenario: Scenario,
              fs_hz: float = FS_HZ, settle_s: float | None = None, quantization_um: float = 0.0,
-             noise_rms_um: float = 0.0, noise_seed: int = 0, max_points: int | None = 5000) -> list[SimResult]:
-    """Simulate each controller (normalised to its w_c on ``plant`` when asked) in closed loop."""
+             noise_rms_um: float = 0.0, noise_seed: int = 0, max_points: int | None = 5000,
+             signals: Sequence[str] = SIGNALS) -> list[SimResult]:
+    """Simulate each controller (normalised to its w_c on ``plant`` when asked) in closed loop.
+
+    ``signals`` selects what the results carry besides the metrics (a subset of :data:`SIGNALS`); the
+    decimation to ``max_points`` keeps the extrema of the time signals asked for, and t_s is empty if none is.
+    """
     _check_common(fs_hz, quantization_um, noise_rms_um)
+    unknown = set(signals) - set(SIGNALS)
+    if unknown:
+        raise ResetLabError(f"unknown signals {sorted(unknown)}; known: {', '.join(SIGNALS)}", "signals")
     dp = discretise_plant(plant, fs_hz)
     scaled = [scaled_system(c, plant) for c in controllers]
     dcs = [discretise_controller(s, fs_hz) for s, _ in scaled]
@@ -463,12 +474,18 @@ def simulate(controllers: Sequence[Controller | ResetStateSpace], plant: Plant, 
         }
         if scenario.kind == "step" and scenario.target == "reference" and stable:
             metrics.update(step_metrics(t[:done], y[j, :done], scenario.amplitude))
-        ew = e[j, k0:done]
-        cpsd = cumulative_psd(ew, fs_hz) if stable else {"freq_hz": np.zeros(0), "value": np.zeros(0)}
-        tt, ee, yy, uu = (t[:done], e[j, :done], y[j, :done], u[j, :done])
-        if max_points is not None:
-            tt, ee, yy, uu = decimate_minmax(max_points, tt, ee, yy, uu)
+        cpsd = None
+        if "cumulative_psd" in signals:
+            cpsd = cumulative_psd(e[j, k0:done], fs_hz) if stable else {"freq_hz": np.zeros(0), "value": np.zeros(0)}
+        series = {"e": e[j, :done], "y": y[j, :done], "u": u[j, :done]}
+        asked = [k for k in ("e", "y", "u") if k in signals]
+        tt = t[:done] if asked else np.zeros(0)
+        kept = [series[k] for k in asked]
+        if max_points is not None and asked:
+            tt, *kept = decimate_minmax(max_points, tt, *kept)
+        picked = dict(zip(asked, kept))
         name = c.name if isinstance(c, Controller) else "controller"
         cid = c.id if isinstance(c, Controller) else None
-        out.append(SimResult(cid, name, stable, metrics, tt, ee, yy, uu, cpsd, scaled[j][1]))
+        out.append(SimResult(cid, name, stable, metrics, tt, picked.get("e"), picked.get("y"), picked.get("u"), cpsd,
+                             scaled[j][1]))
     return out
