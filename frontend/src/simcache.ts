@@ -22,11 +22,18 @@ export function hashString(text: string, seed = 0): string {
   return (4294967296 * (2097151 & h2) + (h1 >>> 0)).toString(36);
 }
 
+/** Fingerprints by result object: during a drag the unchanged controllers' results are the same objects. */
+const fingerprints = new WeakMap<AnalyzeResult, string>();
+
 /** Identity of a controller as analysed (id, gain scale, DF and the lowest HOSIDF sent). */
 export function controllerFingerprint(result: AnalyzeResult): string {
+  const known = fingerprints.get(result);
+  if (known !== undefined) return known;
   const orders = Object.keys(result.hosidf).sort((a, b) => Number(a) - Number(b));
   const harmonic = orders.length ? result.hosidf[orders[0]] : null;
-  return result.id + ":" + hashString(JSON.stringify([result.gain_scale, result.df.re, result.df.im, harmonic]));
+  const fingerprint = result.id + ":" + hashString(JSON.stringify([result.gain_scale, result.df.re, result.df.im, harmonic]));
+  fingerprints.set(result, fingerprint);
+  return fingerprint;
 }
 
 export class SimulationCache {
