@@ -41,7 +41,12 @@ describe("ResetLab browser session", () => {
         assert.ok(await page.locator(`[data-handle=${handle}]`).isVisible(), `handle ${handle}`);
       }
       // overview.png (the whole page) is taken by tools.test.mjs, with a tuning run and the 3D view
+      // off-screen cards are not rendered (content-visibility: auto): a viewport as tall as the page shows them all
+      const viewport = page.viewportSize();
+      const fullHeight = await page.evaluate(() => document.documentElement.scrollHeight);
+      await page.setViewportSize({ width: viewport.width, height: fullHeight });
       await page.locator("main").screenshot({ path: path.join(SCREENSHOT_DIR, "plots.png") });
+      await page.setViewportSize(viewport);
       assert.deepEqual(problems, []);
     });
   });
