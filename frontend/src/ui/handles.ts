@@ -36,6 +36,7 @@ export class BodeHandles {
   private handles: HandleElement[] = [];
   private plot: uPlot | null = null;
   private dragging: HandleElement | null = null;
+  private overRect: DOMRect | null = null;
 
   constructor(
     private readonly chart: LineChart,
@@ -68,6 +69,8 @@ export class BodeHandles {
       event.stopPropagation();
       knob.setPointerCapture(event.pointerId);
       this.dragging = entry();
+      // the plot does not move during a drag: measuring it once spares a forced layout per pointer move
+      this.overRect = this.plot?.over.getBoundingClientRect() ?? null;
       knob.classList.add("dragging");
     });
     // Keep uPlot from starting a zoom, and from moving its (synced) cursor and legends on every drag step.
@@ -75,8 +78,8 @@ export class BodeHandles {
       knob.addEventListener(type, (event) => event.stopPropagation());
     }
     knob.addEventListener("pointermove", (event) => {
-      if (this.dragging?.spec !== handle || !this.plot) return;
-      const rect = this.plot.over.getBoundingClientRect();
+      if (this.dragging?.spec !== handle || !this.plot || !this.overRect) return;
+      const rect = this.overRect;
       const xPx = Math.min(Math.max(event.clientX - rect.left, 0), rect.width);
       const displayValue = this.plot.posToVal(xPx, "x");
       this.setFrequency(handle, displayToFreqHz(displayValue, this.store.state.units) * RAD_PER_HZ, true);
