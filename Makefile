@@ -8,7 +8,7 @@ VISER_PORT ?= 8080
 TEST_PORT ?= 8765
 TEST_VISER_PORT ?= 8764
 
-.PHONY: setup frontend chromium run test lint test-python test-frontend test-browser bench
+.PHONY: setup frontend chromium run test lint test-python test-frontend test-browser bench bench-ui
 setup:
 	@$(PY) -m uv --version >/dev/null 2>&1 || $(PY) -m pip install --quiet uv
 	@$(UV) sync --frozen --quiet
@@ -34,14 +34,21 @@ test-python: setup
 test-frontend: setup
 	cd frontend && npm test --silent
 
-# the browser tests drive Debian's Chromium against a live server started here and stopped afterwards
-test-browser: frontend chromium
-	@.venv/bin/resetlab serve --port $(TEST_PORT) --viser-port $(TEST_VISER_PORT) > .browser-server.log 2>&1 & echo $$! > .browser-server.pid; \
+# $(call with_server,CMD): run CMD in frontend/ against a live server started here and stopped afterwards
+with_server = .venv/bin/resetlab serve --port $(TEST_PORT) --viser-port $(TEST_VISER_PORT) > .browser-server.log 2>&1 & echo $$! > .browser-server.pid; \
 	for i in $$(seq 1 100); do curl -sf http://127.0.0.1:$(TEST_PORT)/api/health >/dev/null && break; sleep 0.2; done; \
-	cd frontend && RESETLAB_URL=http://127.0.0.1:$(TEST_PORT)/ npm run --silent test:browser; status=$$?; \
+	cd frontend && RESETLAB_URL=http://127.0.0.1:$(TEST_PORT)/ $(1); status=$$?; \
 	kill $$(cat ../.browser-server.pid) 2>/dev/null; rm -f ../.browser-server.pid; exit $$status
 
-bench: frontend
+# the browser tests drive Debian's Chromium
+test-browser: frontend chromium
+	@$(call with_server,npm run --silent test:browser)
+
+bench: frontend bench-ui
 	.venv/bin/python bench/bench_describing.py
 	.venv/bin/python bench/bench_simulate.py
 	.venv/bin/python bench/load.py
+
+# input -> redraw latency of the tuning session in Chromium (frontend/bench/ui_latency.mjs; ARGS="--param w_c_rad_s")
+bench-ui: frontend chromium
+	@$(call with_server,npm run --silent bench -- $(ARGS))

@@ -3,11 +3,13 @@
 //   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--param w_r_rad_s]
 //
 // Drags ω_r (or --param: any parameter; the handle pass only for ω_i, ω_I2, ω_r, ω_b) through 50 positions,
-// first with the slider, then with the Bode-plot handle, one pointer move every ~16 ms (a 60 Hz mouse), and reads the app's trace (window.__resetlabTrace): for every input (a store
-// revision) the time until a frequency redraw of that revision or a later one, and until every plot
-// (frequency + step + sine with short horizons while dragging) shows it; the noise spectrum follows on release. A second pass moves one
-// position at a time and waits for the redraw (pure round trip, no queueing). Goals: frequency p95 ≤ 50 ms,
-// with time plots p95 ≤ 200 ms.
+// first with the slider, then with the Bode-plot handle, one pointer move every ~16 ms (a 60 Hz mouse), each
+// drag from a random value near the current one (no cache has seen its positions), and reads the app's trace
+// (window.__resetlabTrace): for every input (a store revision) the time until a frequency redraw of that
+// revision or a later one, and until every plot (frequency + step + sine with short horizons while dragging)
+// shows it; the noise spectrum follows on release. A second pass moves one position at a time and waits for
+// the redraw (pure round trip, no queueing). Goals: frequency p95 ≤ 50 ms, with time plots p95 ≤ 200 ms,
+// ≥ 20 frequency redraws per second.
 
 import { launchBrowser, newPage, openApp, serverUrl } from "../../tests/browser/helpers.mjs";
 
@@ -120,6 +122,19 @@ async function stepAndWait(page) {
 const fmt = (values) =>
   `p50 ${percentile(values, 50).toFixed(1)} ms, p95 ${percentile(values, 95).toFixed(1)} ms, max ${Math.max(...values).toFixed(1)} ms (n=${values.length})`;
 
+/**
+ * Enter a random value near the current one (×10^±0.2) before each drag, so no run measures positions a previous
+ * run (or a long-running server's caches) has already seen.
+ */
+async function randomStart(page) {
+  const input = page.locator(`[data-param=${PARAM}] input[type=number]`);
+  const shown = Number(await input.inputValue());
+  await input.fill(String(Number((shown * 10 ** (0.4 * Math.random() - 0.2)).toPrecision(6))));
+  await input.press("Enter");
+  await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"), null, { timeout: 60_000 });
+  await sleep(200);
+}
+
 async function main() {
   console.log(`ResetLab UI latency, ${serverUrl()}, ${PARAM}, ${MOVES} positions, pointer move every ${INTERVAL_MS} ms`);
   const browser = await launchBrowser();
@@ -127,12 +142,12 @@ async function main() {
     const { page, context, problems } = await newPage(browser);
     await openApp(page);
     // warm-up drag (the other way): compiles the server's kernels for these structures, warms the browser
+    await randomStart(page);
     await pacedDrag(page, "slider", -1);
-    await page.locator("[data-action=defaults]").click();
-    await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"));
 
     let pass = true;
     for (const kind of HANDLE_PARAMS.includes(PARAM) ? ["slider", "handle"] : ["slider"]) {
+      await randomStart(page);
       const result = await pacedDrag(page, kind);
       const p95Frequency = percentile(result.frequency.values, 95);
       const p95All = percentile(result.all.values, 95);
@@ -142,9 +157,8 @@ async function main() {
       console.log(`  frequency redraws during the drag: ${result.fps.toFixed(1)} per second  [goal ≥ 20]`);
       console.log(`  release → full-horizon step, sine and noise plots: ${result.releaseToFullMs.toFixed(0)} ms`);
       pass &&= p95Frequency <= 50 && p95All <= 200 && result.fps >= 20;
-      await page.locator("[data-action=defaults]").click();
-      await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"));
     }
+    await randomStart(page);
     const single = await stepAndWait(page);
     console.log(`\n${PARAM} slider, one position at a time (round trip without queueing):`);
     console.log(`  input → frequency plots redrawn: ${fmt(single.frequencyMs)}`);
