@@ -4,10 +4,10 @@
 //
 // Drags ω_r (or --param: any parameter; the handle pass only for ω_i, ω_I2, ω_r, ω_b) through 50 positions,
 // first with the slider, then with the Bode-plot handle, one pointer move every ~16 ms (a 60 Hz mouse), each
-// drag from a random value near the current one (no cache has seen its positions), and reads the app's trace
-// (window.__resetlabTrace): for every input (a store revision) the time until a frequency redraw of that
-// revision or a later one, and until every plot (frequency + step + sine with short horizons while dragging)
-// shows it; the noise spectrum follows on release. A second pass moves one position at a time and waits for
+// drag from a random value near the current one of a design no earlier run has seen (no cache helps, except
+// the drag's own way back), and reads the app's trace (window.__resetlabTrace): for every input (a store
+// revision) the time until a frequency redraw of that revision or a later one, and until every plot
+// (frequency + step + sine with short horizons while dragging) shows it; the noise spectrum follows on release. A second pass moves one position at a time and waits for
 // the redraw (pure round trip, no queueing). Goals: frequency p95 ≤ 50 ms, with time plots p95 ≤ 200 ms,
 // ≥ 20 frequency redraws per second.
 
@@ -72,7 +72,10 @@ async function pacedDrag(page, kind, direction = 1) {
   const { x, y, stepPx } = await pointerPath(page, kind);
   await page.mouse.move(x, y);
   await page.mouse.down();
-  const since = await page.evaluate(() => performance.now());
+  const since = await page.evaluate(() => {
+    performance.clearResourceTimings();
+    return performance.now();
+  });
   for (let i = 1; i <= MOVES; i++) {
     const started = Date.now();
     const offset = i <= MOVES / 2 ? i : Math.max(5, MOVES - i); // out and back, staying near the design
@@ -91,7 +94,11 @@ async function pacedDrag(page, kind, direction = 1) {
   const fps = frequencyDraws.length / ((dragEnd - since) / 1000);
   const fullDraws = TIME_CHANNELS.map((channel) =>
     trace.draws.find((d) => d.channel === channel && !d.live && d.t >= releasedAt)?.t ?? NaN);
-  return { frequency, all, fps, releaseToFullMs: Math.max(...fullDraws) - releasedAt };
+  // the server's own time (Server-Timing) and the whole round trip of the live analyses
+  const analyses = await page.evaluate((end) => performance.getEntriesByType("resource")
+    .filter((e) => e.name.includes("/api/analyze") && e.startTime <= end)
+    .map((e) => ({ serverMs: e.serverTiming.find((t) => t.name === "app")?.duration ?? NaN, totalMs: e.duration })), dragEnd);
+  return { frequency, all, fps, releaseToFullMs: Math.max(...fullDraws) - releasedAt, analyses };
 }
 
 async function stepAndWait(page) {
@@ -122,18 +129,23 @@ async function stepAndWait(page) {
 const fmt = (values) =>
   `p50 ${percentile(values, 50).toFixed(1)} ms, p95 ${percentile(values, 95).toFixed(1)} ms, max ${Math.max(...values).toFixed(1)} ms (n=${values.length})`;
 
-/**
- * Enter a random value near the current one (×10^±0.2) before each drag, so no run measures positions a previous
- * run (or a long-running server's caches) has already seen.
- */
-async function randomStart(page) {
-  const input = page.locator(`[data-param=${PARAM}] input[type=number]`);
-  const shown = Number(await input.inputValue());
-  await input.fill(String(Number((shown * 10 ** (0.4 * Math.random() - 0.2)).toPrecision(6))));
+async function enter(page, param, scale) {
+  const input = page.locator(`[data-param=${param}] input[type=number]`);
+  await input.fill(String(Number((Number(await input.inputValue()) * scale).toPrecision(6))));
   await input.press("Enter");
   await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"), null, { timeout: 60_000 });
   await sleep(200);
 }
+
+/**
+ * A design no earlier run has seen, so no cache (the browser's, or a long-running server's) answers for it: the
+ * lead zero ω_d, which every controller has, moved by a random 0.05–0.1 % (invisible in the plots).
+ */
+const uniqueDesign = (page) =>
+  enter(page, PARAM === "w_d_rad_s" ? "w_t_rad_s" : "w_d_rad_s", 1 + 0.0005 * (1 + Math.random()));
+
+/** Start each drag from a random value near the current one (×10^±0.2). */
+const randomStart = (page) => enter(page, PARAM, 10 ** (0.4 * Math.random() - 0.2));
 
 async function main() {
   console.log(`ResetLab UI latency, ${serverUrl()}, ${PARAM}, ${MOVES} positions, pointer move every ${INTERVAL_MS} ms`);
@@ -141,6 +153,7 @@ async function main() {
   try {
     const { page, context, problems } = await newPage(browser);
     await openApp(page);
+    await uniqueDesign(page);
     // warm-up drag (the other way): compiles the server's kernels for these structures, warms the browser
     await randomStart(page);
     await pacedDrag(page, "slider", -1);
@@ -156,6 +169,8 @@ async function main() {
       console.log(`  input → frequency + step + sine plots (short horizons): ${fmt(result.all.values)}  [goal p95 ≤ 200 ms]`);
       console.log(`  frequency redraws during the drag: ${result.fps.toFixed(1)} per second  [goal ≥ 20]`);
       console.log(`  release → full-horizon step, sine and noise plots: ${result.releaseToFullMs.toFixed(0)} ms`);
+      console.log(`  live analyses: server ${fmt(result.analyses.map((a) => a.serverMs))}; ` +
+        `round trip ${fmt(result.analyses.map((a) => a.totalMs))}`);
       pass &&= p95Frequency <= 50 && p95All <= 200 && result.fps >= 20;
     }
     await randomStart(page);

@@ -318,3 +318,10 @@ def test_compiled_controllers_are_shared_only_by_equal_specs():
     assert "_spectral_cache" in _controller(ControllerSpec.model_validate(ctl[0]), 0).system.__dict__
     sim = client.post("/api/simulate", json={"controllers": ctl, "scenario": {"kind": "step", "duration_s": 0.02}})
     assert sim.status_code == 200 and sim.json()["results"][0]["stable"]
+
+
+def test_server_timing_header(client):
+    r = client.post("/api/analyze", json={"controllers": [{"preset": "pid"}], "freq_hz": [10.0], "margins": False})
+    name, dur = r.headers["server-timing"].split(";dur=")
+    assert name == "app" and 0 < float(dur) < 10_000
+    assert client.get("/api/health").headers["server-timing"].startswith("app;dur=")

@@ -368,6 +368,27 @@ class BodyLimit:
             return await too_big(scope, receive, send)
 
 
+class ServerTiming:
+    """ASGI middleware: a ``Server-Timing: app;dur=<ms>`` header (request received → response started), which
+    browsers show in their network panel and expose to the Resource Timing API (the UI latency bench reads it)."""
+
+    def __init__(self, app):
+        self.app = app
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        started = time.perf_counter()
+
+        async def timed(msg):
+            if msg["type"] == "http.response.start":
+                dur = f"app;dur={(time.perf_counter() - started) * 1e3:.2f}".encode()
+                msg = msg | {"headers": list(msg.get("headers", [])) + [(b"server-timing", dur)]}
+            await send(msg)
+
+        await self.app(scope, receive, timed)
+
+
 class ResponseCache:
     """ASGI middleware: identical POST bodies to ``paths`` are answered from memory (200 responses only).
 
@@ -563,7 +584,8 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
         return json_response(job)
 
     app.add_middleware(ResponseCache)
-    app.add_middleware(BodyLimit)  # outermost: bodies over the limit never reach the cache
+    app.add_middleware(BodyLimit)  # bodies over the limit never reach the cache
+    app.add_middleware(ServerTiming)  # outermost: times everything the server does for a request
     if static_dir is not None and Path(static_dir).is_dir():
         app.mount("/", StaticFiles(directory=str(static_dir), html=True), name="static")
     return app
