@@ -325,3 +325,18 @@ def test_server_timing_header(client):
     name, dur = r.headers["server-timing"].split(";dur=")
     assert name == "app" and 0 < float(dur) < 10_000
     assert client.get("/api/health").headers["server-timing"].startswith("app;dur=")
+
+
+def test_simulations_yield_to_a_running_analysis(client):
+    from resetlab.api import app as server
+    body = {"controllers": [{"preset": "pid"}], "scenario": {"kind": "step", "duration_s": 0.02}}
+    assert client.post("/api/simulate", json=body).status_code == 200
+    gate = server._analyses_first
+    with gate:  # an analysis is running: the simulation waits for it, at most max_wait_s
+        started = time.perf_counter()
+        r = client.post("/api/simulate", json=body)
+        held_s = time.perf_counter() - started
+    assert r.status_code == 200 and gate.max_wait_s * 0.9 <= held_s < gate.max_wait_s + 5
+    started = time.perf_counter()
+    client.post("/api/simulate", json=body)
+    assert time.perf_counter() - started < held_s  # no wait once it is done

@@ -144,7 +144,36 @@ def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int, with
     return out
 
 
+class _AnalysesFirst:
+    """Simulations wait (at most ``max_wait_s``) while analyses run: on a small machine the time plots of a drag
+    then do not share the CPU with the frequency plots' analysis, which the user is waiting for."""
+
+    def __init__(self, max_wait_s: float = 0.05):
+        self.cond, self.running, self.max_wait_s = threading.Condition(), 0, max_wait_s
+
+    def __enter__(self):
+        with self.cond:
+            self.running += 1
+
+    def __exit__(self, *exc):
+        with self.cond:
+            self.running -= 1
+            self.cond.notify_all()
+
+    def wait_turn(self) -> None:
+        with self.cond:
+            self.cond.wait_for(lambda: self.running == 0, timeout=self.max_wait_s)
+
+
+_analyses_first = _AnalysesFirst()
+
+
 def _analyze(req: AnalyzeRequest) -> dict[str, Any]:
+    with _analyses_first:
+        return _analyze_now(req)
+
+
+def _analyze_now(req: AnalyzeRequest) -> dict[str, Any]:
     plant = req.plant.to_core()
     plant_key = req.plant.model_dump_json()
     f = req.frequencies()
@@ -160,6 +189,7 @@ def _analyze(req: AnalyzeRequest) -> dict[str, Any]:
 
 
 def _simulate(req: SimulateRequest) -> dict[str, Any]:
+    _analyses_first.wait_turn()
     plant = req.plant.to_core()
     controllers = [_controller(s, i) for i, s in enumerate(req.controllers)]
     sc = req.scenario
