@@ -311,13 +311,14 @@ def test_compiled_controllers_are_shared_only_by_equal_specs():
     assert a is b and c is not a
     assert not np.array_equal(a.system.A, c.system.A)
     np.testing.assert_array_equal(a.system.A, preset("cglp_pi2d", w_r_rad_s=1000.0).system.A)
-    # a simulation right after an analysis of the same design reuses its decomposition of A
+    # a simulation right after an analysis of the same design gets the analysis' compiled controller
     client = TestClient(create_app())
     ctl = [{"preset": "picid", "params": {"w_c_rad_s": 901.25}}]
     client.post("/api/analyze", json={"controllers": ctl, "freq_hz": [10.0], "margins": False})
-    assert "_spectral_cache" in _controller(ControllerSpec.model_validate(ctl[0]), 0).system.__dict__
+    analysed = _controller(ControllerSpec.model_validate(ctl[0]), 0)
     sim = client.post("/api/simulate", json={"controllers": ctl, "scenario": {"kind": "step", "duration_s": 0.02}})
     assert sim.status_code == 200 and sim.json()["results"][0]["stable"]
+    assert _controller(ControllerSpec.model_validate(ctl[0]), 0) is analysed
 
 
 def test_server_timing_header(client):

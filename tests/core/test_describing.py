@@ -152,11 +152,23 @@ def test_output_gain_scales_every_harmonic():
     scaled = sys.scaled(2.5)
     b = describing.hosidf_w(scaled, W_GRID, [1, 3, 5])
     # the scaled system reuses sys's decomposition; the same matrices built afresh are evaluated on their own
-    assert "_spectral_cache" not in scaled.__dict__ and "_spectral_cache" in sys.__dict__
+    assert "_spectral_cache" not in scaled.__dict__
     fresh = state_space(scaled.A, scaled.B, scaled.C, scaled.D, scaled.reset)
     np.testing.assert_allclose(b, describing.hosidf_w(fresh, W_GRID, [1, 3, 5]), rtol=1e-12)
     for i, n in enumerate([1, 3, 5]):
         assert rel_norm_err(b[i], 2.5 * describing.hosidf_reference(sys, W_GRID, n)) <= 1e-9
+
+
+def test_equal_systems_share_decomposition_and_responses():
+    # two compiles of one design (what two requests do; ω_c only sets the normalisation gain) are equal systems
+    a, b = preset("c_ibhpf", w_c_rad_s=900.0).system, preset("c_ibhpf", w_c_rad_s=1100.0).system
+    assert a is not b and describing._spectral(a) is describing._spectral(b)
+    w = W_GRID[::7]
+    first = describing.hosidf_w(a, w, [1, 3])
+    again = describing.hosidf_w(b, w, [1, 3])
+    assert again is not first and again.flags.writeable  # callers get their own array
+    # the shared answer is the uncached one: the decomposition evaluated directly
+    np.testing.assert_array_equal(again, describing._build_spectral(b).evaluate(w, np.array([1, 3])))
 
 
 @pytest.mark.parametrize("pid,params", [

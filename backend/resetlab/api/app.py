@@ -21,6 +21,7 @@ from fastapi.staticfiles import StaticFiles
 from .. import __version__
 from ..core import closedloop
 from ..core.analysis import analyze as core_analyze
+from ..core.cache import LRU
 from ..core.controller import Controller
 from ..core.design import solve_cglp
 from ..core.export import export_controller
@@ -70,30 +71,9 @@ def json_response(content: Any) -> Response:
 # Computations (pure functions of the validated request; cached on its canonical JSON)
 
 
-class _LRU:
-    """A small thread-safe LRU map."""
-
-    def __init__(self, size: int):
-        self.size, self.data, self.lock = size, OrderedDict(), threading.Lock()
-
-    def get(self, key):
-        with self.lock:
-            if key in self.data:
-                self.data.move_to_end(key)
-                return self.data[key]
-        return None
-
-    def put(self, key, value):
-        with self.lock:
-            self.data[key] = value
-            self.data.move_to_end(key)
-            while len(self.data) > self.size:
-                self.data.popitem(last=False)
-
-
 # Compiled controllers by their request JSON: the analysis and the simulations of one design compile it once
 # and share its decomposition of A (cached on the system), e.g. the step and sine plots after a drag step.
-_CONTROLLERS = _LRU(256)
+_CONTROLLERS = LRU(256)
 
 
 def _controller(spec: ControllerSpec, index: int) -> Controller:
@@ -107,7 +87,7 @@ def _controller(spec: ControllerSpec, index: int) -> Controller:
 
 # Analyses are pure functions of (compiled controller, normalisation, plant, grid, harmonics): while a user drags
 # one parameter, the controllers it does not enter are served from here.
-_ANALYSES = _LRU(512)
+_ANALYSES = LRU(512)
 
 
 def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int, with_closed_loop: bool,
@@ -427,7 +407,7 @@ class ResponseCache:
     """
 
     def __init__(self, app, paths=("/api/analyze",), size: int = 64):
-        self.app, self.paths, self.cache = app, set(paths), _LRU(size)
+        self.app, self.paths, self.cache = app, set(paths), LRU(size)
 
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http" or scope["method"] != "POST" or scope["path"] not in self.paths:

@@ -34,6 +34,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .blocks import ResetStateSpace
+from .cache import LRU
 from .errors import InvalidFrequencyError, ResetLabError, SingularResetError, UnstableModeError
 
 MAX_ORDER = 99
@@ -88,11 +89,14 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
     if not odd.any():
         return out
     odd_orders = np.unique(orders[odd])
-    spec = _spectral(sys)
-    if spec is None:
-        vals = _direct(sys, w, odd_orders)
-    else:
-        vals = spec.evaluate(w, odd_orders)
+    key = (_content_key(sys), w.tobytes(), odd_orders.tobytes())
+    vals = _RESPONSES.get(key)
+    if vals is None:
+        spec = _spectral(sys)
+        vals = _direct(sys, w, odd_orders) if spec is None else spec.evaluate(w, odd_orders)
+        if vals.nbytes <= _RESPONSE_CACHE_MAX_BYTES:  # the UI's grids; not a 20 000-point, 50-harmonic request
+            vals.setflags(write=False)  # shared by later calls: never written, `out` below is a fresh array
+            _RESPONSES.put(key, vals)
     lookup = {int(k): vals[i] for i, k in enumerate(odd_orders)}
     for i, k in enumerate(orders):
         if k % 2 == 1:
@@ -394,11 +398,26 @@ def _cluster(lam: np.ndarray, scale: float) -> list[np.ndarray]:
     return [np.array(g) for g in groups.values()]
 
 
+# By system content: a request compiles its controllers afresh, and while ω_c is dragged (it only sets the
+# normalisation gain) the systems, so their decompositions and responses, are the same every time.
+_SPECTRA = LRU(256)
+_RESPONSES = LRU(256)
+_RESPONSE_CACHE_MAX_BYTES = 256 * 1024
+
+
+def _content_key(sys: ResetStateSpace) -> tuple:
+    return (sys.A.shape, sys.A.tobytes(), sys.B.tobytes(), sys.C.tobytes(), sys.D.tobytes(), sys.reset)
+
+
 def _spectral(sys: ResetStateSpace) -> _Spectral | None:
     cached = sys.__dict__.get("_spectral_cache", False)
     if cached is not False:
         return cached
-    spec = _build_spectral(sys)
+    key = _content_key(sys)
+    hit = _SPECTRA.get(key)
+    spec = hit[0] if hit is not None else _build_spectral(sys)
+    if hit is None:
+        _SPECTRA.put(key, (spec,))  # a tuple: None (no decomposition, use _direct) is a result too
     object.__setattr__(sys, "_spectral_cache", spec)
     return spec
 
