@@ -26,6 +26,13 @@ def _c(d):
     return np.array([complex(r, i) for r, i in zip(d["re"], d["im"])])
 
 
+def assert_refused(r, loc, msg=""):
+    """A 422 whose first issue is at ``loc`` (a prefix of its path) and says ``msg``."""
+    assert r.status_code == 422, r.text
+    d = r.json()["detail"][0]
+    assert d["loc"][:len(loc)] == loc and msg in d["msg"], d
+
+
 def test_health(client):
     r = client.get("/api/health")
     assert r.status_code == 200 and r.json()["status"] == "ok" and r.json()["version"]
@@ -116,10 +123,7 @@ def test_frd_plant_analysis_gives_null_outside_its_range(client):
      ["body", "controllers", 0], "exactly one"),
 ])
 def test_analyze_errors_are_422_with_field_and_reason(client, body, loc, msg):
-    r = client.post("/api/analyze", json=body)
-    assert r.status_code == 422, r.text
-    d = r.json()["detail"][0]
-    assert d["loc"][:len(loc)] == loc and msg in d["msg"], d
+    assert_refused(client.post("/api/analyze", json=body), loc, msg)
 
 
 def test_non_finite_numbers_are_refused(client):
@@ -164,8 +168,7 @@ def test_simulate_signals_select_what_results_carry(client):
     assert len(only_e["t_s"]) == len(only_e["e"]) <= 300
     psd = client.post("/api/simulate", json=body | {"signals": ["cumulative_psd"]}).json()["results"][0]
     assert psd["t_s"] == [] and psd["cumulative_psd"] == full["cumulative_psd"]
-    bad = client.post("/api/simulate", json=body | {"signals": ["x"]})
-    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][:2] == ["body", "signals"]
+    assert_refused(client.post("/api/simulate", json=body | {"signals": ["x"]}), ["body", "signals"])
 
 
 def test_simulate_unstable_is_a_result(client):
@@ -188,10 +191,7 @@ def test_simulate_unstable_is_a_result(client):
      ["body", "settle_s"], "settle_s"),
 ])
 def test_simulate_errors(client, body, loc, msg):
-    r = client.post("/api/simulate", json=body)
-    assert r.status_code == 422, r.text
-    d = r.json()["detail"][0]
-    assert d["loc"][:len(loc)] == loc and msg in d["msg"], d
+    assert_refused(client.post("/api/simulate", json=body), loc, msg)
 
 
 def test_table(client):
