@@ -89,10 +89,11 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
     if not odd.any():
         return out
     odd_orders = np.unique(orders[odd])
-    key = (_content_key(sys), w.tobytes(), odd_orders.tobytes())
+    system_key = _content_key(sys)
+    key = (system_key, w.tobytes(), odd_orders.tobytes())
     vals = _RESPONSES.get(key)
     if vals is None:
-        spec = _spectral(sys)
+        spec = _spectral(sys, system_key)
         vals = _direct(sys, w, odd_orders) if spec is None else spec.evaluate(w, odd_orders)
         if vals.nbytes <= _RESPONSE_CACHE_MAX_BYTES:  # the UI's grids; not a 20 000-point, 50-harmonic request
             vals.setflags(write=False)  # shared by later calls: never written, `out` below is a fresh array
@@ -409,11 +410,12 @@ def _content_key(sys: ResetStateSpace) -> tuple:
     return (sys.A.shape, sys.A.tobytes(), sys.B.tobytes(), sys.C.tobytes(), sys.D.tobytes(), sys.reset)
 
 
-def _spectral(sys: ResetStateSpace) -> _Spectral | None:
+def _spectral(sys: ResetStateSpace, key: tuple | None = None) -> _Spectral | None:
+    """The decomposition of ``sys`` (``key``: its :func:`_content_key`, when the caller has it)."""
     cached = sys.__dict__.get("_spectral_cache", False)
     if cached is not False:
         return cached
-    key = _content_key(sys)
+    key = _content_key(sys) if key is None else key
     hit = _SPECTRA.get(key)
     spec = hit[0] if hit is not None else _build_spectral(sys)
     if hit is None:
