@@ -12,7 +12,7 @@ export default defineConfig({
   },
   server: {
     proxy: {
-      "/api": process.env.RESETLAB_API ?? "http://127.0.0.1:8000",
+      "/api": { target: process.env.RESETLAB_API ?? "http://127.0.0.1:8000", ws: true }, // ws: /api/live
     },
   },
   test: {

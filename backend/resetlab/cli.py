@@ -61,7 +61,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ResetLab {__version__} on http://{shown}:{args.port}/  (API docs: /docs)"
               + (f"; 3D stage view on http://{shown}:{args.viser_port}/" if view else ""), flush=True)
         try:
-            uvicorn.run(create_app(stage_view=view), host=args.host, port=args.port, log_level="warning")
+            uvicorn.run(create_app(stage_view=view), host=args.host, port=args.port, log_level="warning",
+                        ws_per_message_deflate=False)
         finally:
             if view is not None:
                 view.stop()

@@ -1,6 +1,6 @@
 // Input → redraw latency of the tuning session in headless Chromium against a live server.
 //
-//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--param w_r_rad_s]
+//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--param w_r_rad_s] [--http]
 //
 // Drags ω_r (or --param: any parameter; the handle pass only for ω_i, ω_I2, ω_r, ω_b) through 50 positions,
 // first with the slider, then with the Bode-plot handle, one pointer move every ~16 ms (a 60 Hz mouse), each
@@ -21,6 +21,8 @@ const option = (name, fallback) => {
 const MOVES = Number(option("moves", 50));
 const INTERVAL_MS = Number(option("interval-ms", 16));
 const PARAM = option("param", "w_r_rad_s");
+/** --http: no WebSocket in the page, so the app sends everything over HTTP (to compare with the live socket). */
+const HTTP_ONLY = args.includes("--http");
 const HANDLE_PARAMS = ["w_i_rad_s", "w_i2_rad_s", "w_r_rad_s", "w_b_rad_s"];
 /** Time plots that follow a drag (short horizons); the noise spectrum is recomputed on release. */
 const LIVE_TIME_CHANNELS = ["step", "sine"];
@@ -95,9 +97,14 @@ async function pacedDrag(page, kind, direction = 1) {
   const fullDraws = TIME_CHANNELS.map((channel) =>
     trace.draws.find((d) => d.channel === channel && !d.live && d.t >= releasedAt)?.t ?? NaN);
   // the server's own time (Server-Timing) and the whole round trip of the live analyses
-  const analyses = await page.evaluate((end) => performance.getEntriesByType("resource")
-    .filter((e) => e.name.includes("/api/analyze") && e.startTime <= end)
-    .map((e) => ({ serverMs: e.serverTiming.find((t) => t.name === "app")?.duration ?? NaN, totalMs: e.duration })), dragEnd);
+  // (over the live socket from the app's trace, until the answer reaches the page; over HTTP from Resource
+  // Timing with the Server-Timing header, until the network stack has the answer)
+  const analyses = await page.evaluate(({ from, end }) => [
+    ...window.__resetlabTrace.live.filter((a) => a.path === "analyze" && a.t >= from && a.t - a.roundTripMs <= end)
+      .map((a) => ({ serverMs: a.serverMs, totalMs: a.roundTripMs })),
+    ...performance.getEntriesByType("resource").filter((e) => e.name.includes("/api/analyze") && e.startTime <= end)
+      .map((e) => ({ serverMs: e.serverTiming.find((t) => t.name === "app")?.duration ?? NaN, totalMs: e.duration })),
+  ], { from: since, end: dragEnd });
   return { frequency, all, fps, releaseToFullMs: Math.max(...fullDraws) - releasedAt, analyses };
 }
 
@@ -148,10 +155,12 @@ const uniqueDesign = (page) =>
 const randomStart = (page) => enter(page, PARAM, 10 ** (0.4 * Math.random() - 0.2));
 
 async function main() {
-  console.log(`ResetLab UI latency, ${serverUrl()}, ${PARAM}, ${MOVES} positions, pointer move every ${INTERVAL_MS} ms`);
+  console.log(`ResetLab UI latency, ${serverUrl()}, ${PARAM}, ${MOVES} positions, pointer move every ${INTERVAL_MS} ms` +
+    (HTTP_ONLY ? ", HTTP only" : ", analyses and simulations over the live socket"));
   const browser = await launchBrowser();
   try {
-    const { page, context, problems } = await newPage(browser);
+    const { page, context, problems } = await newPage(browser, process.env.VW ? { width: Number(process.env.VW), height: Number(process.env.VH) } : undefined);
+    if (HTTP_ONLY) await page.addInitScript(() => { delete window.WebSocket; });
     await openApp(page);
     await uniqueDesign(page);
     // warm-up drag (the other way): compiles the server's kernels for these structures, warms the browser

@@ -64,6 +64,10 @@ export function parseErrorBody(status: number, bodyText: string): ValidationIssu
   } catch {
     return [{ loc: [], msg: bodyText.trim() || `HTTP ${status}` }];
   }
+  return issuesOf(status, body, bodyText);
+}
+
+function issuesOf(status: number, body: unknown, bodyText: string): ValidationIssue[] {
   const detail = (body as { detail?: unknown } | null)?.detail;
   if (Array.isArray(detail)) {
     return detail.map((item) => {
@@ -100,14 +104,96 @@ function postJson<T>(path: string, body: unknown, signal?: AbortSignal): Promise
 /** The API root, relative to the page so the app also works when served under a sub-path. */
 const API_ROOT = "api";
 
+type LivePath = "analyze" | "simulate";
+interface LiveReply {
+  id: number | null;
+  status: number;
+  server_ms?: number;
+  body?: unknown;
+  detail?: unknown;
+}
+
+/**
+ * POST /api/analyze and /api/simulate over the server's /api/live WebSocket while it is open, over HTTP
+ * otherwise: same bodies, answers and 422 details. During a drag the browser then handles an answer as one task
+ * instead of several (headers, body, promises), each of which would wait behind a frame. A request whose
+ * socket closes before the answer is sent again over HTTP; an aborted one is forgotten (its answer ignored).
+ * `onAnswer` hears of every answer: the server's time and the round trip (for the latency bench).
+ */
+export class LiveSocket {
+  private socket: WebSocket | null = null;
+  private readonly pending = new Map<number, { path: LivePath; body: unknown; signal?: AbortSignal;
+    started: number; resolve(value: unknown): void; reject(error: unknown): void }>();
+  private nextId = 1;
+  private retryAt = 0;
+  private retryMs: number;
+  onAnswer: ((answer: { path: LivePath; serverMs: number; roundTripMs: number }) => void) | null = null;
+
+  constructor(private readonly url: () => string, private readonly firstRetryMs = 1000,
+    private readonly maxRetryMs = 60_000) {
+    this.retryMs = firstRetryMs;
+  }
+
+  /** Open the socket unless it is open or opening; after a failure wait 1, 2, 4 … 60 s before trying again. */
+  connect(): void {
+    if (this.socket !== null || typeof WebSocket === "undefined" || performance.now() < this.retryAt) return;
+    const socket = new WebSocket(this.url());
+    this.socket = socket;
+    socket.onopen = () => {
+      this.retryMs = this.firstRetryMs;
+    };
+    socket.onmessage = (event) => this.onReply(JSON.parse(String(event.data)) as LiveReply);
+    socket.onclose = () => {
+      if (this.socket !== socket) return;
+      this.socket = null;
+      this.retryAt = performance.now() + this.retryMs;
+      this.retryMs = Math.min(2 * this.retryMs, this.maxRetryMs);
+      for (const [id, entry] of this.pending) { // nothing is lost: unanswered requests go over HTTP
+        this.pending.delete(id);
+        postJson(`${API_ROOT}/${entry.path}`, entry.body, entry.signal).then(entry.resolve, entry.reject);
+      }
+    };
+  }
+
+  post<T>(path: LivePath, body: unknown, signal?: AbortSignal): Promise<T> {
+    this.connect();
+    const socket = this.socket;
+    if (socket === null || socket.readyState !== WebSocket.OPEN || signal?.aborted) {
+      return postJson<T>(`${API_ROOT}/${path}`, body, signal);
+    }
+    const id = this.nextId++;
+    return new Promise<T>((resolve, reject) => {
+      this.pending.set(id, { path, body, signal, started: performance.now(), resolve: resolve as (v: unknown) => void,
+        reject });
+      signal?.addEventListener("abort", () => {
+        if (this.pending.delete(id)) reject(new DOMException("The request was aborted.", "AbortError"));
+      }, { once: true });
+      socket.send(JSON.stringify({ id, path, body }));
+    });
+  }
+
+  private onReply(reply: LiveReply): void {
+    const entry = reply.id === null ? undefined : this.pending.get(reply.id);
+    if (!entry) return; // aborted, or a refusal of the message itself (which this client never sends)
+    this.pending.delete(reply.id!);
+    this.onAnswer?.({ path: entry.path, serverMs: reply.server_ms ?? NaN, roundTripMs: performance.now() - entry.started });
+    if (reply.status === 200) entry.resolve(reply.body);
+    else entry.reject(new ApiError(reply.status, issuesOf(reply.status, reply, JSON.stringify(reply))));
+  }
+}
+
+export const live = new LiveSocket(() => {
+  const url = new URL(`${API_ROOT}/live`, location.href);
+  url.protocol = url.protocol === "https:" ? "wss:" : "ws:";
+  return url.href;
+});
+
 export const api = {
   health: (signal?: AbortSignal) =>
     requestJson<{ status: string; version?: string }>(`${API_ROOT}/health`, { signal }),
   presets: (signal?: AbortSignal) => requestJson<PresetsResponse>(`${API_ROOT}/presets`, { signal }),
-  analyze: (request: AnalyzeRequest, signal?: AbortSignal) =>
-    postJson<AnalyzeResponse>(`${API_ROOT}/analyze`, request, signal),
-  simulate: (request: SimulateRequest, signal?: AbortSignal) =>
-    postJson<SimulateResponse>(`${API_ROOT}/simulate`, request, signal),
+  analyze: (request: AnalyzeRequest, signal?: AbortSignal) => live.post<AnalyzeResponse>("analyze", request, signal),
+  simulate: (request: SimulateRequest, signal?: AbortSignal) => live.post<SimulateResponse>("simulate", request, signal),
   table: (request: TableRequest, signal?: AbortSignal) =>
     postJson<TableResponse>(`${API_ROOT}/table`, request, signal),
   closedLoopCheck: (request: ClosedLoopCheckRequest, signal?: AbortSignal) =>

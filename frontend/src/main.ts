@@ -3,7 +3,7 @@
 import "uplot/dist/uPlot.min.css";
 import "./style.css";
 import uPlot from "uplot";
-import { api, ApiError, issueTarget } from "./api";
+import { api, ApiError, issueTarget, live } from "./api";
 import { controllerStyle } from "./controllers";
 import { frequencyCurvesCsv, PHASE_ANCHOR_DEG } from "./export";
 import { decodeDesign, encodeDesign } from "./hash";
@@ -81,6 +81,8 @@ interface Trace {
   draws: { channel: ChannelName; revision: number; live: boolean; t: number }[];
   /** Main-thread time spent handling changes and drawing, for the bench. */
   work: { task: string; ms: number; t: number }[];
+  /** Answers of the live socket: the server's time and the round trip, for the bench. */
+  live: { path: string; serverMs: number; roundTripMs: number; t: number }[];
 }
 
 declare global {
@@ -90,7 +92,7 @@ declare global {
 }
 
 const TRACE_LIMIT = 5000;
-const trace: Trace = { changes: [], draws: [], work: [] };
+const trace: Trace = { changes: [], draws: [], work: [], live: [] };
 window.__resetlabTrace = trace;
 
 /** Run `fn` and record how long it took on the main thread. */
@@ -872,6 +874,8 @@ async function boot(): Promise<void> {
   const root = document.getElementById("app")!;
   const status = el("div", { class: "boot", role: "status" }, "Loading presets from the ResetLab server…");
   root.replaceChildren(status);
+  live.onAnswer = (answer) => pushBounded(trace.live, { ...answer, t: performance.now() });
+  live.connect(); // early, so that the first drag finds it open
   try {
     const presets = await api.presets();
     new App(presets, root);

@@ -51,28 +51,39 @@ describe("ResetLab browser session", () => {
     });
   });
 
-  test("moving the ω_r slider changes CgLp-PI²D's phase margin and redraws", async () => {
-    await withPage(async ({ page, problems }) => {
-      await openApp(page);
-      const pmBefore = await marginText(page, "cglp_pi2d", "pm");
-      const pidBefore = await marginText(page, "pid", "pm");
-      const pixelsBefore = await chartPixels(page, "bode-magnitude");
-      const wrBefore = await page.locator("[data-param=w_r_rad_s] input[type=number]").inputValue();
-      const revision = await drawnAnalysisRevision(page);
-      await dragSlider(page, "[data-param=w_r_rad_s] input[type=range]", -0.12);
-      await waitForNewAnalysis(page, revision);
-      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
-      const wrAfter = await page.locator("[data-param=w_r_rad_s] input[type=number]").inputValue();
-      assert.notEqual(wrAfter, wrBefore);
-      assert.ok(Number(wrAfter) < Number(wrBefore));
-      const pmAfter = await marginText(page, "cglp_pi2d", "pm");
-      assert.notEqual(pmAfter, pmBefore, "CgLp-PI²D phase margin should follow ω_r");
-      assert.equal(await marginText(page, "pid", "pm"), pidBefore, "PID does not depend on ω_r");
-      assert.ok(!(await chartPixels(page, "bode-magnitude")).equals(pixelsBefore), "Bode magnitude redrawn");
-      assert.match(await page.evaluate(() => location.hash), /w_r_rad_s=/);
-      assert.deepEqual(problems, []);
+  for (const httpOnly of [false, true]) {
+    const title = "moving the ω_r slider changes CgLp-PI²D's phase margin and redraws";
+    test(httpOnly ? `${title} (no WebSocket: all over HTTP)` : title, async () => {
+      await withPage(async ({ page, problems }) => {
+        // e.g. behind a proxy that refuses WebSocket upgrades
+        if (httpOnly) await page.addInitScript(() => { delete window.WebSocket; });
+        const sockets = [];
+        const analyzeOverHttp = [];
+        page.on("websocket", (socket) => sockets.push(socket.url()));
+        page.on("request", (request) => request.url().endsWith("/api/analyze") && analyzeOverHttp.push(request.url()));
+        await openApp(page);
+        const pmBefore = await marginText(page, "cglp_pi2d", "pm");
+        const pidBefore = await marginText(page, "pid", "pm");
+        const pixelsBefore = await chartPixels(page, "bode-magnitude");
+        const wrBefore = await page.locator("[data-param=w_r_rad_s] input[type=number]").inputValue();
+        const revision = await drawnAnalysisRevision(page);
+        await dragSlider(page, "[data-param=w_r_rad_s] input[type=range]", -0.12);
+        await waitForNewAnalysis(page, revision);
+        await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+        const wrAfter = await page.locator("[data-param=w_r_rad_s] input[type=number]").inputValue();
+        assert.notEqual(wrAfter, wrBefore);
+        assert.ok(Number(wrAfter) < Number(wrBefore));
+        const pmAfter = await marginText(page, "cglp_pi2d", "pm");
+        assert.notEqual(pmAfter, pmBefore, "CgLp-PI²D phase margin should follow ω_r");
+        assert.equal(await marginText(page, "pid", "pm"), pidBefore, "PID does not depend on ω_r");
+        assert.ok(!(await chartPixels(page, "bode-magnitude")).equals(pixelsBefore), "Bode magnitude redrawn");
+        assert.match(await page.evaluate(() => location.hash), /w_r_rad_s=/);
+        if (httpOnly) assert.ok(sockets.length === 0 && analyzeOverHttp.length >= 2, "analyses over HTTP");
+        else assert.ok(sockets.length === 1 && analyzeOverHttp.length <= 1, "analyses over the live socket");
+        assert.deepEqual(problems, []);
+      });
     });
-  });
+  }
 
   test("dragging the ω_r handle on the Bode plot changes ω_r and CgLp-PI²D's phase margin", async () => {
     await withPage(async ({ page, problems }) => {

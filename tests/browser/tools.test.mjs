@@ -77,16 +77,32 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
     });
   });
 
-  test("a drag asks /api/analyze without closed_loop and no stability test; the release asks for both", async () => {
+  test("a drag asks for analyses without closed_loop over the live socket and no stability test; the release asks for both", async () => {
     await withPage(async ({ page, problems }) => {
-      await openApp(page);
-      await waitForStability(page);
+      let watching = false;
       const analyze = [];
+      const viaHttp = [];
       const stability = [];
+      const answers = new Map();
+      page.on("websocket", (socket) => {
+        assert.match(socket.url(), /\/api\/live$/);
+        socket.on("framesent", ({ payload }) => {
+          const message = JSON.parse(payload);
+          if (watching && message.path === "analyze") analyze.push(message.body);
+        });
+        socket.on("framereceived", ({ payload }) => {
+          const reply = JSON.parse(payload);
+          answers.set(reply.id, reply.status);
+        });
+      });
       page.on("request", (request) => {
-        if (request.url().endsWith("/api/analyze")) analyze.push(request.postDataJSON());
+        if (!watching) return;
+        if (request.url().endsWith("/api/analyze")) viaHttp.push(request.postDataJSON());
         if (request.url().endsWith("/api/stability")) stability.push(Date.now());
       });
+      await openApp(page);
+      await waitForStability(page);
+      watching = true;
       const pseudoBefore = await page.locator("[data-chart=pseudo-sensitivity]").getAttribute("data-series-shown");
       const slider = page.locator("[data-param=w_r_rad_s] input[type=range]");
       const box = await slider.boundingBox();
@@ -114,6 +130,8 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
       assert.notEqual(last.closed_loop, false, "the release asks for the closed loop");
       assert.equal(last.controllers.length, 8);
       assert.equal(stability.length, 1, "one stability test on release");
+      assert.deepEqual(viaHttp, [], "analyses go over the live socket once it is open");
+      assert.ok([...answers.values()].every((status) => status === 200), "every socket request was answered");
       assert.equal(await page.locator("[data-chart=pseudo-sensitivity]").getAttribute("data-series-shown"), pseudoBefore);
       assert.deepEqual(problems, []);
     });

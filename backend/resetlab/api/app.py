@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import asyncio
 import hashlib
+import logging
 import threading
 import time
 import uuid
@@ -12,11 +14,12 @@ from typing import Any
 
 import numpy as np
 import orjson
-from fastapi import FastAPI, Request
+from fastapi import FastAPI, Request, WebSocket, WebSocketDisconnect
 from pydantic import ValidationError
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
+from starlette.concurrency import run_in_threadpool
 
 from .. import __version__
 from ..core import closedloop
@@ -37,6 +40,7 @@ from .schemas import (AnalyzeRequest, CglpDesignRequest, ClosedLoopCheckRequest,
                       domain)
 
 MAX_BODY_BYTES = 2 * 1024 * 1024
+_log = logging.getLogger(__name__)
 STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
 
 
@@ -65,6 +69,21 @@ def dumps(content: Any) -> bytes:
 
 def json_response(content: Any) -> Response:
     return Response(dumps(content), media_type="application/json")
+
+
+def error_detail(exc: Exception) -> list[dict[str, Any]]:
+    """The 422 ``detail`` of a refused request: where in the body (``loc``) and why (``msg``)."""
+    if isinstance(exc, FieldError):
+        return [{"loc": list(exc.loc), "msg": exc.msg, "type": "value_error"}]
+    if isinstance(exc, ResetLabError):
+        return [{"loc": ["body"] + [p for p in (exc.field or "").split(".") if p], "msg": str(exc),
+                 "type": "value_error"}]
+    # pydantic's errors (RequestValidationError's locs start with "body"), made JSON-safe: inputs may hold
+    # non-finite numbers or bytes
+    errors = exc.errors()
+    prefix = [] if isinstance(exc, RequestValidationError) else ["body"]
+    return [{"loc": prefix + list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")}
+            for e in errors]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -339,6 +358,101 @@ class _Jobs:
             return None if job is None else dict(job)
 
 
+class _LiveSocket:
+    """``/api/live``: POST /api/analyze and /api/simulate over one WebSocket, for a tuning session's drags.
+
+    A text message ``{"id": 7, "path": "analyze", "body": {...}}`` (``body`` as for the route) is answered by
+    ``{"id": 7, "status": 200, "server_ms": 4.1, "body": {...}}`` or ``{"id": 7, "status": 422, "detail": [...]}``
+    (the route's validation, caches, results and errors). Answers go out as they finish, so a simulation does not
+    hold up the analysis after it. Without HTTP's per-request work a browser handles an answer as one task
+    instead of several (headers, body, promises), each of which waits behind a frame while the user drags.
+    """
+
+    # (looked up when called, so tests can replace the module's functions)
+    ROUTES = {"analyze": (AnalyzeRequest, lambda req: _analyze(req)),
+              "simulate": (SimulateRequest, lambda req: _simulate(req))}
+    MAX_PENDING = 8  # requests of one socket computing at once; more are refused with 429
+
+    def __init__(self, ws: WebSocket):
+        self.ws, self.lock, self.tasks = ws, asyncio.Lock(), set()
+
+    async def serve(self) -> None:
+        await self.ws.accept()
+        try:
+            while True:
+                msg = await self.ws.receive()
+                if msg["type"] == "websocket.disconnect":
+                    break
+                self.dispatch(msg.get("text") or msg.get("bytes") or b"")
+        except WebSocketDisconnect:
+            pass
+        finally:
+            for task in self.tasks:
+                task.cancel()
+
+    def dispatch(self, data: str | bytes) -> None:
+        try:
+            if len(data) > MAX_BODY_BYTES:
+                raise _Refused(413, ["message"], f"message larger than {MAX_BODY_BYTES} bytes")
+            try:
+                envelope = orjson.loads(data)
+            except orjson.JSONDecodeError as exc:
+                raise _Refused(400, ["message"], f"not JSON: {exc}") from None
+            if not isinstance(envelope, dict):
+                raise _Refused(400, ["message"], "a message is an object {id, path, body}")
+            msg_id = envelope.get("id")
+            if not isinstance(msg_id, int) or isinstance(msg_id, bool):
+                raise _Refused(400, ["message", "id"], "id must be an integer")
+            if envelope.get("path") not in self.ROUTES:
+                raise _Refused(404, ["message", "path"], f"path must be one of {sorted(self.ROUTES)}", msg_id)
+            if len(self.tasks) >= self.MAX_PENDING:
+                raise _Refused(429, ["message"], f"{self.MAX_PENDING} requests of this socket are running", msg_id)
+        except _Refused as exc:
+            self.spawn(self.send({"id": exc.msg_id, "status": exc.status,
+                                  "detail": [{"loc": exc.loc, "msg": exc.msg, "type": "message"}]}))
+            return
+        self.spawn(self.answer(msg_id, *self.ROUTES[envelope["path"]], envelope.get("body")))
+
+    def spawn(self, coro) -> None:
+        task = asyncio.ensure_future(coro)
+        self.tasks.add(task)
+        task.add_done_callback(self.tasks.discard)
+
+    async def answer(self, msg_id: int, model, run, body: Any) -> None:
+        started = time.perf_counter()
+
+        def compute() -> bytes:
+            return dumps(run(model.model_validate(body)))
+
+        try:
+            out = await run_in_threadpool(compute)
+        except (ValidationError, FieldError, ResetLabError) as exc:
+            await self.send({"id": msg_id, "status": 422, "detail": error_detail(exc)})
+            return
+        except Exception as exc:  # a bug: answer it (as HTTP's 500 would), never leave the request hanging
+            _log.exception("/api/live request %d failed", msg_id)
+            await self.send({"id": msg_id, "status": 500,
+                             "detail": [{"loc": [], "msg": f"internal error: {exc!r}", "type": "internal"}]})
+            return
+        ms = (time.perf_counter() - started) * 1e3
+        # the body is spliced in as serialised, not parsed and written again
+        await self.send(b'{"id":%d,"status":200,"server_ms":%.2f,"body":%s}' % (msg_id, ms, out))
+
+    async def send(self, reply: dict[str, Any] | bytes) -> None:
+        text = (reply if isinstance(reply, bytes) else dumps(reply)).decode()
+        try:
+            async with self.lock:
+                await self.ws.send_text(text)
+        except (WebSocketDisconnect, RuntimeError, OSError):
+            pass  # the browser went away; nothing to answer
+
+
+class _Refused(Exception):
+    def __init__(self, status: int, loc: list[str], msg: str, msg_id: int | None = None):
+        super().__init__(msg)
+        self.status, self.loc, self.msg, self.msg_id = status, loc, msg, msg_id
+
+
 class _Busy(Exception):
     pass
 
@@ -462,21 +576,10 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
                   description="Describing functions, harmonics, margins and simulation of reset control loops.")
 
     @app.exception_handler(FieldError)
-    async def _field_error(_: Request, exc: FieldError):
-        return JSONResponse({"detail": [{"loc": list(exc.loc), "msg": exc.msg, "type": "value_error"}]},
-                            status_code=422)
-
     @app.exception_handler(ResetLabError)
-    async def _domain_error(_: Request, exc: ResetLabError):
-        loc = ["body"] + [p for p in (exc.field or "").split(".") if p]
-        return JSONResponse({"detail": [{"loc": loc, "msg": str(exc), "type": "value_error"}]}, status_code=422)
-
     @app.exception_handler(RequestValidationError)
-    async def _validation_error(_: Request, exc: RequestValidationError):
-        # pydantic's errors, made JSON-safe (inputs may hold non-finite numbers or bytes)
-        detail = [{"loc": list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")}
-                  for e in exc.errors()]
-        return JSONResponse({"detail": detail}, status_code=422)
+    async def _refused(_: Request, exc: Exception):
+        return JSONResponse({"detail": error_detail(exc)}, status_code=422)
 
     @app.get("/api/health")
     def health() -> dict[str, str]:
@@ -504,6 +607,10 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
     @app.post("/api/simulate")
     def simulate(req: SimulateRequest) -> Response:
         return json_response(_simulate(req))
+
+    @app.websocket("/api/live")
+    async def live(ws: WebSocket) -> None:
+        await _LiveSocket(ws).serve()
 
     @app.post("/api/table")
     def table(req: TableRequest) -> Response:
