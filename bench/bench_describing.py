@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from resetlab.core import describing
 from resetlab.core.describing import hosidf_reference, hosidf_w
 from resetlab.core.presets import all_presets
 
@@ -18,6 +19,7 @@ W = 2 * np.pi * np.logspace(-1, 4, 1000)
 
 
 def fast(systems):
+    describing._RESPONSES.clear()  # the grid responses are computed, not looked up
     for s in systems:
         hosidf_w(s, W, ORDERS)
 
@@ -38,7 +40,8 @@ def main(repeats: int = 51):
         t_fast.append(time.perf_counter() - t0)
     t_cold = []
     for _ in range(repeats):
-        fresh = [c.system for c in all_presets()]  # new objects: decomposition rebuilt
+        fresh = [c.system for c in all_presets()]  # new objects, no content cache: decomposition rebuilt
+        describing._SPECTRA.clear()
         t0 = time.perf_counter()
         fast(fresh)
         t_cold.append(time.perf_counter() - t0)
