@@ -113,6 +113,48 @@ interface LiveReply {
   detail?: unknown;
 }
 
+/** What LiveSocket needs of a socket: a WebSocket, or the one liveworker.ts runs. */
+export type SocketLike = Pick<WebSocket, "readyState" | "send" | "onopen" | "onmessage" | "onclose">;
+
+/** The WebSocket of liveworker.ts (a large answer reaches the page as one message, not one task per chunk). */
+class WorkerSocket implements SocketLike {
+  readyState: number = WebSocket.CONNECTING;
+  onopen: SocketLike["onopen"] = null;
+  onmessage: SocketLike["onmessage"] = null;
+  onclose: SocketLike["onclose"] = null;
+  private readonly worker = new Worker(new URL("./liveworker.ts", import.meta.url), { type: "module" });
+
+  constructor(url: string) {
+    this.worker.onmessage = (event: MessageEvent) => {
+      const message = event.data as { open?: true; data?: string; closed?: true };
+      if (message.open) {
+        this.readyState = WebSocket.OPEN;
+        this.onopen?.call(this as unknown as WebSocket, new Event("open"));
+      } else if (message.data !== undefined) {
+        this.onmessage?.call(this as unknown as WebSocket, new MessageEvent("message", { data: message.data }));
+      } else if (message.closed) {
+        this.closed();
+      }
+    };
+    this.worker.onerror = () => this.closed();
+    this.worker.postMessage({ open: url });
+  }
+
+  send(text: string): void {
+    this.worker.postMessage({ send: text });
+  }
+
+  private closed(): void {
+    if (this.readyState === WebSocket.CLOSED) return;
+    this.readyState = WebSocket.CLOSED;
+    this.worker.terminate();
+    this.onclose?.call(this as unknown as WebSocket, new CloseEvent("close"));
+  }
+}
+
+const openSocket = (url: string): SocketLike =>
+  typeof Worker !== "undefined" ? new WorkerSocket(url) : new WebSocket(url);
+
 /**
  * POST /api/analyze and /api/simulate over the server's /api/live WebSocket while it is open, over HTTP
  * otherwise: same bodies, answers and 422 details. During a drag the browser then handles an answer as one task
@@ -121,7 +163,7 @@ interface LiveReply {
  * `onAnswer` hears of every answer: the server's time and the round trip (for the latency bench).
  */
 export class LiveSocket {
-  private socket: WebSocket | null = null;
+  private socket: SocketLike | null = null;
   private readonly pending = new Map<number, { path: LivePath; body: unknown; signal?: AbortSignal;
     started: number; resolve(value: unknown): void; reject(error: unknown): void }>();
   private nextId = 1;
@@ -129,15 +171,18 @@ export class LiveSocket {
   private retryMs: number;
   onAnswer: ((answer: { path: LivePath; serverMs: number; roundTripMs: number }) => void) | null = null;
 
-  constructor(private readonly url: () => string, private readonly firstRetryMs = 1000,
-    private readonly maxRetryMs = 60_000) {
+  constructor(private readonly url: () => string, private readonly open: (url: string) => SocketLike = openSocket,
+    private readonly firstRetryMs = 1000, private readonly maxRetryMs = 60_000) {
     this.retryMs = firstRetryMs;
   }
 
-  /** Open the socket unless it is open or opening; after a failure wait 1, 2, 4 … 60 s before trying again. */
+  /**
+   * Open the socket unless it is open or opening, or the page has no WebSocket (then everything goes over HTTP);
+   * after a failure wait 1, 2, 4 … 60 s before trying again.
+   */
   connect(): void {
     if (this.socket !== null || typeof WebSocket === "undefined" || performance.now() < this.retryAt) return;
-    const socket = new WebSocket(this.url());
+    const socket = this.open(this.url());
     this.socket = socket;
     socket.onopen = () => {
       this.retryMs = this.firstRetryMs;
@@ -182,6 +227,15 @@ export class LiveSocket {
   }
 }
 
+/**
+ * Answers that go over the socket: at most this many controller × frequency (analyze) or controller × sample
+ * (simulate) values. Chromium takes a WebSocket message in through a small buffer it refills step by step, each
+ * step a task on a busy machine, so large answers arrive sooner over HTTP. Measured with the UI bench on 2 cores:
+ * an ω_c drag (8 controllers × 320 frequencies, 0.54 MB answers) had p50 49–62 ms over the socket vs 37–46 ms over
+ * HTTP; an ω_b drag (4 controllers, 0.27 MB) was no slower over the socket, and ω_r (1 controller) much faster.
+ */
+export const LIVE_MAX_VALUES = { analyze: 4 * 320, simulate: 8 * 500 };
+
 export const live = new LiveSocket(() => {
   const url = new URL(`${API_ROOT}/live`, location.href);
   url.protocol = url.protocol === "https:" ? "wss:" : "ws:";
@@ -192,8 +246,14 @@ export const api = {
   health: (signal?: AbortSignal) =>
     requestJson<{ status: string; version?: string }>(`${API_ROOT}/health`, { signal }),
   presets: (signal?: AbortSignal) => requestJson<PresetsResponse>(`${API_ROOT}/presets`, { signal }),
-  analyze: (request: AnalyzeRequest, signal?: AbortSignal) => live.post<AnalyzeResponse>("analyze", request, signal),
-  simulate: (request: SimulateRequest, signal?: AbortSignal) => live.post<SimulateResponse>("simulate", request, signal),
+  analyze: (request: AnalyzeRequest, signal?: AbortSignal) =>
+    request.controllers.length * request.grid.points <= LIVE_MAX_VALUES.analyze
+      ? live.post<AnalyzeResponse>("analyze", request, signal)
+      : postJson<AnalyzeResponse>(`${API_ROOT}/analyze`, request, signal),
+  simulate: (request: SimulateRequest, signal?: AbortSignal) =>
+    request.controllers.length * request.max_points <= LIVE_MAX_VALUES.simulate
+      ? live.post<SimulateResponse>("simulate", request, signal)
+      : postJson<SimulateResponse>(`${API_ROOT}/simulate`, request, signal),
   table: (request: TableRequest, signal?: AbortSignal) =>
     postJson<TableResponse>(`${API_ROOT}/table`, request, signal),
   closedLoopCheck: (request: ClosedLoopCheckRequest, signal?: AbortSignal) =>

@@ -1,5 +1,5 @@
 import { afterEach, beforeEach, describe, expect, it, vi } from "vitest";
-import { ApiError, isAbortError, LiveSocket } from "../src/api";
+import { ApiError, isAbortError, LiveSocket, type SocketLike } from "../src/api";
 
 /** A WebSocket the test drives: it records what was sent and answers when told. */
 class FakeSocket {
@@ -36,6 +36,7 @@ class FakeSocket {
   }
 }
 
+const fake = (url: string) => new FakeSocket(url) as unknown as SocketLike;
 const fetchMock = vi.fn();
 
 beforeEach(() => {
@@ -43,7 +44,7 @@ beforeEach(() => {
   fetchMock.mockReset();
   fetchMock.mockImplementation(async (path: string, init: RequestInit) =>
     new Response(JSON.stringify({ via: "http", path, body: JSON.parse(String(init.body)) }), { status: 200 }));
-  vi.stubGlobal("WebSocket", FakeSocket);
+  vi.stubGlobal("WebSocket", FakeSocket); // the page has WebSocket (without it LiveSocket stays on HTTP)
   vi.stubGlobal("fetch", fetchMock);
 });
 
@@ -52,7 +53,7 @@ afterEach(() => {
 });
 
 function openSocket(): { live: LiveSocket; socket: FakeSocket } {
-  const live = new LiveSocket(() => "ws://host/api/live");
+  const live = new LiveSocket(() => "ws://host/api/live", fake);
   live.connect();
   const socket = FakeSocket.made[0];
   socket.open();
@@ -60,8 +61,15 @@ function openSocket(): { live: LiveSocket; socket: FakeSocket } {
 }
 
 describe("LiveSocket", () => {
+  it("stays on HTTP in a page without WebSocket", async () => {
+    vi.stubGlobal("WebSocket", undefined);
+    const live = new LiveSocket(() => "ws://host/api/live", fake);
+    expect(await live.post("simulate", { a: 2 })).toMatchObject({ via: "http", path: "api/simulate" });
+    expect(FakeSocket.made).toHaveLength(0);
+  });
+
   it("goes over HTTP while the socket is not open", async () => {
-    const live = new LiveSocket(() => "ws://host/api/live");
+    const live = new LiveSocket(() => "ws://host/api/live", fake);
     const answer = await live.post("analyze", { a: 1 });
     expect(answer).toEqual({ via: "http", path: "api/analyze", body: { a: 1 } });
     expect(FakeSocket.made).toHaveLength(1); // … and starts connecting
@@ -120,7 +128,7 @@ describe("LiveSocket", () => {
   it("after a failure waits longer before each new attempt, and starts over once connected", () => {
     let now = 0;
     vi.spyOn(performance, "now").mockImplementation(() => now);
-    const live = new LiveSocket(() => "ws://host/api/live", 1000, 4000);
+    const live = new LiveSocket(() => "ws://host/api/live", fake, 1000, 4000);
     const attemptsAt = [];
     for (now = 0; now <= 12_000; now += 250) {
       const before = FakeSocket.made.length;
@@ -138,5 +146,31 @@ describe("LiveSocket", () => {
     now += 1000;
     live.connect(); // back to 1 s after a socket that was open
     expect(FakeSocket.made).toHaveLength(7);
+  });
+});
+
+describe("api.analyze and api.simulate", () => {
+  it("use the socket for answers up to LIVE_MAX_VALUES and HTTP for larger ones", async () => {
+    vi.stubGlobal("location", { href: "http://host:8000/app/" });
+    const { api, LIVE_MAX_VALUES } = await import("../src/api");
+    const analyze = (controllers: number) => ({ plant: { kind: "stage" }, harmonics: 3,
+      controllers: Array.from({ length: controllers }, () => ({ preset: "pid" })),
+      grid: { f_min_hz: 1, f_max_hz: 100, points: 320 } }) as unknown as Parameters<typeof api.analyze>[0];
+    await api.analyze(analyze(1)); // the first call opens the socket and goes over HTTP
+    const socket = FakeSocket.made.at(-1)!;
+    expect(socket.url).toBe("ws://host:8000/app/api/live");
+    socket.open();
+    expect(LIVE_MAX_VALUES.analyze).toBe(4 * 320);
+    const small = api.analyze(analyze(4));
+    expect(socket.sent.map((m) => m.path)).toEqual(["analyze"]);
+    socket.reply({ id: socket.sent[0].id, status: 200, body: { results: [] } });
+    expect(await small).toEqual({ results: [] });
+    expect(await api.analyze(analyze(5))).toMatchObject({ via: "http", path: "api/analyze" });
+    const simulate = (controllers: number, maxPoints: number) => ({ controllers: Array(controllers).fill({ preset: "pid" }),
+      max_points: maxPoints }) as unknown as Parameters<typeof api.simulate>[0];
+    expect(await api.simulate(simulate(8, 2000))).toMatchObject({ via: "http", path: "api/simulate" });
+    void api.simulate(simulate(8, 500));
+    expect(socket.sent.map((m) => m.path)).toEqual(["analyze", "simulate"]);
+    expect(fetchMock).toHaveBeenCalledTimes(3);
   });
 });

@@ -58,8 +58,12 @@ describe("ResetLab browser session", () => {
         // e.g. behind a proxy that refuses WebSocket upgrades
         if (httpOnly) await page.addInitScript(() => { delete window.WebSocket; });
         const sockets = [];
+        const analyzeOverSocket = [];
         const analyzeOverHttp = [];
-        page.on("websocket", (socket) => sockets.push(socket.url()));
+        page.on("websocket", (socket) => {
+          sockets.push(socket.url());
+          socket.on("framesent", ({ payload }) => JSON.parse(payload).path === "analyze" && analyzeOverSocket.push(payload));
+        });
         page.on("request", (request) => request.url().endsWith("/api/analyze") && analyzeOverHttp.push(request.url()));
         await openApp(page);
         const pmBefore = await marginText(page, "cglp_pi2d", "pm");
@@ -79,7 +83,7 @@ describe("ResetLab browser session", () => {
         assert.ok(!(await chartPixels(page, "bode-magnitude")).equals(pixelsBefore), "Bode magnitude redrawn");
         assert.match(await page.evaluate(() => location.hash), /w_r_rad_s=/);
         if (httpOnly) assert.ok(sockets.length === 0 && analyzeOverHttp.length >= 2, "analyses over HTTP");
-        else assert.ok(sockets.length === 1 && analyzeOverHttp.length <= 1, "analyses over the live socket");
+        else assert.ok(sockets.length === 1 && analyzeOverSocket.length >= 1, "the drag's analyses over the live socket");
         assert.deepEqual(problems, []);
       });
     });

@@ -80,15 +80,14 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
   test("a drag asks for analyses without closed_loop over the live socket and no stability test; the release asks for both", async () => {
     await withPage(async ({ page, problems }) => {
       let watching = false;
-      const analyze = [];
-      const viaHttp = [];
+      const analyze = []; // {via, body} in the order sent
       const stability = [];
       const answers = new Map();
       page.on("websocket", (socket) => {
         assert.match(socket.url(), /\/api\/live$/);
         socket.on("framesent", ({ payload }) => {
           const message = JSON.parse(payload);
-          if (watching && message.path === "analyze") analyze.push(message.body);
+          if (watching && message.path === "analyze") analyze.push({ via: "socket", body: message.body });
         });
         socket.on("framereceived", ({ payload }) => {
           const reply = JSON.parse(payload);
@@ -97,7 +96,7 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
       });
       page.on("request", (request) => {
         if (!watching) return;
-        if (request.url().endsWith("/api/analyze")) viaHttp.push(request.postDataJSON());
+        if (request.url().endsWith("/api/analyze")) analyze.push({ via: "http", body: request.postDataJSON() });
         if (request.url().endsWith("/api/stability")) stability.push(Date.now());
       });
       await openApp(page);
@@ -121,17 +120,22 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
       assert.equal(await page.locator("[data-chart=pseudo-sensitivity]").getAttribute("data-series-shown"), pseudoBefore);
       assert.ok(await page.locator("[data-metric=stability][data-stale]").count() > 0, "verdicts dimmed while dragging");
       const live = analyze.length;
-      assert.ok(live >= 1 && analyze.every((body) => body.closed_loop === false), "live requests leave out closed_loop");
+      assert.ok(live >= 1 && analyze.every(({ body }) => body.closed_loop === false), "live requests leave out closed_loop");
+      // small answers (at most 4 controllers × 320 frequencies) go over the socket, larger ones over HTTP; once
+      // the app has learnt that ω_r enters one controller, the drag asks for that one only
+      for (const { via, body } of analyze) assert.equal(via, body.controllers.length <= 4 ? "socket" : "http");
+      assert.ok(analyze.some(({ via }) => via === "socket"));
       await page.mouse.up();
       await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
       await waitForStability(page);
       assert.ok(analyze.length > live);
       const last = analyze.at(-1);
-      assert.notEqual(last.closed_loop, false, "the release asks for the closed loop");
-      assert.equal(last.controllers.length, 8);
+      assert.notEqual(last.body.closed_loop, false, "the release asks for the closed loop");
+      assert.equal(last.body.controllers.length, 8);
+      assert.equal(last.via, "http", "eight controllers with the closed loop: a large answer, over HTTP");
       assert.equal(stability.length, 1, "one stability test on release");
-      assert.deepEqual(viaHttp, [], "analyses go over the live socket once it is open");
-      assert.ok([...answers.values()].every((status) => status === 200), "every socket request was answered");
+      assert.ok(answers.size >= live && [...answers.values()].every((status) => status === 200),
+        "every socket request was answered");
       assert.equal(await page.locator("[data-chart=pseudo-sensitivity]").getAttribute("data-series-shown"), pseudoBefore);
       assert.deepEqual(problems, []);
     });
