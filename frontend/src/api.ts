@@ -113,47 +113,10 @@ interface LiveReply {
   detail?: unknown;
 }
 
-/** What LiveSocket needs of a socket: a WebSocket, or the one liveworker.ts runs. */
+/** What LiveSocket needs of a socket (a WebSocket; tests pass a fake). */
 export type SocketLike = Pick<WebSocket, "readyState" | "send" | "onopen" | "onmessage" | "onclose">;
 
-/** The WebSocket of liveworker.ts (a large answer reaches the page as one message, not one task per chunk). */
-class WorkerSocket implements SocketLike {
-  readyState: number = WebSocket.CONNECTING;
-  onopen: SocketLike["onopen"] = null;
-  onmessage: SocketLike["onmessage"] = null;
-  onclose: SocketLike["onclose"] = null;
-  private readonly worker = new Worker(new URL("./liveworker.ts", import.meta.url), { type: "module" });
-
-  constructor(url: string) {
-    this.worker.onmessage = (event: MessageEvent) => {
-      const message = event.data as { open?: true; data?: string; closed?: true };
-      if (message.open) {
-        this.readyState = WebSocket.OPEN;
-        this.onopen?.call(this as unknown as WebSocket, new Event("open"));
-      } else if (message.data !== undefined) {
-        this.onmessage?.call(this as unknown as WebSocket, new MessageEvent("message", { data: message.data }));
-      } else if (message.closed) {
-        this.closed();
-      }
-    };
-    this.worker.onerror = () => this.closed();
-    this.worker.postMessage({ open: url });
-  }
-
-  send(text: string): void {
-    this.worker.postMessage({ send: text });
-  }
-
-  private closed(): void {
-    if (this.readyState === WebSocket.CLOSED) return;
-    this.readyState = WebSocket.CLOSED;
-    this.worker.terminate();
-    this.onclose?.call(this as unknown as WebSocket, new CloseEvent("close"));
-  }
-}
-
-const openSocket = (url: string): SocketLike =>
-  typeof Worker !== "undefined" ? new WorkerSocket(url) : new WebSocket(url);
+const openSocket = (url: string): SocketLike => new WebSocket(url);
 
 /**
  * POST /api/analyze and /api/simulate over the server's /api/live WebSocket while it is open, over HTTP
