@@ -159,7 +159,7 @@ async function main() {
     (HTTP_ONLY ? ", HTTP only" : ", analyses and simulations over the live socket"));
   const browser = await launchBrowser();
   try {
-    const { page, context, problems } = await newPage(browser, process.env.VW ? { width: Number(process.env.VW), height: Number(process.env.VH) } : undefined);
+    const { page, context, problems } = await newPage(browser);
     if (HTTP_ONLY) await page.addInitScript(() => { delete window.WebSocket; });
     await openApp(page);
     await uniqueDesign(page);

@@ -163,10 +163,11 @@ export class LiveSocket {
     };
   }
 
-  post<T>(path: LivePath, body: unknown, signal?: AbortSignal): Promise<T> {
+  /** POST api/<path>: over the socket when it is open and `small` (see LIVE_MAX_VALUES), else over HTTP. */
+  post<T>(path: LivePath, body: unknown, signal?: AbortSignal, small = true): Promise<T> {
     this.connect();
     const socket = this.socket;
-    if (socket === null || socket.readyState !== WebSocket.OPEN || signal?.aborted) {
+    if (!small || socket === null || socket.readyState !== WebSocket.OPEN || signal?.aborted) {
       return postJson<T>(`${API_ROOT}/${path}`, body, signal);
     }
     const id = this.nextId++;
@@ -209,14 +210,10 @@ export const api = {
   health: (signal?: AbortSignal) =>
     requestJson<{ status: string; version?: string }>(`${API_ROOT}/health`, { signal }),
   presets: (signal?: AbortSignal) => requestJson<PresetsResponse>(`${API_ROOT}/presets`, { signal }),
-  analyze: (request: AnalyzeRequest, signal?: AbortSignal) =>
-    request.controllers.length * request.grid.points <= LIVE_MAX_VALUES.analyze
-      ? live.post<AnalyzeResponse>("analyze", request, signal)
-      : postJson<AnalyzeResponse>(`${API_ROOT}/analyze`, request, signal),
-  simulate: (request: SimulateRequest, signal?: AbortSignal) =>
-    request.controllers.length * request.max_points <= LIVE_MAX_VALUES.simulate
-      ? live.post<SimulateResponse>("simulate", request, signal)
-      : postJson<SimulateResponse>(`${API_ROOT}/simulate`, request, signal),
+  analyze: (request: AnalyzeRequest, signal?: AbortSignal) => live.post<AnalyzeResponse>("analyze", request, signal,
+    request.controllers.length * request.grid.points <= LIVE_MAX_VALUES.analyze),
+  simulate: (request: SimulateRequest, signal?: AbortSignal) => live.post<SimulateResponse>("simulate", request, signal,
+    request.controllers.length * request.max_points <= LIVE_MAX_VALUES.simulate),
   table: (request: TableRequest, signal?: AbortSignal) =>
     postJson<TableResponse>(`${API_ROOT}/table`, request, signal),
   closedLoopCheck: (request: ClosedLoopCheckRequest, signal?: AbortSignal) =>
