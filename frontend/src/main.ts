@@ -23,7 +23,7 @@ import type {
   SimulateResponse, SimulationResult, SimulationSignal, ValidationIssue,
 } from "./types";
 import { LineChart, NyquistChart, type CurveSpec } from "./ui/charts";
-import { download, el, setText, setHidden } from "./ui/dom";
+import { download, el, setProp, setText, setHidden } from "./ui/dom";
 import { BodeHandles } from "./ui/handles";
 import { ControllerToggles, PlantPanel, ScenarioPanel } from "./ui/panels";
 import { ParamPanel } from "./ui/params";
@@ -477,10 +477,10 @@ class App {
     this.plantPanel.refresh(design);
     this.scenarioPanel.refresh(design);
     document.querySelectorAll<HTMLInputElement>("[data-units]").forEach((radio) => {
-      radio.checked = radio.value === design.units;
+      setProp(radio, "checked", radio.value === design.units);
     });
     const harmonic = document.querySelector<HTMLSelectElement>("[data-harmonic]");
-    if (harmonic) harmonic.value = String(design.harmonicN);
+    if (harmonic) setProp(harmonic, "value", String(design.harmonicN));
   }
 
   /** What the stability test depends on: plant and parameters (all eight controllers are tested). */

@@ -8,7 +8,7 @@ import type { DesignSpec, DesignState, ParamValue } from "../state";
 import type { DesignStore } from "../store";
 import type { DesignCglpResponse, DesignSolveFor } from "../types";
 import { describeError } from "./closedloop";
-import { el, uniqueId, setText, setHidden } from "./dom";
+import { el, uniqueId, setProp, setText, setHidden } from "./dom";
 
 export interface DesignSolve {
   response: DesignCglpResponse;
@@ -136,7 +136,7 @@ export class DesignHelper {
     const solved = this.solved;
     setHidden(this.results, solved === null);
     if (!solved) {
-      this.applyButton.disabled = true;
+      setProp(this.applyButton, "disabled", true);
       return;
     }
     const { response } = solved;
@@ -150,7 +150,7 @@ export class DesignHelper {
       solved.plantKey === this.plantKey();
     const chosen = solvedValue(response, this.spec.params);
     const applied = fits && !("error" in chosen) && design.params[chosen.name] === chosen.value;
-    this.applyButton.disabled = !fits || applied;
+    setProp(this.applyButton, "disabled", !fits || applied);
     setText(this.status, !fits ? "the design changed since this solve: solve again" : applied ? "applied" : "");
   }
 }

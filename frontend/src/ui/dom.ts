@@ -54,3 +54,8 @@ export function setHidden(element: HTMLElement, hidden: boolean): void {
 export function setAttr(element: Element, name: string, value: string): void {
   if (element.getAttribute(name) !== value) element.setAttribute(name, value);
 }
+
+/** Set a property (`value`, `checked`, `disabled` …) only when it differs. */
+export function setProp<E extends HTMLElement, K extends keyof E>(element: E, key: K, value: E[K]): void {
+  if (element[key] !== value) element[key] = value;
+}

@@ -6,7 +6,7 @@ import { formatNumber } from "../numeric";
 import type { DesignState, PlantState, ScenarioState } from "../state";
 import type { DesignStore } from "../store";
 import type { ControllerSpec } from "../types";
-import { el, uniqueId, setText, setHidden } from "./dom";
+import { el, uniqueId, setProp, setText, setHidden } from "./dom";
 
 export class ControllerToggles {
   private readonly boxes = new Map<string, HTMLInputElement>();
@@ -35,7 +35,7 @@ export class ControllerToggles {
   }
 
   refresh(design: DesignState): void {
-    for (const [id, box] of this.boxes) box.checked = design.visible[id] ?? false;
+    for (const [id, box] of this.boxes) setProp(box, "checked", design.visible[id] ?? false);
   }
 }
 
@@ -194,12 +194,12 @@ export class PlantPanel {
 
   refresh(design: DesignState): void {
     const plant = design.plant;
-    this.radios.get(plant.kind)!.checked = true;
+    setProp(this.radios.get(plant.kind)!, "checked", true);
     this.showSections(plant.kind);
     if (plant.kind === "tf") {
-      this.numInput.value = plant.num.join(", ");
-      this.denInput.value = plant.den.join(", ");
-      this.delayInput.value = String(plant.delayS);
+      setProp(this.numInput, "value", plant.num.join(", "));
+      setProp(this.denInput, "value", plant.den.join(", "));
+      setProp(this.delayInput, "value", String(plant.delayS));
     } else if (plant.kind === "frd" && plant !== this.loadedFrf) {
       this.loadedFrf = plant;
       setText(this.fileStatus, `${plant.name}: ${plant.freqHz.length} points`);
@@ -275,14 +275,14 @@ export class ScenarioPanel {
 
   refresh(design: DesignState): void {
     const scenario = design.scenario;
-    this.target.value = scenario.target;
+    setProp(this.target, "value", scenario.target);
     const values: Record<string, number> = {
       ...scenario,
       bandLowHz: scenario.noiseBandHz[0],
       bandHighHz: scenario.noiseBandHz[1],
     } as unknown as Record<string, number>;
     for (const [key, input] of this.inputs) {
-      if (document.activeElement !== input) input.value = String(values[key]);
+      if (document.activeElement !== input) setProp(input, "value", String(values[key]));
     }
   }
 }

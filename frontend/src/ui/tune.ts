@@ -13,7 +13,7 @@ import {
 import type { TunePoint, TuneRequest, TuneStarted, TuneStatus } from "../types";
 import { ChartCard } from "./charts";
 import { describeError } from "./closedloop";
-import { el, uniqueId, setText, setHidden } from "./dom";
+import { el, uniqueId, setProp, setText, setHidden } from "./dom";
 
 export const TUNE_POLL_MS = 500;
 
@@ -361,7 +361,7 @@ export class TunePanel {
     const run = this.run;
     const best = run?.status?.status === "done" ? run.status.best : null;
     if (!run || !best) {
-      this.applyButton.disabled = true;
+      setProp(this.applyButton, "disabled", true);
       setText(this.message, run?.status?.status === "done" ? "no feasible design found: lower the PM floor or " +
         "raise maxiter / popsize" : "");
       return;
@@ -369,7 +369,7 @@ export class TunePanel {
     const fits = sameParamsExceptTuned(run.params, design.params) && run.plantKey === this.context.plantKey();
     const values = tunedValues(best, this.spec.params);
     const applied = fits && design.params.w_r_rad_s === values.w_r_rad_s && design.params.gamma === values.gamma;
-    this.applyButton.disabled = !fits || applied;
+    setProp(this.applyButton, "disabled", !fits || applied);
     setText(this.message, !fits ? "the design changed since this run (other parameters or plant): tune again"
       : applied ? "applied" : "");
   }
