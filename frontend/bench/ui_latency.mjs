@@ -1,15 +1,21 @@
 // Input → redraw latency of the tuning session in headless Chromium against a live server.
 //
-//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--param w_r_rad_s] [--http]
+//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--param w_r_rad_s] [--http] [--acked]
 //
 // Drags ω_r (or --param: any parameter; the handle pass only for ω_i, ω_I2, ω_r, ω_b) through 50 positions,
-// first with the slider, then with the Bode-plot handle, one pointer move every ~16 ms (a 60 Hz mouse), each
-// drag from a random value near the current one of a design no earlier run has seen (no cache helps, except
-// the drag's own way back), and reads the app's trace (window.__resetlabTrace): for every input (a store
-// revision) the time until a frequency redraw of that revision or a later one, and until every plot
-// (frequency + step + sine with short horizons while dragging) shows it; the noise spectrum follows on release. A second pass moves one position at a time and waits for
-// the redraw (pure round trip, no queueing). Goals: frequency p95 ≤ 50 ms, with time plots p95 ≤ 200 ms,
-// ≥ 20 frequency redraws per second.
+// first with the slider, then with the Bode-plot handle, and reads the app's trace (window.__resetlabTrace): for
+// every input (a store revision) the time until a frequency redraw of that revision or a later one, and until
+// every plot (frequency + step + sine with short horizons while dragging) shows it; the noise spectrum follows on
+// release. Each drag starts from a random value near the current one of a design no earlier run has seen (no
+// cache helps, except the drag's own way back).
+//
+// The pointer moves as a mouse does: one move every 16 ms (60 Hz) sent without waiting for the page, which takes
+// them in at most once per frame (Chromium coalesces pointer moves), so a busy page gets fewer, larger steps.
+// --acked waits for the page to take each move before the next one is sent, as Playwright's mouse.move does: the
+// page then sets the pace (every 40–60 ms on this 2-core VM, so about 20 inputs per second); this is how the
+// bench drove the pointer until 2026-12-13 and its figures are kept comparable that way.
+// A last pass moves one position at a time and waits for the redraw (pure round trip, no queueing).
+// Goals: frequency p95 ≤ 50 ms, with time plots p95 ≤ 200 ms, ≥ 20 frequency redraws per second.
 
 import { launchBrowser, newPage, openApp, serverUrl } from "../../tests/browser/helpers.mjs";
 
@@ -23,6 +29,8 @@ const INTERVAL_MS = Number(option("interval-ms", 16));
 const PARAM = option("param", "w_r_rad_s");
 /** --http: no WebSocket in the page, so the app sends everything over HTTP (to compare with the live socket). */
 const HTTP_ONLY = args.includes("--http");
+/** --acked: each pointer move waits until the page has taken the previous one (see the top of this file). */
+const ACKED = args.includes("--acked");
 const HANDLE_PARAMS = ["w_i_rad_s", "w_i2_rad_s", "w_r_rad_s", "w_b_rad_s"];
 /** Time plots that follow a drag (short horizons); the noise spectrum is recomputed on release. */
 const LIVE_TIME_CHANNELS = ["step", "sine"];
@@ -69,24 +77,54 @@ async function pointerPath(page, kind) {
   return { x: box.x + box.width / 2, y: box.y + box.height / 2, stepPx: 3 };
 }
 
+/**
+ * A mouse held down on the slider or handle, moved every INTERVAL_MS. Without --acked the moves go straight to
+ * the browser (DevTools protocol) without waiting for the page; with --acked through Playwright's mouse, which
+ * waits until the page has taken each one.
+ */
+async function pressedMouse(page, x, y) {
+  if (ACKED) {
+    await page.mouse.move(x, y);
+    await page.mouse.down();
+    return { move: (toX) => page.mouse.move(toX, y), settled: async () => undefined, release: () => page.mouse.up() };
+  }
+  const cdp = await page.context().newCDPSession(page);
+  let lastX = x;
+  const send = (type, atX, extra) => cdp.send("Input.dispatchMouseEvent", { type, x: atX, y, button: "left", ...extra });
+  await send("mouseMoved", x, { button: "none" });
+  await send("mousePressed", x, { buttons: 1, clickCount: 1 });
+  const moves = [];
+  return {
+    move: (toX) => {
+      lastX = toX;
+      moves.push(send("mouseMoved", toX, { buttons: 1 }));
+    },
+    settled: () => Promise.all(moves),
+    release: async () => {
+      await send("mouseReleased", lastX, { clickCount: 1 });
+      await cdp.detach();
+    },
+  };
+}
+
 /** Drag out and back; `direction` −1 (the warm-up) visits other positions, so the measured ones hit no cache. */
 async function pacedDrag(page, kind, direction = 1) {
   const { x, y, stepPx } = await pointerPath(page, kind);
-  await page.mouse.move(x, y);
-  await page.mouse.down();
+  const mouse = await pressedMouse(page, x, y);
   const since = await page.evaluate(() => {
     performance.clearResourceTimings();
     return performance.now();
   });
+  const started = Date.now();
   for (let i = 1; i <= MOVES; i++) {
-    const started = Date.now();
     const offset = i <= MOVES / 2 ? i : Math.max(5, MOVES - i); // out and back, staying near the design
-    await page.mouse.move(x + direction * offset * stepPx, y);
-    await sleep(Math.max(0, INTERVAL_MS - (Date.now() - started)));
+    await mouse.move(x + direction * offset * stepPx);
+    await sleep(Math.max(0, started + i * INTERVAL_MS - Date.now()));
   }
+  await mouse.settled();
   const dragEnd = await page.evaluate(() => performance.now());
   const releasedAt = dragEnd;
-  await page.mouse.up();
+  await mouse.release();
   await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"), null, { timeout: 60_000 });
   await sleep(100);
   const trace = await page.evaluate(() => window.__resetlabTrace);
@@ -105,7 +143,8 @@ async function pacedDrag(page, kind, direction = 1) {
     ...performance.getEntriesByType("resource").filter((e) => e.name.includes("/api/analyze") && e.startTime <= end)
       .map((e) => ({ serverMs: e.serverTiming.find((t) => t.name === "app")?.duration ?? NaN, totalMs: e.duration })),
   ], { from: since, end: dragEnd });
-  return { frequency, all, fps, releaseToFullMs: Math.max(...fullDraws) - releasedAt, analyses };
+  const inputsPerS = frequency.inputs / ((dragEnd - since) / 1000);
+  return { frequency, all, fps, inputsPerS, releaseToFullMs: Math.max(...fullDraws) - releasedAt, analyses };
 }
 
 async function stepAndWait(page) {
@@ -156,6 +195,7 @@ const randomStart = (page) => enter(page, PARAM, 10 ** (0.4 * Math.random() - 0.
 
 async function main() {
   console.log(`ResetLab UI latency, ${serverUrl()}, ${PARAM}, ${MOVES} positions, pointer move every ${INTERVAL_MS} ms` +
+    (ACKED ? " once the page has taken the previous one" : "") +
     (HTTP_ONLY ? ", HTTP only" : ", analyses and simulations over the live socket"));
   const browser = await launchBrowser();
   try {
@@ -173,7 +213,7 @@ async function main() {
       const result = await pacedDrag(page, kind);
       const p95Frequency = percentile(result.frequency.values, 95);
       const p95All = percentile(result.all.values, 95);
-      console.log(`\n${PARAM} ${kind}, paced drag (${result.frequency.inputs} inputs):`);
+      console.log(`\n${PARAM} ${kind}, paced drag (${result.frequency.inputs} inputs, ${result.inputsPerS.toFixed(1)} per second):`);
       console.log(`  input → frequency plots redrawn: ${fmt(result.frequency.values)}  [goal p95 ≤ 50 ms]`);
       console.log(`  input → frequency + step + sine plots (short horizons): ${fmt(result.all.values)}  [goal p95 ≤ 200 ms]`);
       console.log(`  frequency redraws during the drag: ${result.fps.toFixed(1)} per second  [goal ≥ 20]`);
