@@ -2,12 +2,13 @@
 //
 //   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--param w_r_rad_s] [--http] [--acked]
 //
-// Drags ω_r (or --param: any parameter; the handle pass only for ω_i, ω_I2, ω_r, ω_b) through 50 positions,
-// first with the slider, then with the Bode-plot handle, and reads the app's trace (window.__resetlabTrace): for
-// every input (a store revision) the time until a frequency redraw of that revision or a later one, and until
-// every plot (frequency + step + sine with short horizons while dragging) shows it; the noise spectrum follows on
-// release. Each drag starts from a random value near the current one of a design no earlier run has seen (no
-// cache helps, except the drag's own way back).
+// Drags ω_r (or --param: any parameter; the handle pass only for ω_i, ω_I2, ω_r, ω_b) through 50 positions
+// with the slider and with the Bode-plot handle, the page at its top (the time plots below the fold do not follow
+// a drag there), then with the slider and the step and sine plots scrolled into view, and reads the app's trace
+// (window.__resetlabTrace): for every input (a store revision) the time until a frequency redraw of that
+// revision or a later one, and (time plots in view) until the step and sine plots, short horizons while dragging,
+// show it too; the noise spectrum follows on release. Each drag starts from a random value near the current one
+// of a design no earlier run has seen (no cache helps, except the drag's own way back).
 //
 // The pointer moves as a mouse does: one move every 16 ms (60 Hz) sent without waiting for the page, which takes
 // them in at most once per frame (Chromium coalesces pointer moves), so a busy page gets fewer, larger steps.
@@ -15,7 +16,8 @@
 // page then sets the pace (every 40–60 ms on this 2-core VM, so about 20 inputs per second); this is how the
 // bench drove the pointer until 2026-12-13 and its figures are kept comparable that way.
 // A last pass moves one position at a time and waits for the redraw (pure round trip, no queueing).
-// Goals: frequency p95 ≤ 50 ms, with time plots p95 ≤ 200 ms, ≥ 20 frequency redraws per second.
+// Goals: frequency p95 ≤ 50 ms (page at the top), with time plots p95 ≤ 200 ms (time plots in view), ≥ 20
+// frequency redraws per second.
 
 import { launchBrowser, newPage, openApp, serverUrl } from "../../tests/browser/helpers.mjs";
 
@@ -190,6 +192,15 @@ async function enter(page, param, scale) {
 const uniqueDesign = (page) =>
   enter(page, PARAM === "w_d_rad_s" ? "w_t_rad_s" : "w_d_rad_s", 1 + 0.0005 * (1 + Math.random()));
 
+/** Scroll the step and sine plots into view, or the page back to its top. */
+async function showTimePlots(page, inView) {
+  await page.evaluate((show) => {
+    if (show) document.querySelector("[data-chart=step]").scrollIntoView({ block: "center" });
+    else window.scrollTo(0, 0);
+  }, inView);
+  await sleep(300); // the app learns what is on screen from an IntersectionObserver
+}
+
 /** Start each drag from a random value near the current one (×10^±0.2). */
 const randomStart = (page) => enter(page, PARAM, 10 ** (0.4 * Math.random() - 0.2));
 
@@ -207,24 +218,33 @@ async function main() {
     await randomStart(page);
     await pacedDrag(page, "slider", -1);
 
+    // Time plots follow a drag only while they are on screen: the frequency passes drag with the page at its top
+    // (time plots below the fold, as a user tuning the loop shape sees it), the last pass with the step and sine
+    // plots scrolled into view.
     let pass = true;
-    for (const kind of HANDLE_PARAMS.includes(PARAM) ? ["slider", "handle"] : ["slider"]) {
+    const kinds = HANDLE_PARAMS.includes(PARAM) ? ["slider", "handle"] : ["slider"];
+    for (const { kind, timePlots } of [...kinds.map((kind) => ({ kind, timePlots: false })), { kind: "slider", timePlots: true }]) {
+      await showTimePlots(page, timePlots);
       await randomStart(page);
       const result = await pacedDrag(page, kind);
       const p95Frequency = percentile(result.frequency.values, 95);
       const p95All = percentile(result.all.values, 95);
-      console.log(`\n${PARAM} ${kind}, paced drag (${result.frequency.inputs} inputs, ${result.inputsPerS.toFixed(1)} per second):`);
-      console.log(`  input → frequency plots redrawn: ${fmt(result.frequency.values)}  [goal p95 ≤ 50 ms]`);
-      console.log(`  input → frequency + step + sine plots (short horizons): ${fmt(result.all.values)}  [goal p95 ≤ 200 ms]`);
+      console.log(`\n${PARAM} ${kind}, ${timePlots ? "step and sine plots in view" : "page at the top"}, paced drag ` +
+        `(${result.frequency.inputs} inputs, ${result.inputsPerS.toFixed(1)} per second):`);
+      console.log(`  input → frequency plots redrawn: ${fmt(result.frequency.values)}` +
+        (timePlots ? "" : "  [goal p95 ≤ 50 ms]"));
+      if (timePlots) {
+        console.log(`  input → frequency + step + sine plots (short horizons): ${fmt(result.all.values)}  [goal p95 ≤ 200 ms]`);
+      }
       console.log(`  frequency redraws during the drag: ${result.fps.toFixed(1)} per second  [goal ≥ 20]`);
       console.log(`  release → full-horizon step, sine and noise plots: ${result.releaseToFullMs.toFixed(0)} ms`);
       console.log(`  live analyses: server ${fmt(result.analyses.map((a) => a.serverMs))}; ` +
         `round trip ${fmt(result.analyses.map((a) => a.totalMs))}`);
-      pass &&= p95Frequency <= 50 && p95All <= 200 && result.fps >= 20;
+      pass &&= (timePlots ? p95All <= 200 : p95Frequency <= 50) && result.fps >= 20;
     }
     await randomStart(page);
     const single = await stepAndWait(page);
-    console.log(`\n${PARAM} slider, one position at a time (round trip without queueing):`);
+    console.log(`\n${PARAM} slider, step and sine plots in view, one position at a time (round trip without queueing):`);
     console.log(`  input → frequency plots redrawn: ${fmt(single.frequencyMs)}`);
     console.log(`  input → frequency + step + sine plots: ${fmt(single.allMs)}`);
     if (problems.length) console.log(`\nconsole problems: ${problems.join("; ")}`);

@@ -575,6 +575,11 @@ class App {
     const design = this.store.state;
     if (!analysis || !this.analysis) return;
     if (!plantSupportsTimeDomain(design.plant) || analysis.request.plant.kind === "frd") return;
+    // While dragging, only the time plots on screen follow (the others catch up on release): off screen they
+    // would take server and main-thread time from the frequency plots for nothing anyone sees.
+    const channels = this.dragging ? LIVE_TIME_CHANNELS.filter((name) => this.timeChart(name).onScreen)
+      : (["step", "sine", "noise"] as const);
+    if (channels.length === 0) return;
     if (this.liveTimeTimer !== null) {
       clearTimeout(this.liveTimeTimer);
       this.liveTimeTimer = null;
@@ -590,7 +595,6 @@ class App {
       }
       this.lastLiveTimeRequestAt = performance.now();
     }
-    const channels = this.dragging ? LIVE_TIME_CHANNELS : (["step", "sine", "noise"] as const);
     for (const name of channels) {
       const scenario = this.scenarioRequest(name, design, this.dragging);
       const maxPoints = this.dragging ? LIVE_MAX_TIME_POINTS : MAX_TIME_POINTS;
@@ -703,8 +707,12 @@ class App {
     const charts = name === "analyze"
       ? [this.charts.magnitude, this.charts.phase, this.charts.harmonic, this.charts.sensitivity, this.charts.nyquist,
         this.closedLoop.chart]
-      : [name === "step" ? this.charts.step : name === "sine" ? this.charts.sine : this.charts.cpsd];
+      : [this.timeChart(name)];
     for (const chart of charts) chart.setBusy(busy);
+  }
+
+  private timeChart(name: TimeChannelName): LineChart {
+    return name === "step" ? this.charts.step : name === "sine" ? this.charts.sine : this.charts.cpsd;
   }
 
   private setTaskBusy(name: TaskName, busy: boolean): void {
@@ -831,7 +839,7 @@ class App {
     const design = this.store.state;
     if (!response || !plantSupportsTimeDomain(design.plant)) return;
     const results = response.results;
-    const chart = name === "step" ? this.charts.step : name === "sine" ? this.charts.sine : this.charts.cpsd;
+    const chart = this.timeChart(name);
     const styled = (result: SimulationResult, index: number) => {
       const style = this.curveStyle(result.id, index);
       return { id: result.id, label: result.stable ? style.name : `${style.name} (unstable)`, colour: style.colour,

@@ -89,6 +89,39 @@ describe("ResetLab browser session", () => {
     });
   }
 
+  test("while a slider is dragged the time plots follow only when they are on screen", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const slider = "[data-param=w_r_rad_s] input[type=range]";
+      const liveTimeDraws = () => page.evaluate(() =>
+        window.__resetlabTrace.draws.filter((d) => d.live && (d.channel === "step" || d.channel === "sine")).length);
+      const stepTop = async () => (await page.locator("[data-chart=step]").boundingBox()).y;
+      const viewportHeight = page.viewportSize().height;
+      // the page at its top: the step and sine plots are below the fold
+      assert.ok(await stepTop() > viewportHeight);
+      let drawn = await liveTimeDraws();
+      let revision = await drawnAnalysisRevision(page);
+      await dragSlider(page, slider, -0.06, 30);
+      await waitForNewAnalysis(page, revision);
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      assert.equal(await liveTimeDraws(), drawn, "no short-horizon time plots while they are off screen");
+      const final = Number(await page.evaluate(() => document.body.dataset.revision));
+      assert.ok(Number(await page.evaluate(() => document.body.dataset.drawnStep)) >= final,
+        "the release brings the time plots up to date");
+      // scrolled into view (the controls stay where they are)
+      await page.locator("[data-chart=step]").scrollIntoViewIfNeeded();
+      await page.waitForTimeout(300);
+      assert.ok(await stepTop() < viewportHeight);
+      drawn = await liveTimeDraws();
+      revision = await drawnAnalysisRevision(page);
+      await dragSlider(page, slider, 0.06, 30);
+      await waitForNewAnalysis(page, revision);
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      assert.ok(await liveTimeDraws() > drawn, "short-horizon time plots follow the drag on screen");
+      assert.deepEqual(problems, []);
+    });
+  });
+
   test("dragging the ω_r handle on the Bode plot changes ω_r and CgLp-PI²D's phase margin", async () => {
     await withPage(async ({ page, problems }) => {
       await openApp(page);

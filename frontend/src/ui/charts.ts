@@ -35,9 +35,20 @@ export interface ChartOptions {
   onToggle?: (id: string, show: boolean) => void;
 }
 
+/** Which cards are on screen (at least partly): one observer for all of them. */
+const onScreenCards = new WeakMap<Element, ChartCard>();
+const onScreen = typeof IntersectionObserver === "undefined" ? null : new IntersectionObserver((entries) => {
+  for (const entry of entries) {
+    const card = onScreenCards.get(entry.target);
+    if (card) card.onScreen = entry.isIntersecting;
+  }
+});
+
 /** The card (title bar, PNG button, plot host, message overlay) shared by all charts. */
 export abstract class ChartCard {
   readonly card: HTMLElement;
+  /** Whether the card is at least partly in the viewport (true where that cannot be observed). */
+  onScreen = true;
   protected readonly host: HTMLElement;
   private readonly message: HTMLElement;
   protected plot: uPlot | null = null;
@@ -55,6 +66,8 @@ export abstract class ChartCard {
     parent.append(this.card);
     this.resizeObserver = new ResizeObserver(() => this.resize());
     this.resizeObserver.observe(this.host);
+    onScreenCards.set(this.card, this);
+    onScreen?.observe(this.card);
   }
 
   protected width(): number {
