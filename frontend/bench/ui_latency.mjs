@@ -13,7 +13,7 @@
 // The pointer moves as a mouse does: one move every 16 ms (60 Hz) sent without waiting for the page, which takes
 // them in at most once per frame (Chromium coalesces pointer moves), so a busy page gets fewer, larger steps.
 // --acked waits for the page to take each move before the next one is sent, as Playwright's mouse.move does: the
-// page then sets the pace (every 40–60 ms on this 2-core VM, so about 20 inputs per second); this is how the
+// page then sets the pace (every 30–50 ms on this 2-core VM, 20–30 inputs per second); this is how the
 // bench drove the pointer until 2026-12-13 and its figures are kept comparable that way.
 // A last pass moves one position at a time and waits for the redraw (pure round trip, no queueing).
 // Goals: frequency p95 ≤ 50 ms (page at the top), with time plots p95 ≤ 200 ms (time plots in view), ≥ 20
