@@ -67,6 +67,10 @@ export class BodeHandles {
     knob.addEventListener("pointerdown", (event) => {
       event.preventDefault();
       event.stopPropagation();
+      // The handle takes the focus (arrow keys then move it), as a slider does when grabbed. Left in a numeric
+      // entry, the focus would make every drag step rewrite a focused text field: a caret update and a
+      // synchronous layout each time (about 1 ms a step).
+      knob.focus({ preventScroll: true });
       knob.setPointerCapture(event.pointerId);
       this.dragging = entry();
       // the plot does not move during a drag: measuring it once spares a forced layout per pointer move
