@@ -95,6 +95,21 @@ def test_preset_parameters_are_validated():
         preset("lqr")
 
 
+def test_presets_differing_only_in_normalisation_share_their_compiled_system():
+    # ω_c and normalize set the normalisation gain only; the block diagram is compiled once for both
+    a, b_ = preset("cglp_pi2d", w_c_rad_s=500.0), preset("cglp_pi2d", w_c_rad_s=900.0, normalize=False)
+    assert a.system is b_.system and a.structure is b_.structure
+    assert (a.w_c_rad_s, a.normalize, b_.w_c_rad_s, b_.normalize) == (500.0, True, 900.0, False)
+    assert a.params["w_c_rad_s"] == 500.0 and b_.params["w_c_rad_s"] == 900.0
+    # any other parameter is a different system, with the same values as a fresh compile
+    c = preset("cglp_pi2d", w_c_rad_s=500.0, w_r_rad_s=1500.0)
+    assert c.system is not a.system
+    fresh = structure("cglp_pi2d", w_r_rad_s=1500.0).compile()
+    np.testing.assert_array_equal(c.system.A, fresh.A)
+    np.testing.assert_array_equal(c.system.C, fresh.C)
+    assert c.system.reset == fresh.reset
+
+
 def test_pi2d_is_pid_times_second_integrator():
     got = hosidf_w(preset("pi2d").system, W, [1])[0]
     ref = hosidf_w(preset("pid").system, W, [1])[0] * (1 + 2 * np.pi * 30 / (1j * W))

@@ -8,7 +8,7 @@ import resetlab
 from resetlab.core import describing
 from resetlab.core.blocks import series, state_space, tf
 from resetlab.core.errors import InvalidFrequencyError, ResetLabError, SingularResetError, UnstableModeError
-from resetlab.core.presets import PRESETS, preset
+from resetlab.core.presets import PRESETS, preset, structure
 
 from numerics import rel_norm_err
 
@@ -160,8 +160,8 @@ def test_output_gain_scales_every_harmonic():
 
 
 def test_equal_systems_share_decomposition_and_responses():
-    # two compiles of one design (what two requests do; ω_c only sets the normalisation gain) are equal systems
-    a, b = preset("c_ibhpf", w_c_rad_s=900.0).system, preset("c_ibhpf", w_c_rad_s=1100.0).system
+    # two compiles of one design are equal systems (presets compile a design once: compile its structure twice)
+    a, b = structure("c_ibhpf").compile(), structure("c_ibhpf").compile()
     assert a is not b and describing._spectral(a) is describing._spectral(b)
     w = W_GRID[::7]
     first = describing.hosidf_w(a, w, [1, 3])
