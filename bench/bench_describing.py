@@ -12,7 +12,7 @@ import numpy as np
 
 from resetlab.core import describing
 from resetlab.core.describing import hosidf_reference, hosidf_w
-from resetlab.core.presets import all_presets
+from resetlab.core.presets import PRESETS, all_presets, structure
 
 ORDERS = [1, 3, 5, 7, 9]
 W = 2 * np.pi * np.logspace(-1, 4, 1000)
@@ -40,7 +40,7 @@ def main(repeats: int = 51):
         t_fast.append(time.perf_counter() - t0)
     t_cold = []
     for _ in range(repeats):
-        fresh = [c.system for c in all_presets()]  # new objects, no content cache: decomposition rebuilt
+        fresh = [structure(i).compile() for i in PRESETS]  # new objects, no content cache: decomposition rebuilt
         describing._SPECTRA.clear()
         t0 = time.perf_counter()
         fast(fresh)
