@@ -15,11 +15,11 @@ import { DependencyMap, mergeAnalysis } from "./dependency";
 import { controllerFingerprint, hashString, SimulationCache } from "./simcache";
 import {
   defaultDesign, designFromFile, designToFile, HARMONIC_ORDERS, plantRequest, plantSupportsTimeDomain,
-  specFromPresets, type DesignSpec, type DesignState, type HarmonicOrder,
+  specFromPresets, type DesignSpec, type DesignState, type FrequencyUnit, type HarmonicOrder,
 } from "./state";
 import { DesignStore, type Change } from "./store";
 import type {
-  AnalyzeRequest, AnalyzeResponse, PresetsResponse, ScenarioRequest, ScenarioTarget, SimulateRequest,
+  AnalyzeRequest, AnalyzeResponse, ComplexSeries, PresetsResponse, ScenarioRequest, ScenarioTarget, SimulateRequest,
   SimulateResponse, SimulationResult, SimulationSignal, ValidationIssue,
 } from "./types";
 import { LineChart, NyquistChart, type CurveSpec } from "./ui/charts";
@@ -91,6 +91,22 @@ declare global {
   }
 }
 
+/**
+ * `fn` remembered per argument object. Keeps the curves of controllers an answer did not recompute the same arrays,
+ * so the charts reuse their paths (see reusingPaths in ui/charts.ts).
+ */
+function perObject<K extends object, V>(fn: (key: K) => V): (key: K) => V {
+  const known = new WeakMap<K, V>();
+  return (key) => {
+    if (!known.has(key)) known.set(key, fn(key));
+    return known.get(key)!;
+  };
+}
+
+const loopMagnitudeDb = perObject(magnitudeDb);
+const loopPhaseDeg = perObject((loop: ComplexSeries) => unwrapDeg(phaseDeg(loop), PHASE_ANCHOR_DEG));
+const loopSensitivityDb = perObject(sensitivityDb);
+
 const TRACE_LIMIT = 5000;
 const trace: Trace = { changes: [], draws: [], work: [], live: [] };
 window.__resetlabTrace = trace;
@@ -126,6 +142,7 @@ class App {
   private readonly tunePanel: TunePanel;
   /** The last analysis that carried closed_loop (a committed one): drawn in the pseudo-sensitivity plot. */
   private closedLoopAnalysis: AnalyzeResponse | null = null;
+  private displayedGrid: { freqHz: number[]; units: FrequencyUnit; x: number[] } | null = null;
   private stabilityAbort: AbortController | null = null;
   private stabilityKey = "";
   private readonly busyTasks = new Set<TaskName>();
@@ -771,7 +788,7 @@ class App {
     const analysis = this.analysis;
     if (!analysis) return;
     const design = this.store.state;
-    const x = analysis.freq_hz.map((f) => freqHzToDisplay(f, design.units));
+    const x = this.frequencyAxis(analysis.freq_hz, design.units);
     const xLabel = `frequency (${unitLabel(design.units)})`;
     const curves = (values: (result: AnalyzeResponse["results"][number]) => CurveSpec["values"]) =>
       analysis.results.map((result, index): CurveSpec => {
@@ -779,9 +796,9 @@ class App {
         return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
           values: values(result), show: design.visible[result.id] ?? true };
       });
-    this.charts.magnitude.render(x, curves((r) => magnitudeDb(r.loop)), xLabel);
-    this.charts.phase.render(x, curves((r) => unwrapDeg(phaseDeg(r.loop), PHASE_ANCHOR_DEG)), xLabel);
-    this.charts.sensitivity.render(x, curves((r) => sensitivityDb(r.loop)), xLabel);
+    this.charts.magnitude.render(x, curves((r) => loopMagnitudeDb(r.loop)), xLabel);
+    this.charts.phase.render(x, curves((r) => loopPhaseDeg(r.loop)), xLabel);
+    this.charts.sensitivity.render(x, curves((r) => loopSensitivityDb(r.loop)), xLabel);
 
     this.charts.nyquist.render(analysis.results.map((result, index) => {
       const style = this.curveStyle(result.id, index);
@@ -791,6 +808,16 @@ class App {
     this.margins.render(analysis.results, design);
     if (this.closedLoopAnalysis) this.closedLoop.render(this.closedLoopAnalysis, design);
     this.drawHarmonic(analysis, design, x, xLabel);
+  }
+
+  /** The frequency grid in display units: the last array while the grid and the units are the same. */
+  private frequencyAxis(freqHz: number[], units: FrequencyUnit): number[] {
+    const last = this.displayedGrid;
+    if (last && last.units === units && last.freqHz.length === freqHz.length &&
+      last.freqHz.every((f, i) => f === freqHz[i])) return last.x;
+    const x = freqHz.map((f) => freqHzToDisplay(f, units));
+    this.displayedGrid = { freqHz, units, x };
+    return x;
   }
 
   /** n-th harmonic: the harmonic loop H_n(ω)·P(jnω) when the API sends it, else the controller's HOSIDF. */
@@ -806,7 +833,7 @@ class App {
       const style = this.curveStyle(result.id, index);
       const series = (withLoops ? result.harmonic_loops?.[n] : result.hosidf[n])!;
       return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
-        values: magnitudeDb(series), show: design.visible[result.id] ?? true };
+        values: loopMagnitudeDb(series), show: design.visible[result.id] ?? true };
     });
     setText(this.charts.harmonic.card.querySelector("h3")!, withLoops
       ? `Harmonic n = ${n}: |H${n}(ω)·P(j${n}ω)| of the reset controllers`

@@ -122,6 +122,43 @@ describe("ResetLab browser session", () => {
     });
   });
 
+  test("a live drag draws the frequency plots exactly as the full analysis of the same design does", async () => {
+    // Live answers carry only the controllers ω_r acts on; the charts keep the other curves' paths. Held still,
+    // the drag's last live picture must equal the one the release's full analysis draws from scratch.
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const charts = ["bode-magnitude", "bode-phase", "harmonic", "sensitivity", "nyquist"];
+      const pixels = () => page.evaluate((keys) =>
+        keys.map((key) => document.querySelector(`[data-chart=${key}] canvas`).toDataURL()), charts);
+      const drawnLive = () => page.evaluate(() => {
+        const last = window.__resetlabTrace.draws.filter((d) => d.channel === "analyze").at(-1);
+        return last.live && last.revision === Number(document.body.dataset.revision);
+      });
+      const before = await pixels();
+      const slider = page.locator("[data-param=w_r_rad_s] input[type=range]");
+      const box = await slider.boundingBox();
+      const { value, max } = await slider.evaluate((input) => ({ value: Number(input.value), max: Number(input.max) }));
+      const x = box.x + 8 + ((box.width - 16) * value) / max;
+      const y = box.y + box.height / 2;
+      await page.mouse.move(x, y);
+      await page.mouse.down();
+      await page.mouse.move(x - 30, y, { steps: 15 });
+      await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"));
+      assert.ok(await drawnLive(), "the last draw is the live answer of the current position");
+      const live = await pixels();
+      const revision = await drawnAnalysisRevision(page);
+      await page.mouse.up();
+      await waitForNewAnalysis(page, revision);
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      const committed = await pixels();
+      charts.forEach((key, i) => {
+        assert.notEqual(live[i], before[i], `${key}: the drag redrew it`);
+        assert.equal(live[i], committed[i], `${key}: live picture = full analysis picture`);
+      });
+      assert.deepEqual(problems, []);
+    });
+  });
+
   test("dragging the ω_r handle on the Bode plot changes ω_r and CgLp-PI²D's phase margin", async () => {
     await withPage(async ({ page, problems }) => {
       await openApp(page);

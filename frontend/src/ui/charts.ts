@@ -149,15 +149,37 @@ const axisFont = "11px system-ui, sans-serif";
 const CURVE_WIDTH_PX = 1;
 const gridStroke = "#e4e4e4";
 
-function numberTicks(_u: uPlot, splits: number[]): string[] {
-  return splits.map((value) => (value === null ? "" : formatNumber(value, 3)));
+/**
+ * A path builder that hands back a series' last paths while what they depend on is the same: its data arrays, the
+ * index range, both scales and the plot box. uPlot rebuilds every series' paths on setData; during a drag only the
+ * curves of the controllers the parameter acts on change (the app keeps the other curves' arrays), so most paths
+ * are reused. `dataOf` lists the arrays a series is drawn from.
+ */
+export function reusingPaths(build: uPlot.Series.PathBuilder,
+  dataOf: (u: uPlot, seriesIdx: number) => unknown[]): uPlot.Series.PathBuilder {
+  const last = new Map<number, { key: unknown[]; paths: uPlot.Series.Paths | null }>();
+  return (u, seriesIdx, idx0, idx1) => {
+    const { x, y } = u.scales;
+    const { left, top, width, height } = u.bbox;
+    const key = [...dataOf(u, seriesIdx), idx0, idx1, x.min, x.max, y.min, y.max, left, top, width, height];
+    const kept = last.get(seriesIdx);
+    if (kept && kept.key.length === key.length && kept.key.every((value, i) => value === key[i])) return kept.paths;
+    const paths = build(u, seriesIdx, idx0, idx1);
+    last.set(seriesIdx, { key, paths });
+    return paths;
+  };
+}
+
+// Tick labels: null draws none (uPlot skips it; an empty string would still be drawn).
+function numberTicks(_u: uPlot, splits: number[]): (string | null)[] {
+  return splits.map((value) => (value === null ? null : formatNumber(value, 3)));
 }
 
 /** Decade ticks only on log axes, so labels never overlap. */
-function logTicks(_u: uPlot, splits: number[]): string[] {
+function logTicks(_u: uPlot, splits: number[]): (string | null)[] {
   return splits.map((value) => {
     const exponent = Math.log10(value);
-    return Math.abs(exponent - Math.round(exponent)) < 1e-9 ? formatNumber(value, 3) : "";
+    return Math.abs(exponent - Math.round(exponent)) < 1e-9 ? formatNumber(value, 3) : null;
   });
 }
 
@@ -251,6 +273,7 @@ export class LineChart extends ChartCard {
       const [niceLow, niceHigh] = uPlot.rangeNum(low - pad, high + pad, 0.05, true);
       return [niceLow ?? low - pad, niceHigh ?? high + pad];
     };
+    const paths = reusingPaths(uPlot.paths.linear!(), (u, i) => [u.data[0], u.data[i]]);
     return {
       width: this.width(),
       height: heightPx,
@@ -280,6 +303,7 @@ export class LineChart extends ChartCard {
           dash: curve.dash,
           show: curve.show,
           spanGaps: spanGaps ?? false,
+          paths,
           points: { show: false },
           value: (_u: uPlot, value: number | null) => formatNumber(value, 4),
         })),
@@ -382,6 +406,7 @@ export class NyquistChart extends ChartCard {
       clip.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
       return { stroke, fill: undefined, clip };
     };
+    const paths = reusingPaths(xyPath, (u, i) => [...(u.data[i] as unknown as Curve[])]);
     const drawCriticalPoint = (u: uPlot) => {
       const ctx = u.ctx;
       ctx.save();
@@ -432,7 +457,7 @@ export class NyquistChart extends ChartCard {
           width: CURVE_WIDTH_PX,
           dash: curve.dash,
           show: curve.show,
-          paths: xyPath,
+          paths,
           points: { show: false },
           facets: [{ scale: "x", auto: false }, { scale: "y", auto: false }],
         })),
