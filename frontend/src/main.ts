@@ -157,6 +157,8 @@ class App {
   private readonly lastRequestKey = new Map<ChannelName, string>();
   private readonly issues = new Map<ChannelName, ValidationIssue[]>();
   private readonly busyChannels = new Set<ChannelName>();
+  /** The channels marked busy on screen: busyChannels, and while dragging those that were busy in the drag. */
+  private busyShown = new Set<ChannelName>();
   private readonly busyIndicator: HTMLElement;
   private readonly generalError: HTMLElement;
   private readonly notice: HTMLElement;
@@ -483,7 +485,10 @@ class App {
     if (parts.has("plant")) this.dropIssues((issue) => issueTarget(issue.loc).kind === "plant");
     if (parts.has("scenario")) this.dropIssues((issue) => issueTarget(issue.loc).kind === "scenario");
     this.refreshPanels(design);
-    if (!change.live) this.writeHash(design);
+    if (!change.live) {
+      this.writeHash(design);
+      this.showBusy(); // the end of a drag: only what is still computing stays marked
+    }
   }
 
   private refreshPanels(design: DesignState): void {
@@ -721,11 +726,6 @@ class App {
     if (busy) this.busyChannels.add(name);
     else this.busyChannels.delete(name);
     this.showBusy();
-    const charts = name === "analyze"
-      ? [this.charts.magnitude, this.charts.phase, this.charts.harmonic, this.charts.sensitivity, this.charts.nyquist,
-        this.closedLoop.chart]
-      : [this.timeChart(name)];
-    for (const chart of charts) chart.setBusy(busy);
   }
 
   private timeChart(name: TimeChannelName): LineChart {
@@ -739,10 +739,19 @@ class App {
   }
 
   private showBusy(): void {
+    // While dragging, a plot stays marked busy from its first request to the release: each step's request follows
+    // the last answer within a frame or two, and the marks would flicker at the drag's rate (restyling six plot
+    // cards and the indicator every time).
+    if (this.dragging) this.busyShown = new Set([...this.busyShown, ...this.busyChannels]);
+    else this.busyShown = new Set(this.busyChannels);
+    const frequencyCharts = [this.charts.magnitude, this.charts.phase, this.charts.harmonic, this.charts.sensitivity,
+      this.charts.nyquist, this.closedLoop.chart];
+    for (const chart of frequencyCharts) chart.setBusy(this.busyShown.has("analyze"));
+    for (const name of ["step", "sine", "noise"] as const) this.timeChart(name).setBusy(this.busyShown.has(name));
     const labels: Record<ChannelName | TaskName, string> = { analyze: "frequency", step: "step", sine: "sine",
       noise: "noise", check: "closed-loop check", design: "design helper", stability: "stability",
       tune: "tuning", export: "export" };
-    const active = [...this.busyChannels, ...this.busyTasks].map((name) => labels[name]);
+    const active = [...this.busyShown, ...this.busyTasks].map((name) => labels[name]);
     setText(this.busyIndicator, active.length ? `computing: ${active.join(", ")}…` : "idle");
     this.busyIndicator.toggleAttribute("data-busy", active.length > 0);
   }

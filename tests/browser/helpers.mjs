@@ -69,6 +69,18 @@ export async function waitForNewAnalysis(page, afterRevision, timeoutMs = 30_000
   );
 }
 
+/**
+ * Wait until the frequency plots show the design's current revision, e.g. a drag's last step while the mouse is
+ * still down (the busy marks stay on from a drag's first request to its release).
+ */
+export async function waitForCurrentAnalysis(page, timeoutMs = 30_000) {
+  await page.waitForFunction(
+    () => Number(document.body.dataset.drawnAnalyze ?? -1) >= Number(document.body.dataset.revision),
+    null,
+    { timeout: timeoutMs },
+  );
+}
+
 export async function drawnAnalysisRevision(page) {
   return page.evaluate(() => Number(document.body.dataset.drawnAnalyze ?? -1));
 }

@@ -6,7 +6,7 @@ import assert from "node:assert/strict";
 import path from "node:path";
 import {
   chartPixels, dragSlider, drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR,
-  serverUrl, waitForDrawn, waitForNewAnalysis,
+  serverUrl, waitForCurrentAnalysis, waitForDrawn, waitForNewAnalysis,
   PRESET_IDS, sharedBrowser,
 } from "./helpers.mjs";
 
@@ -143,7 +143,7 @@ describe("ResetLab browser session", () => {
       await page.mouse.move(x, y);
       await page.mouse.down();
       await page.mouse.move(x - 30, y, { steps: 15 });
-      await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"));
+      await waitForCurrentAnalysis(page);
       assert.ok(await drawnLive(), "the last draw is the live answer of the current position");
       const live = await pixels();
       const revision = await drawnAnalysisRevision(page);

@@ -7,7 +7,7 @@ import path from "node:path";
 import { readFile } from "node:fs/promises";
 import {
   drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR, serverUrl, waitForDrawn,
-  waitForNewAnalysis,
+  waitForCurrentAnalysis, waitForNewAnalysis,
   PRESET_IDS, sharedBrowser,
 } from "./helpers.mjs";
 
@@ -115,7 +115,9 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
         await page.waitForTimeout(40);
       }
       // while dragging: no stability test, the pseudo-sensitivity plot keeps its curves
-      await page.waitForFunction(() => !document.querySelector("[data-chart=bode-magnitude]").hasAttribute("data-busy"));
+      await waitForCurrentAnalysis(page);
+      assert.ok(await page.locator("[data-chart=bode-magnitude]").getAttribute("data-busy") !== null,
+        "the frequency plots stay marked busy while dragging");
       assert.equal(stability.length, 0, "no stability test during a drag");
       assert.equal(await page.locator("[data-chart=pseudo-sensitivity]").getAttribute("data-series-shown"), pseudoBefore);
       assert.ok(await page.locator("[data-metric=stability][data-stale]").count() > 0, "verdicts dimmed while dragging");
