@@ -47,6 +47,7 @@ test-browser: frontend chromium
 bench: frontend bench-ui
 	.venv/bin/python bench/bench_describing.py
 	.venv/bin/python bench/bench_simulate.py
+	.venv/bin/python bench/bench_gc.py
 	.venv/bin/python bench/load.py
 
 # input -> redraw latency of the tuning session in Chromium (frontend/bench/ui_latency.mjs; ARGS="--param w_c_rad_s")

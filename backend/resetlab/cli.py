@@ -48,6 +48,8 @@ def main(argv: list[str] | None = None) -> int:
         print(margins_table())
         return 0
     if args.command == "serve":
+        import gc
+
         import uvicorn
 
         from .api import create_app
@@ -60,9 +62,13 @@ def main(argv: list[str] | None = None) -> int:
             view = StageView(host=args.host, port=args.viser_port)
         print(f"ResetLab {__version__} on http://{shown}:{args.port}/  (API docs: /docs)"
               + (f"; 3D stage view on http://{shown}:{args.viser_port}/" if view else ""), flush=True)
+        app = create_app(stage_view=view)
+        # What is loaded by now (libraries, app, 3D view) lives as long as the server: gc.freeze() keeps it out of
+        # the cyclic collector's full collections, which otherwise walk all of it (~250 000 objects: an 80-110 ms
+        # pause in the middle of a drag; see bench/bench_gc.py).
+        gc.freeze()
         try:
-            uvicorn.run(create_app(stage_view=view), host=args.host, port=args.port, log_level="warning",
-                        ws_per_message_deflate=False)
+            uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws_per_message_deflate=False)
         finally:
             if view is not None:
                 view.stop()
