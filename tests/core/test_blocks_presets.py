@@ -23,6 +23,32 @@ def test_series_parallel_equal_python_control_composition():
     np.testing.assert_allclose(got, ref(1j * W), rtol=1e-12)
 
 
+def test_realisation_is_python_controls():
+    """blocks realises num/den with scipy's tf2ss directly; python-control's ss(tf(...)) must give the same matrices
+    (static gains without states), for every leaf of the presets and random proper transfer functions."""
+    rng = np.random.default_rng(7)
+    cases = {(lf.num, lf.den) for pid in PRESETS for lf in _leaves(structure(pid)) if lf.num is not None}
+    for _ in range(100):
+        order = int(rng.integers(0, 4))
+        num = b._poly(rng.normal(size=int(rng.integers(1, order + 2))), "num")
+        cases.add((tuple(num.tolist()), tuple(b._poly(rng.normal(size=order + 1), "den").tolist())))
+    cases |= {((0.0,), (1.0, 2.0)), ((3.0,), (2.0,)), ((0.0,), (5.0,))}
+    assert any(len(den) == 1 for _, den in cases) and len(cases) > 100
+    for num, den in cases:
+        ref = control.ss(control.tf(list(num), list(den)))
+        n = ref.nstates
+        want = (np.reshape(ref.A, (n, n)), np.reshape(ref.B, (n, 1)), np.reshape(ref.C, (1, n)), np.reshape(ref.D, (1, 1)))
+        for got, exp in zip(b._realise_tf(num, den), want):
+            np.testing.assert_array_equal(got, exp, err_msg=f"{num}/{den}")
+
+
+def _leaves(block):
+    if isinstance(block, b.LTIBlock):
+        yield block
+    for child in getattr(block, "blocks", ()):
+        yield from _leaves(child)
+
+
 def test_reset_marks_land_on_the_right_states():
     blk = b.series(b.tf([1], [1, 1]), b.parallel(b.gain(1.0), b.tf([3], [1, 0], reset=0.2)),
                    b.tf([1], [1, 2, 3], reset=0.0))

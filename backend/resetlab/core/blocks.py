@@ -18,6 +18,7 @@ from typing import Any, Sequence
 
 import control
 import numpy as np
+import scipy.signal
 
 from .errors import InvalidSystemError
 
@@ -167,11 +168,17 @@ def _replace(block: Block, **changes) -> Block:
 
 @functools.lru_cache(maxsize=4096)
 def _realise_tf(num: tuple[float, ...], den: tuple[float, ...]):
-    """python-control's realisation of num/den (tf2ss), cached: presets rebuild the same leaves on every change."""
-    s = control.ss(control.tf(list(num), list(den)))
-    n = s.nstates
-    mats = (np.asarray(s.A, float).reshape(n, n), np.asarray(s.B, float).reshape(n, 1),
-            np.asarray(s.C, float).reshape(1, n), np.asarray(s.D, float).reshape(1, 1))
+    """The realisation of num/den that python-control's ``ss(tf(num, den))`` gives (it calls scipy's tf2ss for a
+    SISO system without slycot), taken from scipy directly: a drag step realises its changed leaves anew, and the
+    python-control objects around it cost 0.17 ms per leaf against 0.03 ms. Cached: presets rebuild the same leaves
+    on every change. ``test_realisation_is_python_controls`` checks the two agree."""
+    if len(den) == 1 or not any(num):  # a static gain (or zero): no states, as python-control makes it
+        A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[-1] / den[0]]])
+    else:
+        A, B, C, D = scipy.signal.tf2ss(np.asarray(num, float), np.asarray(den, float))
+    n = A.shape[0]
+    mats = (np.asarray(A, float).reshape(n, n), np.asarray(B, float).reshape(n, 1),
+            np.asarray(C, float).reshape(1, n), np.asarray(D, float).reshape(1, 1))
     for m in mats:
         m.setflags(write=False)
     return mats
@@ -235,7 +242,9 @@ class Series(Block):
             A2, B2, C2, D2, r2 = blk._parts()
             n1, n2 = A.shape[0], A2.shape[0]
             # x1' = A1 x1 + B1 e, y1 = C1 x1 + D1 e ; x2' = A2 x2 + B2 y1 ; u = C2 x2 + D2 y1
-            A = np.block([[A, np.zeros((n1, n2))], [B2 @ C, A2]])
+            joint = np.zeros((n1 + n2, n1 + n2))  # (np.block: 3x slower, on every drag step)
+            joint[:n1, :n1], joint[n1:, :n1], joint[n1:, n1:] = A, B2 @ C, A2
+            A = joint
             B = np.vstack([B, B2 @ D])
             C = np.hstack([D2 @ C, C2])
             D = D2 @ D
