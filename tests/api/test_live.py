@@ -33,6 +33,30 @@ def test_answers_are_the_routes_answers(client):
             assert reply["body"] == client.post(f"/api/{path}", json=body).json()
 
 
+LIVE_ANALYZE = ANALYZE | {"margins": False, "closed_loop": False}  # a drag step's
+
+
+def test_a_drag_steps_analysis_runs_on_the_event_loop_and_others_in_the_pool(client, monkeypatch):
+    pooled = []
+    real = server.run_in_threadpool
+
+    async def counting(fn, *args):
+        pooled.append(fn)
+        return await real(fn, *args)
+
+    monkeypatch.setattr(server, "run_in_threadpool", counting)
+    big = LIVE_ANALYZE | {"controllers": [{"preset": p} for p in ("pid", "pi2d", "picid", "c_lpf", "cglp_pi2d")],
+                          "grid": {"f_min_hz": 1.0, "f_max_hz": 1000.0, "points": 320}}  # 5 x 320 > 4 x 320
+    with client.websocket_connect("/api/live") as ws:
+        for msg_id, (path, body, in_pool) in enumerate([("analyze", LIVE_ANALYZE, False), ("analyze", ANALYZE, True),
+                                                         ("analyze", big, True), ("simulate", SIMULATE, True)]):
+            before = len(pooled)
+            reply = ask(ws, msg_id, path, body)
+            assert reply["status"] == 200
+            assert reply["body"] == client.post(f"/api/{path}", json=body).json()
+            assert (len(pooled) > before) == in_pool, (path, body)
+
+
 @pytest.mark.parametrize("path, body", [
     ("analyze", {"controllers": [{"preset": "pid", "params": {"k_p": -1}}], "freq_hz": [1]}),
     ("analyze", {"plant": {"kind": "tf", "num": [1, 2, 3], "den": [1, 1]}, "controllers": [{"preset": "pid"}],

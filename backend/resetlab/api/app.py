@@ -418,14 +418,22 @@ class _LiveSocket:
         self.tasks.add(task)
         task.add_done_callback(self.tasks.discard)
 
+    # A drag step's analysis (no margins, no closed-loop harmonics, at most this many controller × frequency values:
+    # a few ms) is computed on the event loop. Handing it to the thread pool and back costs two thread wake-ups,
+    # each waiting for a core while the browser draws: round trip of a 60 Hz ω_r drag, median of 12 UI-bench
+    # passes each, 15.8 ms in the pool, 9.5 ms on the loop.
+    INLINE_MAX_VALUES = 4 * 320
+
+    @classmethod
+    def _inline(cls, req) -> bool:
+        return (isinstance(req, AnalyzeRequest) and not req.margins and not req.closed_loop and req.harmonics <= 9
+                and len(req.controllers) * len(req.frequencies()) <= cls.INLINE_MAX_VALUES)
+
     async def answer(self, msg_id: int, model, run, body: Any) -> None:
         started = time.perf_counter()
-
-        def compute() -> bytes:
-            return dumps(run(model.model_validate(body)))
-
         try:
-            out = await run_in_threadpool(compute)
+            req = model.model_validate(body)
+            out = dumps(run(req)) if self._inline(req) else await run_in_threadpool(lambda: dumps(run(req)))
         except (ValidationError, FieldError, ResetLabError) as exc:
             await self.send({"id": msg_id, "status": 422, "detail": error_detail(exc)})
             return
