@@ -170,9 +170,14 @@ describe("ResetLab browser session", () => {
       const box = await handle.boundingBox();
       const x = box.x + box.width / 2;
       const y = box.y + box.height / 2;
+      const cursorsShown = () => page.evaluate(() => [...document.querySelectorAll("[data-chart] .u-cursor-x")]
+        .filter((line) => !line.style.transform.startsWith("translate(-10px")).length);
+      await page.mouse.move(x - 30, y + 40); // across the plot to the handle: the synced cursors follow
+      assert.ok(await cursorsShown() >= 5, "the cursor is on the frequency plots");
       await page.mouse.move(x, y);
       await page.mouse.down();
       await page.mouse.move(x + 40, y, { steps: 10 });
+      assert.equal(await cursorsShown(), 0, "grabbing a handle hides the (stale) cursors");
       await page.mouse.up();
       await waitForNewAnalysis(page, revision);
       await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);

@@ -72,6 +72,11 @@ export class BodeHandles {
       // synchronous layout each time (about 1 ms a step).
       knob.focus({ preventScroll: true });
       knob.setPointerCapture(event.pointerId);
+      // Hide the (synced) cursor: it would stay where the pointer crossed the plot on its way to the handle, and
+      // every redraw of the drag would update it and the legends of all five frequency plots.
+      const hide = this.plot?.setCursor as ((opts: { left: number; top: number }, fire: boolean, publish: boolean) =>
+        void) | undefined;
+      hide?.call(this.plot, { left: -10, top: -10 }, true, true);
       this.dragging = entry();
       // the plot does not move during a drag: measuring it once spares a forced layout per pointer move
       this.overRect = this.plot?.over.getBoundingClientRect() ?? null;
