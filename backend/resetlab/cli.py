@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
               + (f"; 3D stage view on http://{shown}:{args.viser_port}/" if view else ""), flush=True)
         app = create_app(stage_view=view)
         # What is loaded by now (libraries, app, 3D view) lives as long as the server: gc.freeze() keeps it out of
-        # the cyclic collector's full collections, which otherwise walk all of it (~250 000 objects: an 80-110 ms
+        # the cyclic collector's full collections, which otherwise walk all of it (~260 000 objects: a 100-180 ms
         # pause in the middle of a drag; see bench/bench_gc.py).
         gc.freeze()
         try:

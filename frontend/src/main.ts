@@ -103,9 +103,9 @@ function perObject<K extends object, V>(fn: (key: K) => V): (key: K) => V {
   };
 }
 
-const loopMagnitudeDb = perObject(magnitudeDb);
-const loopPhaseDeg = perObject((loop: ComplexSeries) => unwrapDeg(phaseDeg(loop), PHASE_ANCHOR_DEG));
-const loopSensitivityDb = perObject(sensitivityDb);
+const magnitudeDbOf = perObject(magnitudeDb);
+const unwrappedPhaseDegOf = perObject((loop: ComplexSeries) => unwrapDeg(phaseDeg(loop), PHASE_ANCHOR_DEG));
+const sensitivityDbOf = perObject(sensitivityDb);
 
 const TRACE_LIMIT = 5000;
 const trace: Trace = { changes: [], draws: [], work: [], live: [] };
@@ -805,9 +805,9 @@ class App {
         return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
           values: values(result), show: design.visible[result.id] ?? true };
       });
-    this.charts.magnitude.render(x, curves((r) => loopMagnitudeDb(r.loop)), xLabel);
-    this.charts.phase.render(x, curves((r) => loopPhaseDeg(r.loop)), xLabel);
-    this.charts.sensitivity.render(x, curves((r) => loopSensitivityDb(r.loop)), xLabel);
+    this.charts.magnitude.render(x, curves((r) => magnitudeDbOf(r.loop)), xLabel);
+    this.charts.phase.render(x, curves((r) => unwrappedPhaseDegOf(r.loop)), xLabel);
+    this.charts.sensitivity.render(x, curves((r) => sensitivityDbOf(r.loop)), xLabel);
 
     this.charts.nyquist.render(analysis.results.map((result, index) => {
       const style = this.curveStyle(result.id, index);
@@ -842,7 +842,7 @@ class App {
       const style = this.curveStyle(result.id, index);
       const series = (withLoops ? result.harmonic_loops?.[n] : result.hosidf[n])!;
       return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
-        values: loopMagnitudeDb(series), show: design.visible[result.id] ?? true };
+        values: magnitudeDbOf(series), show: design.visible[result.id] ?? true };
     });
     setText(this.charts.harmonic.card.querySelector("h3")!, withLoops
       ? `Harmonic n = ${n}: |H${n}(ω)·P(j${n}ω)| of the reset controllers`
