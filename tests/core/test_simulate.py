@@ -128,6 +128,21 @@ def test_cumulative_psd_end_value_is_the_variance(stage):
         assert r.metrics["rms"] == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-9)
 
 
+def test_cumulative_psd_is_sampled_at_log_spaced_frequencies_up_to_max_points(stage):
+    sc = Scenario("noise", "disturbance", rms=0.05, duration_s=10.0, seed=3)
+    full = simulate([preset("cglp_pi2d")], stage, sc, max_points=None)[0].cumulative_psd
+    few = simulate([preset("cglp_pi2d")], stage, sc, max_points=300)[0].cumulative_psd
+    assert full["freq_hz"].size > 10_000 and 200 <= few["freq_hz"].size <= 300
+    # exact values of the full spectrum, DC and the end value (the variance) among them
+    at = np.searchsorted(full["freq_hz"], few["freq_hz"])
+    np.testing.assert_array_equal(full["freq_hz"][at], few["freq_hz"])
+    np.testing.assert_array_equal(full["value"][at], few["value"])
+    assert few["freq_hz"][0] == 0 and few["value"][-1] == full["value"][-1]
+    # log-spaced: about the same number of points in each of the top three decades
+    per_decade = [np.count_nonzero((few["freq_hz"] > f) & (few["freq_hz"] <= 10 * f)) for f in (5.0, 50.0, 500.0)]
+    assert max(per_decade) - min(per_decade) <= 0.1 * max(per_decade), per_decade
+
+
 def test_step_metrics_of_a_first_order_loop():
     # C = k on P = 1/s (no delay): y = 1 - exp(-k t); rise 10-90 % = ln 9 / k, settling 2 % = ln 50 / k
     k = 200.0

@@ -334,6 +334,19 @@ def cumulative_psd(e: np.ndarray, fs_hz: float) -> dict[str, np.ndarray]:
     return {"freq_hz": f, "value": np.cumsum(p) * df}
 
 
+def sample_spectrum(max_points: int, cpsd: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """At most ``max_points`` points of a cumulative spectrum, at log-spaced frequencies.
+
+    Welch's grid is uniform (16 385 points at 10 kHz) and a log plot shows its top decade in a tenth of its width.
+    The points kept are exact values; the first (DC) and the last (the variance) are always among them.
+    """
+    f, v = cpsd["freq_hz"], cpsd["value"]
+    if f.size <= max_points:
+        return cpsd
+    keep = np.unique(np.concatenate([[0], np.geomspace(1, f.size - 1, max_points - 1).round().astype(int)]))
+    return {"freq_hz": f[keep], "value": v[keep]}
+
+
 def decimate_minmax(max_points: int, t: np.ndarray, *signals: np.ndarray) -> tuple[np.ndarray, ...]:
     """At most ``max_points`` samples, keeping in every bucket the samples where each signal is min and max."""
     n = t.size
@@ -436,7 +449,8 @@ def simulate(controllers: Sequence[Controller | ResetStateSpace], plant: Plant, 
     """Simulate each controller (normalised to its w_c on ``plant`` when asked) in closed loop.
 
     ``signals`` selects what the results carry besides the metrics (a subset of :data:`SIGNALS`); the
-    decimation to ``max_points`` keeps the extrema of the time signals asked for, and t_s is empty if none is.
+    decimation to ``max_points`` keeps the extrema of the time signals asked for, and t_s is empty if none is; the
+    cumulative PSD keeps at most ``max_points`` log-spaced frequencies (:func:`sample_spectrum`).
     """
     _check_common(fs_hz, quantization_um, noise_rms_um)
     unknown = set(signals) - set(SIGNALS)
@@ -477,6 +491,8 @@ def simulate(controllers: Sequence[Controller | ResetStateSpace], plant: Plant, 
         cpsd = None
         if "cumulative_psd" in signals:
             cpsd = cumulative_psd(e[j, k0:done], fs_hz) if stable else {"freq_hz": np.zeros(0), "value": np.zeros(0)}
+            if max_points is not None:
+                cpsd = sample_spectrum(max_points, cpsd)
         series = {"e": e[j, :done], "y": y[j, :done], "u": u[j, :done]}
         asked = [k for k in ("e", "y", "u") if k in signals]
         tt = t[:done] if asked else np.zeros(0)
