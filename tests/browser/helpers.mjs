@@ -96,17 +96,23 @@ export async function chartPixels(page, key) {
 
 /** Drag a range input's thumb by `fraction` of its width with the mouse (real pointer events). */
 export async function dragSlider(page, selector, fraction, steps = 12) {
+  const { x, y, usable } = await pressSliderThumb(page, selector);
+  await page.mouse.move(x + usable * fraction, y, { steps });
+  await page.mouse.up();
+}
+
+/** Press the mouse on a range input's thumb; where it pressed and the track's usable width, for the moves after. */
+export async function pressSliderThumb(page, selector) {
   const slider = page.locator(selector);
   const box = await slider.boundingBox();
   const { value, max } = await slider.evaluate((input) => ({ value: Number(input.value), max: Number(input.max) }));
   const thumbHalfPx = 8;
   const usable = box.width - 2 * thumbHalfPx;
-  const startX = box.x + thumbHalfPx + (usable * value) / max;
+  const x = box.x + thumbHalfPx + (usable * value) / max;
   const y = box.y + box.height / 2;
-  await page.mouse.move(startX, y);
+  await page.mouse.move(x, y);
   await page.mouse.down();
-  await page.mouse.move(startX + usable * fraction, y, { steps });
-  await page.mouse.up();
+  return { x, y, usable };
 }
 
 /** The eight preset ids, in the API's order. */

@@ -5,8 +5,8 @@ import { after, before, describe, test } from "node:test";
 import assert from "node:assert/strict";
 import path from "node:path";
 import {
-  chartPixels, dragSlider, drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR,
-  serverUrl, waitForCurrentAnalysis, waitForDrawn, waitForNewAnalysis,
+  chartPixels, dragSlider, drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, pressSliderThumb,
+  SCREENSHOT_DIR, serverUrl, waitForCurrentAnalysis, waitForDrawn, waitForNewAnalysis,
   PRESET_IDS, sharedBrowser,
 } from "./helpers.mjs";
 
@@ -135,13 +135,7 @@ describe("ResetLab browser session", () => {
         return last.live && last.revision === Number(document.body.dataset.revision);
       });
       const before = await pixels();
-      const slider = page.locator("[data-param=w_r_rad_s] input[type=range]");
-      const box = await slider.boundingBox();
-      const { value, max } = await slider.evaluate((input) => ({ value: Number(input.value), max: Number(input.max) }));
-      const x = box.x + 8 + ((box.width - 16) * value) / max;
-      const y = box.y + box.height / 2;
-      await page.mouse.move(x, y);
-      await page.mouse.down();
+      const { x, y } = await pressSliderThumb(page, "[data-param=w_r_rad_s] input[type=range]");
       await page.mouse.move(x - 30, y, { steps: 15 });
       await waitForCurrentAnalysis(page);
       assert.ok(await drawnLive(), "the last draw is the live answer of the current position");

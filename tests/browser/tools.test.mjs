@@ -7,7 +7,7 @@ import path from "node:path";
 import { readFile } from "node:fs/promises";
 import {
   drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR, serverUrl, waitForDrawn,
-  waitForCurrentAnalysis, waitForNewAnalysis,
+  pressSliderThumb, waitForCurrentAnalysis, waitForNewAnalysis,
   PRESET_IDS, sharedBrowser,
 } from "./helpers.mjs";
 
@@ -103,13 +103,7 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
       await waitForStability(page);
       watching = true;
       const pseudoBefore = await page.locator("[data-chart=pseudo-sensitivity]").getAttribute("data-series-shown");
-      const slider = page.locator("[data-param=w_r_rad_s] input[type=range]");
-      const box = await slider.boundingBox();
-      const { value, max } = await slider.evaluate((input) => ({ value: Number(input.value), max: Number(input.max) }));
-      const x = box.x + 8 + ((box.width - 16) * value) / max;
-      const y = box.y + box.height / 2;
-      await page.mouse.move(x, y);
-      await page.mouse.down();
+      const { x, y } = await pressSliderThumb(page, "[data-param=w_r_rad_s] input[type=range]");
       for (let i = 1; i <= 15; i++) {
         await page.mouse.move(x - 2 * i, y);
         await page.waitForTimeout(40);
