@@ -12,6 +12,7 @@ import {
 } from "./numeric";
 import { LatestRequestChannel, type Submission } from "./scheduler";
 import { DependencyMap, mergeAnalysis } from "./dependency";
+import { perObject } from "./memo";
 import { controllerFingerprint, hashString, SimulationCache } from "./simcache";
 import {
   defaultDesign, designFromFile, designToFile, HARMONIC_ORDERS, plantRequest, plantSupportsTimeDomain,
@@ -91,18 +92,8 @@ declare global {
   }
 }
 
-/**
- * `fn` remembered per argument object. Keeps the curves of controllers an answer did not recompute the same arrays,
- * so the charts reuse their paths (see reusingPaths in ui/charts.ts).
- */
-function perObject<K extends object, V>(fn: (key: K) => V): (key: K) => V {
-  const known = new WeakMap<K, V>();
-  return (key) => {
-    if (!known.has(key)) known.set(key, fn(key));
-    return known.get(key)!;
-  };
-}
-
+// The curves of controllers an answer did not recompute stay the same arrays, so the charts reuse their paths
+// (see reusingPaths in ui/charts.ts).
 const magnitudeDbOf = perObject(magnitudeDb);
 const unwrappedPhaseDegOf = perObject((loop: ComplexSeries) => unwrapDeg(phaseDeg(loop), PHASE_ANCHOR_DEG));
 const sensitivityDbOf = perObject(sensitivityDb);

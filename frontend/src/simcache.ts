@@ -6,6 +6,7 @@
 // are the same system for simulation, e.g. k_p under bandwidth normalisation). A simulation result is
 // reused when the controller, plant, scenario, sample rate and point budget are all the same.
 
+import { perObject } from "./memo";
 import type { AnalyzeResult, SimulationResult } from "./types";
 
 /** 53-bit string hash (cyrb53): cheap, and collisions on these inputs are not a practical concern. */
@@ -22,19 +23,12 @@ export function hashString(text: string, seed = 0): string {
   return (4294967296 * (2097151 & h2) + (h1 >>> 0)).toString(36);
 }
 
-/** Fingerprints by result object: during a drag the unchanged controllers' results are the same objects. */
-const fingerprints = new WeakMap<AnalyzeResult, string>();
-
-/** Identity of a controller as analysed (id, gain scale, DF and the lowest HOSIDF sent). */
-export function controllerFingerprint(result: AnalyzeResult): string {
-  const known = fingerprints.get(result);
-  if (known !== undefined) return known;
+/** Identity of a controller as analysed (id, gain scale, DF and the lowest HOSIDF sent), remembered per result. */
+export const controllerFingerprint = perObject((result: AnalyzeResult): string => {
   const orders = Object.keys(result.hosidf).sort((a, b) => Number(a) - Number(b));
   const harmonic = orders.length ? result.hosidf[orders[0]] : null;
-  const fingerprint = result.id + ":" + hashString(JSON.stringify([result.gain_scale, result.df.re, result.df.im, harmonic]));
-  fingerprints.set(result, fingerprint);
-  return fingerprint;
-}
+  return result.id + ":" + hashString(JSON.stringify([result.gain_scale, result.df.re, result.df.im, harmonic]));
+});
 
 export class SimulationCache {
   private readonly entries = new Map<string, SimulationResult>();
