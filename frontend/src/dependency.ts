@@ -51,8 +51,12 @@ export class DependencyMap {
     this.dependents.set(contextKey(after, param), changed);
   }
 
-  /** Controllers that `next` must ask for, given `previous` was answered in full; null means all of them. */
+  /**
+   * Controllers that `next` must ask for, given `previous` was answered in full; null means all of them, none
+   * ([]) that `next` is `previous` (a drag back onto the value the plots show).
+   */
   needed(previous: AnalyzeRequest, next: AnalyzeRequest): string[] | null {
+    if (JSON.stringify(previous) === JSON.stringify(next)) return [];
     const param = singleChangedParam(previous, next);
     if (param === null) return null;
     const known = this.dependents.get(contextKey(next, param));

@@ -302,7 +302,10 @@ class App {
     });
 
     // ---- channels
-    this.analyzeChannel = new LatestRequestChannel((job, signal) => api.analyze(job.body, signal), {
+    // a job that needs no controller (the design its base describes) is answered here, through the channel so
+    // that an answer still in flight for another design cannot land after it
+    this.analyzeChannel = new LatestRequestChannel((job, signal) => job.body.controllers.length === 0
+      ? Promise.resolve({ freq_hz: job.base!.freq_hz, results: [] }) : api.analyze(job.body, signal), {
       onResult: (answer, submission) => {
         const job = submission.request;
         let response = job.base ? mergeAnalysis(job.base, answer) : answer;
@@ -565,6 +568,8 @@ class App {
     // While dragging, the closed-loop harmonics (~40 % of the answer) are left out: the pseudo-sensitivity
     // plot keeps the last committed analysis until the release asks for the full one.
     // Margins are left out too (the table keeps the last committed ones, refreshed on release).
+    // Only the controllers the dragged parameter enters are asked for; none when the drag comes back onto the
+    // design the plots show (a step back on a slider): until 2026-12-13 that asked for all eight, over HTTP.
     let job: AnalyzeJob = { full, body: live ? { ...full, closed_loop: false, margins: false } : full, base: null };
     const previous = this.latestAnalysis;
     if (live && previous && this.analysis) {

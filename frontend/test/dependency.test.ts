@@ -31,6 +31,13 @@ describe("dependency learning", () => {
     expect(contextKey(request({ w_r: 2, k: 1 }), "w_r")).toBe(contextKey(request({ w_r: 9, k: 1 }), "w_r"));
   });
 
+  it("asks for no controller when the drag comes back onto the design the last answer describes", () => {
+    const map = new DependencyMap();
+    expect(map.needed(request({ w_r: 2, k: 1 }), request({ w_r: 2, k: 1 }))).toEqual([]);
+    // not learned, nor the same: everything
+    expect(map.needed(request({ w_r: 2, k: 1 }), request({ w_r: 3, k: 1 }))).toBeNull();
+  });
+
   it("merges a partial answer into the full one, keeping the order", () => {
     const base: AnalyzeResponse = { freq_hz: [1], results: [result("pid", 1), result("pi2d", 2), result("cglp_pi2d", 3)] };
     const merged = mergeAnalysis(base, { freq_hz: [1], results: [result("cglp_pi2d", 30)] });

@@ -153,6 +153,56 @@ describe("ResetLab browser session", () => {
     });
   });
 
+
+  test("a drag that comes back onto the design the plots show is drawn without asking the server", async () => {
+    // Back on the value the last answer describes while the next answer is on its way (a quick reversal of a
+    // drag). Until 2026-12-13 that asked for all eight controllers over HTTP: a 20–110 ms hitch at every turn.
+    await withPage(async ({ page, problems }) => {
+      const analyzeOverSocket = [];
+      const analyzeOverHttp = [];
+      let held = null; // while an array, the server's answers wait in it
+      let release = () => undefined;
+      await page.routeWebSocket(/\/api\/live$/, (socket) => {
+        const server = socket.connectToServer();
+        socket.onMessage((message) => {
+          const { path: route, body } = JSON.parse(message);
+          if (route === "analyze") analyzeOverSocket.push(JSON.stringify(body));
+          server.send(message);
+        });
+        server.onMessage((message) => (held ? held.push(message) : socket.send(message)));
+        release = () => {
+          for (const message of held) socket.send(message);
+          held = null;
+        };
+      });
+      page.on("request", (request) => request.url().endsWith("/api/analyze") && analyzeOverHttp.push(request.url()));
+      await openApp(page);
+      const value = () => page.locator("[data-param=w_r_rad_s] input[type=number]").inputValue();
+      const pixels = () => page.evaluate(() => document.querySelector("[data-chart=bode-phase] canvas").toDataURL());
+      const { x, y } = await pressSliderThumb(page, "[data-param=w_r_rad_s] input[type=range]");
+      for (const dxPx of [-8, -16]) { // (the first step teaches the app which controllers ω_r enters)
+        await page.mouse.move(x + dxPx, y);
+        await waitForCurrentAnalysis(page);
+      }
+      const [shownValue, shownPixels, httpBefore] = [await value(), await pixels(), analyzeOverHttp.length];
+      held = [];
+      await page.mouse.move(x - 24, y);
+      await page.waitForFunction(() => document.getElementById("busy").hasAttribute("data-busy"));
+      await page.mouse.move(x - 16, y);
+      assert.equal(await value(), shownValue, "back on the value the plots show");
+      await page.waitForTimeout(200);
+      release();
+      await waitForCurrentAnalysis(page);
+      assert.equal(await pixels(), shownPixels, "drawn as it was at that value");
+      assert.equal(analyzeOverHttp.length, httpBefore, "no analysis over HTTP");
+      assert.equal(new Set(analyzeOverSocket).size, analyzeOverSocket.length, "no analysis asked for twice");
+      const revision = await drawnAnalysisRevision(page);
+      await page.mouse.up();
+      await waitForNewAnalysis(page, revision);
+      assert.deepEqual(problems, []);
+    });
+  });
+
   test("dragging the ω_r handle on the Bode plot changes ω_r and CgLp-PI²D's phase margin", async () => {
     await withPage(async ({ page, problems }) => {
       await openApp(page);
