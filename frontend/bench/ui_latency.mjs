@@ -8,7 +8,8 @@
 // (window.__resetlabTrace): for every input (a store revision) the time until a frequency redraw of that
 // revision or a later one, and (time plots in view) until the step and sine plots, short horizons while dragging,
 // show it too; the noise spectrum follows on release. Each drag starts from a random value near the current one
-// of a design no earlier run has seen (no cache helps, except the drag's own way back).
+// of a design no earlier run has seen (no cache helps, except the drag's own way back: the app remembers the
+// drag's answers, so the way out, new positions only, is reported on its own too; both must meet the goal).
 //
 // The pointer moves as a mouse does: one move every 16 ms (60 Hz) sent without waiting for the page, which takes
 // them in at most once per frame (Chromium coalesces pointer moves), so a busy page gets fewer, larger steps.
@@ -131,6 +132,9 @@ async function pacedDrag(page, kind, direction = 1) {
   await sleep(100);
   const trace = await page.evaluate(() => window.__resetlabTrace);
   const frequency = latencies(trace, since, ["analyze"]);
+  // the way out visits new positions only; on the way back the app has the answers of those it asked for
+  const wayOut = latencies({ ...trace, changes: trace.changes.filter((c) => c.t < (since + dragEnd) / 2) }, since,
+    ["analyze"]);
   const all = latencies(trace, since, ["analyze", ...LIVE_TIME_CHANNELS]);
   const frequencyDraws = trace.draws.filter((d) => d.channel === "analyze" && d.t >= since && d.t <= dragEnd + 1);
   const fps = frequencyDraws.length / ((dragEnd - since) / 1000);
@@ -146,7 +150,7 @@ async function pacedDrag(page, kind, direction = 1) {
       .map((e) => ({ serverMs: e.serverTiming.find((t) => t.name === "app")?.duration ?? NaN, totalMs: e.duration })),
   ], { from: since, end: dragEnd });
   const inputsPerS = frequency.inputs / ((dragEnd - since) / 1000);
-  return { frequency, all, fps, inputsPerS, releaseToFullMs: Math.max(...fullDraws) - releasedAt, analyses };
+  return { frequency, wayOut, all, fps, inputsPerS, releaseToFullMs: Math.max(...fullDraws) - releasedAt, analyses };
 }
 
 async function stepAndWait(page) {
@@ -233,6 +237,7 @@ async function main() {
         `(${result.frequency.inputs} inputs, ${result.inputsPerS.toFixed(1)} per second):`);
       console.log(`  input → frequency plots redrawn: ${fmt(result.frequency.values)}` +
         (timePlots ? "" : "  [goal p95 ≤ 50 ms]"));
+      console.log(`    way out (new positions): ${fmt(result.wayOut.values)}` + (timePlots ? "" : "  [goal p95 ≤ 50 ms]"));
       if (timePlots) {
         console.log(`  input → frequency + step + sine plots (short horizons): ${fmt(result.all.values)}  [goal p95 ≤ 200 ms]`);
       }
@@ -240,7 +245,8 @@ async function main() {
       console.log(`  release → full-horizon step, sine and noise plots: ${result.releaseToFullMs.toFixed(0)} ms`);
       console.log(`  live analyses: server ${fmt(result.analyses.map((a) => a.serverMs))}; ` +
         `round trip ${fmt(result.analyses.map((a) => a.totalMs))}`);
-      pass &&= (timePlots ? p95All <= 200 : p95Frequency <= 50) && result.fps >= 20;
+      pass &&= (timePlots ? p95All <= 200 : p95Frequency <= 50 && percentile(result.wayOut.values, 95) <= 50) &&
+        result.fps >= 20;
     }
     await randomStart(page);
     const single = await stepAndWait(page);

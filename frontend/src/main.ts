@@ -12,8 +12,8 @@ import {
 } from "./numeric";
 import { LatestRequestChannel, type Submission } from "./scheduler";
 import { DependencyMap, mergeAnalysis } from "./dependency";
-import { perObject } from "./memo";
-import { controllerFingerprint, hashString, SimulationCache } from "./simcache";
+import { LruCache, perObject } from "./memo";
+import { controllerFingerprint, hashString } from "./simcache";
 import {
   defaultDesign, designFromFile, designToFile, HARMONIC_ORDERS, plantRequest, plantSupportsTimeDomain,
   specFromPresets, type DesignSpec, type DesignState, type FrequencyUnit, type HarmonicOrder,
@@ -144,7 +144,9 @@ class App {
   private readonly analyzeChannel: LatestRequestChannel<AnalyzeJob, AnalyzeResponse>;
   private readonly dependencies = new DependencyMap();
   private readonly timeChannels: Record<TimeChannelName, LatestRequestChannel<TimeJob, SimulateResponse>>;
-  private readonly simulationCache = new SimulationCache();
+  private readonly simulationCache = new LruCache<SimulationResult>(120);
+  /** Live (partial) answers by request: a drag back over positions it has visited is drawn without a round trip. */
+  private readonly liveAnswers = new LruCache<AnalyzeResponse>(128);
   private readonly lastRequestKey = new Map<ChannelName, string>();
   private readonly issues = new Map<ChannelName, ValidationIssue[]>();
   private readonly busyChannels = new Set<ChannelName>();
@@ -302,10 +304,7 @@ class App {
     });
 
     // ---- channels
-    // a job that needs no controller (the design its base describes) is answered here, through the channel so
-    // that an answer still in flight for another design cannot land after it
-    this.analyzeChannel = new LatestRequestChannel((job, signal) => job.body.controllers.length === 0
-      ? Promise.resolve({ freq_hz: job.base!.freq_hz, results: [] }) : api.analyze(job.body, signal), {
+    this.analyzeChannel = new LatestRequestChannel((job, signal) => this.runAnalysis(job, signal), {
       onResult: (answer, submission) => {
         const job = submission.request;
         let response = job.base ? mergeAnalysis(job.base, answer) : answer;
@@ -561,6 +560,23 @@ class App {
       grid: FREQUENCY_GRID,
       harmonics: design.harmonicN, // highest odd order: the response holds 3 … n
     };
+  }
+
+  /**
+   * A live job the client can answer is answered here: from an earlier answer to the same request, or, needing no
+   * controller, from its base (the design the plots show). Through the channel all the same, so that an answer
+   * still in flight for another design cannot land after it.
+   */
+  private runAnalysis(job: AnalyzeJob, signal: AbortSignal): Promise<AnalyzeResponse> {
+    if (job.base === null) return api.analyze(job.body, signal);
+    if (job.body.controllers.length === 0) return Promise.resolve({ freq_hz: job.base.freq_hz, results: [] });
+    const key = hashString(JSON.stringify(job.body));
+    const known = this.liveAnswers.get(key);
+    if (known) return Promise.resolve(known);
+    return api.analyze(job.body, signal).then((answer) => {
+      this.liveAnswers.put(key, answer);
+      return answer;
+    });
   }
 
   private requestAnalysis(design: DesignState, revision: number, live: boolean): void {

@@ -1,4 +1,4 @@
-// Client-side cache of simulation results per controller.
+// Keys of the client-side cache of simulation results per controller (an LruCache in main.ts).
 //
 // While ω_r is dragged only CgLp-PI²D changes; re-simulating the seven others would cost the server ~10 ms
 // each for nothing. A controller is identified by what the API says it is: its describing function, first
@@ -7,7 +7,7 @@
 // reused when the controller, plant, scenario, sample rate and point budget are all the same.
 
 import { perObject } from "./memo";
-import type { AnalyzeResult, SimulationResult } from "./types";
+import type { AnalyzeResult } from "./types";
 
 /** 53-bit string hash (cyrb53): cheap, and collisions on these inputs are not a practical concern. */
 export function hashString(text: string, seed = 0): string {
@@ -29,34 +29,3 @@ export const controllerFingerprint = perObject((result: AnalyzeResult): string =
   const harmonic = orders.length ? result.hosidf[orders[0]] : null;
   return result.id + ":" + hashString(JSON.stringify([result.gain_scale, result.df.re, result.df.im, harmonic]));
 });
-
-export class SimulationCache {
-  private readonly entries = new Map<string, SimulationResult>();
-
-  constructor(private readonly capacity = 120) {}
-
-  get(key: string): SimulationResult | undefined {
-    const hit = this.entries.get(key);
-    if (hit) {
-      this.entries.delete(key);
-      this.entries.set(key, hit); // most recently used last
-    }
-    return hit;
-  }
-
-  has(key: string): boolean {
-    return this.entries.has(key);
-  }
-
-  put(key: string, result: SimulationResult): void {
-    this.entries.delete(key);
-    this.entries.set(key, result);
-    while (this.entries.size > this.capacity) {
-      this.entries.delete(this.entries.keys().next().value as string);
-    }
-  }
-
-  get size(): number {
-    return this.entries.size;
-  }
-}

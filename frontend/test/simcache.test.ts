@@ -1,5 +1,6 @@
 import { describe, expect, it } from "vitest";
-import { controllerFingerprint, hashString, SimulationCache } from "../src/simcache";
+import { LruCache } from "../src/memo";
+import { controllerFingerprint, hashString } from "../src/simcache";
 import type { AnalyzeResult, SimulationResult } from "../src/types";
 
 const result = (id: string, re: number[], gainScale = 1): AnalyzeResult => ({
@@ -22,9 +23,9 @@ describe("controller fingerprints", () => {
   });
 });
 
-describe("SimulationCache", () => {
+describe("LruCache", () => {
   it("evicts the least recently used entry", () => {
-    const cache = new SimulationCache(2);
+    const cache = new LruCache<SimulationResult>(2);
     cache.put("a", simulation("a"));
     cache.put("b", simulation("b"));
     cache.get("a");

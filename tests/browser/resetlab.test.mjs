@@ -154,9 +154,10 @@ describe("ResetLab browser session", () => {
   });
 
 
-  test("a drag that comes back onto the design the plots show is drawn without asking the server", async () => {
-    // Back on the value the last answer describes while the next answer is on its way (a quick reversal of a
-    // drag). Until 2026-12-13 that asked for all eight controllers over HTTP: a 20–110 ms hitch at every turn.
+  test("a drag back over positions it has visited is drawn without asking the server again", async () => {
+    // Back on the value the plots show while the next answer is on its way (a quick reversal): until 2026-12-13
+    // that asked for all eight controllers over HTTP, a 20–110 ms hitch at every turn of a drag. Back on a value
+    // answered earlier in the drag: the answer is remembered.
     await withPage(async ({ page, problems }) => {
       const analyzeOverSocket = [];
       const analyzeOverHttp = [];
@@ -180,10 +181,12 @@ describe("ResetLab browser session", () => {
       const value = () => page.locator("[data-param=w_r_rad_s] input[type=number]").inputValue();
       const pixels = () => page.evaluate(() => document.querySelector("[data-chart=bode-phase] canvas").toDataURL());
       const { x, y } = await pressSliderThumb(page, "[data-param=w_r_rad_s] input[type=range]");
-      for (const dxPx of [-8, -16]) { // (the first step teaches the app which controllers ω_r enters)
+      const moveTo = async (dxPx) => {
         await page.mouse.move(x + dxPx, y);
         await waitForCurrentAnalysis(page);
-      }
+      };
+      await moveTo(-8); // (this step teaches the app which controllers ω_r enters)
+      await moveTo(-16);
       const [shownValue, shownPixels, httpBefore] = [await value(), await pixels(), analyzeOverHttp.length];
       held = [];
       await page.mouse.move(x - 24, y);
@@ -194,8 +197,13 @@ describe("ResetLab browser session", () => {
       release();
       await waitForCurrentAnalysis(page);
       assert.equal(await pixels(), shownPixels, "drawn as it was at that value");
+      await moveTo(-24); // answered while held, and remembered
+      await moveTo(-16);
+      assert.equal(await pixels(), shownPixels);
+      await page.waitForTimeout(200); // (Playwright reports sent frames asynchronously)
       assert.equal(analyzeOverHttp.length, httpBefore, "no analysis over HTTP");
       assert.equal(new Set(analyzeOverSocket).size, analyzeOverSocket.length, "no analysis asked for twice");
+      assert.equal(analyzeOverSocket.length, 2, "only the new positions (-16, -24 px) were sent");
       const revision = await drawnAnalysisRevision(page);
       await page.mouse.up();
       await waitForNewAnalysis(page, revision);
