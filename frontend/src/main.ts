@@ -585,7 +585,8 @@ class App {
     // plot keeps the last committed analysis until the release asks for the full one.
     // Margins are left out too (the table keeps the last committed ones, refreshed on release).
     // Only the controllers the dragged parameter enters are asked for; none when the drag comes back onto the
-    // design the plots show (a step back on a slider): until 2026-12-13 that asked for all eight, over HTTP.
+    // design the plots show (a quick reversal, the answer to the step away still on its way): until 2026-12-13
+    // that asked for all eight, over HTTP.
     let job: AnalyzeJob = { full, body: live ? { ...full, closed_loop: false, margins: false } : full, base: null };
     const previous = this.latestAnalysis;
     if (live && previous && this.analysis) {
