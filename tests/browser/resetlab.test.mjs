@@ -153,10 +153,9 @@ describe("ResetLab browser session", () => {
     });
   });
 
-
   test("a drag back over positions it has visited is drawn without asking the server again", async () => {
     // Back on the value the plots show while the next answer is on its way (a quick reversal): until 2026-12-13
-    // that asked for all eight controllers over HTTP, a 20–110 ms hitch at every turn of a drag. Back on a value
+    // that asked for all eight controllers over HTTP, a 12–27 ms request and a 0.5 MB answer at every turn of a drag. Back on a value
     // answered earlier in the drag: the answer is remembered.
     await withPage(async ({ page, problems }) => {
       const analyzeOverSocket = [];
