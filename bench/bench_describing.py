@@ -2,17 +2,25 @@
 
 Prints the median time of the vectorised kernel and its ratio against the per-frequency expm transcription
 (``hosidf_reference``) run in the same process. Goal: ≤ 10 ms and ≥ 150×.
+Then one step of an ω_r drag as the tuning session asks for it (CgLp-PI²D on the stage, the UI's 320 points,
+n = 1, 3, a new ω_r each time: compile, normalise, analyse) with the controller split at its linear tail
+(``Block.split_linear_tail``, as served) against the same matrices evaluated whole, interleaved in this process.
 Run: .venv/bin/python bench/bench_describing.py
 """
 
 import statistics
 import time
 
+import dataclasses
+
 import numpy as np
 
 from resetlab.core import describing
+from resetlab.core.analysis import analyze
+from resetlab.core.blocks import state_space
 from resetlab.core.describing import hosidf_reference, hosidf_w
-from resetlab.core.presets import PRESETS, all_presets, structure
+from resetlab.core.plants import stage_plant
+from resetlab.core.presets import PRESETS, all_presets, preset, structure
 
 ORDERS = [1, 3, 5, 7, 9]
 W = 2 * np.pi * np.logspace(-1, 4, 1000)
@@ -57,5 +65,24 @@ def main(repeats: int = 51):
     print(f"per-frequency expm reference:      median {mr * 1e3:.0f} ms")
 
 
+
+def drag_steps(repeats: int = 301):
+    plant, f = stage_plant(), np.logspace(-1, 4, 320)
+    times = {"split": [], "whole": []}
+    for k in range(repeats):
+        for way in times:
+            t0 = time.perf_counter()
+            c = preset("cglp_pi2d", w_r_rad_s=1317.0 * (1 + 1e-4 * (2 * k + (way == "whole"))))
+            if way == "whole":
+                s = c.system
+                c = dataclasses.replace(c, system=state_space(s.A, s.B, s.C, s.D, s.reset))
+            analyze(c, plant, f, 3, with_margins=False)
+            times[way].append(time.perf_counter() - t0)
+    split, whole = (statistics.median(times[w][20:]) for w in ("split", "whole"))
+    print(f"ω_r drag step (CgLp-PI²D, 320 freqs, n=1,3): split at the linear tail median {split * 1e3:.2f} ms, "
+          f"evaluated whole {whole * 1e3:.2f} ms   ratio {whole / split:.2f}x")
+
+
 if __name__ == "__main__":
     main()
+    drag_steps()

@@ -162,13 +162,97 @@ def test_output_gain_scales_every_harmonic():
 def test_equal_systems_share_decomposition_and_responses():
     # two compiles of one design are equal systems (presets compile a design once: compile its structure twice)
     a, b = structure("c_ibhpf").compile(), structure("c_ibhpf").compile()
-    assert a is not b and describing._spectral(a) is describing._spectral(b)
     w = W_GRID[::7]
     first = describing.hosidf_w(a, w, [1, 3])
     again = describing.hosidf_w(b, w, [1, 3])
     assert again is not first and again.flags.writeable  # callers get their own array
-    # the shared answer is the uncached one: the decomposition evaluated directly
-    np.testing.assert_array_equal(again, describing._build_spectral(b).evaluate(w, np.array([1, 3])))
+    np.testing.assert_array_equal(again, first)
+    # equal matrices (no structure: evaluated whole) share one decomposition, and the shared answer is the
+    # uncached one: the decomposition evaluated directly
+    ra, rb = (state_space(s.A, s.B, s.C, s.D, s.reset) for s in (a, b))
+    describing._RESPONSES.clear()  # (the responses are cached by content: a's are there)
+    assert describing._spectral(ra) is describing._spectral(rb)
+    describing.hosidf_w(ra, w, [1, 3])
+    np.testing.assert_array_equal(describing.hosidf_w(rb, w, [1, 3]),
+                                  describing._build_spectral(rb).evaluate(w, np.array([1, 3])))
+
+
+def _whole(sys):
+    """The same matrices without the block diagram: evaluated as one system."""
+    return state_space(sys.A, sys.B, sys.C, sys.D, sys.reset)
+
+
+@pytest.mark.parametrize("pid", list(PRESETS))
+def test_linear_tail_is_evaluated_apart_and_agrees(pid, monkeypatch):
+    # every preset is series(head, linear tail): G_n = G_n,head(w) T(jnw). Only the head is decomposed
+    # (CgLp-PI²D: 1 state of 6), and the result is the whole system's.
+    rng = np.random.default_rng(7)
+    params = {"w_r_rad_s": 1317 * 10 ** rng.uniform(-0.5, 0.5), "w_i_rad_s": 94 * 10 ** rng.uniform(-0.5, 0.5),
+              "w_b_rad_s": 10 ** rng.uniform(-1, 2)}
+    c = preset(pid, **params)
+    head, tail = c.structure.split_linear_tail
+    assert tail and (head is None) == c.system.is_linear
+    built = []
+    real_build = describing._build_spectral
+    monkeypatch.setattr(describing, "_build_spectral", lambda s: built.append(s.n_states) or real_build(s))
+    describing._SPECTRA.clear()
+    describing._RESPONSES.clear()
+    orders = [1, 3, 5, 9]
+    got = describing.hosidf_w(c.system, W_GRID, orders)
+    assert built == ([] if head is None else [head.compile().n_states]) and max(built, default=0) < c.system.n_states
+    whole = describing.hosidf_w(_whole(c.system), W_GRID, orders)
+    for i, n in enumerate(orders):
+        if c.system.is_linear and n > 1:
+            assert np.all(got[i] == 0)
+        else:
+            assert rel_norm_err(got[i], whole[i]) < 1e-12, (pid, n)
+
+
+def test_linear_tail_of_a_custom_diagram():
+    # a linear pre-filter stays in the head (the reset trigger is e, the head's input); the tail holds a parallel
+    # block and a state-space leaf
+    from resetlab.core.blocks import parallel, ss_block
+
+    lead = tf([1 / 50, 1], [1 / 500, 1])
+    reset = tf([1], [1 / 80, 1], reset=0.2)
+    tail = parallel(tf([3.0], [1.0]), tf([200.0], [1, 0]))
+    leaf = ss_block([[-300.0, 0], [1, -40]], [[1], [0]], [[0, 12000.0]], [[0]])
+    block = series(lead, reset, tail, leaf)
+    head, rest = block.split_linear_tail
+    assert head.blocks == (lead, reset) and rest == (tail, leaf)
+    sys = block.compile()
+    w = 2 * np.pi * np.logspace(-1, 3.5, 80)
+    got = describing.hosidf_w(sys, w, [1, 3, 5])
+    for i, n in enumerate((1, 3, 5)):
+        assert rel_norm_err(got[i], describing.hosidf_reference(sys, w, n)) < 1e-9, n
+    # a reset mark on a series makes it one factor: nothing after its last block is split off
+    marked = series(lead, tf([1], [1 / 80, 1]), reset=0.0)
+    assert series(marked, tail).split_linear_tail == (marked, (tail,))
+
+
+def test_unstable_mode_in_a_linear_tail_is_refused_too():
+    unstable = series(tf([1], [1, 0], reset=0), tf([1], [1, -3.0])).compile()
+    assert unstable.structure.split_linear_tail[1]
+    with pytest.raises(UnstableModeError, match="positive real part"):
+        describing.hosidf(unstable, [1.0], 1)
+
+
+def test_pole_of_a_linear_tail_on_the_frequency_names_it():
+    w0 = 2 * np.pi * 40.0
+    sys = series(tf([1], [1, 0], reset=0), tf([w0 ** 2], [1, 0, w0 ** 2])).compile()
+    with pytest.raises(SingularResetError) as info:
+        describing.hosidf_w(sys, np.array([w0 / 3, w0]), [3])  # the 3rd harmonic of w0/3 is on the pole
+    assert info.value.freq_hz == pytest.approx(40.0)
+
+
+def test_nearly_parallel_eigenvectors_are_one_cluster():
+    # the band-pass reset factor alone: eigenvalues 0 and -w_b/3000 (twice each) with nearly parallel eigenvectors.
+    # Split into two blocks, the decomposition lost 6 digits of its small 3rd harmonic at 1 kHz (1.4e-6).
+    sys = _whole(structure("c_lpf").split_linear_tail[0].compile())
+    assert [len(cl.T) for cl in describing._build_spectral(sys).clusters] == [4]
+    w = 2 * np.pi * 1000.0
+    exact = _mp_hosidf(sys, w, 3)
+    assert abs(describing.hosidf_w(sys, np.array([w]), [3])[0, 0] - exact) <= 1e-12 * abs(exact)
 
 
 @pytest.mark.parametrize("pid,params", [
@@ -184,3 +268,17 @@ def test_parameter_sweeps_stay_accurate(pid, params):
     fast = describing.hosidf_w(sys, w, [1, 3])
     for i, n in enumerate((1, 3)):
         assert rel_norm_err(fast[i], describing.hosidf_reference(sys, w, n)) < 1e-9, (pid, params, n)
+
+
+def test_state_space_leaf_response_and_its_poles():
+    from resetlab.core.blocks import ss_block
+
+    leaf = ss_block([[0.0, 1.0], [-400.0, -4.0]], [[0], [1]], [[400.0, 0]], [[0.5]])
+    s = 1j * np.array([[3.0, 20.0], [50.0, 1e3]])
+    expected = 400 / (s ** 2 + 4 * s + 400) + 0.5
+    np.testing.assert_allclose(leaf.freqresp(s), expected, rtol=1e-13)
+    undamped = ss_block([[0.0, 1.0], [-400.0, 0.0]], [[0], [1]], [[400.0, 0]], [[0]])
+    got = undamped.freqresp(np.array([10j, 20j, 30j]))  # a pole at 20 rad/s
+    assert np.isinf(got[1]) and np.allclose(got[[0, 2]], 400 / (400 - np.array([100.0, 900.0])))
+    with pytest.raises(ValueError, match="reset"):
+        tf([1], [1, 0], reset=0).freqresp(np.array([1j]))

@@ -46,6 +46,9 @@ class ResetStateSpace:
     C: np.ndarray
     D: np.ndarray
     reset: tuple[Reset, ...]
+    #: the block diagram this system was compiled from, if any: the describing functions then evaluate a linear
+    #: tail of a series apart (:meth:`Block.split_linear_tail`)
+    structure: "Block | None" = field(default=None, repr=False, kw_only=True)
 
     def __post_init__(self):
         mats = {}
@@ -130,7 +133,35 @@ class Block:
 
     def compile(self) -> ResetStateSpace:
         A, B, C, D, reset = self._parts()
-        return ResetStateSpace(A, B, C, D, tuple(reset))
+        return ResetStateSpace(A, B, C, D, tuple(reset), structure=self)
+
+    @cached_property
+    def is_linear(self) -> bool:
+        """No reset mark anywhere in the tree."""
+        return self.reset is None and all(b.is_linear for b in getattr(self, "blocks", ()))
+
+    @cached_property
+    def split_linear_tail(self) -> tuple["Block | None", tuple["Block", ...]]:
+        """``(head, tail)`` with this block = ``series(head, *tail)``: ``tail`` the linear blocks at the end of the
+        (flattened) series, ``head`` the rest, which holds every reset mark (None when the whole tree is linear).
+
+        The reset trigger is the controller input e, which is head's input, and a linear block after head passes
+        head's n-th harmonic on multiplied by its response at jnw: G_n(w) = G_n,head(w) T(jnw) (eqs. 2, 4 with
+        T = the tail's transfer function).
+        """
+        factors = self._series_factors()
+        cut = max((i + 1 for i, b in enumerate(factors) if not b.is_linear), default=0)
+        head = None if cut == 0 else factors[0] if cut == 1 else Series(blocks=tuple(factors[:cut]))
+        return head, tuple(factors[cut:])
+
+    def _series_factors(self) -> list["Block"]:
+        return [self]
+
+    def freqresp(self, s: np.ndarray) -> np.ndarray:
+        """Transfer function of a linear tree at the complex points ``s`` (any shape)."""
+        if not self.is_linear:
+            raise ValueError("freqresp of a block with reset marks")
+        return self._freqresp(np.asarray(s, complex))
 
     def with_reset(self, gamma: Reset = 0.0) -> "Block":
         """A copy of this block whose states all reset to gamma times their value."""
@@ -206,6 +237,13 @@ class LTIBlock(Block):
             return control.tf(list(self.num), list(self.den))
         return control.ss(*self.mats)
 
+    def _freqresp(self, s: np.ndarray) -> np.ndarray:
+        # num(s)/den(s), C (sI - A)^-1 B + D: plain numpy (python-control's objects cost more than the evaluation)
+        if self.num is not None:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                return np.polyval(self.num, s) / np.polyval(self.den, s)
+        return _ss_response(*self.mats, s.ravel()).reshape(s.shape)
+
     def _linear_parts(self):
         if self.num is not None:
             A, B, C, D = _realise_tf(self.num, self.den)
@@ -226,6 +264,20 @@ class LTIBlock(Block):
         if self.num is not None:
             return f"tf({list(self.num)}, {list(self.den)})"
         return f"ss({self.mats[0].shape[0]} states)"
+
+
+def _ss_response(A, B, C, D, s: np.ndarray) -> np.ndarray:
+    """C (sI - A)^-1 B + D at the points of the 1-D array s; inf on a pole."""
+    n = A.shape[0]
+    if n == 0:
+        return np.full(s.shape, D[0, 0], complex)
+    try:
+        x = np.linalg.solve(s[:, None, None] * np.eye(n) - A, np.broadcast_to(B, (s.size, n, 1)))
+    except np.linalg.LinAlgError:  # some s is a pole: point by point
+        if s.size == 1:
+            return np.array([np.inf + 0j])
+        return np.concatenate([_ss_response(A, B, C, D, s[i:i + 1]) for i in range(s.size)])
+    return (C @ x)[:, 0, 0] + D[0, 0]
 
 
 @dataclass(frozen=True, eq=False)
@@ -251,6 +303,17 @@ class Series(Block):
             reset = reset + r2
         return A, B, C, D, reset
 
+    def _series_factors(self) -> list[Block]:
+        if self.reset is not None:  # all its states reset: one factor
+            return [self]
+        return [f for b in self.blocks for f in b._series_factors()]
+
+    def _freqresp(self, s: np.ndarray) -> np.ndarray:
+        out = np.ones(s.shape, complex)
+        for b in self.blocks:
+            out = out * b._freqresp(s)
+        return out
+
     def to_dict(self):
         return self._meta({"series": [b.to_dict() for b in self.blocks]})
 
@@ -274,6 +337,9 @@ class Parallel(Block):
         D = sum(p[3] for p in parts)
         reset = [g for p in parts for g in p[4]]
         return A, B, C, D, reset
+
+    def _freqresp(self, s: np.ndarray) -> np.ndarray:
+        return sum((b._freqresp(s) for b in self.blocks), np.zeros(s.shape, complex))
 
     def to_dict(self):
         return self._meta({"parallel": [b.to_dict() for b in self.blocks]})

@@ -22,6 +22,10 @@ equal filter corners) keep an upper-triangular block T_c = mu I + N whose expone
 e^{t mu} e^{tN} by a Taylor series with scaling and squaring, and whose resolvents are back
 substitutions (compiled with numba). When the decomposition is ill-conditioned the module falls back
 to batched ``scipy.linalg.expm`` and ``numpy.linalg.solve``.
+
+A controller compiled from a block diagram ``series(head, *tail)`` with a linear tail is evaluated as
+G_n(w) = G_n,head(w) T(jnw) (:meth:`Block.split_linear_tail`): only the head, which holds the reset states, is
+decomposed, and the tail is a product of rational functions.
 """
 
 from __future__ import annotations
@@ -93,8 +97,12 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
     key = (system_key, w.tobytes(), odd_orders.tobytes())
     vals = _RESPONSES.get(key)
     if vals is None:
-        spec = _spectral(sys, system_key)
-        vals = _direct(sys, w, odd_orders) if spec is None else spec.evaluate(w, odd_orders)
+        head, tail = sys.structure.split_linear_tail if sys.structure is not None else (sys, ())
+        if tail:
+            vals = _with_linear_tail(sys, head, tail, w, odd_orders)
+        else:
+            spec = _spectral(sys, system_key)
+            vals = _direct(sys, w, odd_orders) if spec is None else spec.evaluate(w, odd_orders)
         if vals.nbytes <= _RESPONSE_CACHE_MAX_BYTES:  # the UI's grids; not a 20 000-point, 50-harmonic request
             vals.setflags(write=False)  # shared by later calls: never written, `out` below is a fresh array
             _RESPONSES.put(key, vals)
@@ -105,8 +113,31 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
     return out
 
 
-def _check_modes(sys: ResetStateSpace) -> np.ndarray:
-    lam = np.linalg.eigvals(sys.A) if sys.n_states else np.zeros(0, complex)
+def _with_linear_tail(sys: ResetStateSpace, head, tail, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
+    """G_n(w) = G_n,head(w) T(jnw) for a controller compiled from series(head, *tail), tail linear
+    (:meth:`Block.split_linear_tail`; T = 0 harmonics of a linear head-less controller for n >= 3).
+
+    The head's decomposition is smaller than the whole controller's (CgLp-PI²D: 1 state of 6) and stays the same
+    while a parameter of the tail is dragged; the tail is a product of rational functions at jnw.
+    """
+    _check_modes(sys)  # the whole controller's modes, as evaluating it whole checks them
+    s = 1j * orders[:, None] * w[None, :]
+    T = np.ones(s.shape, complex)
+    with np.errstate(invalid="ignore", over="ignore"):
+        for block in tail:
+            T = T * block.freqresp(s)
+    bad = ~np.isfinite(T)
+    if bad.any():
+        _raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
+    if head is None:  # a linear controller: its transfer function, no harmonics
+        return np.where((orders == 1)[:, None], T, 0)
+    return hosidf_w(head.compile(), w, orders) * T
+
+
+def _check_modes(sys: ResetStateSpace, lam: np.ndarray | None = None) -> np.ndarray:
+    """Refuse a reset controller with a mode of positive real part; ``lam``: the eigenvalues of A, if known."""
+    if lam is None:
+        lam = np.linalg.eigvals(sys.A) if sys.n_states else np.zeros(0, complex)
     scale = max(1.0, float(np.linalg.norm(sys.A, 1)) if sys.n_states else 1.0)
     bad = lam[lam.real > 1e-9 * scale]
     if bad.size and not sys.is_linear:
@@ -377,10 +408,14 @@ def _delta_kernel(t, mu, powers, pnorm, K, s_f, Ur):
     return fU, dd
 
 
-def _cluster(lam: np.ndarray, scale: float) -> list[np.ndarray]:
-    """Single-linkage clusters of eigenvalues closer than 1e-3 relative or 1e-6 * ||A||."""
+def _cluster(lam: np.ndarray, vecs: np.ndarray, scale: float) -> list[np.ndarray]:
+    """Single-linkage clusters of eigenvalues closer than 1e-3 relative or 1e-6 * ||A||, or whose eigenvectors
+    are parallel to 1e-6 (|cos| >= 1 - 1e-6: near-defective, as 0 and -w_b/3000 of the band-pass reset factor,
+    whose separate blocks cost 6 digits of its small harmonics; presets' eigenvectors are >= 1.8e-4 apart)."""
     n = lam.size
     parent = list(range(n))
+    unit = vecs / np.linalg.norm(vecs, axis=0)
+    parallel = np.abs(unit.conj().T @ unit) >= 1 - 1e-6
 
     def find(i):
         while parent[i] != i:
@@ -391,7 +426,7 @@ def _cluster(lam: np.ndarray, scale: float) -> list[np.ndarray]:
     for i in range(n):
         for j in range(i + 1, n):
             d = abs(lam[i] - lam[j])
-            if d <= 1e-3 * max(abs(lam[i]), abs(lam[j])) or d <= 1e-6 * scale:
+            if d <= 1e-3 * max(abs(lam[i]), abs(lam[j])) or d <= 1e-6 * scale or parallel[i, j]:
                 parent[find(i)] = find(j)
     groups: dict[int, list[int]] = {}
     for i in range(n):
@@ -425,24 +460,20 @@ def _spectral(sys: ResetStateSpace, key: tuple | None = None) -> _Spectral | Non
 
 
 def _build_spectral(sys: ResetStateSpace) -> _Spectral | None:
-    lam = _check_modes(sys)
     n = sys.n_states
     if n == 0:
         return _Spectral(sys, np.zeros((0, 0), complex), np.zeros((0, 0), complex), np.zeros(0, int),
                          np.zeros(0, complex), [])
-    scale = max(1.0, float(np.linalg.norm(sys.A, 1)))
-    groups = _cluster(lam, scale)
-    lam_e, vec_e = np.linalg.eig(sys.A)
+    lam, vecs = np.linalg.eig(sys.A)
+    _check_modes(sys, lam)
+    groups = _cluster(lam, vecs, max(1.0, float(np.linalg.norm(sys.A, 1))))
     cols, singles_lam, clusters = [], [], []
     singles_pos = []
     pos = 0
     for g in groups:
         if g.size == 1:
-            # eigenvector of the eigenvalue of eig() nearest to this one
-            k = int(np.argmin(np.abs(lam_e - lam[g[0]])))
-            v = vec_e[:, k]
-            cols.append(v[:, None])
-            singles_lam.append(lam_e[k])
+            cols.append(vecs[:, g])
+            singles_lam.append(lam[g[0]])
             singles_pos.append(pos)
             pos += 1
             continue
