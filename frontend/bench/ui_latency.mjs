@@ -1,6 +1,6 @@
 // Input → redraw latency of the tuning session in headless Chromium against a live server.
 //
-//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--param w_r_rad_s] [--http] [--acked]
+//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--repeat 5] [--param w_r_rad_s] [--http] [--acked]
 //
 // Drags ω_r (or --param: any parameter; the handle pass only for ω_i, ω_I2, ω_r, ω_b) through 50 positions
 // with the slider and with the Bode-plot handle, the page at its top (the time plots below the fold do not follow
@@ -8,7 +8,7 @@
 // (window.__resetlabTrace): for every input (a store revision) the time until a frequency redraw of that
 // revision or a later one, and (time plots in view) until the step and sine plots, short horizons while dragging,
 // show it too; the noise spectrum follows on release. Each drag starts from a random value near the current one
-// of a design no earlier run has seen (no cache helps, except the drag's own way back: the app remembers the
+// of a design no earlier drag has seen (no cache helps, except the drag's own way back: the app remembers the
 // drag's answers, so the way out, new positions only, is reported on its own too; both must meet the goal).
 //
 // The pointer moves as a mouse does: one move every 16 ms (60 Hz) sent without waiting for the page, which takes
@@ -17,6 +17,11 @@
 // page then sets the pace (every 30–50 ms on this 2-core VM, 20–30 inputs per second); this is how the
 // bench drove the pointer until 2026-12-13 and its figures are kept comparable that way.
 // A last pass moves one position at a time and waits for the redraw (pure round trip, no queueing).
+//
+// One drag gives 30–40 inputs, so its p95 is its second or third slowest input, and on this noisy VM the p95 of
+// one drag swings between 20 and 60 ms from run to run. Each pass is therefore repeated (--repeat, default 5,
+// the passes interleaved) and judged on the median of its drags' p95 (the guide's rule for noisy machines:
+// report medians); every drag's p95 and the p95 of all inputs pooled are printed too.
 // Goals: frequency p95 ≤ 50 ms (page at the top), with time plots p95 ≤ 200 ms (time plots in view), ≥ 20
 // frequency redraws per second.
 
@@ -29,6 +34,7 @@ const option = (name, fallback) => {
 };
 const MOVES = Number(option("moves", 50));
 const INTERVAL_MS = Number(option("interval-ms", 16));
+const REPEAT = Number(option("repeat", 5));
 const PARAM = option("param", "w_r_rad_s");
 /** --http: no WebSocket in the page, so the app sends everything over HTTP (to compare with the live socket). */
 const HTTP_ONLY = args.includes("--http");
@@ -205,13 +211,25 @@ async function showTimePlots(page, inView) {
   await sleep(300); // the app learns what is on screen from an IntersectionObserver
 }
 
-/** Start each drag from a random value near the current one (×10^±0.2). */
-const randomStart = (page) => enter(page, PARAM, 10 ** (0.4 * Math.random() - 0.2));
+/** The parameter's value when the page opened (the paper default unless --param's default is moved). */
+let homeValue = NaN;
+
+/** Start each drag from a random value near the page's first one (×10^±0.2; a drag ends a few pixels off its
+ * start, so starting from the last drag's end would walk the handle off the plot over many drags). */
+async function randomStart(page) {
+  const input = page.locator(`[data-param=${PARAM}] input[type=number]`);
+  if (Number.isNaN(homeValue)) homeValue = Number(await input.inputValue());
+  await enter(page, PARAM, (homeValue * 10 ** (0.4 * Math.random() - 0.2)) / Number(await input.inputValue()));
+}
+
+const median = (values) => percentile(values, 50);
+const p95s = (results, pick) => results.map((r) => percentile(pick(r), 95));
+const byDrag = (values) => `${values.map((v) => v.toFixed(1)).join(", ")} ms, median ${median(values).toFixed(1)} ms`;
 
 async function main() {
   console.log(`ResetLab UI latency, ${serverUrl()}, ${PARAM}, ${MOVES} positions, pointer move every ${INTERVAL_MS} ms` +
     (ACKED ? " once the page has taken the previous one" : "") +
-    (HTTP_ONLY ? ", HTTP only" : ", analyses and simulations over the live socket"));
+    (HTTP_ONLY ? ", HTTP only" : ", analyses and simulations over the live socket") + `, ${REPEAT} drags per pass`);
   const browser = await launchBrowser();
   try {
     const { page, context, problems } = await newPage(browser);
@@ -224,37 +242,53 @@ async function main() {
 
     // Time plots follow a drag only while they are on screen: the frequency passes drag with the page at its top
     // (time plots below the fold, as a user tuning the loop shape sees it), the last pass with the step and sine
-    // plots scrolled into view.
-    let pass = true;
+    // plots scrolled into view. The passes take turns, so a slow stretch of the machine hits all of them.
     const kinds = HANDLE_PARAMS.includes(PARAM) ? ["slider", "handle"] : ["slider"];
-    for (const { kind, timePlots } of [...kinds.map((kind) => ({ kind, timePlots: false })), { kind: "slider", timePlots: true }]) {
-      await showTimePlots(page, timePlots);
-      await randomStart(page);
-      const result = await pacedDrag(page, kind);
-      const p95Frequency = percentile(result.frequency.values, 95);
-      const p95All = percentile(result.all.values, 95);
-      console.log(`\n${PARAM} ${kind}, ${timePlots ? "step and sine plots in view" : "page at the top"}, paced drag ` +
-        `(${result.frequency.inputs} inputs, ${result.inputsPerS.toFixed(1)} per second):`);
-      console.log(`  input → frequency plots redrawn: ${fmt(result.frequency.values)}` +
-        (timePlots ? "" : "  [goal p95 ≤ 50 ms]"));
-      console.log(`    way out (new positions): ${fmt(result.wayOut.values)}` + (timePlots ? "" : "  [goal p95 ≤ 50 ms]"));
-      if (timePlots) {
-        console.log(`  input → frequency + step + sine plots (short horizons): ${fmt(result.all.values)}  [goal p95 ≤ 200 ms]`);
+    const passes = [...kinds.map((kind) => ({ kind, timePlots: false })), { kind: "slider", timePlots: true }];
+    const results = passes.map(() => []);
+    for (let drag = 0; drag < REPEAT; drag++) {
+      for (const [i, { kind, timePlots }] of passes.entries()) {
+        await showTimePlots(page, timePlots);
+        await uniqueDesign(page);
+        await randomStart(page);
+        results[i].push(await pacedDrag(page, kind));
       }
-      console.log(`  frequency redraws during the drag: ${result.fps.toFixed(1)} per second  [goal ≥ 20]`);
-      console.log(`  release → full-horizon step, sine and noise plots: ${result.releaseToFullMs.toFixed(0)} ms`);
-      console.log(`  live analyses: server ${fmt(result.analyses.map((a) => a.serverMs))}; ` +
-        `round trip ${fmt(result.analyses.map((a) => a.totalMs))}`);
-      pass &&= (timePlots ? p95All <= 200 : p95Frequency <= 50 && percentile(result.wayOut.values, 95) <= 50) &&
-        result.fps >= 20;
     }
+    let pass = true;
+    for (const [i, { kind, timePlots }] of passes.entries()) {
+      const drags = results[i];
+      const all = (pick) => drags.flatMap(pick);
+      const frequency = p95s(drags, (r) => r.frequency.values);
+      const wayOut = p95s(drags, (r) => r.wayOut.values);
+      const withTime = p95s(drags, (r) => r.all.values);
+      const fps = median(drags.map((r) => r.fps));
+      const inputs = all((r) => r.frequency.values).length;
+      console.log(`\n${PARAM} ${kind}, ${timePlots ? "step and sine plots in view" : "page at the top"}, ${drags.length} paced ` +
+        `drags (${inputs} inputs, median ${median(drags.map((r) => r.inputsPerS)).toFixed(1)} per second):`);
+      console.log(`  input → frequency plots redrawn, p95 of each drag: ${byDrag(frequency)}` +
+        (timePlots ? "" : "  [goal median ≤ 50 ms]"));
+      console.log(`    all inputs: ${fmt(all((r) => r.frequency.values))}`);
+      console.log(`    way out (new positions), p95 of each drag: ${byDrag(wayOut)}` +
+        (timePlots ? "" : "  [goal median ≤ 50 ms]"));
+      if (timePlots) {
+        console.log(`  input → frequency + step + sine plots (short horizons), p95 of each drag: ${byDrag(withTime)}` +
+          "  [goal median ≤ 200 ms]");
+        console.log(`    all inputs: ${fmt(all((r) => r.all.values))}`);
+      }
+      console.log(`  frequency redraws during the drag: median ${fps.toFixed(1)} per second  [goal ≥ 20]`);
+      console.log(`  release → full-horizon step, sine and noise plots: median ${median(drags.map((r) => r.releaseToFullMs)).toFixed(0)} ms`);
+      console.log(`  live analyses: server ${fmt(all((r) => r.analyses.map((a) => a.serverMs)))}; ` +
+        `round trip ${fmt(all((r) => r.analyses.map((a) => a.totalMs)))}`);
+      pass &&= (timePlots ? median(withTime) <= 200 : median(frequency) <= 50 && median(wayOut) <= 50) && fps >= 20;
+    }
+    await uniqueDesign(page);
     await randomStart(page);
     const single = await stepAndWait(page);
     console.log(`\n${PARAM} slider, step and sine plots in view, one position at a time (round trip without queueing):`);
     console.log(`  input → frequency plots redrawn: ${fmt(single.frequencyMs)}`);
     console.log(`  input → frequency + step + sine plots: ${fmt(single.allMs)}`);
     if (problems.length) console.log(`\nconsole problems: ${problems.join("; ")}`);
-    console.log(`\n${pass ? "goals met" : "goals NOT met"} (paced drags)`);
+    console.log(`\n${pass ? "goals met" : "goals NOT met"} (paced drags, medians over ${REPEAT} drags per pass)`);
     await context.close();
   } finally {
     await browser.close();
