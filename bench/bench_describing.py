@@ -8,10 +8,9 @@ n = 1, 3, a new ω_r each time: compile, normalise, analyse) with the controller
 Run: .venv/bin/python bench/bench_describing.py
 """
 
+import dataclasses
 import statistics
 import time
-
-import dataclasses
 
 import numpy as np
 
@@ -63,7 +62,6 @@ def main(repeats: int = 51):
     print(f"vectorised (decomposition cached): median {mf * 1e3:.2f} ms   ratio vs reference {mr / mf:.0f}x")
     print(f"vectorised (decomposition built):  median {mc * 1e3:.2f} ms   ratio vs reference {mr / mc:.0f}x")
     print(f"per-frequency expm reference:      median {mr * 1e3:.0f} ms")
-
 
 
 def drag_steps(repeats: int = 301):

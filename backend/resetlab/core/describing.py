@@ -97,7 +97,7 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
     key = (system_key, w.tobytes(), odd_orders.tobytes())
     vals = _RESPONSES.get(key)
     if vals is None:
-        head, tail = sys.structure.split_linear_tail if sys.structure is not None else (sys, ())
+        head, tail = sys.structure.split_linear_tail if sys.structure is not None else (None, ())
         if tail:
             vals = _with_linear_tail(sys, head, tail, w, odd_orders)
         else:
@@ -115,7 +115,7 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
 
 def _with_linear_tail(sys: ResetStateSpace, head, tail, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
     """G_n(w) = G_n,head(w) T(jnw) for a controller compiled from series(head, *tail), tail linear
-    (:meth:`Block.split_linear_tail`; T = 0 harmonics of a linear head-less controller for n >= 3).
+    (:meth:`Block.split_linear_tail`); without a head the controller is linear: G_1 = T, no harmonics.
 
     The head's decomposition is smaller than the whole controller's (CgLp-PI²D: 1 state of 6) and stays the same
     while a parameter of the tail is dragged; the tail is a product of rational functions at jnw.
