@@ -97,9 +97,9 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
     key = (system_key, w.tobytes(), odd_orders.tobytes())
     vals = _RESPONSES.get(key)
     if vals is None:
-        head, tail = sys.structure.split_linear_tail if sys.structure is not None else (None, ())
-        if tail:
-            vals = _with_linear_tail(sys, head, tail, w, odd_orders)
+        split = _linear_tail(sys)
+        if split is not None:
+            vals = _with_linear_tail(*split, w, odd_orders)
         else:
             spec = _spectral(sys, system_key)
             vals = _direct(sys, w, odd_orders) if spec is None else spec.evaluate(w, odd_orders)
@@ -113,14 +113,30 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
     return out
 
 
-def _with_linear_tail(sys: ResetStateSpace, head, tail, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
+def _linear_tail(sys: ResetStateSpace) -> tuple[ResetStateSpace | None, tuple] | None:
+    """(compiled head or None, tail blocks) when ``sys`` was compiled from a series with a linear tail
+    (:meth:`Block.split_linear_tail`), else None. Found once per system, the whole controller's modes checked as
+    evaluating it whole checks them."""
+    cached = sys.__dict__.get("_linear_tail", False)
+    if cached is not False:
+        return cached
+    split = None
+    if sys.structure is not None:
+        head, tail = sys.structure.split_linear_tail
+        if tail:
+            _check_modes(sys)
+            split = (None if head is None else head.compile(), tail)
+    object.__setattr__(sys, "_linear_tail", split)
+    return split
+
+
+def _with_linear_tail(head: ResetStateSpace | None, tail, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
     """G_n(w) = G_n,head(w) T(jnw) for a controller compiled from series(head, *tail), tail linear
     (:meth:`Block.split_linear_tail`); without a head the controller is linear: G_1 = T, no harmonics.
 
     The head's decomposition is smaller than the whole controller's (CgLp-PI²D: 1 state of 6) and stays the same
     while a parameter of the tail is dragged; the tail is a product of rational functions at jnw.
     """
-    _check_modes(sys)  # the whole controller's modes, as evaluating it whole checks them
     s = 1j * orders[:, None] * w[None, :]
     T = np.ones(s.shape, complex)
     with np.errstate(invalid="ignore", over="ignore"):
@@ -129,9 +145,9 @@ def _with_linear_tail(sys: ResetStateSpace, head, tail, w: np.ndarray, orders: n
     bad = ~np.isfinite(T)
     if bad.any():
         _raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
-    if head is None:  # a linear controller: its transfer function, no harmonics
+    if head is None:
         return np.where((orders == 1)[:, None], T, 0)
-    return hosidf_w(head.compile(), w, orders) * T
+    return hosidf_w(head, w, orders) * T
 
 
 def _check_modes(sys: ResetStateSpace, lam: np.ndarray | None = None) -> np.ndarray:

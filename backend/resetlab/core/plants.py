@@ -54,9 +54,7 @@ class TransferFunctionPlant(Plant):
     kind: str = field(default="tf", init=False)
 
     def __post_init__(self):
-        from .blocks import tf
-
-        blk = tf(self.num, self.den)  # validates: finite, proper
+        blk = self._rational  # validates: finite, proper
         d = float(self.delay_s)
         if not np.isfinite(d) or d < 0:
             raise InvalidSystemError(f"delay_s must be finite and >= 0, got {self.delay_s!r}", "delay_s")
@@ -68,9 +66,14 @@ class TransferFunctionPlant(Plant):
     def tf(self) -> control.TransferFunction:
         return control.tf(list(self.num), list(self.den))
 
+    @cached_property
+    def _rational(self):
+        from .blocks import tf
+
+        return tf(self.num, self.den)
+
     def rational_freqresp(self, w_rad_s) -> np.ndarray:
-        w = np.asarray(w_rad_s, float)
-        return np.polyval(self.num, 1j * w) / np.polyval(self.den, 1j * w)
+        return self._rational.freqresp(1j * np.asarray(w_rad_s, float))
 
     def freqresp(self, w_rad_s) -> np.ndarray:
         w = np.asarray(w_rad_s, float)
