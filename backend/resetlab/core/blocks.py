@@ -136,9 +136,9 @@ class Block:
         return ResetStateSpace(A, B, C, D, tuple(reset), structure=self)
 
     @cached_property
-    def is_linear(self) -> bool:
-        """No reset mark anywhere in the tree."""
-        return self.reset is None and all(b.is_linear for b in getattr(self, "blocks", ()))
+    def has_reset_mark(self) -> bool:
+        """A reset mark somewhere in the tree (even gamma = 1, which the compiled system counts as linear)."""
+        return self.reset is not None or any(b.has_reset_mark for b in getattr(self, "blocks", ()))
 
     @cached_property
     def split_linear_tail(self) -> tuple["Block | None", tuple["Block", ...]]:
@@ -150,7 +150,7 @@ class Block:
         T = the tail's transfer function).
         """
         factors = self._series_factors()
-        cut = max((i + 1 for i, b in enumerate(factors) if not b.is_linear), default=0)
+        cut = max((i + 1 for i, b in enumerate(factors) if b.has_reset_mark), default=0)
         head = None if cut == 0 else factors[0] if cut == 1 else Series(blocks=tuple(factors[:cut]))
         return head, tuple(factors[cut:])
 
@@ -159,7 +159,7 @@ class Block:
 
     def freqresp(self, s: np.ndarray) -> np.ndarray:
         """Transfer function of a linear tree at the complex points ``s`` (any shape)."""
-        if not self.is_linear:
+        if self.has_reset_mark:
             raise ValueError("freqresp of a block with reset marks")
         return self._freqresp(np.asarray(s, complex))
 

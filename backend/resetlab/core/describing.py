@@ -150,7 +150,7 @@ def _with_linear_tail(head: ResetStateSpace | None, tail, w: np.ndarray, orders:
     return hosidf_w(head, w, orders) * T
 
 
-def _check_modes(sys: ResetStateSpace, lam: np.ndarray | None = None) -> np.ndarray:
+def _check_modes(sys: ResetStateSpace, lam: np.ndarray | None = None) -> None:
     """Refuse a reset controller with a mode of positive real part; ``lam``: the eigenvalues of A, if known."""
     if lam is None:
         lam = np.linalg.eigvals(sys.A) if sys.n_states else np.zeros(0, complex)
@@ -160,7 +160,6 @@ def _check_modes(sys: ResetStateSpace, lam: np.ndarray | None = None) -> np.ndar
         raise UnstableModeError(
             f"controller has a mode with positive real part (s = {bad[0]:.6g}); the describing function of a "
             "reset system is only defined for controllers without unstable modes")
-    return lam
 
 
 def _raise_singular(w: np.ndarray, bad: np.ndarray, what: str):
