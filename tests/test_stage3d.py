@@ -3,9 +3,13 @@
 import socket
 import time
 import urllib.request
+from contextlib import contextmanager
 
+import msgspec
 import pytest
+import viser
 from fastapi.testclient import TestClient
+from websockets.sync.client import connect
 
 from resetlab.api import create_app
 from resetlab.viz import StageView
@@ -37,17 +41,48 @@ def test_scene_holds_the_stage(view):
         assert f"/stage_{side}/central_mass" in view.node_names
 
 
+@contextmanager
+def viewer(view):
+    """A browser showing the view: viser counts a connection as a client once its first camera pose arrives."""
+    with connect(f"ws://127.0.0.1:{view.port}", subprotocols=[f"viser-v{viser.__version__}"]) as ws:
+        ws.send(msgspec.msgpack.encode({
+            "type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (0.0, -0.85, 0.75), "fov": 1.0,
+            "near": 0.01, "far": 100.0, "image_height": 480, "image_width": 640, "look_at": (0.0, 0.0, 0.0),
+            "up_direction": (0.0, 0.0, 1.0)}))
+        for _ in range(50):
+            if view.server.get_clients():
+                break
+            time.sleep(0.05)
+        assert view.server.get_clients()
+        yield ws
+
+
+def test_animation_pauses_without_a_viewer(view):
+    for _ in range(50):  # an earlier test's viewer may still be leaving
+        if not view.server.get_clients():
+            break
+        time.sleep(0.05)
+    time.sleep(0.3)
+    t0, f0 = view.time_s, view.frames
+    time.sleep(0.5)
+    assert (view.time_s, view.frames) == (t0, f0)
+    with viewer(view):
+        time.sleep(0.5)
+        assert view.frames > f0 + 5  # 30 frames per second while watched
+
+
 def test_animation_advances_and_follows_the_scenario(view):
     view.gui_speed.value = 0.1
     view.set_design(("pid", "cglp_pi2d"), "sine 10 Hz 1 µm (reference)")
-    t0, f0 = view.time_s, view.frames
-    time.sleep(0.5)
-    assert view.time_s > t0 and view.frames > f0
-    t_pid, y_pid = view.traces["a"]
-    assert abs(y_pid).max() == pytest.approx(1.0, rel=0.1)  # tracks the 1 µm sine
-    x_before = tuple(view.moving["a"].position)
-    time.sleep(0.3)
-    assert tuple(view.moving["a"].position) != tuple(x_before)  # the controlled mass moves
+    with viewer(view):
+        t0, f0 = view.time_s, view.frames
+        time.sleep(0.5)
+        assert view.time_s > t0 and view.frames > f0
+        t_pid, y_pid = view.traces["a"]
+        assert abs(y_pid).max() == pytest.approx(1.0, rel=0.1)  # tracks the 1 µm sine
+        x_before = tuple(view.moving["a"].position)
+        time.sleep(0.3)
+        assert tuple(view.moving["a"].position) != tuple(x_before)  # the controlled mass moves
     view.set_design(("pi2d", "picid"), "step 1 µm (reference)")
     assert view.time_s < 0.05 and view.labels["b"].text == "PI(CI)D" and view.gui_b.value == "picid"
 

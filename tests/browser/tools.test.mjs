@@ -235,6 +235,14 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
       const frame = await (await iframe.elementHandle()).contentFrame();
       await frame.waitForFunction(() => document.title.length > 0 || document.querySelector("canvas") !== null,
         null, { timeout: 30_000 });
+      // the server animates the stage while a browser shows it (and only then): its clock in the view's panel runs
+      const clock = async () => {
+        const text = await frame.getByText(/^t = [0-9.]+ s/).first().innerText({ timeout: 30_000 });
+        return Number(text.match(/t = ([0-9.]+) s/)[1]);
+      };
+      const before = await clock();
+      await page.waitForTimeout(1000);
+      assert.ok((await clock()) > before, "the 3D view's clock does not advance while it is shown");
       assert.equal(await page.locator("[data-viz=left]").inputValue(), initial.controllers[0]);
       assert.equal(await page.locator("[data-viz=right]").inputValue(), initial.controllers[1]);
       const options = await page.locator("[data-viz=scenario] option").allInnerTexts();

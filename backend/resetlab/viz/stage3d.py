@@ -4,6 +4,7 @@ The 'Spyder' stage of the paper (its setup figure): a central mass (2) linked by
 (3), each driven by a voice-coil actuator (1A, 1B, 1C) and read by a linear encoder (4). The loop controls the
 mass at actuator 1A (SISO). Two stages stand side by side, one per chosen controller; the controlled mass moves
 along its actuator axis by the simulated output y(t), magnified (the scale is shown), with play / pause / speed.
+The animation runs only while a browser shows the view.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ SCENARIOS = {
 ARMS = ("1A", "1B", "1C")
 SIDES = {"a": -0.45, "b": 0.45}  # x offsets of the two stages (m)
 R_ARM = 0.15  # radius of the outer masses (m)
+IDLE_POLL_S = 0.2  # without a viewer connected, how often the animation looks for one
 
 
 def _quat_mul(a, b):
@@ -158,6 +160,12 @@ class StageView:
         while not self._stop.is_set():
             now = time.perf_counter()
             dt, last = now - last, now
+            if not self.server.get_clients():
+                # Nobody is watching: no frames. Each one holds the GIL ~1 ms, 30 times a second (measured idle:
+                # 3.6 % of a core), time the API's requests would wait for.
+                self._stop.wait(IDLE_POLL_S)
+                last = time.perf_counter()  # the animation resumes where it paused
+                continue
             with self.lock:
                 if self.gui_play.value:
                     self.time_s += dt * float(self.gui_speed.value)
