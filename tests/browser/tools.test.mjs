@@ -268,6 +268,25 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
     });
   });
 
+  test("the 3D view is unloaded after 5 s off screen and loads again in view", async () => {
+    await withPage(async ({ page }) => {
+      await openApp(page);
+      if ((await getViz()).port === null) return; // (the previous test checks the message)
+      const panel = page.locator("[data-panel=stage3d]");
+      const iframe = panel.locator("iframe");
+      await panel.scrollIntoViewIfNeeded();
+      await iframe.waitFor({ timeout: 10_000 });
+      await page.evaluate(() => window.scrollTo(0, 0));
+      await page.waitForTimeout(2000);
+      assert.equal(await iframe.count(), 1, "a short time off screen keeps the view");
+      await page.waitForTimeout(4000); // 5 s off screen in all
+      assert.equal(await iframe.count(), 0);
+      assert.match(await panel.innerText(), /closed while off screen/);
+      await panel.scrollIntoViewIfNeeded();
+      await iframe.waitFor({ timeout: 10_000 });
+    });
+  });
+
   test("overview: the whole page with badges, a tuning run and the 3D view", async () => {
     await withPage(async ({ page, problems }) => {
       await openApp(page);

@@ -1,7 +1,9 @@
 // "Stage in 3D": the viser view the server runs on its own port (GET /api/viz says which), embedded as an
 // iframe, with the two animated controllers and the scenario chosen here (POST /api/viz). The iframe is
-// loaded when the panel first scrolls into view (a WebGL scene costs CPU the 2D plots would rather have), and
-// the selectors follow changes made in viser's own GUI while the panel is visible.
+// loaded when the panel scrolls into view (a WebGL scene costs CPU the 2D plots would rather have) and unloaded
+// when it has been off screen for a while (the connected view keeps the server animating and the page taking its
+// frames: measured 5 % of a core each, while the user drags sliders at the top), and the selectors follow changes
+// made in viser's own GUI while the panel is visible.
 
 import type { ControllerSpec, VizRequest, VizState } from "../types";
 import { describeError } from "./closedloop";
@@ -14,6 +16,8 @@ export interface Stage3dContext {
 
 export const DEFAULT_VIZ_CONTROLLERS: [string, string] = ["pi2d", "cglp_pi2d"];
 const SYNC_INTERVAL_MS = 3000;
+/** Off screen this long, the 3D view is unloaded (scrolling past it briefly keeps it). */
+const UNLOAD_AFTER_MS = 5000;
 
 /** Where the viser page is, on this page's host. */
 export function vizUrl(port: number, where: Pick<Location, "protocol" | "hostname"> = location): string {
@@ -32,6 +36,7 @@ export class Stage3dPanel {
   private port: number | null = null;
   private visible = false;
   private syncTimer: number | null = null;
+  private unloadTimer: number | null = null;
   private posting = 0;
 
   constructor(parent: HTMLElement, controllers: ControllerSpec[], private readonly context: Stage3dContext) {
@@ -65,6 +70,7 @@ export class Stage3dPanel {
     new IntersectionObserver((entries) => {
       this.visible = entries.some((entry) => entry.isIntersecting);
       if (this.visible) this.ensureFrame();
+      else this.scheduleUnload();
       this.scheduleSync();
     }).observe(this.container);
     void this.load();
@@ -109,10 +115,25 @@ export class Stage3dPanel {
   }
 
   private ensureFrame(): void {
+    if (this.unloadTimer !== null) {
+      clearTimeout(this.unloadTimer);
+      this.unloadTimer = null;
+    }
     if (this.iframe || this.port === null) return;
     this.iframe = el("iframe", { src: vizUrl(this.port), title: "3D view of the stage (viser)", "data-viz-frame": "",
       allow: "fullscreen" });
     this.frameHost.replaceChildren(this.iframe);
+  }
+
+  private scheduleUnload(): void {
+    if (this.iframe === null || this.unloadTimer !== null) return;
+    this.unloadTimer = window.setTimeout(() => {
+      this.unloadTimer = null;
+      if (this.visible || this.iframe === null) return;
+      this.iframe = null;
+      this.frameHost.replaceChildren(el("div", { class: "stage3d-off" },
+        "the 3D view was closed while off screen: it loads again when you scroll here"));
+    }, UNLOAD_AFTER_MS);
   }
 
   private async post(): Promise<void> {
