@@ -25,6 +25,8 @@
 // Goals: frequency p95 ≤ 50 ms (page at the top), with time plots p95 ≤ 200 ms (time plots in view), ≥ 20
 // frequency redraws per second.
 
+import { execFileSync } from "node:child_process";
+import fs from "node:fs";
 import { launchBrowser, newPage, openApp, serverUrl } from "../../tests/browser/helpers.mjs";
 
 const args = process.argv.slice(2);
@@ -222,6 +224,30 @@ async function randomStart(page) {
   await enter(page, PARAM, (homeValue * 10 ** (0.4 * Math.random() - 0.2)) / Number(await input.inputValue()));
 }
 
+/**
+ * How fast this VM is right now, to read a run's drag figures against: a fixed CPython loop (6 million additions)
+ * timed before each drag, and the share of CPU time the hypervisor took (steal, /proc/stat) over the drags. The
+ * machine has quiet and slow phases; in a slow one on 2026-12-14 the loop took 540–740 ms (a few near 400) and the
+ * server's live analysis 6 ms instead of 2.8. PYTHON overrides the interpreter.
+ */
+function stealTicks() {
+  try {
+    const cpu = fs.readFileSync("/proc/stat", "utf8").split("\n")[0].trim().split(/\s+/).slice(1, 9).map(Number);
+    return { steal: cpu[7], total: cpu.reduce((a, b) => a + b, 0) };
+  } catch {
+    return { steal: NaN, total: NaN };
+  }
+}
+
+function pythonLoopMs() {
+  const code = "import time\nt=time.perf_counter()\ns=0\nfor i in range(6_000_000): s+=i\nprint((time.perf_counter()-t)*1e3)";
+  try {
+    return Number(execFileSync(process.env.PYTHON ?? "python3", ["-c", code], { encoding: "utf8" }));
+  } catch {
+    return NaN;
+  }
+}
+
 const median = (values) => percentile(values, 50);
 const p95s = (results, pick) => results.map((r) => percentile(pick(r), 95));
 const byDrag = (values) => `${values.map((v) => v.toFixed(1)).join(", ")} ms, median ${median(values).toFixed(1)} ms`;
@@ -246,14 +272,18 @@ async function main() {
     const kinds = HANDLE_PARAMS.includes(PARAM) ? ["slider", "handle"] : ["slider"];
     const passes = [...kinds.map((kind) => ({ kind, timePlots: false })), { kind: "slider", timePlots: true }];
     const results = passes.map(() => []);
+    const machineMs = [];
+    const stealBefore = stealTicks();
     for (let drag = 0; drag < REPEAT; drag++) {
       for (const [i, { kind, timePlots }] of passes.entries()) {
         await showTimePlots(page, timePlots);
         await uniqueDesign(page);
         await randomStart(page);
+        machineMs.push(pythonLoopMs());
         results[i].push(await pacedDrag(page, kind));
       }
     }
+    const stealAfter = stealTicks();
     let pass = true;
     for (const [i, { kind, timePlots }] of passes.entries()) {
       const drags = results[i];
@@ -288,6 +318,9 @@ async function main() {
     console.log(`  input → frequency plots redrawn: ${fmt(single.frequencyMs)}`);
     console.log(`  input → frequency + step + sine plots: ${fmt(single.allMs)}`);
     if (problems.length) console.log(`\nconsole problems: ${problems.join("; ")}`);
+    const stolen = (100 * (stealAfter.steal - stealBefore.steal)) / (stealAfter.total - stealBefore.total);
+    console.log(`\nmachine: a fixed CPython loop took ${byDrag(machineMs)} (before each drag); the hypervisor took ` +
+      `${stolen.toFixed(1)} % of the CPU time over the drags (steal)`);
     console.log(`\n${pass ? "goals met" : "goals NOT met"} (paced drags, medians over ${REPEAT} drags per pass)`);
     await context.close();
   } finally {
