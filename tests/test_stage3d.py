@@ -41,6 +41,15 @@ def test_scene_holds_the_stage(view):
         assert f"/stage_{side}/central_mass" in view.node_names
 
 
+def _until(condition, timeout_s=2.5):
+    """Poll ``condition`` every 50 ms until it holds or ``timeout_s`` has passed; its last value."""
+    for _ in range(int(timeout_s / 0.05)):
+        if condition():
+            return True
+        time.sleep(0.05)
+    return condition()
+
+
 @contextmanager
 def viewer(view):
     """A browser showing the view: viser counts a connection as a client once its first camera pose arrives."""
@@ -49,19 +58,12 @@ def viewer(view):
             "type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (0.0, -0.85, 0.75), "fov": 1.0,
             "near": 0.01, "far": 100.0, "image_height": 480, "image_width": 640, "look_at": (0.0, 0.0, 0.0),
             "up_direction": (0.0, 0.0, 1.0)}))
-        for _ in range(50):
-            if view.server.get_clients():
-                break
-            time.sleep(0.05)
-        assert view.server.get_clients()
+        assert _until(view.server.get_clients)
         yield ws
 
 
 def test_animation_pauses_without_a_viewer(view):
-    for _ in range(50):  # an earlier test's viewer may still be leaving
-        if not view.server.get_clients():
-            break
-        time.sleep(0.05)
+    assert _until(lambda: not view.server.get_clients())  # an earlier test's viewer may still be leaving
     time.sleep(0.3)
     t0, f0 = view.time_s, view.frames
     time.sleep(0.5)
