@@ -1,6 +1,6 @@
 // Input → redraw latency of the tuning session in headless Chromium against a live server.
 //
-//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--repeat 5] [--param w_r_rad_s] [--http] [--acked]
+//   RESETLAB_URL=http://127.0.0.1:8766/ node bench/ui_latency.mjs [--moves 50] [--interval-ms 16] [--repeat 5] [--param w_r_rad_s] [--http] [--acked] [--playwright]
 //
 // Drags ω_r (or --param: any parameter; the handle pass only for ω_i, ω_I2, ω_r, ω_b) through 50 positions
 // with the slider and with the Bode-plot handle, the page at its top (the time plots below the fold do not follow
@@ -18,6 +18,10 @@
 // bench drove the pointer until 2026-12-13 and its figures are kept comparable that way.
 // A last pass moves one position at a time and waits for the redraw (pure round trip, no queueing).
 //
+// The bench drives Chromium over the DevTools protocol directly (bench/page.mjs: only Runtime, Page, Emulation and
+// Input), not through Playwright, which would have Chromium report every WebSocket frame to it during the drags;
+// --playwright runs the same drags through Playwright, as the browser tests drive the page, to compare.
+//
 // One drag gives 30–40 inputs, so its p95 is its second or third slowest input, and on this noisy VM the p95 of
 // one drag swings between 20 and 60 ms from run to run. Each pass is therefore repeated (--repeat, default 5,
 // the passes interleaved) and judged on the median of its drags' p95 (the guide's rule for noisy machines:
@@ -27,7 +31,8 @@
 
 import { execFileSync } from "node:child_process";
 import fs from "node:fs";
-import { launchBrowser, newPage, openApp, serverUrl } from "../../tests/browser/helpers.mjs";
+import { serverUrl } from "../../tests/browser/helpers.mjs";
+import { cdpPage, playwrightPage } from "./page.mjs";
 
 const args = process.argv.slice(2);
 const option = (name, fallback) => {
@@ -42,12 +47,30 @@ const PARAM = option("param", "w_r_rad_s");
 const HTTP_ONLY = args.includes("--http");
 /** --acked: each pointer move waits until the page has taken the previous one (see the top of this file). */
 const ACKED = args.includes("--acked");
+/** --playwright: drive the page through Playwright instead of the DevTools protocol directly (see page.mjs). */
+const PLAYWRIGHT = args.includes("--playwright");
 const HANDLE_PARAMS = ["w_i_rad_s", "w_i2_rad_s", "w_r_rad_s", "w_b_rad_s"];
 /** Time plots that follow a drag (short horizons); the noise spectrum is recomputed on release. */
 const LIVE_TIME_CHANNELS = ["step", "sine"];
 const TIME_CHANNELS = ["step", "sine", "noise"];
 
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
+
+/** Poll `predicate(arg)` in the page until it holds (one that throws, e.g. while the page loads, does not). */
+async function waitFor(page, predicate, arg, timeoutMs = 60_000) {
+  let lastError = null;
+  for (const until = Date.now() + timeoutMs; Date.now() < until; await sleep(20)) {
+    try {
+      if (await page.evaluate(predicate, arg)) return;
+    } catch (error) {
+      lastError = error;
+    }
+  }
+  throw new Error(`timed out after ${timeoutMs / 1000} s waiting for ${predicate}` +
+    (lastError ? ` (last error: ${lastError.message})` : ""));
+}
+
+const idle = () => !document.getElementById("busy").hasAttribute("data-busy");
 
 function percentile(values, p) {
   if (values.length === 0) return NaN;
@@ -75,46 +98,38 @@ function latencies(trace, since, channels) {
   return { values: out, inputs: inputs.length };
 }
 
+/** Where the pointer grabs the slider's thumb or the Bode-plot handle, and how many pixels one step moves it. */
 async function pointerPath(page, kind) {
-  if (kind === "slider") {
-    const slider = page.locator(`[data-param=${PARAM}] input[type=range]`);
-    const box = await slider.boundingBox();
-    const { value, max } = await slider.evaluate((input) => ({ value: Number(input.value), max: Number(input.max) }));
-    const x = box.x + 8 + ((box.width - 16) * value) / max;
-    return { x, y: box.y + box.height / 2, stepPx: 1 };
-  }
-  const handle = page.locator(`[data-handle=${PARAM}]`);
-  const box = await handle.boundingBox();
-  return { x: box.x + box.width / 2, y: box.y + box.height / 2, stepPx: 3 };
+  return page.evaluate(({ param, kind }) => {
+    const target = document.querySelector(kind === "slider" ? `[data-param=${param}] input[type=range]`
+      : `[data-handle=${param}]`);
+    const box = target.getBoundingClientRect();
+    if (kind === "slider") {
+      const x = box.x + 8 + ((box.width - 16) * Number(target.value)) / Number(target.max);
+      return { x, y: box.y + box.height / 2, stepPx: 1 };
+    }
+    return { x: box.x + box.width / 2, y: box.y + box.height / 2, stepPx: 3 };
+  }, { param: PARAM, kind });
 }
 
 /**
- * A mouse held down on the slider or handle, moved every INTERVAL_MS. Without --acked the moves go straight to
- * the browser (DevTools protocol) without waiting for the page; with --acked through Playwright's mouse, which
- * waits until the page has taken each one.
+ * A mouse held down on the slider or handle. Without --acked each move goes to the browser without waiting for
+ * the page; with --acked (and `acked`) it waits until the page has taken it, as Playwright's mouse.move does.
  */
-async function pressedMouse(page, x, y) {
-  if (ACKED) {
-    await page.mouse.move(x, y);
-    await page.mouse.down();
-    return { move: (toX) => page.mouse.move(toX, y), settled: async () => undefined, release: () => page.mouse.up() };
-  }
-  const cdp = await page.context().newCDPSession(page);
+async function pressedMouse(page, x, y, acked = ACKED) {
   let lastX = x;
-  const send = (type, atX, extra) => cdp.send("Input.dispatchMouseEvent", { type, x: atX, y, button: "left", ...extra });
-  await send("mouseMoved", x, { button: "none" });
-  await send("mousePressed", x, { buttons: 1, clickCount: 1 });
+  await page.mouse("mouseMoved", x, y, { button: "none" });
+  await page.mouse("mousePressed", x, y, { buttons: 1, clickCount: 1 });
   const moves = [];
   return {
-    move: (toX) => {
+    move: async (toX) => {
       lastX = toX;
-      moves.push(send("mouseMoved", toX, { buttons: 1 }));
+      const moved = page.mouse("mouseMoved", toX, y, { buttons: 1 });
+      moves.push(moved);
+      if (acked) await moved;
     },
     settled: () => Promise.all(moves),
-    release: async () => {
-      await send("mouseReleased", lastX, { clickCount: 1 });
-      await cdp.detach();
-    },
+    release: () => page.mouse("mouseReleased", lastX, y, { clickCount: 1 }),
   };
 }
 
@@ -136,7 +151,7 @@ async function pacedDrag(page, kind, direction = 1) {
   const dragEnd = await page.evaluate(() => performance.now());
   const releasedAt = dragEnd;
   await mouse.release();
-  await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"), null, { timeout: 60_000 });
+  await waitFor(page, idle);
   await sleep(100);
   const trace = await page.evaluate(() => window.__resetlabTrace);
   const frequency = latencies(trace, since, ["analyze"]);
@@ -163,37 +178,42 @@ async function pacedDrag(page, kind, direction = 1) {
 
 async function stepAndWait(page) {
   const { x, y } = await pointerPath(page, "slider");
-  await page.mouse.move(x, y);
-  await page.mouse.down();
+  const mouse = await pressedMouse(page, x, y, true);
   const frequencyMs = [];
   const allMs = [];
   for (let i = 1; i <= MOVES; i++) {
     const offset = i <= MOVES / 2 ? i : Math.max(5, MOVES - i);
     const before = await page.evaluate(() => Number(document.body.dataset.revision));
-    await page.mouse.move(x + offset, y);
+    await mouse.move(x + offset);
     const revision = await page.evaluate(() => Number(document.body.dataset.revision));
     if (revision === before) continue; // the pixel did not change the slider position
-    await page.waitForFunction((r) => ["drawnAnalyze", "drawnStep", "drawnSine"]
-      .every((key) => Number(document.body.dataset[key]) >= r), revision, { timeout: 30_000 });
+    await waitFor(page, (r) => ["drawnAnalyze", "drawnStep", "drawnSine"]
+      .every((key) => Number(document.body.dataset[key]) >= r), revision, 30_000);
     const trace = await page.evaluate(() => window.__resetlabTrace);
     const input = trace.changes.find((c) => c.revision === revision);
     const drawAt = (channel) => trace.draws.find((d) => d.channel === channel && d.revision >= revision).t;
     frequencyMs.push(drawAt("analyze") - input.t);
     allMs.push(Math.max(...["analyze", ...LIVE_TIME_CHANNELS].map(drawAt)) - input.t);
   }
-  await page.mouse.up();
-  await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"), null, { timeout: 60_000 });
+  await mouse.release();
+  await waitFor(page, idle);
   return { frequencyMs, allMs };
 }
 
 const fmt = (values) =>
   `p50 ${percentile(values, 50).toFixed(1)} ms, p95 ${percentile(values, 95).toFixed(1)} ms, max ${Math.max(...values).toFixed(1)} ms (n=${values.length})`;
 
+const numberValue = (page, param) =>
+  page.evaluate((name) => Number(document.querySelector(`[data-param=${name}] input[type=number]`).value), param);
+
+/** Type the parameter's value × `scale` into its numeric entry (a committed change) and wait for its answers. */
 async function enter(page, param, scale) {
-  const input = page.locator(`[data-param=${param}] input[type=number]`);
-  await input.fill(String(Number((Number(await input.inputValue()) * scale).toPrecision(6))));
-  await input.press("Enter");
-  await page.waitForFunction(() => !document.getElementById("busy").hasAttribute("data-busy"), null, { timeout: 60_000 });
+  await page.evaluate(({ name, value }) => {
+    const input = document.querySelector(`[data-param=${name}] input[type=number]`);
+    input.value = value;
+    input.dispatchEvent(new Event("change", { bubbles: true }));
+  }, { name: param, value: String(Number(((await numberValue(page, param)) * scale).toPrecision(6))) });
+  await waitFor(page, idle);
   await sleep(200);
 }
 
@@ -219,9 +239,8 @@ let homeValue = NaN;
 /** Start each drag from a random value near the page's first one (×10^±0.2; a drag ends a few pixels off its
  * start, so starting from the last drag's end would walk the handle off the plot over many drags). */
 async function randomStart(page) {
-  const input = page.locator(`[data-param=${PARAM}] input[type=number]`);
-  if (Number.isNaN(homeValue)) homeValue = Number(await input.inputValue());
-  await enter(page, PARAM, (homeValue * 10 ** (0.4 * Math.random() - 0.2)) / Number(await input.inputValue()));
+  if (Number.isNaN(homeValue)) homeValue = await numberValue(page, PARAM);
+  await enter(page, PARAM, (homeValue * 10 ** (0.4 * Math.random() - 0.2)) / (await numberValue(page, PARAM)));
 }
 
 /**
@@ -255,12 +274,15 @@ const byDrag = (values) => `${values.map((v) => v.toFixed(1)).join(", ")} ms, me
 async function main() {
   console.log(`ResetLab UI latency, ${serverUrl()}, ${PARAM}, ${MOVES} positions, pointer move every ${INTERVAL_MS} ms` +
     (ACKED ? " once the page has taken the previous one" : "") +
-    (HTTP_ONLY ? ", HTTP only" : ", analyses and simulations over the live socket") + `, ${REPEAT} drags per pass`);
-  const browser = await launchBrowser();
+    (HTTP_ONLY ? ", HTTP only" : ", analyses and simulations over the live socket") + `, ${REPEAT} drags per pass` +
+    (PLAYWRIGHT ? ", through Playwright" : ""));
+  const page = await (PLAYWRIGHT ? playwrightPage : cdpPage)({
+    initScript: HTTP_ONLY ? () => { delete window.WebSocket; } : undefined,
+  });
   try {
-    const { page, context, problems } = await newPage(browser);
-    if (HTTP_ONLY) await page.addInitScript(() => { delete window.WebSocket; });
-    await openApp(page);
+    await page.goto(serverUrl());
+    await waitFor(page, () => ["drawnAnalyze", "drawnStep", "drawnSine", "drawnNoise"]
+      .every((key) => document.body.dataset[key] !== undefined) && !document.getElementById("busy")?.hasAttribute("data-busy"));
     await uniqueDesign(page);
     // warm-up drag (the other way): compiles the server's kernels for these structures, warms the browser
     await randomStart(page);
@@ -317,14 +339,13 @@ async function main() {
     console.log(`\n${PARAM} slider, step and sine plots in view, one position at a time (round trip without queueing):`);
     console.log(`  input → frequency plots redrawn: ${fmt(single.frequencyMs)}`);
     console.log(`  input → frequency + step + sine plots: ${fmt(single.allMs)}`);
-    if (problems.length) console.log(`\nconsole problems: ${problems.join("; ")}`);
+    if (page.problems.length) console.log(`\nconsole problems: ${page.problems.join("; ")}`);
     const stolen = (100 * (stealAfter.steal - stealBefore.steal)) / (stealAfter.total - stealBefore.total);
     console.log(`\nmachine: a fixed CPython loop took ${byDrag(machineMs)} (before each drag); the hypervisor took ` +
       `${stolen.toFixed(1)} % of the CPU time over the drags (steal)`);
     console.log(`\n${pass ? "goals met" : "goals NOT met"} (paced drags, medians over ${REPEAT} drags per pass)`);
-    await context.close();
   } finally {
-    await browser.close();
+    await page.close();
   }
 }
 
