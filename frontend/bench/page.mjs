@@ -5,10 +5,11 @@
 // init script), Emulation (viewport, focus) and Input (the mouse). No Network domain and no automation framework
 // sit in the page's way, so the page runs as in a user's browser, with one client asking for little.
 // playwrightPage (--playwright) drives the same page through Playwright, as the browser tests do. Playwright
-// attaches to every target and enables Network, so Chromium reports every request and every WebSocket frame to
-// it (each live answer, 79 kB, goes to the Node process a second time) and Playwright handles them all; on this
+// attaches to every target, enables Network, Runtime, Page and Log on each, and handles every event Chromium then
+// sends in its Node process (each WebSocket frame included, i.e. every 79 kB live answer a second time); on this
 // 2-core VM that is CPU the page, the server and the compositor compete for. Measured 2026-12-14, slow phase:
-// drag p95 medians 57 ms through Playwright and 37 ms with CDP, the same drags interleaved.
+// drag p95 medians 57 ms through Playwright and 37 ms with CDP, the same drags interleaved. Playwright's own
+// Chromium switches, given to the CDP driver, did not slow the drags: the cost is the client, not the switches.
 
 import { spawn } from "node:child_process";
 import fs from "node:fs";
