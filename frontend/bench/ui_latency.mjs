@@ -29,8 +29,9 @@
 // Goals: frequency p95 ≤ 50 ms (page at the top), with time plots p95 ≤ 200 ms (time plots in view), ≥ 20
 // frequency redraws per second.
 
-import { execFileSync } from "node:child_process";
+import { execFile } from "node:child_process";
 import fs from "node:fs";
+import { promisify } from "node:util";
 import { serverUrl } from "../../tests/browser/helpers.mjs";
 import { cdpPage, playwrightPage } from "./page.mjs";
 
@@ -245,9 +246,10 @@ async function randomStart(page) {
 
 /**
  * How fast this VM is right now, to read a run's drag figures against: a fixed CPython loop (6 million additions)
- * timed before each drag, and the share of CPU time the hypervisor took (steal, /proc/stat) over the drags. The
- * machine has quiet and slow phases; in a slow one on 2026-12-14 the loop took 540–740 ms (a few near 400) and the
- * server's live analysis 6 ms instead of 2.8. PYTHON overrides the interpreter.
+ * timed before each drag, alone and two at once, and the share of CPU time the hypervisor took (steal, /proc/stat)
+ * over the drags. With two free cores two loops at once take as long as one. The machine has quiet and slow phases:
+ * on 2026-12-14 one loop took ~400 ms and two at once ~430 ms in a quiet one; 520–690 ms and 780–860 ms in a slow
+ * one, which is then closer to one core than to two. PYTHON overrides the interpreter.
  */
 function stealTicks() {
   try {
@@ -258,10 +260,12 @@ function stealTicks() {
   }
 }
 
-function pythonLoopMs() {
+/** The slowest of `count` CPython loops run at once, in ms. */
+async function pythonLoopsMs(count) {
   const code = "import time\nt=time.perf_counter()\ns=0\nfor i in range(6_000_000): s+=i\nprint((time.perf_counter()-t)*1e3)";
+  const run = () => promisify(execFile)(process.env.PYTHON ?? "python3", ["-c", code]).then(({ stdout }) => Number(stdout));
   try {
-    return Number(execFileSync(process.env.PYTHON ?? "python3", ["-c", code], { encoding: "utf8" }));
+    return Math.max(...(await Promise.all(Array.from({ length: count }, run))));
   } catch {
     return NaN;
   }
@@ -294,14 +298,15 @@ async function main() {
     const kinds = HANDLE_PARAMS.includes(PARAM) ? ["slider", "handle"] : ["slider"];
     const passes = [...kinds.map((kind) => ({ kind, timePlots: false })), { kind: "slider", timePlots: true }];
     const results = passes.map(() => []);
-    const machineMs = [];
+    const machineMs = { alone: [], twoAtOnce: [] };
     const stealBefore = stealTicks();
     for (let drag = 0; drag < REPEAT; drag++) {
       for (const [i, { kind, timePlots }] of passes.entries()) {
         await showTimePlots(page, timePlots);
         await uniqueDesign(page);
         await randomStart(page);
-        machineMs.push(pythonLoopMs());
+        machineMs.alone.push(await pythonLoopsMs(1));
+        machineMs.twoAtOnce.push(await pythonLoopsMs(2));
         results[i].push(await pacedDrag(page, kind));
       }
     }
@@ -341,7 +346,8 @@ async function main() {
     console.log(`  input → frequency + step + sine plots: ${fmt(single.allMs)}`);
     if (page.problems.length) console.log(`\nconsole problems: ${page.problems.join("; ")}`);
     const stolen = (100 * (stealAfter.steal - stealBefore.steal)) / (stealAfter.total - stealBefore.total);
-    console.log(`\nmachine: a fixed CPython loop took ${byDrag(machineMs)} (before each drag); the hypervisor took ` +
+    console.log(`\nmachine (before each drag): a fixed CPython loop took ${byDrag(machineMs.alone)}; two at once ` +
+      `${byDrag(machineMs.twoAtOnce)}; the hypervisor took ` +
       `${stolen.toFixed(1)} % of the CPU time over the drags (steal)`);
     console.log(`\n${pass ? "goals met" : "goals NOT met"} (paced drags, medians over ${REPEAT} drags per pass)`);
   } finally {
