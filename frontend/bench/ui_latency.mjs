@@ -19,10 +19,11 @@
 // A last pass moves one position at a time and waits for the redraw (pure round trip, no queueing).
 //
 // The bench drives Chromium over the DevTools protocol directly (bench/page.mjs: only Runtime, Page, Emulation and
-// Input), not through Playwright, which would have Chromium report every WebSocket frame to it during the drags;
-// --playwright runs the same drags through Playwright, as the browser tests drive the page, to compare.
+// Input), not through Playwright, whose Node process handles every protocol event of the page (each WebSocket frame
+// included) on the same 2 cores as the drag; --playwright runs the same drags through Playwright, as the browser
+// tests drive the page, to compare.
 //
-// One drag gives 30–40 inputs, so its p95 is its second or third slowest input, and on this noisy VM the p95 of
+// One drag gives 30–45 inputs, so its p95 is its second or third slowest input, and on this noisy VM the p95 of
 // one drag swings between 20 and 60 ms from run to run. Each pass is therefore repeated (--repeat, default 5,
 // the passes interleaved) and judged on the median of its drags' p95 (the guide's rule for noisy machines:
 // report medians); every drag's p95 and the p95 of all inputs pooled are printed too.

@@ -17,6 +17,8 @@ export type Listener = (design: DesignState, change: Change) => void;
 export class DesignStore {
   private design: DesignState;
   private revisionCounter = 0;
+  /** The last announced change was live: a drag is in progress until commit(). */
+  private dragging = false;
   private readonly listeners = new Set<Listener>();
 
   constructor(initial: DesignState) {
@@ -47,6 +49,7 @@ export class DesignStore {
     if (parts.size === 0 && live) return;
     this.design = { ...this.design, ...patch };
     this.revisionCounter += 1;
+    this.dragging = live;
     const change: Change = { revision: this.revisionCounter, live, parts };
     for (const listener of this.listeners) listener(this.design, change);
   }
@@ -59,8 +62,11 @@ export class DesignStore {
     this.update({ visible: { ...this.design.visible, [id]: shown } });
   }
 
-  /** Announce the end of a drag: same design, not live, so the full time horizons are requested. */
+  /**
+   * Announce the end of a drag: same design, not live, so the full time horizons are requested. Nothing to announce
+   * when no drag is in progress (a press without a move, or a second release signal of the same drag).
+   */
   commit(): void {
-    this.update({});
+    if (this.dragging) this.update({});
   }
 }

@@ -45,12 +45,32 @@ describe("DesignStore", () => {
     const store = new DesignStore(defaultDesign(spec));
     const changes: Change[] = [];
     store.subscribe((_design, change) => changes.push(change));
-    store.setParam("w_r_rad_s", 1317, { live: true });
-    expect(changes).toHaveLength(0);
+    store.setParam("w_r_rad_s", 1500, { live: true });
+    store.setParam("w_r_rad_s", 1500, { live: true });
+    store.setParam("w_r_rad_s", 1317, { live: true }); // back where the drag began
+    expect(changes).toHaveLength(2);
     store.commit();
-    expect(changes).toHaveLength(1);
-    expect(changes[0].live).toBe(false);
-    expect(changes[0].parts.size).toBe(0);
+    expect(changes).toHaveLength(3);
+    expect(changes[2].live).toBe(false);
+    expect(changes[2].parts.size).toBe(0);
+    expect(store.state.params.w_r_rad_s).toBe(1317);
+  });
+
+  it("announces the end of a drag once, and nothing without a drag", () => {
+    const store = new DesignStore(defaultDesign(spec));
+    const changes: Change[] = [];
+    store.subscribe((_design, change) => changes.push(change));
+    store.commit(); // a press and release without a move
+    store.setParam("w_r_rad_s", 1317, { live: true }); // a move that does not change the value
+    store.commit();
+    expect(changes).toHaveLength(0);
+    store.setParam("w_r_rad_s", 1400, { live: true });
+    store.commit(); // the slider's `change` event …
+    store.commit(); // … and the pointer's release
+    expect(changes.map((c) => c.live)).toEqual([true, false]);
+    store.setParam("k_p", 2);
+    store.commit(); // a committed change is no drag
+    expect(changes).toHaveLength(3);
   });
 
   it("unsubscribes", () => {

@@ -122,6 +122,30 @@ describe("ResetLab browser session", () => {
     });
   });
 
+  test("a drag that ends where it began still ends: busy marks off, full-horizon time plots", async () => {
+    // A range input fires no `change` when it is released at its starting value; the pointer's release ends the drag.
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const slider = "[data-param=w_r_rad_s] input[type=range]";
+      const start = await page.locator(slider).inputValue();
+      const { x, y } = await pressSliderThumb(page, slider);
+      await page.mouse.move(x + 30, y, { steps: 10 });
+      await waitForCurrentAnalysis(page);
+      assert.notEqual(await page.locator(slider).inputValue(), start, "the drag moved the slider");
+      const dragRevision = Number(await page.evaluate(() => document.body.dataset.revision));
+      await page.mouse.move(x, y, { steps: 10 });
+      await page.mouse.up();
+      assert.equal(await page.locator(slider).inputValue(), start, "back where it began");
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"], 15_000); // busy marks off
+      const { last, drawnStep } = await page.evaluate(() => ({
+        last: window.__resetlabTrace.changes.at(-1), drawnStep: Number(document.body.dataset.drawnStep) }));
+      assert.ok(last.revision > dragRevision && !last.live, "the release is announced as the end of the drag");
+      assert.ok(drawnStep >= last.revision, "the time plots show the released design");
+      assert.equal(await page.locator("[data-chart=bode-magnitude]").getAttribute("data-busy"), null);
+      assert.deepEqual(problems, []);
+    });
+  });
+
   test("a live drag draws the frequency plots exactly as the full analysis of the same design does", async () => {
     // Live answers carry only the controllers ω_r acts on; the charts keep the other curves' paths. Held still,
     // the drag's last live picture must equal the one the release's full analysis draws from scratch.

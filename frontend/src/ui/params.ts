@@ -77,8 +77,19 @@ export class ParamPanel {
       this.localErrors.delete(name);
       this.store.setParam(name, Number(value.toPrecision(6)), { live: true });
     });
-    // `change` fires on release (and on each keyboard step): full-quality update.
+    // `change` fires on release (and on each keyboard step): full-quality update. A drag that ends where it began
+    // fires no `change`, so the release of the pointer ends the drag too (wherever it happens); commit() announces
+    // the end of a drag once.
     slider.addEventListener("change", () => this.store.commit());
+    slider.addEventListener("pointerdown", () => {
+      const release = () => {
+        window.removeEventListener("pointerup", release, true);
+        window.removeEventListener("pointercancel", release, true);
+        this.store.commit();
+      };
+      window.addEventListener("pointerup", release, true);
+      window.addEventListener("pointercancel", release, true);
+    });
     number.addEventListener("change", () => this.commitNumber(entry));
     number.addEventListener("keydown", (event) => {
       if (event.key === "Enter") this.commitNumber(entry);
