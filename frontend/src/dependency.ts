@@ -3,7 +3,12 @@
 // When two successive full analyses differ in exactly one parameter, the controllers whose analysed
 // response (fingerprint) changed are the ones that parameter enters, everything else being equal. While that
 // parameter is dragged with the rest of the design fixed, only those controllers are sent; the others'
-// results are reused from the last full answer (they depend on nothing that changed).
+// results are reused from the last full answer (they depend on nothing that changed). Which controllers a
+// numeric parameter enters is a matter of their structure (DESIGN.md: each preset uses its own subset of the one
+// parameter set), not of the other parameters' values, so what was learned holds for any values of those; the
+// switches (booleans such as `normalize`), the plant, grid, harmonics and shown controllers stay part of the
+// context. Until 2026-12-14 any other value counted too: after each change of another parameter, a drag's first
+// two inputs asked for all eight controllers (0.54 MB answers over HTTP, 17–47 ms round trips).
 
 import type { AnalyzeRequest, AnalyzeResponse } from "./types";
 
@@ -25,12 +30,11 @@ export function singleChangedParam(before: AnalyzeRequest, after: AnalyzeRequest
   return changed.length === 1 ? changed[0] : null;
 }
 
-/** Everything about a request except the value of `param`: dependencies hold while this stays the same. */
+/** What the dependencies of `param` hold for: the request without the values of numeric parameters. */
 export function contextKey(request: AnalyzeRequest, param: string): string {
-  const params = { ...(request.controllers[0]?.params ?? {}) };
-  delete params[param];
+  const switches = Object.entries(request.controllers[0]?.params ?? {}).filter(([, value]) => typeof value === "boolean");
   return JSON.stringify([param, request.plant, request.grid, request.harmonics,
-    request.controllers.map((c) => c.preset), params]);
+    request.controllers.map((c) => c.preset), switches]);
 }
 
 /** Replace the results of `base` by those in `partial` (same grid), keeping the order of `base`. */

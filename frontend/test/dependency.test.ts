@@ -25,10 +25,26 @@ describe("dependency learning", () => {
     const map = new DependencyMap();
     map.learn(request({ w_r: 1, k: 1 }), ["p", "q", "r1"], request({ w_r: 2, k: 1 }), ["p", "q", "r2"]);
     expect(map.needed(request({ w_r: 2, k: 1 }), request({ w_r: 3, k: 1 }))).toEqual(["cglp_pi2d"]);
-    // another parameter, or the same one in another context: unknown, so everything
+    // another parameter: unknown, so everything
     expect(map.needed(request({ w_r: 2, k: 1 }), request({ w_r: 2, k: 2 }))).toBeNull();
-    expect(map.needed(request({ w_r: 2, k: 5 }), request({ w_r: 3, k: 5 }))).toBeNull();
-    expect(contextKey(request({ w_r: 2, k: 1 }), "w_r")).toBe(contextKey(request({ w_r: 9, k: 1 }), "w_r"));
+    // the same parameter after another one moved: the controllers it enters are the same
+    expect(map.needed(request({ w_r: 2, k: 5 }), request({ w_r: 3, k: 5 }))).toEqual(["cglp_pi2d"]);
+    expect(contextKey(request({ w_r: 2, k: 1 }), "w_r")).toBe(contextKey(request({ w_r: 9, k: 7 }), "w_r"));
+  });
+
+  it("keeps what it learned apart for other switches, plants and shown controllers", () => {
+    const map = new DependencyMap();
+    map.learn(request({ w_r: 1, normalize: true }), ["p", "q", "r1"], request({ w_r: 2, normalize: true }),
+      ["p", "q", "r2"]);
+    expect(map.needed(request({ w_r: 2, normalize: true }), request({ w_r: 3, normalize: true }))).toEqual(["cglp_pi2d"]);
+    expect(map.needed(request({ w_r: 2, normalize: false }), request({ w_r: 3, normalize: false }))).toBeNull();
+    const tf: AnalyzeRequest["plant"] = { kind: "tf", num: [1], den: [1, 1], delay_s: 0 };
+    expect(map.needed(request({ w_r: 2, normalize: true }, tf), request({ w_r: 3, normalize: true }, tf))).toBeNull();
+    const withoutPid = (params: Record<string, number | boolean>) => {
+      const full = request(params);
+      return { ...full, controllers: full.controllers.slice(1) };
+    };
+    expect(map.needed(withoutPid({ w_r: 2, normalize: true }), withoutPid({ w_r: 3, normalize: true }))).toBeNull();
   });
 
   it("asks for no controller when the drag comes back onto the design the last answer describes", () => {
