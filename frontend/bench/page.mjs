@@ -44,7 +44,8 @@ export async function cdpPage({ width = 1500, height = 1000, initScript } = {}) 
     if (browser.exitCode === null) {
       const exited = new Promise((resolve) => browser.once("exit", resolve));
       // Browser.close lets Chromium shut its helper processes down before it exits (they write to the profile)
-      await (client ? client.Browser.close() : Promise.reject(new Error("no client"))).catch(() => browser.kill());
+      if (client) await client.Browser.close().catch(() => browser.kill());
+      else browser.kill();
       await exited;
     }
     await client?.close().catch(() => undefined);
