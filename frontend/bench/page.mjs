@@ -7,8 +7,9 @@
 // playwrightPage (--playwright) drives the same page through Playwright, as the browser tests do. Playwright
 // attaches to every target, enables Network, Runtime, Page and Log on each, and handles every event Chromium then
 // sends in its Node process (each WebSocket frame included, i.e. every 79 kB live answer a second time); on this
-// 2-core VM that is CPU the page, the server and the compositor compete for. Measured 2026-12-14, slow phase:
-// drag p95 medians 57 ms through Playwright and 37 ms with CDP, the same drags interleaved. Playwright's own
+// 2-core VM that is CPU the page, the server and the compositor compete for. Measured 2026-12-14 (interleaved,
+// see frontend/README.md): slider drag p95 medians 20.4–41.8 ms through Playwright and 19.1–23.2 ms with CDP in a
+// quiet phase, 57 and 37 ms in a slow one, and under load from busy loops 51 and 40 ms. Playwright's own
 // Chromium switches, given to the CDP driver, did not slow the drags: the cost is the client, not the switches.
 
 import { spawn } from "node:child_process";
