@@ -33,7 +33,7 @@
 import { execFile } from "node:child_process";
 import fs from "node:fs";
 import { promisify } from "node:util";
-import { serverUrl } from "../../tests/browser/helpers.mjs";
+import { APP_CHANNELS, drawnAndIdle, drawnKey, serverUrl } from "../../tests/browser/helpers.mjs";
 import { cdpPage, playwrightPage } from "./page.mjs";
 
 const args = process.argv.slice(2);
@@ -286,8 +286,7 @@ async function main() {
   });
   try {
     await page.goto(serverUrl());
-    await waitFor(page, () => ["drawnAnalyze", "drawnStep", "drawnSine", "drawnNoise"]
-      .every((key) => document.body.dataset[key] !== undefined) && !document.getElementById("busy")?.hasAttribute("data-busy"));
+    await waitFor(page, drawnAndIdle, APP_CHANNELS.map(drawnKey));
     await uniqueDesign(page);
     // warm-up drag (the other way): compiles the server's kernels for these structures, warms the browser
     await randomStart(page);

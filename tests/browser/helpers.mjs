@@ -44,19 +44,20 @@ export async function newPage(browser, { width = 1500, height = 1000 } = {}) {
 /** Open the app (optionally with a hash) and wait for the first frequency and time plots. */
 export async function openApp(page, hash = "") {
   await page.goto(serverUrl() + hash);
-  await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+  await waitForDrawn(page, APP_CHANNELS);
 }
 
-const drawnKey = (channel) => `drawn${channel[0].toUpperCase()}${channel.slice(1)}`;
+/** The channels the app has drawn since it opened (its body's data-drawn-… marks). */
+export const APP_CHANNELS = ["analyze", "step", "sine", "noise"];
+export const drawnKey = (channel) => `drawn${channel[0].toUpperCase()}${channel.slice(1)}`;
+
+/** In the page: every key drawn at least once and no request in flight (the argument: drawnKey of each channel). */
+export const drawnAndIdle = (keys) => keys.every((key) => document.body.dataset[key] !== undefined) &&
+  !document.getElementById("busy")?.hasAttribute("data-busy");
 
 /** Wait until every channel has drawn at least once and no request is in flight. */
 export async function waitForDrawn(page, channels = ["analyze"], timeoutMs = 60_000) {
-  await page.waitForFunction(
-    (keys) => keys.every((key) => document.body.dataset[key] !== undefined) &&
-      !document.getElementById("busy")?.hasAttribute("data-busy"),
-    channels.map(drawnKey),
-    { timeout: timeoutMs },
-  );
+  await page.waitForFunction(drawnAndIdle, channels.map(drawnKey), { timeout: timeoutMs });
 }
 
 /** Wait for the analysis of a store revision newer than `afterRevision` to be drawn. */
