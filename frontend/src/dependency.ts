@@ -63,7 +63,12 @@ export class DependencyMap {
     if (JSON.stringify(previous) === JSON.stringify(next)) return [];
     const param = singleChangedParam(previous, next);
     if (param === null) return null;
-    const known = this.dependents.get(contextKey(next, param));
+    return this.of(next, param);
+  }
+
+  /** The controllers of `request` that `param` enters, when learned (null: not known). */
+  of(request: AnalyzeRequest, param: string): string[] | null {
+    const known = this.dependents.get(contextKey(request, param));
     return known && known.length > 0 ? known : null;
   }
 }

@@ -84,6 +84,8 @@ interface Trace {
   work: { task: string; ms: number; t: number }[];
   /** Answers of the live socket: the server's time and the round trip, for the bench. */
   live: { path: string; serverMs: number; roundTripMs: number; t: number }[];
+  /** Per chart: drag steps drawn over the kept base and uPlot redraws that made one (ui/charts CurveOverlay). */
+  overlays: Record<string, { overBase: number; newBase: number }>;
 }
 
 declare global {
@@ -99,7 +101,7 @@ const unwrappedPhaseDegOf = perObject((loop: ComplexSeries) => unwrapDeg(phaseDe
 const sensitivityDbOf = perObject(sensitivityDb);
 
 const TRACE_LIMIT = 5000;
-const trace: Trace = { changes: [], draws: [], work: [], live: [] };
+const trace: Trace = { changes: [], draws: [], work: [], live: [], overlays: {} };
 window.__resetlabTrace = trace;
 
 /** Run `fn` and record how long it took on the main thread. */
@@ -233,6 +235,7 @@ class App {
       cpsd: timeChart("cpsd", "Cumulative PSD of e, band-limited noise", "µm²", true),
     };
     new BodeHandles(this.charts.magnitude, this.store, this.spec);
+    for (const chart of Object.values(this.charts)) trace.overlays[chart.options.key] = chart.overlay.counts;
 
     // ---- closed loop (pseudo-sensitivity and its check against simulation), next to the DF sensitivity
     this.closedLoop = new ClosedLoopPanel(frequencyGrid, {
@@ -343,6 +346,7 @@ class App {
     this.timeChannels = { step: timeChannel("step"), sine: timeChannel("sine"), noise: timeChannel("noise") };
 
     this.store.subscribe((design, change) => timed("change", () => this.onChange(design, change)));
+    this.store.onGrab((param) => timed("grab", () => this.prepareDrag(param)));
     window.addEventListener("hashchange", () => this.onHashChange());
     if (decoded.problems.length) this.showNotice(`Link partly ignored: ${decoded.problems.join("; ")}`);
     this.writeHash(this.store.state);
@@ -482,6 +486,20 @@ class App {
       this.writeHash(design);
       this.showBusy(); // the end of a drag: only what is still computing stays marked
     }
+  }
+
+  /**
+   * A slider or handle of `param` was pressed. When it is known which controllers `param` enters, the frequency
+   * plots draw their bases without those controllers' curves now, before the first step of the drag, whose answer
+   * is then drawn over them like every later one (ui/charts CurveOverlay).
+   */
+  private prepareDrag(param: string): void {
+    const request = this.latestAnalysis?.request;
+    const ids = request ? this.dependencies.of(request, param) : null;
+    if (!ids) return;
+    const changing = new Set(ids);
+    for (const chart of [this.charts.magnitude, this.charts.phase, this.charts.harmonic, this.charts.sensitivity,
+      this.charts.nyquist]) chart.prepareOverlay(changing);
   }
 
   private refreshPanels(design: DesignState): void {

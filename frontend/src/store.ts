@@ -20,6 +20,7 @@ export class DesignStore {
   /** The last announced change was live: a drag is in progress until commit(). */
   private dragging = false;
   private readonly listeners = new Set<Listener>();
+  private readonly grabListeners = new Set<(param: string) => void>();
 
   constructor(initial: DesignState) {
     this.design = initial;
@@ -36,6 +37,17 @@ export class DesignStore {
   subscribe(listener: Listener): () => void {
     this.listeners.add(listener);
     return () => this.listeners.delete(listener);
+  }
+
+  /** Listen for grabs of a parameter's slider or handle (see grab). */
+  onGrab(listener: (param: string) => void): () => void {
+    this.grabListeners.add(listener);
+    return () => this.grabListeners.delete(listener);
+  }
+
+  /** The slider or handle of `param` was pressed: a drag of it may follow (the charts get ready for one). */
+  grab(param: string): void {
+    for (const listener of this.grabListeners) listener(param);
   }
 
   /** Replace some parts of the design. Parts that are deep-equal to the current ones are not reported. */

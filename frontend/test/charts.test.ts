@@ -1,6 +1,6 @@
 import { describe, expect, it } from "vitest";
 import type uPlot from "uplot";
-import { reusingPaths } from "../src/ui/charts";
+import { partlyChanged, reusingPaths } from "../src/ui/charts";
 
 /** The parts of a uPlot instance a path builder reads. */
 function fakePlot(data: unknown[], xRange = [1, 10], yRange = [-20, 20]) {
@@ -62,5 +62,19 @@ describe("reusingPaths", () => {
     paths(fakePlot([null, [re, im]]), 1, 0, 1); // a new pair of the same arrays: kept
     paths(fakePlot([null, [re, [1, 1]]]), 1, 0, 1);
     expect(built).toEqual([1, 1]);
+  });
+});
+
+describe("partlyChanged", () => {
+  it("lists the changed shown series (1-based, as uPlot counts them) when some but not all changed", () => {
+    expect(partlyChanged([false, false, true])).toEqual([3]);
+    expect(partlyChanged([true, null, false, true])).toEqual([1, 4]);
+  });
+
+  it("is null when nothing or every shown series changed (uPlot redraws as usual)", () => {
+    expect(partlyChanged([false, false])).toBeNull();
+    expect(partlyChanged([true, true])).toBeNull();
+    expect(partlyChanged([true, null, true])).toBeNull(); // the hidden one does not count
+    expect(partlyChanged([])).toBeNull();
   });
 });

@@ -30,6 +30,9 @@ describe("dependency learning", () => {
     // the same parameter after another one moved: the controllers it enters are the same
     expect(map.needed(request({ w_r: 2, k: 5 }), request({ w_r: 3, k: 5 }))).toEqual(["cglp_pi2d"]);
     expect(contextKey(request({ w_r: 2, k: 1 }), "w_r")).toBe(contextKey(request({ w_r: 9, k: 7 }), "w_r"));
+    // what a grab of the w_r slider gets ready for, before any drag step
+    expect(map.of(request({ w_r: 7, k: 3 }), "w_r")).toEqual(["cglp_pi2d"]);
+    expect(map.of(request({ w_r: 7, k: 3 }), "k")).toBeNull();
   });
 
   it("keeps what it learned apart for other switches, plants and shown controllers", () => {

@@ -105,4 +105,18 @@ describe("design files", () => {
     expect("ghost" in design.visible).toBe(false);
     expect(problems).toEqual(["unknown parameter w_zz"]);
   });
+
+  it("tells grab listeners which parameter was grabbed, without a change or a new revision", () => {
+    const store = new DesignStore(defaultDesign(spec));
+    const grabbed: string[] = [];
+    const changes: number[] = [];
+    store.subscribe((_design, change) => changes.push(change.revision));
+    const stop = store.onGrab((param) => grabbed.push(param));
+    store.grab("w_r_rad_s");
+    stop();
+    store.grab("w_i_rad_s");
+    expect(grabbed).toEqual(["w_r_rad_s"]);
+    expect(changes).toEqual([]);
+    expect(store.revision).toBe(0);
+  });
 });

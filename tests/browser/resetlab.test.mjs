@@ -147,8 +147,10 @@ describe("ResetLab browser session", () => {
   });
 
   test("a live drag draws the frequency plots exactly as the full analysis of the same design does", async () => {
-    // Live answers carry only the controllers ω_r acts on; the charts keep the other curves' paths. Held still,
-    // the drag's last live picture must equal the one the release's full analysis draws from scratch.
+    // Live answers carry only the controllers ω_r acts on; the charts keep the other curves' paths, and from the
+    // drag's first partial answer on they copy back a bitmap of the plot without CgLp-PI²D and stroke only its
+    // curve (ui/charts CurveOverlay). Held still, the drag's last live picture must equal the one the release's
+    // full analysis draws from scratch (CgLp-PI²D is the last series, drawn on top either way).
     await withPage(async ({ page, problems }) => {
       await openApp(page);
       const charts = ["bode-magnitude", "bode-phase", "harmonic", "sensitivity", "nyquist"];
@@ -158,12 +160,16 @@ describe("ResetLab browser session", () => {
         const last = window.__resetlabTrace.draws.filter((d) => d.channel === "analyze").at(-1);
         return last.live && last.revision === Number(document.body.dataset.revision);
       });
+      const overlays = () => page.evaluate((keys) =>
+        keys.map((key) => ({ ...window.__resetlabTrace.overlays[key] })), charts);
       const before = await pixels();
+      const overlaysBefore = await overlays();
       const { x, y } = await pressSliderThumb(page, "[data-param=w_r_rad_s] input[type=range]");
       await page.mouse.move(x - 30, y, { steps: 15 });
       await waitForCurrentAnalysis(page);
       assert.ok(await drawnLive(), "the last draw is the live answer of the current position");
       const live = await pixels();
+      const overlaysLive = await overlays();
       const revision = await drawnAnalysisRevision(page);
       await page.mouse.up();
       await waitForNewAnalysis(page, revision);
@@ -172,6 +178,7 @@ describe("ResetLab browser session", () => {
       charts.forEach((key, i) => {
         assert.notEqual(live[i], before[i], `${key}: the drag redrew it`);
         assert.equal(live[i], committed[i], `${key}: live picture = full analysis picture`);
+        assert.ok(overlaysLive[i].overBase > overlaysBefore[i].overBase, `${key}: drag steps drawn over the base`);
       });
       assert.deepEqual(problems, []);
     });

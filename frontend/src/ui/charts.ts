@@ -53,6 +53,8 @@ export abstract class ChartCard {
   private readonly message: HTMLElement;
   protected plot: uPlot | null = null;
   private resizeObserver: ResizeObserver;
+  /** Redraws that change some curves only, as during a drag (see CurveOverlay). */
+  readonly overlay = new CurveOverlay((u) => this.drawOverCurves(u));
 
   constructor(parent: HTMLElement, readonly options: { key: string; title: string; heightPx: number }) {
     this.host = el("div", { class: "chart-host" });
@@ -120,6 +122,20 @@ export abstract class ChartCard {
 
   protected abstract legendEntries(): { label: string; colour: string }[];
 
+  /** The curves the overlay may redraw, in uPlot's series order (after the x series); none by default. */
+  protected curveList(): readonly { id: string; show: boolean }[] {
+    return [];
+  }
+
+  /** What the chart draws over its curves (its draw hooks). */
+  protected drawOverCurves(_u: uPlot): void {}
+
+  /** Get ready for a drag that changes the curves of the controllers `ids` (see CurveOverlay). */
+  prepareOverlay(ids: ReadonlySet<string>): void {
+    const changing = partlyChanged(this.curveList().map((curve) => (curve.show ? ids.has(curve.id) : null)));
+    if (this.plot && changing) this.overlay.prepare(this.plot, changing);
+  }
+
   downloadPng(): void {
     const canvas = this.toCanvas();
     if (!canvas) return;
@@ -170,6 +186,168 @@ export function reusingPaths(build: uPlot.Series.PathBuilder,
   };
 }
 
+/** uPlot's per-series caches (not in its types): paths, and the extent of the values (per facet in mode 2). */
+type SeriesInternals = Omit<uPlot.Series, "min" | "max" | "facets"> & { min?: number | null; max?: number | null;
+  _paths?: unknown; pxAlign?: number; facets?: { min: number | null; max: number | null }[] };
+
+/**
+ * Redraws in which only some curves change: during a drag, those of the controllers the dragged parameter enters
+ * (the app hands the chart the other controllers' arrays unchanged, so identity tells which changed). uPlot redraws
+ * everything on setData: clear, axes, grid, tick labels and every curve. Here the plot is drawn once by uPlot
+ * without the changing curves and kept as a bitmap (the base); each further step with the same scales, size and
+ * changing curves copies the base back and strokes only those curves, as uPlot's drawPath does, then the chart's
+ * draw hooks. The pixels are uPlot's own except that the changing curves lie on top of the others. Any redraw
+ * uPlot makes by itself (resize, legend toggle, zoom, new data for every curve) drops the base.
+ * ω_r slider drag with every process on one core (`taskset -c 0`), p95 input → redraw of each drag, way out, 4–5
+ * drags: 46–73 ms with full redraws, 22–37 ms with the base copied back and one curve stroked per plot.
+ */
+export class CurveOverlay {
+  /** The plot without the changing curves, as an image (drawn back without a canvas snapshot each time). */
+  private base: ImageBitmap | null = null;
+  private baseKey = "";
+  private scratch: OffscreenCanvas | null = null;
+  /** Series uPlot's next redraw leaves out, to make a base of it (set by `update`, cleared by the draw hook). */
+  private leftOut: number[] | null = null;
+  /** The base is an ImageBitmap of an OffscreenCanvas; without them every step is uPlot's full redraw. */
+  private static readonly supported = typeof OffscreenCanvas !== "undefined";
+  /** Steps drawn over the base and redraws by uPlot that made one, for the bench and the browser tests. */
+  readonly counts = { overBase: 0, newBase: 0 };
+
+  constructor(private readonly afterCurves: (u: uPlot) => void) {}
+
+  /** The series path builder, drawing nothing for the curves being left out of a base. */
+  paths(build: uPlot.Series.PathBuilder): uPlot.Series.PathBuilder {
+    return (u, seriesIdx, idx0, idx1) => (this.leftOut?.includes(seriesIdx) ? null : build(u, seriesIdx, idx0, idx1));
+  }
+
+  /** uPlot's draw hook, ahead of the chart's own hooks. */
+  onDraw(u: uPlot): void {
+    const leftOut = this.leftOut;
+    this.leftOut = null;
+    this.base?.close();
+    this.base = null;
+    if (leftOut === null) return; // uPlot redrew everything by itself: the base is stale
+    const source = u.ctx.canvas;
+    this.scratch ??= new OffscreenCanvas(source.width, source.height);
+    if (this.scratch.width !== source.width || this.scratch.height !== source.height) {
+      this.scratch.width = source.width;
+      this.scratch.height = source.height;
+    }
+    const ctx = this.scratch.getContext("2d")!;
+    ctx.globalCompositeOperation = "copy";
+    ctx.drawImage(source, 0, 0);
+    this.base = this.scratch.transferToImageBitmap();
+    this.baseKey = CurveOverlay.key(u, leftOut, [u.scales.x.min, u.scales.x.max, u.scales.y.min, u.scales.y.max]);
+    this.counts.newBase += 1;
+    this.stroke(u, leftOut);
+  }
+
+  /**
+   * New arrays for the series `changed` (indices into `data`, the rest being the arrays uPlot has) and the
+   * scales [x min, x max, y min, y max] uPlot's redraw would give them. Drawn over the base when it was made for
+   * these series, scales and size; else uPlot redraws (`redraw`, the chart's usual setData) without them and a
+   * new base is taken.
+   */
+  update(u: uPlot, data: unknown[], changed: number[], scales: (number | null | undefined)[], redraw: () => void): void {
+    if (!CurveOverlay.supported) {
+      redraw();
+      return;
+    }
+    if (this.base === null || this.baseKey !== CurveOverlay.key(u, changed, scales)) {
+      this.leftOut = changed;
+      redraw();
+      return;
+    }
+    const uData = u.data as unknown as unknown[];
+    for (const i of changed) {
+      uData[i] = data[i];
+      // uPlot's caches of this series (paths, extent), rebuilt should it redraw by itself
+      const series = u.series[i] as unknown as SeriesInternals;
+      series._paths = null;
+      series.min = series.max = null;
+      series.facets?.forEach((facet) => { facet.min = facet.max = null; });
+    }
+    const ctx = u.ctx;
+    ctx.save();
+    ctx.globalCompositeOperation = "copy";
+    ctx.drawImage(this.base, 0, 0);
+    ctx.restore();
+    this.stroke(u, changed);
+    this.afterCurves(u);
+    if (u.cursor.idx !== null && u.cursor.idx !== undefined) u.setLegend({ idx: u.cursor.idx }, false);
+    this.counts.overBase += 1;
+  }
+
+  /**
+   * Make the base for steps that will change `series` now, with the data and scales the plot has (a drag is about
+   * to start: its first step then draws over the base too). Nothing to do when the base is made already.
+   */
+  prepare(u: uPlot, series: number[]): void {
+    if (!CurveOverlay.supported) return;
+    const { x, y } = u.scales;
+    if (this.base !== null && this.baseKey === CurveOverlay.key(u, series, [x.min, x.max, y.min, y.max])) return;
+    this.leftOut = series;
+    u.batch(() => u.redraw());
+  }
+
+  private static key(u: uPlot, series: number[], scales: (number | null | undefined)[]): string {
+    return [series.join(), ...scales, u.ctx.canvas.width, u.ctx.canvas.height].join("|");
+  }
+
+  /** Stroke the series as uPlot's drawPath does: its path builder, style, pixel alignment, clip to the plot box. */
+  private stroke(u: uPlot, indices: number[]): void {
+    const ctx = u.ctx;
+    const mode2 = (u as uPlot & { mode?: number }).mode === 2; // Nyquist: each series is [re, im]
+    const { left, top, width: boxWidth, height: boxHeight } = u.bbox;
+    const [i0, i1] = u.series[0].idxs ?? [0, 0];
+    for (const i of indices) {
+      const series = u.series[i] as unknown as SeriesInternals;
+      if (!series.show || !series.paths) continue;
+      const values = u.data[i] as unknown as (number | null)[];
+      let a = 0;
+      let b = values.length - 1;
+      if (mode2) {
+        b = (values as unknown as unknown[][])[0].length - 1;
+      } else {
+        // uPlot's getOuterIdxs: one point beyond the view each side, then on to the nearest value
+        a = Math.min(Math.max((i0 ?? 0) - 1, 0), b);
+        b = Math.min(Math.max((i1 ?? b) + 1, 0), b);
+        while (values[a] == null && a > 0) a--;
+        while (values[b] == null && b < values.length - 1) b++;
+      }
+      const paths = series.paths(u, i, a, b);
+      if (!paths?.stroke) continue;
+      const width = Math.round((series.width ?? 1) * uPlot.pxRatio * 1000) / 1000;
+      const offset = (width % 2) / 2;
+      ctx.save();
+      if (series.pxAlign === 1 && offset > 0) ctx.translate(offset, offset);
+      const bounds = new Path2D();
+      bounds.rect(left - width / 2, top - width / 2, boxWidth + width, boxHeight + width);
+      ctx.clip(bounds);
+      if (paths.clip) ctx.clip(paths.clip);
+      const stroke = series.stroke;
+      ctx.strokeStyle = (typeof stroke === "function" ? stroke(u, i) : stroke) as string;
+      ctx.lineWidth = width;
+      ctx.lineJoin = "round";
+      ctx.lineCap = series.cap ?? "butt";
+      ctx.setLineDash(series.dash ?? []);
+      ctx.globalAlpha = series.alpha ?? 1;
+      if (paths.stroke instanceof Path2D) ctx.stroke(paths.stroke);
+      ctx.restore();
+    }
+  }
+}
+
+/**
+ * Indices (1-based, as uPlot's series) of the entries that are true, when some but not all of the non-null
+ * entries are (null: a hidden series); null otherwise.
+ */
+export function partlyChanged(changedBySeries: (boolean | null)[]): number[] | null {
+  const shown = changedBySeries.filter((changed) => changed !== null);
+  const changed = changedBySeries.flatMap((changed, i) => (changed ? [i + 1] : []));
+  return changed.length > 0 && changed.length < shown.length ? changed : null;
+}
+
 // Tick labels: null draws none (uPlot skips it; an empty string would still be drawn).
 function numberTicks(_u: uPlot, splits: number[]): (string | null)[] {
   return splits.map((value) => (value === null ? null : formatNumber(value, 3)));
@@ -193,27 +371,50 @@ export class LineChart extends ChartCard {
   /** Called after every (re)build of the uPlot instance. */
   onBuild: ((u: uPlot) => void) | null = null;
 
+  /** The automatic y range: the values' extent (clamped), padded by 5 % and rounded outwards. */
+  private readonly yRange: uPlot.Range.Function;
+
   constructor(parent: HTMLElement, readonly chartOptions: ChartOptions) {
     super(parent, chartOptions);
+    const { yClampMin, yClampMax } = chartOptions;
+    this.yRange = (_u, dataMin, dataMax) => {
+      if (dataMin === null || dataMax === null || !Number.isFinite(dataMin) || !Number.isFinite(dataMax)) {
+        return [0, 1];
+      }
+      let low = yClampMin !== undefined ? Math.max(dataMin, yClampMin) : dataMin;
+      let high = yClampMax !== undefined ? Math.min(dataMax, yClampMax) : dataMax;
+      if (high <= low) high = low + 1;
+      const pad = 0.05 * (high - low);
+      const [niceLow, niceHigh] = uPlot.rangeNum(low - pad, high + pad, 0.05, true);
+      return [niceLow ?? low - pad, niceHigh ?? high + pad];
+    };
   }
 
   get uplot(): uPlot | null {
     return this.plot;
   }
 
-  /** Draw `curves` over `x`. Same curves as before: new data only; otherwise the chart is rebuilt. */
+  /**
+   * Draw `curves` over `x`. Same curves as before: new data only (over the overlay's base when only some of the
+   * arrays are new); otherwise the chart is rebuilt.
+   */
   render(x: number[], curves: CurveSpec[], xLabel: string): void {
     this.x = x;
     this.curves = curves;
     const ids = curves.map((curve) => curve.id + "|" + curve.label);
     const data = [x, ...curves.map((curve) => curve.values)] as uPlot.AlignedData;
-    if (this.plot && xLabel === this.xLabel && ids.join() === this.ids.join()) {
-      this.plot.batch(() => {
+    const plot = this.plot;
+    if (plot && xLabel === this.xLabel && ids.join() === this.ids.join()) {
+      const redraw = () => plot.batch(() => {
         curves.forEach((curve, i) => {
-          if (this.plot!.series[i + 1].show !== curve.show) this.plot!.setSeries(i + 1, { show: curve.show }, false);
+          if (plot.series[i + 1].show !== curve.show) plot.setSeries(i + 1, { show: curve.show }, false);
         });
-        this.plot!.setData(data);
+        plot.setData(data);
       });
+      const changed = x === plot.data[0] && curves.every((curve, i) => plot.series[i + 1].show === curve.show)
+        ? partlyChanged(curves.map((curve, i) => (curve.show ? curve.values !== plot.data[i + 1] : null))) : null;
+      if (changed) this.overlay.update(plot, data, changed, this.scalesAfter(plot, data), redraw);
+      else redraw();
     } else {
       this.destroyPlot();
       this.ids = ids;
@@ -229,6 +430,32 @@ export class LineChart extends ChartCard {
       .filter((curve) => curve.show && curve.values.some((value) => value !== null))
       .map((curve) => curve.id)
       .join(",");
+  }
+
+  /**
+   * The scales [x min, x max, y min, y max] uPlot's setData(data) would give: the x range of the whole grid,
+   * the y range of the shown series' values in view (as uPlot's setScales and getMinMax find them).
+   */
+  private scalesAfter(u: uPlot, data: uPlot.AlignedData): (number | null | undefined)[] {
+    const x = data[0] as number[];
+    const xRange = u.scales.x.range;
+    if (typeof xRange !== "function" || x.length === 0) return [];
+    const [xMin, xMax] = xRange(u, x[0], x[x.length - 1], "x");
+    const [i0, i1] = u.series[0].idxs ?? [0, x.length - 1];
+    let low = Infinity;
+    let high = -Infinity;
+    u.series.forEach((series, i) => {
+      if (i === 0 || !series.show || series.auto === false) return;
+      const values = data[i] as (number | null | undefined)[];
+      for (let k = i0 ?? 0; k <= (i1 ?? values.length - 1); k++) {
+        const value = values[k];
+        if (value === null || value === undefined) continue;
+        if (value < low) low = value;
+        if (value > high) high = value;
+      }
+    });
+    const [yMin, yMax] = this.yRange(u, low === Infinity ? null! : low, high === -Infinity ? null! : high, "y");
+    return [xMin, xMax, yMin, yMax];
   }
 
   clear(): void {
@@ -255,25 +482,22 @@ export class LineChart extends ChartCard {
     return a + fraction * (b - a);
   }
 
+  protected curveList() {
+    return this.curves;
+  }
+
+  protected drawOverCurves(u: uPlot): void {
+    this.drawHooks.forEach((hook) => hook(u));
+  }
+
   protected legendEntries() {
     return this.curves.filter((curve) => curve.show && curve.legend !== false)
       .map((curve) => ({ label: curve.label, colour: curve.colour }));
   }
 
   private buildOptions(curves: CurveSpec[], xLabel: string): uPlot.Options {
-    const { logX, heightPx, syncKey, spanGaps, yClampMin, yClampMax, yLabel, onToggle } = this.chartOptions;
-    const yRange: uPlot.Range.Function = (_u, dataMin, dataMax) => {
-      if (dataMin === null || dataMax === null || !Number.isFinite(dataMin) || !Number.isFinite(dataMax)) {
-        return [0, 1];
-      }
-      let low = yClampMin !== undefined ? Math.max(dataMin, yClampMin) : dataMin;
-      let high = yClampMax !== undefined ? Math.min(dataMax, yClampMax) : dataMax;
-      if (high <= low) high = low + 1;
-      const pad = 0.05 * (high - low);
-      const [niceLow, niceHigh] = uPlot.rangeNum(low - pad, high + pad, 0.05, true);
-      return [niceLow ?? low - pad, niceHigh ?? high + pad];
-    };
-    const paths = reusingPaths(uPlot.paths.linear!(), (u, i) => [u.data[0], u.data[i]]);
+    const { logX, heightPx, syncKey, spanGaps, yLabel, onToggle } = this.chartOptions;
+    const paths = this.overlay.paths(reusingPaths(uPlot.paths.linear!(), (u, i) => [u.data[0], u.data[i]]));
     return {
       width: this.width(),
       height: heightPx,
@@ -286,7 +510,7 @@ export class LineChart extends ChartCard {
       },
       scales: {
         x: logX ? { time: false, distr: 3, log: 10 } : { time: false },
-        y: { range: yRange },
+        y: { range: this.yRange },
       },
       axes: [
         { label: xLabel, font: axisFont, labelFont: axisFont, grid: { stroke: gridStroke, width: 1 },
@@ -309,7 +533,7 @@ export class LineChart extends ChartCard {
         })),
       ],
       hooks: {
-        draw: [(u) => this.drawHooks.forEach((hook) => hook(u))],
+        draw: [(u) => this.overlay.onDraw(u), (u) => this.drawOverCurves(u)],
         setSeries: [
           (u, seriesIndex, opts) => {
             if (seriesIndex === null || opts.show === undefined || !onToggle) return;
@@ -330,6 +554,34 @@ export interface NyquistCurve {
   re: Curve;
   im: Curve;
   show: boolean;
+}
+
+/** The unit circle and the critical point −1 of a Nyquist plot. */
+function drawCriticalPoint(u: uPlot): void {
+  const ctx = u.ctx;
+  ctx.save();
+  const cx = u.valToPos(-1, "x", true);
+  const cy = u.valToPos(0, "y", true);
+  const radiusPx = Math.abs(u.valToPos(0, "x", true) - cx);
+  ctx.beginPath();
+  ctx.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
+  ctx.clip();
+  ctx.strokeStyle = "#999";
+  ctx.setLineDash([4, 4]);
+  ctx.beginPath();
+  ctx.arc(u.valToPos(0, "x", true), cy, radiusPx, 0, 2 * Math.PI); // unit circle
+  ctx.stroke();
+  ctx.setLineDash([]);
+  ctx.strokeStyle = "#d00";
+  ctx.lineWidth = 2 * uPlot.pxRatio;
+  const arm = 5 * uPlot.pxRatio;
+  ctx.beginPath();
+  ctx.moveTo(cx - arm, cy - arm);
+  ctx.lineTo(cx + arm, cy + arm);
+  ctx.moveTo(cx - arm, cy + arm);
+  ctx.lineTo(cx + arm, cy - arm);
+  ctx.stroke();
+  ctx.restore();
 }
 
 /** Nyquist plot of the DF loop: each curve is drawn as a polyline in the Re/Im plane around −1. */
@@ -360,13 +612,22 @@ export class NyquistChart extends ChartCard {
     this.curves = curves;
     const ids = curves.map((curve) => curve.id).join();
     const data = [null, ...curves.map((curve) => [curve.re, curve.im])] as unknown as uPlot.AlignedData;
-    if (this.plot && ids === this.ids) {
-      this.plot.batch(() => {
+    const plot = this.plot;
+    if (plot && ids === this.ids) {
+      const redraw = () => plot.batch(() => {
         curves.forEach((curve, i) => {
-          if (this.plot!.series[i + 1].show !== curve.show) this.plot!.setSeries(i + 1, { show: curve.show }, false);
+          if (plot.series[i + 1].show !== curve.show) plot.setSeries(i + 1, { show: curve.show }, false);
         });
-        this.plot!.setData(data, false);
+        plot.setData(data, false);
       });
+      const drawn = plot.data as unknown as [Curve, Curve][];
+      const changed = curves.every((curve, i) => plot.series[i + 1].show === curve.show)
+        ? partlyChanged(curves.map((curve, i) => (curve.show ? curve.re !== drawn[i + 1][0] || curve.im !== drawn[i + 1][1] : null)))
+        : null;
+      // fixed ranges: setData(data, false) keeps the scales
+      const { x, y } = plot.scales;
+      if (changed) this.overlay.update(plot, data as unknown[], changed, [x.min, x.max, y.min, y.max], redraw);
+      else redraw();
     } else {
       this.ids = ids;
       this.rebuild();
@@ -382,6 +643,14 @@ export class NyquistChart extends ChartCard {
 
   protected legendEntries() {
     return this.curves.filter((curve) => curve.show).map((curve) => ({ label: curve.label, colour: curve.colour }));
+  }
+
+  protected curveList() {
+    return this.curves;
+  }
+
+  protected drawOverCurves(u: uPlot): void {
+    drawCriticalPoint(u);
   }
 
   private buildOptions(): uPlot.Options {
@@ -406,33 +675,7 @@ export class NyquistChart extends ChartCard {
       clip.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
       return { stroke, fill: undefined, clip };
     };
-    const paths = reusingPaths(xyPath, (u, i) => [...(u.data[i] as unknown as Curve[])]);
-    const drawCriticalPoint = (u: uPlot) => {
-      const ctx = u.ctx;
-      ctx.save();
-      const cx = u.valToPos(-1, "x", true);
-      const cy = u.valToPos(0, "y", true);
-      const radiusPx = Math.abs(u.valToPos(0, "x", true) - cx);
-      ctx.beginPath();
-      ctx.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
-      ctx.clip();
-      ctx.strokeStyle = "#999";
-      ctx.setLineDash([4, 4]);
-      ctx.beginPath();
-      ctx.arc(u.valToPos(0, "x", true), cy, radiusPx, 0, 2 * Math.PI); // unit circle
-      ctx.stroke();
-      ctx.setLineDash([]);
-      ctx.strokeStyle = "#d00";
-      ctx.lineWidth = 2 * uPlot.pxRatio;
-      const arm = 5 * uPlot.pxRatio;
-      ctx.beginPath();
-      ctx.moveTo(cx - arm, cy - arm);
-      ctx.lineTo(cx + arm, cy + arm);
-      ctx.moveTo(cx - arm, cy + arm);
-      ctx.lineTo(cx + arm, cy - arm);
-      ctx.stroke();
-      ctx.restore();
-    };
+    const paths = this.overlay.paths(reusingPaths(xyPath, (u, i) => [...(u.data[i] as unknown as Curve[])]));
     return {
       mode: 2,
       width: this.width(),
@@ -462,7 +705,7 @@ export class NyquistChart extends ChartCard {
           facets: [{ scale: "x", auto: false }, { scale: "y", auto: false }],
         })),
       ] as uPlot.Series[],
-      hooks: { draw: [drawCriticalPoint] },
+      hooks: { draw: [(u) => this.overlay.onDraw(u), (u) => this.drawOverCurves(u)] },
     };
   }
 }

@@ -81,6 +81,7 @@ export class BodeHandles {
       // the plot does not move during a drag: measuring it once spares a forced layout per pointer move
       this.overRect = this.plot?.over.getBoundingClientRect() ?? null;
       knob.classList.add("dragging");
+      this.store.grab(handle.param);
     });
     // Keep uPlot from starting a zoom, and from moving its (synced) cursor and legends on every drag step.
     for (const type of ["mousedown", "mousemove", "mouseup"] as const) {

@@ -82,6 +82,7 @@ export class ParamPanel {
     // the end of a drag once.
     slider.addEventListener("change", () => this.store.commit());
     slider.addEventListener("pointerdown", () => {
+      this.store.grab(name);
       const release = () => {
         window.removeEventListener("pointerup", release, true);
         window.removeEventListener("pointercancel", release, true);
