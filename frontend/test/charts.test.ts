@@ -1,6 +1,6 @@
 import { describe, expect, it } from "vitest";
 import type uPlot from "uplot";
-import { partlyChanged, reusingPaths } from "../src/ui/charts";
+import { extent, partlyChanged, reusingPaths } from "../src/ui/charts";
 
 /** The parts of a uPlot instance a path builder reads. */
 function fakePlot(data: unknown[], xRange = [1, 10], yRange = [-20, 20]) {
@@ -76,5 +76,20 @@ describe("partlyChanged", () => {
     expect(partlyChanged([true, true])).toBeNull();
     expect(partlyChanged([true, null, true])).toBeNull(); // the hidden one does not count
     expect(partlyChanged([])).toBeNull();
+  });
+});
+
+describe("extent", () => {
+  it("is the smallest and largest value in the index range, nulls skipped", () => {
+    expect(extent([5, null, -2, 7, 100], 0, 3)).toEqual([-2, 7]);
+    expect(extent([null, null], 0, 1)).toEqual([Infinity, -Infinity]);
+  });
+
+  it("is kept per array and index range", () => {
+    const values = [1, 2, 3];
+    expect(extent(values, 0, 2)).toEqual([1, 3]);
+    values[0] = -9; // the app never changes a drawn array: the kept extent shows it was not scanned again
+    expect(extent(values, 0, 2)).toEqual([1, 3]);
+    expect(extent(values, 0, 1)).toEqual([-9, 2]);
   });
 });

@@ -4,7 +4,7 @@
 
 import uPlot from "uplot";
 import { formatNumber, type Curve } from "../numeric";
-import { el, setText, setHidden } from "./dom";
+import { el, setAttr, setText, setHidden } from "./dom";
 
 export interface CurveSpec {
   id: string;
@@ -338,6 +338,24 @@ export class CurveOverlay {
   }
 }
 
+const extents = new WeakMap<object, { from: number; to: number; min: number; max: number }>();
+
+/** Smallest and largest value of `values[from..to]`, nulls skipped (±Infinity if none); kept per array. */
+export function extent(values: (number | null | undefined)[], from: number, to: number): [number, number] {
+  const known = extents.get(values);
+  if (known && known.from === from && known.to === to) return [known.min, known.max];
+  let min = Infinity;
+  let max = -Infinity;
+  for (let k = from; k <= to; k++) {
+    const value = values[k];
+    if (value === null || value === undefined) continue;
+    if (value < min) min = value;
+    if (value > max) max = value;
+  }
+  extents.set(values, { from, to, min, max });
+  return [min, max];
+}
+
 /**
  * Indices (1-based, as uPlot's series) of the entries that are true, when some but not all of the non-null
  * entries are (null: a hidden series); null otherwise.
@@ -426,10 +444,10 @@ export class LineChart extends ChartCard {
       });
       this.onBuild?.(this.plot);
     }
-    this.card.dataset.seriesShown = curves
+    setAttr(this.card, "data-series-shown", curves
       .filter((curve) => curve.show && curve.values.some((value) => value !== null))
       .map((curve) => curve.id)
-      .join(",");
+      .join(","));
   }
 
   /**
@@ -446,13 +464,9 @@ export class LineChart extends ChartCard {
     let high = -Infinity;
     u.series.forEach((series, i) => {
       if (i === 0 || !series.show || series.auto === false) return;
-      const values = data[i] as (number | null | undefined)[];
-      for (let k = i0 ?? 0; k <= (i1 ?? values.length - 1); k++) {
-        const value = values[k];
-        if (value === null || value === undefined) continue;
-        if (value < low) low = value;
-        if (value > high) high = value;
-      }
+      const [min, max] = extent(data[i] as (number | null | undefined)[], i0 ?? 0, i1 ?? x.length - 1);
+      low = Math.min(low, min);
+      high = Math.max(high, max);
     });
     const [yMin, yMax] = this.yRange(u, low === Infinity ? null! : low, high === -Infinity ? null! : high, "y");
     return [xMin, xMax, yMin, yMax];
@@ -632,7 +646,7 @@ export class NyquistChart extends ChartCard {
       this.ids = ids;
       this.rebuild();
     }
-    this.card.dataset.seriesShown = curves.filter((curve) => curve.show).map((curve) => curve.id).join(",");
+    setAttr(this.card, "data-series-shown", curves.filter((curve) => curve.show).map((curve) => curve.id).join(","));
   }
 
   private rebuild(): void {

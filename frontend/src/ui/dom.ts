@@ -42,7 +42,14 @@ export function download(fileName: string, content: Blob | string, mimeType = "t
 
 /** Set an element's text content only when it differs. */
 export function setText(element: HTMLElement, text: string): void {
-  if (element.textContent !== text) element.textContent = text;
+  if (element.textContent === text) return;
+  // a lone text node keeps its place (textContent would replace it: a node removed and one inserted)
+  const only = element.firstChild;
+  if (only !== null && only === element.lastChild && only.nodeType === Node.TEXT_NODE && text !== "") {
+    only.nodeValue = text;
+  } else {
+    element.textContent = text;
+  }
 }
 
 /** Set `hidden` only when it differs. */
