@@ -55,6 +55,8 @@ const HANDLE_PARAMS = ["w_i_rad_s", "w_i2_rad_s", "w_r_rad_s", "w_b_rad_s"];
 /** Time plots that follow a drag (short horizons); the noise spectrum is recomputed on release. */
 const LIVE_TIME_CHANNELS = ["step", "sine"];
 const TIME_CHANNELS = ["step", "sine", "noise"];
+/** The charts an analysis redraws (data-chart keys). */
+const FREQUENCY_CHARTS = ["bode-magnitude", "bode-phase", "harmonic", "sensitivity", "nyquist"];
 
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
@@ -138,6 +140,7 @@ async function pressedMouse(page, x, y, acked = ACKED) {
 /** Drag out and back; `direction` −1 (the warm-up) visits other positions, so the measured ones hit no cache. */
 async function pacedDrag(page, kind, direction = 1) {
   const { x, y, stepPx } = await pointerPath(page, kind);
+  const overlaysBefore = await page.evaluate(() => window.__resetlabTrace.overlays);
   const mouse = await pressedMouse(page, x, y);
   const since = await page.evaluate(() => {
     performance.clearResourceTimings();
@@ -175,7 +178,15 @@ async function pacedDrag(page, kind, direction = 1) {
       .map((e) => ({ serverMs: e.serverTiming.find((t) => t.name === "app")?.duration ?? NaN, totalMs: e.duration })),
   ], { from: since, end: dragEnd });
   const inputsPerS = frequency.inputs / ((dragEnd - since) / 1000);
-  return { frequency, wayOut, all, fps, inputsPerS, releaseToFullMs: Math.max(...fullDraws) - releasedAt, analyses };
+  // frequency-plot redraws drawn over a kept base (ui/charts CurveOverlay) and bases made, from the press on
+  const overlay = { overBase: 0, newBase: 0 };
+  for (const key of FREQUENCY_CHARTS) {
+    for (const count of ["overBase", "newBase"]) {
+      overlay[count] += (trace.overlays[key]?.[count] ?? 0) - (overlaysBefore[key]?.[count] ?? 0);
+    }
+  }
+  return { frequency, wayOut, all, fps, inputsPerS, releaseToFullMs: Math.max(...fullDraws) - releasedAt, analyses,
+    overlay };
 }
 
 async function stepAndWait(page) {
@@ -333,6 +344,9 @@ async function main() {
         console.log(`    all inputs: ${fmt(all((r) => r.all.values))}`);
       }
       console.log(`  frequency redraws during the drag: median ${fps.toFixed(1)} per second  [goal ≥ 20]`);
+      const overlay = (count) => drags.reduce((sum, r) => sum + r.overlay[count], 0);
+      console.log(`  plot redraws over a kept base (only the changed curves stroked): ${overlay("overBase")}, ` +
+        `by uPlot making a base: ${overlay("newBase")} (${FREQUENCY_CHARTS.length} plots × ${drags.length} drags)`);
       console.log(`  release → full-horizon step, sine and noise plots: median ${median(drags.map((r) => r.releaseToFullMs)).toFixed(0)} ms`);
       console.log(`  live analyses: server ${fmt(all((r) => r.analyses.map((a) => a.serverMs)))}; ` +
         `round trip ${fmt(all((r) => r.analyses.map((a) => a.totalMs)))}`);

@@ -339,6 +339,7 @@ class App {
             if (job.missing[i]) this.simulationCache.put(job.missing[i], result);
           });
           this.showSimulation(name, job.keys, submission);
+          if (!submission.live && name !== "noise") this.prefetchLiveTime(name);
         },
         onError: (error) => this.onChannelError(name, error),
         onBusyChange: (busy) => this.setBusy(name, busy),
@@ -649,30 +650,57 @@ class App {
       this.lastLiveTimeRequestAt = performance.now();
     }
     for (const name of channels) {
-      const scenario = this.scenarioRequest(name, design, this.dragging);
-      const maxPoints = this.dragging ? LIVE_MAX_TIME_POINTS : MAX_TIME_POINTS;
-      const context = JSON.stringify([analysis.request.plant, scenario, SAMPLE_RATE_HZ, maxPoints, PLOT_SIGNALS[name]]);
-      const keys = analysis.fingerprints.map((fingerprint) => `${fingerprint}|${hashString(context)}`);
-      const missingAt = keys.flatMap((key, i) => (this.simulationCache.has(key) ? [] : [i]));
+      const job = this.timeJob(name, analysis, design, this.dragging);
       const submission = { revision, live: this.dragging };
-      if (missingAt.length === 0) {
+      if (job.missing.length === 0) {
         this.timeChannels[name].cancel(); // whatever is in flight is older than this
         this.lastRequestKey.delete(name);
-        this.showSimulation(name, keys, { ...submission, request: null });
+        this.showSimulation(name, job.keys, { ...submission, request: null });
         continue;
       }
-      const body: SimulateRequest = {
-        plant: analysis.request.plant,
-        controllers: missingAt.map((i) => analysis.request.controllers[i]),
-        scenario,
-        fs_hz: SAMPLE_RATE_HZ,
-        quantization_um: 0,
-        max_points: maxPoints,
-        signals: PLOT_SIGNALS[name],
-      };
-      this.submit(name, this.timeChannels[name], { ...submission, request: { body, keys, missing: missingAt.map((i) => keys[i]) } },
-        JSON.stringify(body));
+      this.submit(name, this.timeChannels[name], { ...submission, request: job }, JSON.stringify(job.body));
     }
+  }
+
+  /** The simulation time plot `name` needs for the analysed design (short horizons when `live`). */
+  private timeJob(name: TimeChannelName, analysis: { request: AnalyzeRequest; fingerprints: string[] },
+    design: DesignState, live: boolean): TimeJob {
+    const scenario = this.scenarioRequest(name, design, live);
+    const maxPoints = live ? LIVE_MAX_TIME_POINTS : MAX_TIME_POINTS;
+    const context = JSON.stringify([analysis.request.plant, scenario, SAMPLE_RATE_HZ, maxPoints, PLOT_SIGNALS[name]]);
+    const keys = analysis.fingerprints.map((fingerprint) => `${fingerprint}|${hashString(context)}`);
+    const missingAt = keys.flatMap((key, i) => (this.simulationCache.has(key) ? [] : [i]));
+    const body: SimulateRequest = {
+      plant: analysis.request.plant,
+      controllers: missingAt.map((i) => analysis.request.controllers[i]),
+      scenario,
+      fs_hz: SAMPLE_RATE_HZ,
+      quantization_um: 0,
+      max_points: maxPoints,
+      signals: PLOT_SIGNALS[name],
+    };
+    return { body, keys, missing: missingAt.map((i) => keys[i]) };
+  }
+
+  /**
+   * A committed design's full-horizon step or sine plot is drawn: simulate, in the background, the short horizons
+   * a drag would ask for, so that a drag's first time request is for the controllers it changes only, not all
+   * eight (8 × 0.5 s of the sine scenario: 10–11 ms of server time on 2 free cores, 116 kB; one controller ~2 ms).
+   * Only for plots on screen (a drag leaves the others alone). Not shown as busy: nothing waits for it. A prefetch
+   * that fails leaves nothing cached; the drag asks again.
+   */
+  private prefetchLiveTime(name: (typeof LIVE_TIME_CHANNELS)[number]): void {
+    const analysis = this.latestAnalysis;
+    const design = this.store.state;
+    if (!analysis || this.dragging || !this.timeChart(name).onScreen || !plantSupportsTimeDomain(design.plant) ||
+      analysis.request.plant.kind === "frd") return;
+    const job = this.timeJob(name, analysis, design, true);
+    if (job.missing.length === 0) return;
+    api.simulate(job.body).then((response) => {
+      response.results.forEach((result, i) => {
+        if (job.missing[i]) this.simulationCache.put(job.missing[i], result);
+      });
+    }, () => undefined);
   }
 
   /** Draw a time plot from the cache (every key of `keys` that is there). */

@@ -122,6 +122,49 @@ describe("ResetLab browser session", () => {
     });
   });
 
+  test("with the time plots in view a drag simulates only the controller it changes (short horizons prefetched)", async () => {
+    // After a committed change the app simulates, in the background, the short horizons a drag of the step and
+    // sine plots asks for; an ω_r drag then asks for CgLp-PI²D alone instead of all eight controllers.
+    await withPage(async ({ page, problems }) => {
+      const simulations = []; // {duration_s, controllers, answered}
+      const byId = new Map();
+      page.on("websocket", (socket) => {
+        socket.on("framesent", ({ payload }) => {
+          const message = JSON.parse(payload);
+          if (message.path !== "simulate") return;
+          const entry = { duration_s: message.body.scenario.duration_s, controllers: message.body.controllers.length,
+            answered: false };
+          simulations.push(entry);
+          byId.set(message.id, entry);
+        });
+        socket.on("framereceived", ({ payload }) => {
+          const entry = byId.get(JSON.parse(payload).id);
+          if (entry) entry.answered = true;
+        });
+      });
+      await openApp(page);
+      await page.locator("[data-chart=step]").scrollIntoViewIfNeeded();
+      await page.waitForTimeout(300);
+      const wd = page.locator("[data-param=w_d_rad_s] input[type=number]");
+      await wd.fill(String(Number(await wd.inputValue()) * 1.01));
+      await wd.press("Enter");
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      const prefetched = () => simulations.filter((s) => (s.duration_s === 0.05 || s.duration_s === 0.5) &&
+        s.controllers === 8 && s.answered);
+      for (let i = 0; i < 100 && prefetched().length < 2; i++) await page.waitForTimeout(50);
+      assert.equal(prefetched().length, 2, "the short step and sine horizons of all eight, answered");
+      const before = simulations.length;
+      const revision = await drawnAnalysisRevision(page);
+      await dragSlider(page, "[data-param=w_r_rad_s] input[type=range]", 0.05, 20);
+      await waitForNewAnalysis(page, revision);
+      await waitForDrawn(page, ["analyze", "step", "sine", "noise"]);
+      const live = simulations.slice(before).filter((s) => s.duration_s === 0.05 || s.duration_s === 0.5);
+      assert.ok(live.length >= 2, `short-horizon simulations during the drag: ${live.length}`);
+      assert.deepEqual([...new Set(live.map((s) => s.controllers))], [1], "each for CgLp-PI²D only");
+      assert.deepEqual(problems, []);
+    });
+  });
+
   test("a drag that ends where it began still ends: busy marks off, full-horizon time plots", async () => {
     // A range input fires no `change` when it is released at its starting value; the pointer's release ends the drag.
     await withPage(async ({ page, problems }) => {
