@@ -228,17 +228,19 @@ export class CurveOverlay {
     this.base = null;
     if (leftOut === null) return; // uPlot redrew everything by itself: the base is stale
     const source = u.ctx.canvas;
-    this.scratch ??= new OffscreenCanvas(source.width, source.height);
-    if (this.scratch.width !== source.width || this.scratch.height !== source.height) {
-      this.scratch.width = source.width;
-      this.scratch.height = source.height;
+    if (source.width > 0 && source.height > 0) { // (drawImage of an empty canvas throws)
+      this.scratch ??= new OffscreenCanvas(source.width, source.height);
+      if (this.scratch.width !== source.width || this.scratch.height !== source.height) {
+        this.scratch.width = source.width;
+        this.scratch.height = source.height;
+      }
+      const ctx = this.scratch.getContext("2d")!;
+      ctx.globalCompositeOperation = "copy";
+      ctx.drawImage(source, 0, 0);
+      this.base = this.scratch.transferToImageBitmap();
+      this.baseKey = CurveOverlay.key(u, leftOut, [u.scales.x.min, u.scales.x.max, u.scales.y.min, u.scales.y.max]);
+      this.counts.newBase += 1;
     }
-    const ctx = this.scratch.getContext("2d")!;
-    ctx.globalCompositeOperation = "copy";
-    ctx.drawImage(source, 0, 0);
-    this.base = this.scratch.transferToImageBitmap();
-    this.baseKey = CurveOverlay.key(u, leftOut, [u.scales.x.min, u.scales.x.max, u.scales.y.min, u.scales.y.max]);
-    this.counts.newBase += 1;
     this.stroke(u, leftOut);
   }
 
