@@ -182,7 +182,7 @@ async function pacedDrag(page, kind, direction = 1) {
   const overlay = { overBase: 0, newBase: 0 };
   for (const key of FREQUENCY_CHARTS) {
     for (const count of ["overBase", "newBase"]) {
-      overlay[count] += (trace.overlays[key]?.[count] ?? 0) - (overlaysBefore[key]?.[count] ?? 0);
+      overlay[count] += (trace.overlays?.[key]?.[count] ?? 0) - (overlaysBefore?.[key]?.[count] ?? 0);
     }
   }
   return { frequency, wayOut, all, fps, inputsPerS, releaseToFullMs: Math.max(...fullDraws) - releasedAt, analyses,
