@@ -335,9 +335,7 @@ class App {
       new LatestRequestChannel<TimeJob, SimulateResponse>((job, signal) => api.simulate(job.body, signal), {
         onResult: (response, submission) => {
           const job = submission.request;
-          response.results.forEach((result, i) => {
-            if (job.missing[i]) this.simulationCache.put(job.missing[i], result);
-          });
+          this.cacheSimulations(job, response);
           this.showSimulation(name, job.keys, submission);
           if (!submission.live && name !== "noise") this.prefetchLiveTime(name);
         },
@@ -627,8 +625,7 @@ class App {
   private requestTime(revision: number): void {
     const analysis = this.latestAnalysis;
     const design = this.store.state;
-    if (!analysis || !this.analysis) return;
-    if (!plantSupportsTimeDomain(design.plant) || analysis.request.plant.kind === "frd") return;
+    if (!analysis || !this.analysis || !this.simulable(analysis, design)) return;
     // While dragging, only the time plots on screen follow (the others catch up on release): off screen they
     // would take server and main-thread time from the frequency plots for nothing anyone sees.
     const channels = this.dragging ? LIVE_TIME_CHANNELS.filter((name) => this.timeChart(name).onScreen)
@@ -662,6 +659,11 @@ class App {
     }
   }
 
+  /** Whether the design's plant, and the one the analysis was made for, have a time-domain model. */
+  private simulable(analysis: { request: AnalyzeRequest }, design: DesignState): boolean {
+    return plantSupportsTimeDomain(design.plant) && analysis.request.plant.kind !== "frd";
+  }
+
   /** The simulation time plot `name` needs for the analysed design (short horizons when `live`). */
   private timeJob(name: TimeChannelName, analysis: { request: AnalyzeRequest; fingerprints: string[] },
     design: DesignState, live: boolean): TimeJob {
@@ -692,15 +694,17 @@ class App {
   private prefetchLiveTime(name: (typeof LIVE_TIME_CHANNELS)[number]): void {
     const analysis = this.latestAnalysis;
     const design = this.store.state;
-    if (!analysis || this.dragging || !this.timeChart(name).onScreen || !plantSupportsTimeDomain(design.plant) ||
-      analysis.request.plant.kind === "frd") return;
+    if (!analysis || this.dragging || !this.timeChart(name).onScreen || !this.simulable(analysis, design)) return;
     const job = this.timeJob(name, analysis, design, true);
     if (job.missing.length === 0) return;
-    api.simulate(job.body).then((response) => {
-      response.results.forEach((result, i) => {
-        if (job.missing[i]) this.simulationCache.put(job.missing[i], result);
-      });
-    }, () => undefined);
+    api.simulate(job.body).then((response) => this.cacheSimulations(job, response), () => undefined);
+  }
+
+  /** Keep the answer's simulations under the cache keys of the controllers the job asked for. */
+  private cacheSimulations(job: TimeJob, response: SimulateResponse): void {
+    response.results.forEach((result, i) => {
+      if (job.missing[i]) this.simulationCache.put(job.missing[i], result);
+    });
   }
 
   /** Draw a time plot from the cache (every key of `keys` that is there). */

@@ -238,7 +238,7 @@ export class CurveOverlay {
       ctx.globalCompositeOperation = "copy";
       ctx.drawImage(source, 0, 0);
       this.base = this.scratch.transferToImageBitmap();
-      this.baseKey = CurveOverlay.key(u, leftOut, [u.scales.x.min, u.scales.x.max, u.scales.y.min, u.scales.y.max]);
+      this.baseKey = CurveOverlay.key(u, leftOut, CurveOverlay.scalesOf(u));
       this.counts.newBase += 1;
     }
     this.stroke(u, leftOut);
@@ -286,10 +286,14 @@ export class CurveOverlay {
    */
   prepare(u: uPlot, series: number[]): void {
     if (!CurveOverlay.supported) return;
-    const { x, y } = u.scales;
-    if (this.base !== null && this.baseKey === CurveOverlay.key(u, series, [x.min, x.max, y.min, y.max])) return;
+    if (this.base !== null && this.baseKey === CurveOverlay.key(u, series, CurveOverlay.scalesOf(u))) return;
     this.leftOut = series;
     u.batch(() => u.redraw());
+  }
+
+  /** The plot's scales now: [x min, x max, y min, y max]. */
+  static scalesOf(u: uPlot): (number | undefined)[] {
+    return [u.scales.x.min, u.scales.x.max, u.scales.y.min, u.scales.y.max];
   }
 
   private static key(u: uPlot, series: number[], scales: (number | null | undefined)[]): string {
@@ -641,8 +645,7 @@ export class NyquistChart extends ChartCard {
         ? partlyChanged(curves.map((curve, i) => (curve.show ? curve.re !== drawn[i + 1][0] || curve.im !== drawn[i + 1][1] : null)))
         : null;
       // fixed ranges: setData(data, false) keeps the scales
-      const { x, y } = plot.scales;
-      if (changed) this.overlay.update(plot, data as unknown[], changed, [x.min, x.max, y.min, y.max], redraw);
+      if (changed) this.overlay.update(plot, data as unknown[], changed, CurveOverlay.scalesOf(plot), redraw);
       else redraw();
     } else {
       this.ids = ids;
