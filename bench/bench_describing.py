@@ -77,8 +77,10 @@ def drag_steps(repeats: int = 301):
             analyze(c, plant, f, 3, with_margins=False)
             times[way].append(time.perf_counter() - t0)
     split, whole = (statistics.median(times[w][20:]) for w in ("split", "whole"))
-    print(f"ω_r drag step (CgLp-PI²D, 320 freqs, n=1,3): split at the linear tail median {split * 1e3:.2f} ms, "
-          f"evaluated whole {whole * 1e3:.2f} ms   ratio {whole / split:.2f}x")
+    print(
+        f"ω_r drag step (CgLp-PI²D, 320 freqs, n=1,3): split at the linear tail median {split * 1e3:.2f} ms, "
+        f"evaluated whole {whole * 1e3:.2f} ms   ratio {whole / split:.2f}x"
+    )
 
 
 if __name__ == "__main__":

@@ -21,9 +21,14 @@ N = 800
 
 
 def body(w_r_rad_s: float) -> dict:
-    return {"plant": {"kind": "stage"}, "controllers": [{"preset": "cglp_pi2d", "params": {"w_r_rad_s": w_r_rad_s}}],
-            "grid": {"f_min_hz": 1e-3, "f_max_hz": 1e4, "points": 320}, "harmonics": 3, "closed_loop": False,
-            "margins": False}
+    return {
+        "plant": {"kind": "stage"},
+        "controllers": [{"preset": "cglp_pi2d", "params": {"w_r_rad_s": w_r_rad_s}}],
+        "grid": {"f_min_hz": 1e-3, "f_max_hz": 1e4, "points": 320},
+        "harmonics": 3,
+        "closed_loop": False,
+        "margins": False,
+    }
 
 
 def drag(start: float) -> list[float]:
@@ -79,8 +84,10 @@ def main() -> None:
     print(f"full collection (gc.collect(), median of 7): {plain_ms:.1f} ms, frozen {frozen_ms:.2f} ms")
     for name, p, t in (("not frozen", plain_pauses, plain_times), ("frozen", frozen_pauses, frozen_times)):
         t = sorted(t)
-        print(f"{N} live analyses, {name}: {len(p)} full collections "
-              f"({', '.join(f'{x:.1f}' for x in p) or '-'} ms); analysis p50 {t[N // 2]:.2f} ms, max {t[-1]:.1f} ms")
+        print(
+            f"{N} live analyses, {name}: {len(p)} full collections "
+            f"({', '.join(f'{x:.1f}' for x in p) or '-'} ms); analysis p50 {t[N // 2]:.2f} ms, max {t[-1]:.1f} ms"
+        )
 
 
 if __name__ == "__main__":

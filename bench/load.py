@@ -22,6 +22,7 @@ from pathlib import Path
 
 IDS = ["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"]
 
+
 def _lua_all(parts: list[str], moving: bool) -> str:
     pieces = ", ".join("[[" + p + "]]" for p in parts)
     return (
@@ -42,16 +43,41 @@ def _lua_all(parts: list[str], moving: bool) -> str:
 
 def phase(url: str, clients: int, seconds: float, moving: bool):
     with tempfile.NamedTemporaryFile("w", suffix=".lua", delete=False) as f:
-        f.write(_lua_all(json.dumps({"controllers": [{"preset": p, "params": {"w_r_rad_s": "__WR__"}} for p in IDS],
-                                     "grid": {"f_min_hz": 0.1, "f_max_hz": 1e4, "points": 1000},
-                                     "harmonics": 9}).split('"__WR__"'), moving))
-    out = subprocess.run(["wrk", f"-t{min(2, clients)}", f"-c{clients}", f"-d{int(seconds)}s", "--timeout", "10s",
-                          "-s", f.name, url + "/api/analyze"], capture_output=True, text=True, check=True).stdout
+        f.write(
+            _lua_all(
+                json.dumps(
+                    {
+                        "controllers": [{"preset": p, "params": {"w_r_rad_s": "__WR__"}} for p in IDS],
+                        "grid": {"f_min_hz": 0.1, "f_max_hz": 1e4, "points": 1000},
+                        "harmonics": 9,
+                    }
+                ).split('"__WR__"'),
+                moving,
+            )
+        )
+    out = subprocess.run(
+        [
+            "wrk",
+            f"-t{min(2, clients)}",
+            f"-c{clients}",
+            f"-d{int(seconds)}s",
+            "--timeout",
+            "10s",
+            "-s",
+            f.name,
+            url + "/api/analyze",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     Path(f.name).unlink()
     n, dur, p50, p95, errors = re.search(r"RESULT (\S+) (\S+) (\S+) (\S+) (\S+)", out).groups()
     n, dur = int(n), float(dur)
-    print(f"{'drag' if moving else 'same'}: {n} requests in {dur:.1f} s = {n / dur:.1f} req/s, "
-          f"p50 {float(p50):.1f} ms, p95 {float(p95):.1f} ms, errors {int(errors)}")
+    print(
+        f"{'drag' if moving else 'same'}: {n} requests in {dur:.1f} s = {n / dur:.1f} req/s, "
+        f"p50 {float(p50):.1f} ms, p95 {float(p95):.1f} ms, errors {int(errors)}"
+    )
 
 
 def main():
@@ -63,8 +89,9 @@ def main():
     if shutil.which("wrk") is None:
         sys.exit("bench/load.py needs wrk: apt-get install -y wrk")
     url = f"http://127.0.0.1:{args.port}"
-    server = subprocess.Popen([sys.executable, "-m", "resetlab", "serve", "--port", str(args.port)],
-                              stdout=subprocess.DEVNULL)
+    server = subprocess.Popen(
+        [sys.executable, "-m", "resetlab", "serve", "--port", str(args.port)], stdout=subprocess.DEVNULL
+    )
     try:
         for _ in range(300):
             try:
@@ -72,10 +99,17 @@ def main():
                 break
             except OSError:
                 time.sleep(0.1)
-        warm = json.dumps({"controllers": [{"preset": p, "params": {"w_r_rad_s": 1317.0}} for p in IDS],
-                           "grid": {"f_min_hz": 0.1, "f_max_hz": 1e4, "points": 1000}, "harmonics": 9}).encode()
-        urllib.request.urlopen(urllib.request.Request(url + "/api/analyze", data=warm,
-                                                      headers={"Content-Type": "application/json"}), timeout=60)
+        warm = json.dumps(
+            {
+                "controllers": [{"preset": p, "params": {"w_r_rad_s": 1317.0}} for p in IDS],
+                "grid": {"f_min_hz": 0.1, "f_max_hz": 1e4, "points": 1000},
+                "harmonics": 9,
+            }
+        ).encode()
+        urllib.request.urlopen(
+            urllib.request.Request(url + "/api/analyze", data=warm, headers={"Content-Type": "application/json"}),
+            timeout=60,
+        )
         print(f"{args.clients} clients, {args.seconds:g} s per phase, analyze of 8 presets x 1000 points, n <= 9")
         phase(url, args.clients, args.seconds, moving=False)
         phase(url, args.clients, args.seconds, moving=True)

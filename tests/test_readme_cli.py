@@ -17,7 +17,9 @@ def test_readme_python_examples_run():
 
 
 def test_cli_margins_table():
-    out = subprocess.run([sys.executable, "-m", "resetlab", "margins"], capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "resetlab", "margins"], capture_output=True, text=True, check=True
+    ).stdout
     rows = [ln for ln in out.splitlines() if ln.startswith("| ") and not ln.startswith("| controller")]
     assert len(rows) == 8
     pid = rows[0].split("|")

@@ -54,10 +54,22 @@ def _until(condition, timeout_s=2.5):
 def viewer(view):
     """A browser showing the view: viser counts a connection as a client once its first camera pose arrives."""
     with connect(f"ws://127.0.0.1:{view.port}", subprotocols=[f"viser-v{viser.__version__}"]) as ws:
-        ws.send(msgspec.msgpack.encode({
-            "type": "ViewerCameraMessage", "wxyz": (1.0, 0.0, 0.0, 0.0), "position": (0.0, -0.85, 0.75), "fov": 1.0,
-            "near": 0.01, "far": 100.0, "image_height": 480, "image_width": 640, "look_at": (0.0, 0.0, 0.0),
-            "up_direction": (0.0, 0.0, 1.0)}))
+        ws.send(
+            msgspec.msgpack.encode(
+                {
+                    "type": "ViewerCameraMessage",
+                    "wxyz": (1.0, 0.0, 0.0, 0.0),
+                    "position": (0.0, -0.85, 0.75),
+                    "fov": 1.0,
+                    "near": 0.01,
+                    "far": 100.0,
+                    "image_height": 480,
+                    "image_width": 640,
+                    "look_at": (0.0, 0.0, 0.0),
+                    "up_direction": (0.0, 0.0, 1.0),
+                }
+            )
+        )
         assert _until(view.server.get_clients)
         yield ws
 

@@ -18,10 +18,10 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
-from typing import Sequence  # noqa: E402
+from collections.abc import Sequence
 
-import numpy as np  # noqa: E402
-from threadpoolctl import threadpool_limits  # noqa: E402
+import numpy as np
+from threadpoolctl import threadpool_limits
 
 threadpool_limits(limits=int(os.environ["OPENBLAS_NUM_THREADS"]), user_api="blas")
 
@@ -29,30 +29,68 @@ from .core import describing as _describing
 from .core import loop as _loop
 from .core.blocks import Block, ResetStateSpace, gain, parallel, series, ss_block, tf
 from .core.blocks import state_space as _raw_state_space
+from .core.closedloop import check as closed_loop_check
+from .core.closedloop import closed_loop
 from .core.controller import Controller, as_system
-from .core.errors import (InvalidFrequencyError, InvalidSystemError, PlantError, ResetLabError,
-                          SingularResetError, UnstableModeError)
+from .core.design import solve_cglp
+from .core.errors import (
+    InvalidFrequencyError,
+    InvalidSystemError,
+    PlantError,
+    ResetLabError,
+    SingularResetError,
+    UnstableModeError,
+)
+from .core.export import export_controller
 from .core.loop import Margins
 from .core.plants import FrdPlant, Plant, TransferFunctionPlant, frd_plant, stage_plant, tf_plant
 from .core.presets import PARAMS, PRESETS
 from .core.presets import preset as _preset
-from .core.closedloop import check as closed_loop_check
-from .core.closedloop import closed_loop
-from .core.design import solve_cglp
-from .core.export import export_controller
 from .core.simulate import Scenario, SimResult
+from .core.simulate import simulate as _simulate
 from .core.stability import h_beta
 from .core.tuning import tune_cglp
-from .core.simulate import simulate as _simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Block", "Controller", "FrdPlant", "InvalidFrequencyError", "InvalidSystemError", "Margins", "PARAMS",
-    "PRESETS", "Plant", "PlantError", "ResetLabError", "ResetStateSpace", "SingularResetError",
-    "TransferFunctionPlant", "UnstableModeError", "blocks", "frd_plant", "gain", "hosidf", "margins",
-    "parallel", "preset", "Scenario", "series", "SimResult", "simulate", "closed_loop", "closed_loop_check",
-    "solve_cglp", "export_controller", "h_beta", "tune_cglp", "ss_block", "stage_plant", "state_space", "tf", "tf_plant",
+    "PARAMS",
+    "PRESETS",
+    "Block",
+    "Controller",
+    "FrdPlant",
+    "InvalidFrequencyError",
+    "InvalidSystemError",
+    "Margins",
+    "Plant",
+    "PlantError",
+    "ResetLabError",
+    "ResetStateSpace",
+    "Scenario",
+    "SimResult",
+    "SingularResetError",
+    "TransferFunctionPlant",
+    "UnstableModeError",
+    "blocks",
+    "closed_loop",
+    "closed_loop_check",
+    "export_controller",
+    "frd_plant",
+    "gain",
+    "h_beta",
+    "hosidf",
+    "margins",
+    "parallel",
+    "preset",
+    "series",
+    "simulate",
+    "solve_cglp",
+    "ss_block",
+    "stage_plant",
+    "state_space",
+    "tf",
+    "tf_plant",
+    "tune_cglp",
 ]
 
 
@@ -61,8 +99,17 @@ def preset(preset_id: str, **params) -> Controller:
     return _preset(preset_id, **params)
 
 
-def state_space(A, B, C, D, reset: Sequence[float | None] | None = None, *, name: str = "state space",
-                normalize: bool = False, w_c_rad_s: float = 942.0) -> Controller:
+def state_space(
+    A,
+    B,
+    C,
+    D,
+    reset: Sequence[float | None] | None = None,
+    *,
+    name: str = "state space",
+    normalize: bool = False,
+    w_c_rad_s: float = 942.0,
+) -> Controller:
     """A controller from raw matrices; ``reset`` lists ``None`` (linear) or gamma per state."""
     return Controller(_raw_state_space(A, B, C, D, reset), name=name, normalize=normalize, w_c_rad_s=w_c_rad_s)
 
@@ -90,8 +137,9 @@ def margins(controller: Controller | ResetStateSpace | Block, plant: Plant | Non
     return _loop.margins(controller, plant if plant is not None else stage_plant())
 
 
-def simulate(controllers, plant: Plant | None = None, scenario: Scenario | None = None, fs_hz: float = 10_000.0,
-             **kw) -> list[SimResult]:
+def simulate(
+    controllers, plant: Plant | None = None, scenario: Scenario | None = None, fs_hz: float = 10_000.0, **kw
+) -> list[SimResult]:
     """Closed-loop simulation at ``fs_hz`` (Tustin controller with reset on sign change, exact ZOH plant with delay).
 
     ``controllers``: one controller or a list; ``scenario``: a :class:`Scenario` (default: 1 µm step, 0.1 s).
@@ -101,5 +149,6 @@ def simulate(controllers, plant: Plant | None = None, scenario: Scenario | None 
     if isinstance(controllers, (Controller, ResetStateSpace, Block)):
         controllers = [controllers]
     controllers = [blocks(c) if isinstance(c, Block) else c for c in controllers]
-    return _simulate(controllers, plant if plant is not None else stage_plant(), scenario or Scenario(),
-                     fs_hz=fs_hz, **kw)
+    return _simulate(
+        controllers, plant if plant is not None else stage_plant(), scenario or Scenario(), fs_hz=fs_hz, **kw
+    )

@@ -14,10 +14,12 @@ from .core.presets import all_presets
 def margins_table() -> str:
     plant = stage_plant()
     K, tau = plant.num[0], plant.delay_s
-    lines = [f"Stage model: P(s) = {K:.5g} e^(-s·{tau * 1e3:.4f} ms) / (s² + {plant.den[1]:.4g} s + {plant.den[2]:.5g})",
-             "",
-             "| controller | crossover (Hz) | PM (°) | GM (dB) at (Hz) | peak |S| (dB) | gain scale |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        f"Stage model: P(s) = {K:.5g} e^(-s·{tau * 1e3:.4f} ms) / (s² + {plant.den[1]:.4g} s + {plant.den[2]:.5g})",
+        "",
+        "| controller | crossover (Hz) | PM (°) | GM (dB) at (Hz) | peak |S| (dB) | gain scale |",
+        "|---|---|---|---|---|---|",
+    ]
     for c in all_presets():
         m = margins(c, plant)
         xo = ", ".join(f"{x.freq_hz:.2f}" for x in m.crossovers) or "—"
@@ -60,8 +62,11 @@ def main(argv: list[str] | None = None) -> int:
             from .viz import StageView
 
             view = StageView(host=args.host, port=args.viser_port)
-        print(f"ResetLab {__version__} on http://{shown}:{args.port}/  (API docs: /docs)"
-              + (f"; 3D stage view on http://{shown}:{args.viser_port}/" if view else ""), flush=True)
+        print(
+            f"ResetLab {__version__} on http://{shown}:{args.port}/  (API docs: /docs)"
+            + (f"; 3D stage view on http://{shown}:{args.viser_port}/" if view else ""),
+            flush=True,
+        )
         app = create_app(stage_view=view)
         # What is loaded by now (libraries, app, 3D view) lives as long as the server: gc.freeze() keeps it out of
         # the cyclic collector's full collections, which otherwise walk all of it (~260 000 objects: a 100-180 ms

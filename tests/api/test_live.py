@@ -9,10 +9,16 @@ from fastapi.testclient import TestClient
 from resetlab.api import app as server
 from resetlab.api import create_app
 
-ANALYZE = {"controllers": [{"preset": "cglp_pi2d"}, {"preset": "pid"}],
-           "grid": {"f_min_hz": 1.0, "f_max_hz": 1000.0, "points": 40}, "harmonics": 3}
-SIMULATE = {"controllers": [{"preset": "cglp_pi2d"}], "scenario": {"kind": "step", "duration_s": 0.02},
-            "max_points": 50}
+ANALYZE = {
+    "controllers": [{"preset": "cglp_pi2d"}, {"preset": "pid"}],
+    "grid": {"f_min_hz": 1.0, "f_max_hz": 1000.0, "points": 40},
+    "harmonics": 3,
+}
+SIMULATE = {
+    "controllers": [{"preset": "cglp_pi2d"}],
+    "scenario": {"kind": "step", "duration_s": 0.02},
+    "max_points": 50,
+}
 
 
 @pytest.fixture(scope="module")
@@ -45,11 +51,19 @@ def test_a_drag_steps_analysis_runs_on_the_event_loop_and_others_in_the_pool(cli
         return await real(fn, *args)
 
     monkeypatch.setattr(server, "run_in_threadpool", counting)
-    big = LIVE_ANALYZE | {"controllers": [{"preset": p} for p in ("pid", "pi2d", "picid", "c_lpf", "cglp_pi2d")],
-                          "grid": {"f_min_hz": 1.0, "f_max_hz": 1000.0, "points": 320}}  # 5 x 320 > 4 x 320
+    big = LIVE_ANALYZE | {
+        "controllers": [{"preset": p} for p in ("pid", "pi2d", "picid", "c_lpf", "cglp_pi2d")],
+        "grid": {"f_min_hz": 1.0, "f_max_hz": 1000.0, "points": 320},
+    }  # 5 x 320 > 4 x 320
     with client.websocket_connect("/api/live") as ws:
-        for msg_id, (path, body, in_pool) in enumerate([("analyze", LIVE_ANALYZE, False), ("analyze", ANALYZE, True),
-                                                         ("analyze", big, True), ("simulate", SIMULATE, True)]):
+        for msg_id, (path, body, in_pool) in enumerate(
+            [
+                ("analyze", LIVE_ANALYZE, False),
+                ("analyze", ANALYZE, True),
+                ("analyze", big, True),
+                ("simulate", SIMULATE, True),
+            ]
+        ):
             before = len(pooled)
             reply = ask(ws, msg_id, path, body)
             assert reply["status"] == 200
@@ -57,14 +71,23 @@ def test_a_drag_steps_analysis_runs_on_the_event_loop_and_others_in_the_pool(cli
             assert (len(pooled) > before) == in_pool, (path, body)
 
 
-@pytest.mark.parametrize("path, body", [
-    ("analyze", {"controllers": [{"preset": "pid", "params": {"k_p": -1}}], "freq_hz": [1]}),
-    ("analyze", {"plant": {"kind": "tf", "num": [1, 2, 3], "den": [1, 1]}, "controllers": [{"preset": "pid"}],
-                 "freq_hz": [1]}),
-    ("analyze", {"controllers": [{"preset": "pid"}], "freq_hz": [1], "harmonics": 4}),
-    ("simulate", {"controllers": [{"preset": "pid"}], "scenario": {"kind": "sine", "duration_s": -1}}),
-    ("simulate", {"scenario": {"kind": "step"}}),
-])
+@pytest.mark.parametrize(
+    "path, body",
+    [
+        ("analyze", {"controllers": [{"preset": "pid", "params": {"k_p": -1}}], "freq_hz": [1]}),
+        (
+            "analyze",
+            {
+                "plant": {"kind": "tf", "num": [1, 2, 3], "den": [1, 1]},
+                "controllers": [{"preset": "pid"}],
+                "freq_hz": [1],
+            },
+        ),
+        ("analyze", {"controllers": [{"preset": "pid"}], "freq_hz": [1], "harmonics": 4}),
+        ("simulate", {"controllers": [{"preset": "pid"}], "scenario": {"kind": "sine", "duration_s": -1}}),
+        ("simulate", {"scenario": {"kind": "step"}}),
+    ],
+)
 def test_refusals_are_the_routes_422(client, path, body):
     http = client.post(f"/api/{path}", json=body)
     assert http.status_code == 422
@@ -77,9 +100,11 @@ def test_bad_messages_are_refused_and_the_socket_keeps_working(client):
     with client.websocket_connect("/api/live") as ws:
         ws.send_text("{not json")
         assert json.loads(ws.receive_text()) | {"detail": None} == {"id": None, "status": 400, "detail": None}
-        for message, status, loc in [([1, 2], 400, ["message"]), ({"id": True, "path": "analyze"}, 400,
-                                                                  ["message", "id"]),
-                                     ({"id": 3, "path": "table", "body": {}}, 404, ["message", "path"])]:
+        for message, status, loc in [
+            ([1, 2], 400, ["message"]),
+            ({"id": True, "path": "analyze"}, 400, ["message", "id"]),
+            ({"id": 3, "path": "table", "body": {}}, 404, ["message", "path"]),
+        ]:
             ws.send_text(json.dumps(message))
             reply = json.loads(ws.receive_text())
             assert reply["status"] == status and reply["detail"][0]["loc"] == loc, reply
@@ -113,8 +138,12 @@ def test_answers_go_out_as_they_finish(client, held_simulations):
         # the analysis sent after the simulation is answered while the simulation still runs
         assert ask(ws, 2, "analyze", ANALYZE)["id"] == 2
         release.set()
-        assert json.loads(ws.receive_text()) == {"id": 1, "status": 200, "server_ms": pytest.approx(0, abs=1e4),
-                                                 "body": {"held": True}}
+        assert json.loads(ws.receive_text()) == {
+            "id": 1,
+            "status": 200,
+            "server_ms": pytest.approx(0, abs=1e4),
+            "body": {"held": True},
+        }
 
 
 def test_requests_computing_at_once_are_limited(client, held_simulations, monkeypatch):

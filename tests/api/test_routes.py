@@ -30,7 +30,7 @@ def assert_refused(r, loc, msg=""):
     """A 422 whose first issue is at ``loc`` (a prefix of its path) and says ``msg``."""
     assert r.status_code == 422, r.text
     d = r.json()["detail"][0]
-    assert d["loc"][:len(loc)] == loc and msg in d["msg"], d
+    assert d["loc"][: len(loc)] == loc and msg in d["msg"], d
 
 
 def test_health(client):
@@ -42,16 +42,22 @@ def test_presets_contract(client):
     body = client.get("/api/presets").json()
     assert [c["id"] for c in body["controllers"]] == IDS
     assert body["controllers"][2]["name"] == "PI(CI)D"
-    assert body["params"]["w_r_rad_s"] == {"value": 1317.0, "unit": "rad/s", "min": 0.01, "max": 1e6,
-                                           "label": body["params"]["w_r_rad_s"]["label"]}
+    assert body["params"]["w_r_rad_s"] == {
+        "value": 1317.0,
+        "unit": "rad/s",
+        "min": 0.01,
+        "max": 1e6,
+        "label": body["params"]["w_r_rad_s"]["label"],
+    }
     assert body["controllers"][7]["structure"]["series"][0]["series"][0]["reset"] == 0.0
     assert body["plants"][0]["kind"] == "stage" and math.isclose(body["plants"][0]["delay_s"], 4.8475e-4, rel_tol=1e-3)
 
 
 def test_analyze_matches_the_core(client):
     f = [1.0, 10.0, 150.0, 1000.0]
-    r = client.post("/api/analyze", json={"controllers": [{"preset": "picid"}, {"preset": "pid"}], "freq_hz": f,
-                                          "harmonics": 5})
+    r = client.post(
+        "/api/analyze", json={"controllers": [{"preset": "picid"}, {"preset": "pid"}], "freq_hz": f, "harmonics": 5}
+    )
     assert r.status_code == 200
     body = r.json()
     assert body["freq_hz"] == f
@@ -69,9 +75,14 @@ def test_analyze_matches_the_core(client):
 
 def test_analyze_grid_blocks_and_ss_controllers(client):
     ci = {"tf": {"num": [1], "den": [1, 0]}, "reset": 0}
-    body = {"controllers": [{"blocks": {"series": [ci, {"tf": {"num": [100], "den": [1]}}]}, "name": "CI"},
-                            {"ss": {"A": [[0]], "B": [[1]], "C": [[100]], "D": [[0]], "reset": [0]}}],
-            "grid": {"f_min_hz": 1, "f_max_hz": 100, "points": 5}, "harmonics": 3}
+    body = {
+        "controllers": [
+            {"blocks": {"series": [ci, {"tf": {"num": [100], "den": [1]}}]}, "name": "CI"},
+            {"ss": {"A": [[0]], "B": [[1]], "C": [[100]], "D": [[0]], "reset": [0]}},
+        ],
+        "grid": {"f_min_hz": 1, "f_max_hz": 100, "points": 5},
+        "harmonics": 3,
+    }
     r = client.post("/api/analyze", json=body)
     assert r.status_code == 200
     a, b = r.json()["results"]
@@ -85,70 +96,152 @@ def test_frd_plant_analysis_gives_null_outside_its_range(client):
     f = np.logspace(0, 3, 400)
     P = stage_plant().freqresp(2 * np.pi * f)
     plant = {"kind": "frd", "freq_hz": f.tolist(), "re": P.real.tolist(), "im": P.imag.tolist()}
-    r = client.post("/api/analyze", json={"plant": plant, "controllers": [{"preset": "pid"}],
-                                          "freq_hz": [10.0, 100.0], "harmonics": 3})
+    r = client.post(
+        "/api/analyze",
+        json={"plant": plant, "controllers": [{"preset": "pid"}], "freq_hz": [10.0, 100.0], "harmonics": 3},
+    )
     assert r.status_code == 200
     res = r.json()["results"][0]
     assert res["harmonic_loops"]["3"]["re"][1] is not None
-    r = client.post("/api/analyze", json={"plant": plant, "controllers": [{"preset": "pid", "normalize": False}],
-                                          "freq_hz": [10.0, 5000.0], "harmonics": 3})
+    r = client.post(
+        "/api/analyze",
+        json={
+            "plant": plant,
+            "controllers": [{"preset": "pid", "normalize": False}],
+            "freq_hz": [10.0, 5000.0],
+            "harmonics": 3,
+        },
+    )
     res = r.json()["results"][0]
     assert res["loop"]["re"][1] is None and res["undefined_points"] == 1  # null + a count, never NaN
 
 
-@pytest.mark.parametrize("body,loc,msg", [
-    ({"controllers": [{"preset": "pid", "params": {"k_p": -1}}], "freq_hz": [1]},
-     ["body", "controllers", 0, "params", "k_p"], "outside"),
-    ({"controllers": [{"preset": "pid", "params": {"w_x": 1}}], "freq_hz": [1]},
-     ["body", "controllers", 0, "params", "w_x"], "unknown parameter"),
-    ({"controllers": [{"blocks": {"tf": {"num": [1, 0, 0], "den": [1, 1]}}}], "freq_hz": [1]},
-     ["body", "controllers", 0, "blocks", "num"], "improper"),
-    ({"controllers": [{"blocks": {"series": [{"tf": {"num": [1], "den": [1, -2]}}, {"tf": {"num": [1], "den": [1, 0]},
-                                                                                 "reset": 0}]}}], "freq_hz": [1]},
-     ["body", "controllers", 0], "positive real part"),
-    ({"controllers": [{"ss": {"A": [[0, 30 * 2 * math.pi], [-30 * 2 * math.pi, 0]], "B": [[1], [0]], "C": [[1, 0]],
-                              "D": [[0]], "reset": [0.5, None]}}], "freq_hz": [10.0]},
-     ["body", "controllers", 0, "freq_hz"], "singular at 10 Hz"),
-    ({"plant": {"kind": "tf", "num": [1, 2, 3], "den": [1, 1]}, "controllers": [{"preset": "pid"}], "freq_hz": [1]},
-     ["body", "plant", "num"], "improper"),
-    ({"controllers": [{"preset": "pid"}], "freq_hz": [-1]}, ["body", "freq_hz", 0], "greater than 0"),
-    ({"controllers": [{"preset": "pid"}], "freq_hz": [1], "harmonics": 4}, ["body"], "odd"),
-    ({"controllers": [{"preset": "pid"}], "freq_hz": [1], "harmonics": 101}, ["body", "harmonics"], "99"),
-    ({"controllers": [{"preset": "pid"}] * 17, "freq_hz": [1]}, ["body", "controllers"], "16"),
-    ({"controllers": [{"preset": "pid"}], "freq_hz": [1.0] * 20001}, ["body", "freq_hz"], "20000"),
-    ({"controllers": [{"preset": "pid"}], "grid": {"f_min_hz": 1, "f_max_hz": 2, "points": 20001}},
-     ["body", "grid", "points"], "20000"),
-    ({"controllers": [{"preset": "lqr"}], "freq_hz": [1]}, ["body", "controllers", 0, "preset"], "pid"),
-    ({"controllers": [{"preset": "pid", "ss": {"A": [], "B": [], "C": [], "D": [[1]]}}], "freq_hz": [1]},
-     ["body", "controllers", 0], "exactly one"),
-])
+@pytest.mark.parametrize(
+    "body,loc,msg",
+    [
+        (
+            {"controllers": [{"preset": "pid", "params": {"k_p": -1}}], "freq_hz": [1]},
+            ["body", "controllers", 0, "params", "k_p"],
+            "outside",
+        ),
+        (
+            {"controllers": [{"preset": "pid", "params": {"w_x": 1}}], "freq_hz": [1]},
+            ["body", "controllers", 0, "params", "w_x"],
+            "unknown parameter",
+        ),
+        (
+            {"controllers": [{"blocks": {"tf": {"num": [1, 0, 0], "den": [1, 1]}}}], "freq_hz": [1]},
+            ["body", "controllers", 0, "blocks", "num"],
+            "improper",
+        ),
+        (
+            {
+                "controllers": [
+                    {
+                        "blocks": {
+                            "series": [
+                                {"tf": {"num": [1], "den": [1, -2]}},
+                                {"tf": {"num": [1], "den": [1, 0]}, "reset": 0},
+                            ]
+                        }
+                    }
+                ],
+                "freq_hz": [1],
+            },
+            ["body", "controllers", 0],
+            "positive real part",
+        ),
+        (
+            {
+                "controllers": [
+                    {
+                        "ss": {
+                            "A": [[0, 30 * 2 * math.pi], [-30 * 2 * math.pi, 0]],
+                            "B": [[1], [0]],
+                            "C": [[1, 0]],
+                            "D": [[0]],
+                            "reset": [0.5, None],
+                        }
+                    }
+                ],
+                "freq_hz": [10.0],
+            },
+            ["body", "controllers", 0, "freq_hz"],
+            "singular at 10 Hz",
+        ),
+        (
+            {
+                "plant": {"kind": "tf", "num": [1, 2, 3], "den": [1, 1]},
+                "controllers": [{"preset": "pid"}],
+                "freq_hz": [1],
+            },
+            ["body", "plant", "num"],
+            "improper",
+        ),
+        ({"controllers": [{"preset": "pid"}], "freq_hz": [-1]}, ["body", "freq_hz", 0], "greater than 0"),
+        ({"controllers": [{"preset": "pid"}], "freq_hz": [1], "harmonics": 4}, ["body"], "odd"),
+        ({"controllers": [{"preset": "pid"}], "freq_hz": [1], "harmonics": 101}, ["body", "harmonics"], "99"),
+        ({"controllers": [{"preset": "pid"}] * 17, "freq_hz": [1]}, ["body", "controllers"], "16"),
+        ({"controllers": [{"preset": "pid"}], "freq_hz": [1.0] * 20001}, ["body", "freq_hz"], "20000"),
+        (
+            {"controllers": [{"preset": "pid"}], "grid": {"f_min_hz": 1, "f_max_hz": 2, "points": 20001}},
+            ["body", "grid", "points"],
+            "20000",
+        ),
+        ({"controllers": [{"preset": "lqr"}], "freq_hz": [1]}, ["body", "controllers", 0, "preset"], "pid"),
+        (
+            {"controllers": [{"preset": "pid", "ss": {"A": [], "B": [], "C": [], "D": [[1]]}}], "freq_hz": [1]},
+            ["body", "controllers", 0],
+            "exactly one",
+        ),
+    ],
+)
 def test_analyze_errors_are_422_with_field_and_reason(client, body, loc, msg):
     assert_refused(client.post("/api/analyze", json=body), loc, msg)
 
 
 def test_non_finite_numbers_are_refused(client):
-    r = client.post("/api/analyze", content=b'{"controllers": [{"preset": "pid"}], "freq_hz": [NaN]}',
-                    headers={"content-type": "application/json"})
+    r = client.post(
+        "/api/analyze",
+        content=b'{"controllers": [{"preset": "pid"}], "freq_hz": [NaN]}',
+        headers={"content-type": "application/json"},
+    )
     assert r.status_code == 422
 
 
 def test_body_limit_is_413(client):
-    r = client.post("/api/analyze", content=b'{"controllers": [' + b" " * (2 * 1024 * 1024) + b"]}",
-                    headers={"content-type": "application/json"})
+    r = client.post(
+        "/api/analyze",
+        content=b'{"controllers": [' + b" " * (2 * 1024 * 1024) + b"]}",
+        headers={"content-type": "application/json"},
+    )
     assert r.status_code == 413 and "2 MB" in r.json()["detail"][0]["msg"]
 
 
 def test_simulate_step_and_sine(client):
-    r = client.post("/api/simulate", json={"controllers": [{"preset": "pid"}, {"preset": "cglp_pi2d"}],
-                                           "scenario": {"kind": "step", "amplitude": 1.0, "duration_s": 0.05},
-                                           "max_points": 200})
+    r = client.post(
+        "/api/simulate",
+        json={
+            "controllers": [{"preset": "pid"}, {"preset": "cglp_pi2d"}],
+            "scenario": {"kind": "step", "amplitude": 1.0, "duration_s": 0.05},
+            "max_points": 200,
+        },
+    )
     assert r.status_code == 200
     res = r.json()["results"]
     assert [x["id"] for x in res] == ["pid", "cglp_pi2d"]
     assert all(x["stable"] for x in res) and len(res[0]["t_s"]) <= 200
-    assert res[0]["metrics"]["overshoot_pct"] > 0 and res[0]["metrics"]["resets"] == 0 and res[1]["metrics"]["resets"] > 0
-    r = client.post("/api/simulate", json={"controllers": [{"preset": "pid"}], "settle_s": 1.0,
-                                           "scenario": {"kind": "sine", "freq_hz": 100.0, "duration_s": 2.0}})
+    assert (
+        res[0]["metrics"]["overshoot_pct"] > 0 and res[0]["metrics"]["resets"] == 0 and res[1]["metrics"]["resets"] > 0
+    )
+    r = client.post(
+        "/api/simulate",
+        json={
+            "controllers": [{"preset": "pid"}],
+            "settle_s": 1.0,
+            "scenario": {"kind": "sine", "freq_hz": 100.0, "duration_s": 2.0},
+        },
+    )
     m = r.json()["results"][0]["metrics"]
     sys, _ = loop.scaled_system(preset("pid"), stage_plant())
     S = abs(1 / (1 + loop.df_loop(sys, stage_plant(), np.array([2 * np.pi * 100.0]))[0]))
@@ -156,8 +249,11 @@ def test_simulate_step_and_sine(client):
 
 
 def test_simulate_signals_select_what_results_carry(client):
-    body = {"controllers": [{"preset": "picid"}], "scenario": {"kind": "sine", "freq_hz": 20.0, "duration_s": 0.5},
-            "max_points": 300}
+    body = {
+        "controllers": [{"preset": "picid"}],
+        "scenario": {"kind": "sine", "freq_hz": 20.0, "duration_s": 0.5},
+        "max_points": 300,
+    }
     full = client.post("/api/simulate", json=body).json()["results"][0]
     only_e = client.post("/api/simulate", json=body | {"signals": ["e"]}).json()["results"][0]
     assert {"e", "y", "u", "cumulative_psd"} <= set(full) and "y" not in only_e and "cumulative_psd" not in only_e
@@ -172,24 +268,47 @@ def test_simulate_signals_select_what_results_carry(client):
 
 
 def test_simulate_unstable_is_a_result(client):
-    r = client.post("/api/simulate", json={"controllers": [{"preset": "pid", "params": {"k_p": 30, "normalize": False}}],
-                                           "scenario": {"kind": "step", "duration_s": 1.0}})
+    r = client.post(
+        "/api/simulate",
+        json={
+            "controllers": [{"preset": "pid", "params": {"k_p": 30, "normalize": False}}],
+            "scenario": {"kind": "step", "duration_s": 1.0},
+        },
+    )
     assert r.status_code == 200
     res = r.json()["results"][0]
     assert res["stable"] is False and None not in res["e"]
 
 
-@pytest.mark.parametrize("body,loc,msg", [
-    ({"controllers": [{"preset": "pid"}], "plant": {"kind": "frd", "freq_hz": [1, 2], "re": [1, 1], "im": [0, 0]}},
-     ["body", "plant"], "frequency analysis only"),
-    ({"controllers": [{"preset": "pid"}] * 16, "scenario": {"kind": "sine", "duration_s": 200}},
-     ["body", "scenario", "duration_s"], "30,000,000"),
-    ({"controllers": [{"preset": "pid"}], "scenario": {"kind": "ramp"}}, ["body", "scenario", "kind"], "step"),
-    ({"controllers": [{"preset": "pid"}], "scenario": {"kind": "noise", "band_hz": [30, 1]}},
-     ["body", "scenario", "band_hz"], "band_hz"),
-    ({"controllers": [{"preset": "pid"}], "settle_s": 5, "scenario": {"kind": "step", "duration_s": 1}},
-     ["body", "settle_s"], "settle_s"),
-])
+@pytest.mark.parametrize(
+    "body,loc,msg",
+    [
+        (
+            {
+                "controllers": [{"preset": "pid"}],
+                "plant": {"kind": "frd", "freq_hz": [1, 2], "re": [1, 1], "im": [0, 0]},
+            },
+            ["body", "plant"],
+            "frequency analysis only",
+        ),
+        (
+            {"controllers": [{"preset": "pid"}] * 16, "scenario": {"kind": "sine", "duration_s": 200}},
+            ["body", "scenario", "duration_s"],
+            "30,000,000",
+        ),
+        ({"controllers": [{"preset": "pid"}], "scenario": {"kind": "ramp"}}, ["body", "scenario", "kind"], "step"),
+        (
+            {"controllers": [{"preset": "pid"}], "scenario": {"kind": "noise", "band_hz": [30, 1]}},
+            ["body", "scenario", "band_hz"],
+            "band_hz",
+        ),
+        (
+            {"controllers": [{"preset": "pid"}], "settle_s": 5, "scenario": {"kind": "step", "duration_s": 1}},
+            ["body", "settle_s"],
+            "settle_s",
+        ),
+    ],
+)
 def test_simulate_errors(client, body, loc, msg):
     assert_refused(client.post("/api/simulate", json=body), loc, msg)
 
@@ -284,7 +403,7 @@ def test_tune_job_route(client):
 
 def test_export_routes(client):
     r = client.get("/api/export/cglp_pi2d/ctl.c?w_r_rad_s=1500&fs_hz=20000")
-    assert r.status_code == 200 and 'attachment; filename="ctl.c"' == r.headers["content-disposition"]
+    assert r.status_code == 200 and r.headers["content-disposition"] == 'attachment; filename="ctl.c"'
     assert "double ctl_step(ctl_state_t *s, double e)" in r.text
     j = client.get("/api/export/cglp_pi2d/ctl.json?w_r_rad_s=1500&fs_hz=20000").json()
     assert j["fs_hz"] == 20000 and sum(j["reset"]) == 1 and len(j["Ad"]) == 6
@@ -305,6 +424,7 @@ def test_analyze_without_margins_or_closed_loop(client):
 def test_compiled_controllers_are_shared_only_by_equal_specs():
     from resetlab.api.app import _controller
     from resetlab.api.schemas import ControllerSpec
+
     spec = lambda **p: ControllerSpec.model_validate({"preset": "cglp_pi2d", "params": p})
     a, b = _controller(spec(w_r_rad_s=1000.0), 0), _controller(spec(w_r_rad_s=1000.0), 3)
     c = _controller(spec(w_r_rad_s=1000.0001), 0)
@@ -330,6 +450,7 @@ def test_server_timing_header(client):
 
 def test_simulations_yield_to_a_running_analysis(client):
     from resetlab.api import app as server
+
     body = {"controllers": [{"preset": "pid"}], "scenario": {"kind": "step", "duration_s": 0.02}}
     assert client.post("/api/simulate", json=body).status_code == 200
     gate = server._analyses_first

@@ -37,7 +37,12 @@ def test_realisation_is_python_controls():
     for num, den in cases:
         ref = control.ss(control.tf(list(num), list(den)))
         n = ref.nstates
-        want = (np.reshape(ref.A, (n, n)), np.reshape(ref.B, (n, 1)), np.reshape(ref.C, (1, n)), np.reshape(ref.D, (1, 1)))
+        want = (
+            np.reshape(ref.A, (n, n)),
+            np.reshape(ref.B, (n, 1)),
+            np.reshape(ref.C, (1, n)),
+            np.reshape(ref.D, (1, 1)),
+        )
         for got, exp in zip(b._realise_tf(num, den), want):
             np.testing.assert_array_equal(got, exp, err_msg=f"{num}/{den}")
 
@@ -50,8 +55,9 @@ def _leaves(block):
 
 
 def test_reset_marks_land_on_the_right_states():
-    blk = b.series(b.tf([1], [1, 1]), b.parallel(b.gain(1.0), b.tf([3], [1, 0], reset=0.2)),
-                   b.tf([1], [1, 2, 3], reset=0.0))
+    blk = b.series(
+        b.tf([1], [1, 1]), b.parallel(b.gain(1.0), b.tf([3], [1, 0], reset=0.2)), b.tf([1], [1, 2, 3], reset=0.0)
+    )
     sys = blk.compile()
     assert sys.reset == (None, 0.2, 0.0, 0.0)
     np.testing.assert_array_equal(sys.reset_indices, [1, 2, 3])
@@ -68,8 +74,15 @@ def test_block_json_round_trip():
     np.testing.assert_allclose(hosidf_w(s2, W, [1, 3]), hosidf_w(s1, W, [1, 3]), rtol=1e-12)
 
 
-@pytest.mark.parametrize("num,den,msg", [([1, 0, 0], [1, 1], "improper"), ([1], [0, 0], "den is zero"),
-                                         ([np.nan], [1, 1], "non-finite"), ([], [1], "non-empty")])
+@pytest.mark.parametrize(
+    "num,den,msg",
+    [
+        ([1, 0, 0], [1, 1], "improper"),
+        ([1], [0, 0], "den is zero"),
+        ([np.nan], [1, 1], "non-finite"),
+        ([], [1], "non-empty"),
+    ],
+)
 def test_bad_transfer_functions(num, den, msg):
     with pytest.raises(InvalidSystemError, match=msg):
         b.tf(num, den)
@@ -93,17 +106,45 @@ def test_band_pass_factor_with_nothing_reset_is_one_plus_integrator():
 
 
 def test_each_band_pass_variant_resets_exactly_one_piece():
-    for pid, n_reset_states in [("c_iblpf", 1), ("c_ibhpf", 1), ("c_lpf", 1), ("c_hpf", 1), ("picid", 1),
-                                ("cglp_pi2d", 1), ("pid", 0), ("pi2d", 0)]:
+    for pid, n_reset_states in [
+        ("c_iblpf", 1),
+        ("c_ibhpf", 1),
+        ("c_lpf", 1),
+        ("c_hpf", 1),
+        ("picid", 1),
+        ("cglp_pi2d", 1),
+        ("pid", 0),
+        ("pi2d", 0),
+    ]:
         assert preset(pid).system.reset_indices.size == n_reset_states, pid
 
 
 def test_presets_contract():
     assert list(PRESETS) == ["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"]
-    assert [PRESETS[k] for k in PRESETS] == ["PID", "PI²D", "PI(CI)D", "C(IbLPF)", "C(IbHPF)", "C(LPF)", "C(HPF)",
-                                              "CgLp-PI²D"]
-    assert set(PARAMS) == {"w_c_rad_s", "k_p", "w_i_rad_s", "w_d_rad_s", "w_t_rad_s", "w_f_rad_s", "w_i2_rad_s",
-                           "w_b_rad_s", "w_r_rad_s", "w_f_cglp_rad_s", "gamma", "normalize"}
+    assert [PRESETS[k] for k in PRESETS] == [
+        "PID",
+        "PI²D",
+        "PI(CI)D",
+        "C(IbLPF)",
+        "C(IbHPF)",
+        "C(LPF)",
+        "C(HPF)",
+        "CgLp-PI²D",
+    ]
+    assert set(PARAMS) == {
+        "w_c_rad_s",
+        "k_p",
+        "w_i_rad_s",
+        "w_d_rad_s",
+        "w_t_rad_s",
+        "w_f_rad_s",
+        "w_i2_rad_s",
+        "w_b_rad_s",
+        "w_r_rad_s",
+        "w_f_cglp_rad_s",
+        "gamma",
+        "normalize",
+    }
     assert PARAMS["w_i2_rad_s"].value == pytest.approx(2 * np.pi * 30)
     assert PARAMS["w_b_rad_s"].value == pytest.approx(2 * np.pi * 0.01)
     assert PARAMS["w_f_cglp_rad_s"].value == pytest.approx(10 * 942)

@@ -15,8 +15,7 @@ def test_peak_of_a_single_harmonic_is_its_magnitude():
     # E1 = 1, E3 = 1/3 in phase: the peak of sin t + sin(3t)/3 is at t = pi/2: 1 - 1/3 ... and elsewhere 0.8889
     E = np.array([[1.0 + 0j], [1 / 3 + 0j]])
     t = np.linspace(0, 2 * np.pi, 200001)
-    assert closedloop.peak_of_harmonics(E)[0] == pytest.approx(np.abs(np.sin(t) + np.sin(3 * t) / 3).max(),
-                                                                             rel=1e-8)
+    assert closedloop.peak_of_harmonics(E)[0] == pytest.approx(np.abs(np.sin(t) + np.sin(3 * t) / 3).max(), rel=1e-8)
 
 
 def test_linear_loop_pseudo_sensitivity_is_the_sensitivity(stage):

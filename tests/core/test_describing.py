@@ -3,14 +3,13 @@
 import mpmath as mp
 import numpy as np
 import pytest
+from numerics import rel_norm_err
 
 import resetlab
 from resetlab.core import describing
 from resetlab.core.blocks import series, state_space, tf
 from resetlab.core.errors import InvalidFrequencyError, ResetLabError, SingularResetError, UnstableModeError
 from resetlab.core.presets import PRESETS, preset, structure
-
-from numerics import rel_norm_err
 
 W_GRID = 2 * np.pi * np.logspace(-1, 4, 120)
 
@@ -21,8 +20,8 @@ def test_clegg_df_and_harmonics_are_analytic():
     w = 2 * np.pi * f
     df = describing.hosidf(ci, f, 1)
     # DF = (1/jw)(1 + j 4/pi): gain 1.6190/w, phase -38.146 deg (DESIGN.md)
-    np.testing.assert_allclose(np.abs(df) * w, np.sqrt(1 + 16 / np.pi ** 2), rtol=1e-13)
-    assert abs(np.sqrt(1 + 16 / np.pi ** 2) - 1.6190) < 5e-5
+    np.testing.assert_allclose(np.abs(df) * w, np.sqrt(1 + 16 / np.pi**2), rtol=1e-13)
+    assert abs(np.sqrt(1 + 16 / np.pi**2) - 1.6190) < 5e-5
     np.testing.assert_allclose(np.degrees(np.angle(df)), -38.146, atol=5e-4)
     for n in (3, 5, 9, 99):
         h = describing.hosidf(ci, f, n)
@@ -77,16 +76,18 @@ def _mp_hosidf(sys, w, n):
     I = mp.eye(A.rows)
     w = mp.mpf(w)
     E = mp.expm(A * mp.pi / w)
-    Delta, DeltaR, LamInv = I + E, I + AR * E, (w ** 2 * I + A * A) ** -1
-    GammaR = DeltaR ** -1 * AR * Delta * LamInv
-    ThetaD = -2 * w ** 2 / mp.pi * Delta * (GammaR - LamInv)
+    Delta, DeltaR, LamInv = I + E, I + AR * E, (w**2 * I + A * A) ** -1
+    GammaR = DeltaR**-1 * AR * Delta * LamInv
+    ThetaD = -2 * w**2 / mp.pi * Delta * (GammaR - LamInv)
     if n == 1:
         return complex((C * (mp.mpc(0, 1) * w * I - A) ** -1 * (I + mp.mpc(0, 1) * ThetaD) * B)[0, 0]) + sys.D[0, 0]
     return complex((C * (mp.mpc(0, 1) * n * w * I - A) ** -1 * mp.mpc(0, 1) * ThetaD * B)[0, 0])
 
 
-@pytest.mark.parametrize("pid,f_hz,n", [("c_lpf", 1000.0, 3), ("c_iblpf", 1e4, 3), ("cglp_pi2d", 0.1, 3),
-                                        ("picid", 10.0, 1), ("c_hpf", 30.0, 5)])
+@pytest.mark.parametrize(
+    "pid,f_hz,n",
+    [("c_lpf", 1000.0, 3), ("c_iblpf", 1e4, 3), ("cglp_pi2d", 0.1, 3), ("picid", 10.0, 1), ("c_hpf", 30.0, 5)],
+)
 def test_against_50_digit_arithmetic_pointwise(pid, f_hz, n):
     sys = preset(pid).system
     exact = _mp_hosidf(sys, 2 * np.pi * f_hz, n)
@@ -99,8 +100,14 @@ def test_linear_controller_equals_python_control_frequency_response():
 
     p = preset("pi2d").params
     s = control.tf("s")
-    ref = (p["k_p"] * (1 + p["w_i_rad_s"] / s) * (s / p["w_d_rad_s"] + 1) / (s / p["w_t_rad_s"] + 1)
-           / (s / p["w_f_rad_s"] + 1) * (1 + p["w_i2_rad_s"] / s))
+    ref = (
+        p["k_p"]
+        * (1 + p["w_i_rad_s"] / s)
+        * (s / p["w_d_rad_s"] + 1)
+        / (s / p["w_t_rad_s"] + 1)
+        / (s / p["w_f_rad_s"] + 1)
+        * (1 + p["w_i2_rad_s"] / s)
+    )
     expected = ref(1j * W_GRID)
     got = describing.hosidf_w(preset("pi2d").system, W_GRID, [1])[0]
     np.testing.assert_allclose(got, expected, rtol=1e-12)
@@ -143,8 +150,9 @@ def test_singular_delta_r_names_the_frequency():
     assert "10 Hz" in str(info.value)
     # away from it the DF is defined and matches the transcription
     f_ok = np.array([7.0, 13.0, 55.0])
-    np.testing.assert_allclose(describing.hosidf(sys, f_ok, 1), describing.hosidf_reference(sys, 2 * np.pi * f_ok, 1),
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        describing.hosidf(sys, f_ok, 1), describing.hosidf_reference(sys, 2 * np.pi * f_ok, 1), rtol=1e-9
+    )
 
 
 def test_output_gain_scales_every_harmonic():
@@ -173,8 +181,9 @@ def test_equal_systems_share_decomposition_and_responses():
     describing._RESPONSES.clear()  # (the responses are cached by content: a's are there)
     assert describing._spectral(ra) is describing._spectral(rb)
     describing.hosidf_w(ra, w, [1, 3])
-    np.testing.assert_array_equal(describing.hosidf_w(rb, w, [1, 3]),
-                                  describing._build_spectral(rb).evaluate(w, np.array([1, 3])))
+    np.testing.assert_array_equal(
+        describing.hosidf_w(rb, w, [1, 3]), describing._build_spectral(rb).evaluate(w, np.array([1, 3]))
+    )
 
 
 def _whole(sys):
@@ -187,8 +196,11 @@ def test_linear_tail_is_evaluated_apart_and_agrees(pid, monkeypatch):
     # every preset is series(head, linear tail): G_n = G_n,head(w) T(jnw). Only the head is decomposed
     # (CgLp-PI²D: 1 state of 6), and the result is the whole system's.
     rng = np.random.default_rng(7)
-    params = {"w_r_rad_s": 1317 * 10 ** rng.uniform(-0.5, 0.5), "w_i_rad_s": 94 * 10 ** rng.uniform(-0.5, 0.5),
-              "w_b_rad_s": 10 ** rng.uniform(-1, 2)}
+    params = {
+        "w_r_rad_s": 1317 * 10 ** rng.uniform(-0.5, 0.5),
+        "w_i_rad_s": 94 * 10 ** rng.uniform(-0.5, 0.5),
+        "w_b_rad_s": 10 ** rng.uniform(-1, 2),
+    }
     c = preset(pid, **params)
     head, tail = c.structure.split_linear_tail
     assert tail and (head is None) == c.system.is_linear
@@ -239,7 +251,7 @@ def test_unstable_mode_in_a_linear_tail_is_refused_too():
 
 def test_pole_of_a_linear_tail_on_the_frequency_names_it():
     w0 = 2 * np.pi * 40.0
-    sys = series(tf([1], [1, 0], reset=0), tf([w0 ** 2], [1, 0, w0 ** 2])).compile()
+    sys = series(tf([1], [1, 0], reset=0), tf([w0**2], [1, 0, w0**2])).compile()
     with pytest.raises(SingularResetError) as info:
         describing.hosidf_w(sys, np.array([w0 / 3, w0]), [3])  # the 3rd harmonic of w0/3 is on the pole
     assert info.value.freq_hz == pytest.approx(40.0)
@@ -255,11 +267,20 @@ def test_nearly_parallel_eigenvectors_are_one_cluster():
     assert abs(describing.hosidf_w(sys, np.array([w]), [3])[0, 0] - exact) <= 1e-12 * abs(exact)
 
 
-@pytest.mark.parametrize("pid,params", [
-    ("cglp_pi2d", {"w_r_rad_s": 20.0}), ("cglp_pi2d", {"w_r_rad_s": 100.0}), ("cglp_pi2d", {"w_r_rad_s": 8000.0}),
-    ("cglp_pi2d", {"gamma": 0.5}), ("cglp_pi2d", {"gamma": -0.5}), ("c_lpf", {"w_b_rad_s": 1.0}),
-    ("c_ibhpf", {"w_b_rad_s": 100.0}), ("picid", {"w_i2_rad_s": 2000.0}), ("c_hpf", {"w_b_rad_s": 1e-3}),
-])
+@pytest.mark.parametrize(
+    "pid,params",
+    [
+        ("cglp_pi2d", {"w_r_rad_s": 20.0}),
+        ("cglp_pi2d", {"w_r_rad_s": 100.0}),
+        ("cglp_pi2d", {"w_r_rad_s": 8000.0}),
+        ("cglp_pi2d", {"gamma": 0.5}),
+        ("cglp_pi2d", {"gamma": -0.5}),
+        ("c_lpf", {"w_b_rad_s": 1.0}),
+        ("c_ibhpf", {"w_b_rad_s": 100.0}),
+        ("picid", {"w_i2_rad_s": 2000.0}),
+        ("c_hpf", {"w_b_rad_s": 1e-3}),
+    ],
+)
 def test_parameter_sweeps_stay_accurate(pid, params):
     # moving a slider merges or splits pole clusters (e.g. the CgLp lag pole next to the integrators):
     # the decomposition must stay accurate and never overflow at low frequencies
@@ -275,7 +296,7 @@ def test_state_space_leaf_response_and_its_poles():
 
     leaf = ss_block([[0.0, 1.0], [-400.0, -4.0]], [[0], [1]], [[400.0, 0]], [[0.5]])
     s = 1j * np.array([[3.0, 20.0], [50.0, 1e3]])
-    expected = 400 / (s ** 2 + 4 * s + 400) + 0.5
+    expected = 400 / (s**2 + 4 * s + 400) + 0.5
     np.testing.assert_allclose(leaf.freqresp(s), expected, rtol=1e-13)
     undamped = ss_block([[0.0, 1.0], [-400.0, 0.0]], [[0], [1]], [[400.0, 0]], [[0]])
     got = undamped.freqresp(np.array([10j, 20j, 30j]))  # a pole at 20 rad/s

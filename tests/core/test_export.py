@@ -31,12 +31,26 @@ def test_c_export_matches_the_simulator(tmp_path, stage, pid):
     (tmp_path / "ctl.h").write_text(ex.header)
     (tmp_path / "ctl.c").write_text(ex.source)
     (tmp_path / "main.c").write_text(DRIVER)
-    subprocess.run(["gcc", "-std=c99", "-O2", "-Wall", "-Werror", "-pedantic", "-o", str(tmp_path / "ctl"),
-                    str(tmp_path / "main.c"), str(tmp_path / "ctl.c")], check=True)
+    subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Werror",
+            "-pedantic",
+            "-o",
+            str(tmp_path / "ctl"),
+            str(tmp_path / "main.c"),
+            str(tmp_path / "ctl.c"),
+        ],
+        check=True,
+    )
     r = simulate([c], stage, Scenario("noise", "disturbance", rms=0.05, duration_s=0.5, seed=4), max_points=None)[0]
     e = r.e
-    run = subprocess.run([str(tmp_path / "ctl")], input="\n".join(f"{v:.17g}" for v in e), capture_output=True,
-                         text=True, check=True)
+    run = subprocess.run(
+        [str(tmp_path / "ctl")], input="\n".join(f"{v:.17g}" for v in e), capture_output=True, text=True, check=True
+    )
     u_c = np.array(run.stdout.split(), float)
     assert u_c.size == e.size
     assert np.max(np.abs(u_c - r.u)) <= 1e-9 * np.max(np.abs(r.u))

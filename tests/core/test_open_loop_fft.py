@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from resetlab.core.blocks import series, tf, state_space
+from resetlab.core.blocks import series, state_space, tf
 from resetlab.core.describing import hosidf_w
 from resetlab.core.presets import preset
 
-M = 2 ** 13  # samples per period (and M/2 for the Richardson step)
+M = 2**13  # samples per period (and M/2 for the Richardson step)
 
 
 def simulate_harmonics(sys, w, orders):
@@ -62,8 +62,9 @@ CASES = {
     # partial reset, linear lead after the reset lag (CgLp element, gamma = 0.3)
     "cglp_partial": series(tf([1], [1 / 400.0, 1], reset=0.3), tf([1 / 600.0, 1], [1 / 6000.0, 1])).compile(),
     # a 2-state reset block (second-order reset low-pass) behind a linear lead: the lead is part of the state
-    "two_state_reset": series(tf([1 / 50.0, 1], [1 / 500.0, 1]),
-                              tf([1.0], [1 / 300.0 ** 2, 2 * 0.4 / 300.0, 1], reset=0.0)).compile(),
+    "two_state_reset": series(
+        tf([1 / 50.0, 1], [1 / 500.0, 1]), tf([1.0], [1 / 300.0**2, 2 * 0.4 / 300.0, 1], reset=0.0)
+    ).compile(),
     # raw state space: Clegg integrator feeding a lag, with direct feedthrough
     "clegg_raw": state_space([[0, 0], [80.0, -80.0]], [[1], [0]], [[20.0, 5.0]], [[0.5]], [0.0, None]),
     # the paper's PI(CI)D preset (linear integrator after the reset factor)
@@ -81,6 +82,12 @@ def test_hosidf_equals_fft_of_exact_simulation(name, f_hz):
     formula = hosidf_w(sys, np.array([w]), orders)[:, 0]
     scale = abs(formula[0])
     for k, n in enumerate(orders):
-        assert abs(sim[k] - formula[k]) <= 1e-4 * max(abs(formula[k]), 1e-3 * scale), (name, f_hz, n, sim[k], formula[k])
+        assert abs(sim[k] - formula[k]) <= 1e-4 * max(abs(formula[k]), 1e-3 * scale), (
+            name,
+            f_hz,
+            n,
+            sim[k],
+            formula[k],
+        )
     # even harmonics of the simulation vanish (half-wave symmetry)
     assert abs(simulate_harmonics(sys, w, [2])[0]) < 1e-6 * scale

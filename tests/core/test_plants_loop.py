@@ -6,7 +6,7 @@ import pytest
 
 import resetlab
 from resetlab.core import loop
-from resetlab.core.blocks import gain, tf
+from resetlab.core.blocks import gain
 from resetlab.core.describing import hosidf_w
 from resetlab.core.errors import InvalidSystemError, PlantError
 from resetlab.core.plants import frd_plant, tf_plant

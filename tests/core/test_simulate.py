@@ -9,7 +9,7 @@ from resetlab.core import loop
 from resetlab.core.errors import PlantError, ResetLabError
 from resetlab.core.plants import frd_plant, tf_plant
 from resetlab.core.presets import preset
-from resetlab.core.simulate import (Scenario, decimate_minmax, discretise_controller, discretise_plant, simulate)
+from resetlab.core.simulate import Scenario, decimate_minmax, discretise_controller, discretise_plant, simulate
 
 FS = 10_000.0
 
@@ -40,7 +40,7 @@ def _python_control_loop(ctrl_sys, plant, fs):
     z = control.tf([1, 0], [1], T)
     P0 = control.ss(dp.Phi, dp.G0.reshape(n, 1), dp.C.reshape(1, n), 0, T)
     P1 = control.ss(dp.Phi, dp.G1.reshape(n, 1), dp.C.reshape(1, n), 0, T)
-    Pd = (P0 + P1 / z) / z ** dp.delay_samples + dp.D / z ** (dp.delay_samples + 1)
+    Pd = (P0 + P1 / z) / z**dp.delay_samples + dp.D / z ** (dp.delay_samples + 1)
     return control.feedback(1, Cd * Pd)  # r -> e
 
 
@@ -63,8 +63,11 @@ def test_fractional_delay_plant_matches_python_control():
     c = resetlab.state_space([[0.0]], [[30.0]], [[1.0]], [[0.02]])
     r = simulate([c], plant, Scenario("noise", rms=1.0, duration_s=0.3, seed=1), max_points=None)[0]
     assert r.stable
-    ref = control.forced_response(_python_control_loop(c.system, plant, FS), T=r.t_s,
-                                  U=Scenario("noise", rms=1.0, duration_s=0.3, seed=1).signal(FS)).outputs
+    ref = control.forced_response(
+        _python_control_loop(c.system, plant, FS),
+        T=r.t_s,
+        U=Scenario("noise", rms=1.0, duration_s=0.3, seed=1).signal(FS),
+    ).outputs
     assert np.max(np.abs(r.e - ref)) <= 1e-9 * np.max(np.abs(ref))
 
 
@@ -85,8 +88,13 @@ def test_reset_in_discrete_controller_acts_on_physical_state():
 
 def test_quantisation_makes_error_a_multiple_of_the_step(stage):
     q = 0.1
-    r = simulate([preset("cglp_pi2d")], stage, Scenario("step", amplitude=3.0, duration_s=0.05), quantization_um=q,
-                 max_points=None)[0]
+    r = simulate(
+        [preset("cglp_pi2d")],
+        stage,
+        Scenario("step", amplitude=3.0, duration_s=0.05),
+        quantization_um=q,
+        max_points=None,
+    )[0]
     k = r.e / q
     assert np.max(np.abs(k - np.round(k))) < 1e-9
     assert len(np.unique(np.round(k))) > 3
@@ -112,7 +120,7 @@ def test_seeds_reproduce(stage):
 
 def test_band_limited_noise_has_the_requested_rms_and_band():
     x = Scenario("noise", rms=0.3, duration_s=40.0, seed=5).signal(FS)
-    assert np.sqrt(np.mean(x ** 2)) == pytest.approx(0.3, rel=1e-12)
+    assert np.sqrt(np.mean(x**2)) == pytest.approx(0.3, rel=1e-12)
     f = np.fft.rfftfreq(x.size, 1 / FS)
     p = np.abs(np.fft.rfft(x)) ** 2
     # 8-pole Butterworth band-pass with -3 dB edges at 0.5 and 30 Hz: most power inside, nearly all within an octave
@@ -125,7 +133,7 @@ def test_cumulative_psd_end_value_is_the_variance(stage):
     for r in simulate([preset("pid"), preset("cglp_pi2d")], stage, sc, max_points=None):
         e = r.e[r.t_s >= sc.default_settle_s()]
         assert r.cumulative_psd["value"][-1] == pytest.approx(np.var(e), rel=0.05)
-        assert r.metrics["rms"] == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-9)
+        assert r.metrics["rms"] == pytest.approx(np.sqrt(np.mean(e**2)), rel=1e-9)
 
 
 def test_cumulative_psd_is_sampled_at_log_spaced_frequencies_up_to_max_points(stage):
@@ -147,8 +155,13 @@ def test_step_metrics_of_a_first_order_loop():
     # C = k on P = 1/s (no delay): y = 1 - exp(-k t); rise 10-90 % = ln 9 / k, settling 2 % = ln 50 / k
     k = 200.0
     plant = tf_plant([1.0], [1.0, 0.0])
-    r = simulate([resetlab.state_space(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[k]])], plant,
-                 Scenario("step", amplitude=2.0, duration_s=0.2), fs_hz=100_000.0, max_points=None)[0]
+    r = simulate(
+        [resetlab.state_space(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[k]])],
+        plant,
+        Scenario("step", amplitude=2.0, duration_s=0.2),
+        fs_hz=100_000.0,
+        max_points=None,
+    )[0]
     assert r.metrics["overshoot_pct"] == pytest.approx(0.0, abs=1e-9)
     assert r.metrics["rise_time_s"] == pytest.approx(np.log(9) / k, abs=2e-5)
     assert r.metrics["settling_time_s"] == pytest.approx(np.log(50) / k, abs=2e-5)

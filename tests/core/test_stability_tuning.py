@@ -1,6 +1,5 @@
 """H_beta certificate on known cases, and the vibration-spectrum tuner."""
 
-import numpy as np
 import pytest
 
 import resetlab

@@ -20,8 +20,12 @@ def test_measured_table_is_the_papers():
 
 
 def test_reset_loop_is_homogeneous(stage):
-    a = simulate([preset("picid")], stage, Scenario("sine", "disturbance", 1.0, 10.0, duration_s=1.0), max_points=None)[0]
-    b = simulate([preset("picid")], stage, Scenario("sine", "disturbance", 2.5, 10.0, duration_s=1.0), max_points=None)[0]
+    a = simulate([preset("picid")], stage, Scenario("sine", "disturbance", 1.0, 10.0, duration_s=1.0), max_points=None)[
+        0
+    ]
+    b = simulate([preset("picid")], stage, Scenario("sine", "disturbance", 2.5, 10.0, duration_s=1.0), max_points=None)[
+        0
+    ]
     np.testing.assert_allclose(b.e, 2.5 * a.e, rtol=1e-9, atol=1e-12 * np.abs(b.e).max())
 
 
@@ -54,6 +58,10 @@ def test_table_renderings(cells):
 
 
 def test_cli_table_csv():
-    out = subprocess.run([sys.executable, "-m", "resetlab", "table", "--csv", "--duration-s", "3"],
-                         capture_output=True, text=True, check=True).stdout.splitlines()
+    out = subprocess.run(
+        [sys.executable, "-m", "resetlab", "table", "--csv", "--duration-s", "3"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.splitlines()
     assert len(out) == 49

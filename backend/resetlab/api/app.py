@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 import orjson
 from fastapi import FastAPI, Request, WebSocket, WebSocketDisconnect
-from pydantic import ValidationError
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
+from pydantic import ValidationError
 from starlette.concurrency import run_in_threadpool
 
 from .. import __version__
@@ -27,17 +27,30 @@ from ..core.analysis import analyze as core_analyze
 from ..core.cache import LRU
 from ..core.controller import Controller
 from ..core.design import solve_cglp
-from ..core.export import export_controller
-from ..core.stability import h_beta
-from ..core.tuning import tune_cglp
 from ..core.errors import ResetLabError
+from ..core.export import export_controller
 from ..core.plants import stage_plant
 from ..core.presets import PARAMS, PRESETS, structure
-from ..core.simulate import FS_HZ, MAX_SAMPLES, Scenario, simulate as core_simulate
+from ..core.simulate import FS_HZ, MAX_SAMPLES, Scenario
+from ..core.simulate import simulate as core_simulate
+from ..core.stability import h_beta
 from ..core.table1 import UNIT_UM, vibration_table
-from .schemas import (AnalyzeRequest, CglpDesignRequest, ClosedLoopCheckRequest, ControllerSpec, ExportRequest,
-                      FieldError, PlantSpec, SimulateRequest, StabilityRequest, TableRequest, TuneRequest, VizRequest,
-                      domain)
+from ..core.tuning import tune_cglp
+from .schemas import (
+    AnalyzeRequest,
+    CglpDesignRequest,
+    ClosedLoopCheckRequest,
+    ControllerSpec,
+    ExportRequest,
+    FieldError,
+    PlantSpec,
+    SimulateRequest,
+    StabilityRequest,
+    TableRequest,
+    TuneRequest,
+    VizRequest,
+    domain,
+)
 
 MAX_BODY_BYTES = 2 * 1024 * 1024
 _log = logging.getLogger(__name__)
@@ -76,14 +89,16 @@ def error_detail(exc: Exception) -> list[dict[str, Any]]:
     if isinstance(exc, FieldError):
         return [{"loc": list(exc.loc), "msg": exc.msg, "type": "value_error"}]
     if isinstance(exc, ResetLabError):
-        return [{"loc": ["body"] + [p for p in (exc.field or "").split(".") if p], "msg": str(exc),
-                 "type": "value_error"}]
+        return [
+            {"loc": ["body"] + [p for p in (exc.field or "").split(".") if p], "msg": str(exc), "type": "value_error"}
+        ]
     # pydantic's errors (RequestValidationError's locs start with "body"), made JSON-safe: inputs may hold
     # non-finite numbers or bytes
     errors = exc.errors()
     prefix = [] if isinstance(exc, RequestValidationError) else ["body"]
-    return [{"loc": prefix + list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")}
-            for e in errors]
+    return [
+        {"loc": prefix + list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")} for e in errors
+    ]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -109,11 +124,25 @@ def _controller(spec: ControllerSpec, index: int) -> Controller:
 _ANALYSES = LRU(512)
 
 
-def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int, with_closed_loop: bool,
-                   with_margins: bool = True) -> dict[str, Any]:
+def _analysis_json(
+    c, plant, plant_key: str, f: np.ndarray, harmonics: int, with_closed_loop: bool, with_margins: bool = True
+) -> dict[str, Any]:
     s = c.system
-    key = (s.A.tobytes(), s.A.shape, s.B.tobytes(), s.C.tobytes(), s.D.tobytes(), s.reset, c.normalize,
-           c.w_c_rad_s if c.normalize else None, plant_key, f.tobytes(), harmonics, with_closed_loop, with_margins)
+    key = (
+        s.A.tobytes(),
+        s.A.shape,
+        s.B.tobytes(),
+        s.C.tobytes(),
+        s.D.tobytes(),
+        s.reset,
+        c.normalize,
+        c.w_c_rad_s if c.normalize else None,
+        plant_key,
+        f.tobytes(),
+        harmonics,
+        with_closed_loop,
+        with_margins,
+    )
     hit = _ANALYSES.get(key)
     if hit is not None:
         return hit
@@ -121,12 +150,16 @@ def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int, with
     m, cl = a.margins, a.closed_loop
     out = {
         "gain_scale": a.gain_scale,
-        "df": cjson(a.df), "hosidf": {str(n): cjson(v) for n, v in a.hosidf.items()},
-        "loop": cjson(a.loop), "harmonic_loops": {str(n): cjson(v) for n, v in a.harmonic_loops.items()},
+        "df": cjson(a.df),
+        "hosidf": {str(n): cjson(v) for n, v in a.hosidf.items()},
+        "loop": cjson(a.loop),
+        "harmonic_loops": {str(n): cjson(v) for n, v in a.harmonic_loops.items()},
         "loop_phase_deg": flist(a.loop_phase_deg) if a.loop_phase_deg is not None else None,
         "sensitivity": cjson(a.sensitivity),
         "undefined_points": int(np.count_nonzero(~np.isfinite(a.loop))),
-        "margins": None if m is None else {
+        "margins": None
+        if m is None
+        else {
             "crossovers": [{"freq_hz": x.freq_hz, "phase_margin_deg": x.phase_margin_deg} for x in m.crossovers],
             "gain_margins": [{"freq_hz": g.freq_hz, "gain_margin_db": g.gain_margin_db} for g in m.gain_margins],
             "peak_sensitivity_db": fnum(m.peak_sensitivity_db),
@@ -137,8 +170,12 @@ def _analysis_json(c, plant, plant_key: str, f: np.ndarray, harmonics: int, with
     for t, name in (("reference", "closed_loop"), ("disturbance", "closed_loop_disturbance")):
         if t not in cl:
             continue
-        out[name] = {"e1": cjson(cl[t].e1), "harmonics": {str(n): cjson(v) for n, v in cl[t].harmonics.items()},
-                     "pseudo_sensitivity_db": flist(cl[t].pseudo_sensitivity_db), "assumption": closedloop.ASSUMPTION}
+        out[name] = {
+            "e1": cjson(cl[t].e1),
+            "harmonics": {str(n): cjson(v) for n, v in cl[t].harmonics.items()},
+            "pseudo_sensitivity_db": flist(cl[t].pseudo_sensitivity_db),
+            "assumption": closedloop.ASSUMPTION,
+        }
     _ANALYSES.put(key, out)
     return out
 
@@ -193,28 +230,48 @@ def _simulate(req: SimulateRequest) -> dict[str, Any]:
     controllers = [_controller(s, i) for i, s in enumerate(req.controllers)]
     sc = req.scenario
     try:
-        scenario = Scenario(sc.kind, sc.target, sc.amplitude, sc.freq_hz, sc.rms, tuple(sc.band_hz), sc.duration_s,
-                            sc.seed)
+        scenario = Scenario(
+            sc.kind, sc.target, sc.amplitude, sc.freq_hz, sc.rms, tuple(sc.band_hz), sc.duration_s, sc.seed
+        )
         n = int(round(scenario.duration * req.fs_hz)) * len(controllers)
         if n > MAX_SAMPLES:
-            raise ResetLabError(f"{n:,} simulated samples (duration × fs × controllers) exceed the limit of "
-                                f"{MAX_SAMPLES:,} per request", "scenario.duration_s")
-        results = core_simulate(controllers, plant, scenario, fs_hz=req.fs_hz, settle_s=req.settle_s,
-                                quantization_um=req.quantization_um, noise_rms_um=req.noise_rms_um,
-                                noise_seed=req.noise_seed, max_points=req.max_points, signals=req.signals)
+            raise ResetLabError(
+                f"{n:,} simulated samples (duration × fs × controllers) exceed the limit of "
+                f"{MAX_SAMPLES:,} per request",
+                "scenario.duration_s",
+            )
+        results = core_simulate(
+            controllers,
+            plant,
+            scenario,
+            fs_hz=req.fs_hz,
+            settle_s=req.settle_s,
+            quantization_um=req.quantization_um,
+            noise_rms_um=req.noise_rms_um,
+            noise_seed=req.noise_seed,
+            max_points=req.max_points,
+            signals=req.signals,
+        )
     except ResetLabError as exc:
         raise domain((), exc) from None
 
     def result(r) -> dict[str, Any]:
-        out = {"id": r.id, "name": r.name, "stable": r.stable, "gain_scale": r.gain_scale,
-               "metrics": {k: (fnum(v) if isinstance(v, float) else v) for k, v in r.metrics.items()},
-               "t_s": flist(r.t_s)}
+        out = {
+            "id": r.id,
+            "name": r.name,
+            "stable": r.stable,
+            "gain_scale": r.gain_scale,
+            "metrics": {k: (fnum(v) if isinstance(v, float) else v) for k, v in r.metrics.items()},
+            "t_s": flist(r.t_s),
+        }
         for k in ("e", "y", "u"):
             if getattr(r, k) is not None:
                 out[k] = flist(getattr(r, k))
         if r.cumulative_psd is not None:
-            out["cumulative_psd"] = {"freq_hz": flist(r.cumulative_psd["freq_hz"]),
-                                     "value": flist(r.cumulative_psd["value"])}
+            out["cumulative_psd"] = {
+                "freq_hz": flist(r.cumulative_psd["freq_hz"]),
+                "value": flist(r.cumulative_psd["value"]),
+            }
         return out
 
     return {"fs_hz": req.fs_hz, "results": [result(r) for r in results]}
@@ -223,12 +280,17 @@ def _simulate(req: SimulateRequest) -> dict[str, Any]:
 def _table(req: TableRequest) -> dict[str, Any]:
     plant = req.plant.to_core()
     try:
-        cells = vibration_table(plant, duration_s=req.duration_s, quantization_um=req.quantization_um,
-                                **(req.params or {}))
+        cells = vibration_table(
+            plant, duration_s=req.duration_s, quantization_um=req.quantization_um, **(req.params or {})
+        )
     except ResetLabError as exc:
         raise domain((), exc) from None
-    return {"unit": "100 nm", "unit_um": UNIT_UM, "duration_s": req.duration_s,
-            "cells": [{k: (fnum(v) if isinstance(v, float) else v) for k, v in vars(c).items()} for c in cells]}
+    return {
+        "unit": "100 nm",
+        "unit_um": UNIT_UM,
+        "duration_s": req.duration_s,
+        "cells": [{k: (fnum(v) if isinstance(v, float) else v) for k, v in vars(c).items()} for c in cells],
+    }
 
 
 def _model_plant(spec: PlantSpec, why: str):
@@ -245,8 +307,11 @@ def _closed_loop_check(req: ClosedLoopCheckRequest) -> dict[str, Any]:
     plant = _model_plant(req.plant, "the check simulates the loop")
     samples = len(req.controllers) * closedloop.check_samples(req.freq_hz, FS_HZ)
     if samples > MAX_SAMPLES:
-        raise FieldError(("body", "freq_hz"), f"the check would simulate {samples:,} samples (more than "
-                                              f"{MAX_SAMPLES:,}): fewer controllers or higher frequencies")
+        raise FieldError(
+            ("body", "freq_hz"),
+            f"the check would simulate {samples:,} samples (more than "
+            f"{MAX_SAMPLES:,}): fewer controllers or higher frequencies",
+        )
     results = []
     for i, spec in enumerate(req.controllers):
         c = _controller(spec, i)
@@ -254,15 +319,30 @@ def _closed_loop_check(req: ClosedLoopCheckRequest) -> dict[str, Any]:
             pts = closedloop.check(c, plant, req.freq_hz, req.harmonics, req.target)
         except ResetLabError as exc:
             raise domain(("controllers", i), exc) from None
-        results.append({"id": c.id, "name": c.name, "points": [{
-            "freq_hz": p.freq_hz,
-            "predicted_peak_db": fnum(20 * np.log10(p.predicted_peak)) if p.predicted_peak > 0 else None,
-            "simulated_peak_db": fnum(20 * np.log10(p.simulated_peak)) if p.simulated_peak > 0 else None,
-            "deviation_db": fnum(p.deviation_db), "resets_per_period": fnum(p.resets_per_period),
-            "resets_as_assumed": p.resets_as_assumed, "stable": p.stable,
-            "predicted_harmonics": {str(n): {"re": v.real, "im": v.imag} for n, v in p.predicted_harmonics.items()},
-            "simulated_harmonics": {str(n): {"re": v.real, "im": v.imag} for n, v in p.simulated_harmonics.items()},
-        } for p in pts]})
+        results.append(
+            {
+                "id": c.id,
+                "name": c.name,
+                "points": [
+                    {
+                        "freq_hz": p.freq_hz,
+                        "predicted_peak_db": fnum(20 * np.log10(p.predicted_peak)) if p.predicted_peak > 0 else None,
+                        "simulated_peak_db": fnum(20 * np.log10(p.simulated_peak)) if p.simulated_peak > 0 else None,
+                        "deviation_db": fnum(p.deviation_db),
+                        "resets_per_period": fnum(p.resets_per_period),
+                        "resets_as_assumed": p.resets_as_assumed,
+                        "stable": p.stable,
+                        "predicted_harmonics": {
+                            str(n): {"re": v.real, "im": v.imag} for n, v in p.predicted_harmonics.items()
+                        },
+                        "simulated_harmonics": {
+                            str(n): {"re": v.real, "im": v.imag} for n, v in p.simulated_harmonics.items()
+                        },
+                    }
+                    for p in pts
+                ],
+            }
+        )
     return {"assumption": closedloop.ASSUMPTION, "target": req.target, "results": results}
 
 
@@ -272,8 +352,13 @@ def _design_cglp(req: CglpDesignRequest) -> dict[str, Any]:
         d = solve_cglp(req.target_lead_deg, plant, req.solve_for, **(req.params or {}))
     except ResetLabError as exc:
         raise domain((), exc) from None
-    return {"solve_for": d.solve_for, "value": d.value, "lead_deg": d.lead_deg,
-            "phase_margin_deg": fnum(d.phase_margin_deg), "params": d.params}
+    return {
+        "solve_for": d.solve_for,
+        "value": d.value,
+        "lead_deg": d.lead_deg,
+        "phase_margin_deg": fnum(d.phase_margin_deg),
+        "params": d.params,
+    }
 
 
 def _export(plant_spec: PlantSpec, spec: ControllerSpec, fs_hz: float, name: str):
@@ -286,8 +371,11 @@ def _export(plant_spec: PlantSpec, spec: ControllerSpec, fs_hz: float, name: str
 
 
 def _export_files(ex) -> dict[str, str]:
-    return {f"{ex.name}.h": ex.header, f"{ex.name}.c": ex.source,
-            f"{ex.name}.json": orjson.dumps(ex.json, option=orjson.OPT_INDENT_2).decode()}
+    return {
+        f"{ex.name}.h": ex.header,
+        f"{ex.name}.c": ex.source,
+        f"{ex.name}.json": orjson.dumps(ex.json, option=orjson.OPT_INDENT_2).decode(),
+    }
 
 
 def _stability(req: StabilityRequest) -> dict[str, Any]:
@@ -319,8 +407,16 @@ class _Jobs:
             if sum(j["status"] == "running" for j in self.jobs.values()) >= self.MAX_RUNNING:
                 raise _Busy()
             job_id = uuid.uuid4().hex[:12]
-            self.jobs[job_id] = job = {"status": "running", "progress": 0.0, "trajectory": [], "best": None,
-                                       "baseline": None, "params": None, "message": "", "error": None}
+            self.jobs[job_id] = job = {
+                "status": "running",
+                "progress": 0.0,
+                "trajectory": [],
+                "best": None,
+                "baseline": None,
+                "params": None,
+                "message": "",
+                "error": None,
+            }
             while len(self.jobs) > self.KEEP:
                 oldest = next(iter(self.jobs))
                 if self.jobs[oldest]["status"] == "running":
@@ -333,20 +429,38 @@ class _Jobs:
             job["progress"] = frac
             job["trajectory"] = [vars(t) for t in trajectory]
             if time.monotonic() > deadline:
-                raise ResetLabError(f"tuning stopped after {self.MAX_SECONDS} s (lower maxiter, popsize or "
-                                    "duration_s)", "maxiter")
+                raise ResetLabError(
+                    f"tuning stopped after {self.MAX_SECONDS} s (lower maxiter, popsize or duration_s)", "maxiter"
+                )
 
         def run():
             try:
-                r = tune_cglp(plant, req.params, req.pm_floor_deg, req.rms, tuple(req.band_hz), req.duration_s,
-                              req.seed, req.maxiter, req.popsize, progress=progress)
-                job.update(best=vars(r.best) if r.best else None, baseline=vars(r.baseline) if r.baseline else None,
-                           params=r.params, message=r.message, trajectory=[vars(t) for t in r.trajectory])
+                r = tune_cglp(
+                    plant,
+                    req.params,
+                    req.pm_floor_deg,
+                    req.rms,
+                    tuple(req.band_hz),
+                    req.duration_s,
+                    req.seed,
+                    req.maxiter,
+                    req.popsize,
+                    progress=progress,
+                )
+                job.update(
+                    best=vars(r.best) if r.best else None,
+                    baseline=vars(r.baseline) if r.baseline else None,
+                    params=r.params,
+                    message=r.message,
+                    trajectory=[vars(t) for t in r.trajectory],
+                )
                 job["status"] = "done"
             except ResetLabError as exc:
-                job.update(status="error", error={"loc": ["body"] + [p for p in (exc.field or "").split(".") if p],
-                                                  "msg": str(exc)})
-            except Exception as exc:  # noqa: BLE001 - reported to the poller, the server keeps running
+                job.update(
+                    status="error",
+                    error={"loc": ["body"] + [p for p in (exc.field or "").split(".") if p], "msg": str(exc)},
+                )
+            except Exception as exc:
                 job.update(status="error", error={"loc": ["body"], "msg": f"tuning failed: {exc}"})
 
         threading.Thread(target=run, daemon=True, name=f"tune-{job_id}").start()
@@ -369,8 +483,10 @@ class _LiveSocket:
     """
 
     # (looked up when called, so tests can replace the module's functions)
-    ROUTES = {"analyze": (AnalyzeRequest, lambda req: _analyze(req)),
-              "simulate": (SimulateRequest, lambda req: _simulate(req))}
+    ROUTES = {
+        "analyze": (AnalyzeRequest, lambda req: _analyze(req)),
+        "simulate": (SimulateRequest, lambda req: _simulate(req)),
+    }
     MAX_PENDING = 8  # requests of one socket computing at once; more are refused with 429
 
     def __init__(self, ws: WebSocket):
@@ -408,8 +524,15 @@ class _LiveSocket:
             if len(self.tasks) >= self.MAX_PENDING:
                 raise _Refused(429, ["message"], f"{self.MAX_PENDING} requests of this socket are running", msg_id)
         except _Refused as exc:
-            self.spawn(self.send({"id": exc.msg_id, "status": exc.status,
-                                  "detail": [{"loc": exc.loc, "msg": exc.msg, "type": "message"}]}))
+            self.spawn(
+                self.send(
+                    {
+                        "id": exc.msg_id,
+                        "status": exc.status,
+                        "detail": [{"loc": exc.loc, "msg": exc.msg, "type": "message"}],
+                    }
+                )
+            )
             return
         self.spawn(self.answer(msg_id, *self.ROUTES[envelope["path"]], envelope.get("body")))
 
@@ -426,8 +549,13 @@ class _LiveSocket:
 
     @classmethod
     def _inline(cls, req) -> bool:
-        return (isinstance(req, AnalyzeRequest) and not req.margins and not req.closed_loop and req.harmonics <= 9
-                and len(req.controllers) * len(req.frequencies()) <= cls.INLINE_MAX_VALUES)
+        return (
+            isinstance(req, AnalyzeRequest)
+            and not req.margins
+            and not req.closed_loop
+            and req.harmonics <= 9
+            and len(req.controllers) * len(req.frequencies()) <= cls.INLINE_MAX_VALUES
+        )
 
     async def answer(self, msg_id: int, model, run, body: Any) -> None:
         started = time.perf_counter()
@@ -439,8 +567,13 @@ class _LiveSocket:
             return
         except Exception as exc:  # a bug: answer it (as HTTP's 500 would), never leave the request hanging
             _log.exception("/api/live request %d failed", msg_id)
-            await self.send({"id": msg_id, "status": 500,
-                             "detail": [{"loc": [], "msg": f"internal error: {exc!r}", "type": "internal"}]})
+            await self.send(
+                {
+                    "id": msg_id,
+                    "status": 500,
+                    "detail": [{"loc": [], "msg": f"internal error: {exc!r}", "type": "internal"}],
+                }
+            )
             return
         ms = (time.perf_counter() - started) * 1e3
         # the body is spliced in as serialised, not parsed and written again
@@ -479,8 +612,18 @@ class BodyLimit:
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
         declared = dict(scope.get("headers") or []).get(b"content-length")
-        too_big = JSONResponse({"detail": [{"loc": ["body"], "msg": f"request body exceeds the limit of "
-                                            f"{self.limit} bytes (2 MB)", "type": "too_large"}]}, status_code=413)
+        too_big = JSONResponse(
+            {
+                "detail": [
+                    {
+                        "loc": ["body"],
+                        "msg": f"request body exceeds the limit of {self.limit} bytes (2 MB)",
+                        "type": "too_large",
+                    }
+                ]
+            },
+            status_code=413,
+        )
         if declared is not None and declared.isdigit() and int(declared) > self.limit:
             return await too_big(scope, receive, send)
         seen = 0
@@ -544,8 +687,13 @@ class ResponseCache:
         key = (scope["path"], hashlib.sha256(body).digest())
         hit = self.cache.get(key)
         if hit is not None:
-            await send({"type": "http.response.start", "status": 200,
-                        "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(hit)).encode())]})
+            await send(
+                {
+                    "type": "http.response.start",
+                    "status": 200,
+                    "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(hit)).encode())],
+                }
+            )
             await send({"type": "http.response.body", "body": hit})
             return
         sent = False
@@ -580,8 +728,11 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
     """The app; ``stage_view`` is the running :class:`resetlab.viz.StageView` (3D view), if any; tuning jobs
     stop after ``tune_seconds``."""
     jobs = _Jobs(tune_seconds)
-    app = FastAPI(title="ResetLab", version=__version__,
-                  description="Describing functions, harmonics, margins and simulation of reset control loops.")
+    app = FastAPI(
+        title="ResetLab",
+        version=__version__,
+        description="Describing functions, harmonics, margins and simulation of reset control loops.",
+    )
 
     @app.exception_handler(FieldError)
     @app.exception_handler(ResetLabError)
@@ -597,12 +748,20 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
     def presets() -> dict[str, Any]:
         p = stage_plant()
         return {
-            "params": {k: {"value": v.value, "unit": v.unit, "min": v.min, "max": v.max, "label": v.label}
-                       for k, v in PARAMS.items()},
+            "params": {
+                k: {"value": v.value, "unit": v.unit, "min": v.min, "max": v.max, "label": v.label}
+                for k, v in PARAMS.items()
+            },
             "controllers": [{"id": i, "name": n, "structure": structure(i).to_dict()} for i, n in PRESETS.items()],
             "plants": [
-                {"kind": "stage", "name": "stage model", "num": list(p.num), "den": list(p.den),
-                 "delay_s": p.delay_s, "default": True},
+                {
+                    "kind": "stage",
+                    "name": "stage model",
+                    "num": list(p.num),
+                    "den": list(p.den),
+                    "delay_s": p.delay_s,
+                    "default": True,
+                },
                 {"kind": "tf", "name": "custom transfer function", "fields": ["num", "den", "delay_s"]},
                 {"kind": "frd", "name": "measured FRF (analysis only)", "fields": ["freq_hz", "re", "im"]},
             ],
@@ -639,9 +798,15 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
             return json_response({"port": None, "scenarios": [], "controllers": None, "scenario": None})
         from ..viz.stage3d import SCENARIOS
 
-        return json_response({"port": stage_view.port, "scenarios": list(SCENARIOS),
-                              "controllers": list(stage_view.controllers), "scenario": stage_view.scenario,
-                              "nodes": len(stage_view.node_names)})
+        return json_response(
+            {
+                "port": stage_view.port,
+                "scenarios": list(SCENARIOS),
+                "controllers": list(stage_view.controllers),
+                "scenario": stage_view.scenario,
+                "nodes": len(stage_view.node_names),
+            }
+        )
 
     @app.post("/api/viz")
     def viz_set(req: VizRequest) -> Response:
@@ -656,8 +821,15 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
     @app.post("/api/export")
     def export(req: ExportRequest) -> Response:
         ex = _export(req.plant, req.controller, req.fs_hz, req.name)
-        return json_response({"name": ex.name, "fs_hz": ex.fs_hz, "gain_scale": ex.gain_scale,
-                              "files": _export_files(ex), "json": ex.json})
+        return json_response(
+            {
+                "name": ex.name,
+                "fs_hz": ex.fs_hz,
+                "gain_scale": ex.gain_scale,
+                "files": _export_files(ex),
+                "json": ex.json,
+            }
+        )
 
     @app.get("/api/export/{preset_id}/{filename}")
     def export_file(preset_id: str, filename: str, request: Request) -> Response:
@@ -696,16 +868,28 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
         try:
             job_id = jobs.start(req)
         except _Busy:
-            return JSONResponse({"detail": [{"loc": ["body"], "msg": f"{_Jobs.MAX_RUNNING} tuning jobs are running; "
-                                             "poll them or try again shortly", "type": "busy"}]}, status_code=429)
+            return JSONResponse(
+                {
+                    "detail": [
+                        {
+                            "loc": ["body"],
+                            "msg": f"{_Jobs.MAX_RUNNING} tuning jobs are running; poll them or try again shortly",
+                            "type": "busy",
+                        }
+                    ]
+                },
+                status_code=429,
+            )
         return JSONResponse({"job_id": job_id, "poll": f"/api/tune/{job_id}"}, status_code=202)
 
     @app.get("/api/tune/{job_id}")
     def tune_status(job_id: str) -> Response:
         job = jobs.get(job_id)
         if job is None:
-            return JSONResponse({"detail": [{"loc": ["path", "job_id"], "msg": "no such tuning job",
-                                             "type": "not_found"}]}, status_code=404)
+            return JSONResponse(
+                {"detail": [{"loc": ["path", "job_id"], "msg": "no such tuning job", "type": "not_found"}]},
+                status_code=404,
+            )
         return json_response(job)
 
     app.add_middleware(ResponseCache)

@@ -15,7 +15,7 @@ from ..core import blocks as core_blocks
 from ..core.controller import Controller
 from ..core.errors import ResetLabError
 from ..core.plants import Plant, frd_plant, stage_plant, tf_plant
-from ..core.presets import PARAMS, PRESETS, preset
+from ..core.presets import PARAMS, preset
 
 MAX_FREQS = 20_000
 MAX_CONTROLLERS = 16
@@ -126,8 +126,9 @@ class ControllerSpec(Strict):
             w_c = self.w_c_rad_s or float(PARAMS["w_c_rad_s"].value)
             norm = bool(self.normalize) if self.normalize is not None else False
             if self.blocks is not None:
-                return Controller.from_block(self.blocks.to_core(), name=self.name or "blocks", normalize=norm,
-                                             w_c_rad_s=w_c)
+                return Controller.from_block(
+                    self.blocks.to_core(), name=self.name or "blocks", normalize=norm, w_c_rad_s=w_c
+                )
             s = self.ss
             sys = core_blocks.state_space(s.A, s.B, s.C, s.D, s.reset)
             return Controller(sys, name=self.name or "state space", normalize=norm, w_c_rad_s=w_c)
@@ -193,8 +194,9 @@ def _odd_harmonics(n: int) -> int:
 class AnalyzeRequest(Strict):
     plant: PlantSpec = Field(default_factory=PlantSpec)
     controllers: list[ControllerSpec] = Field(min_length=1, max_length=MAX_CONTROLLERS)
-    freq_hz: list[Annotated[float, Field(gt=0, allow_inf_nan=False)]] | None = Field(default=None, min_length=1,
-                                                                                      max_length=MAX_FREQS)
+    freq_hz: list[Annotated[float, Field(gt=0, allow_inf_nan=False)]] | None = Field(
+        default=None, min_length=1, max_length=MAX_FREQS
+    )
     grid: GridSpec | None = None
     harmonics: int = Field(default=9, ge=1, le=99, description="highest odd harmonic order")
     closed_loop: bool = Field(default=True, description="include closed_loop / closed_loop_disturbance")
@@ -219,7 +221,7 @@ class ScenarioSpec(Strict):
     rms: Finite = Field(default=1.0, ge=0, le=1e9)
     band_hz: tuple[Finite, Finite] = (0.5, 30.0)
     duration_s: Finite | None = Field(default=None, gt=0, le=3600)
-    seed: int = Field(default=0, ge=0, le=2 ** 32 - 1)
+    seed: int = Field(default=0, ge=0, le=2**32 - 1)
 
 
 class SimulateRequest(Strict):
@@ -230,11 +232,13 @@ class SimulateRequest(Strict):
     settle_s: Finite | None = Field(default=None, ge=0)
     quantization_um: Finite = Field(default=0.0, ge=0)
     noise_rms_um: Finite = Field(default=0.0, ge=0)
-    noise_seed: int = Field(default=0, ge=0, le=2 ** 32 - 1)
+    noise_seed: int = Field(default=0, ge=0, le=2**32 - 1)
     max_points: int = Field(default=5000, ge=10, le=200_000)
     signals: list[Literal["e", "y", "u", "cumulative_psd"]] = Field(
-        default=["e", "y", "u", "cumulative_psd"], max_length=4,
-        description="what each result carries besides its metrics; t_s comes with e, y, u (empty without them)")
+        default=["e", "y", "u", "cumulative_psd"],
+        max_length=4,
+        description="what each result carries besides its metrics; t_s comes with e, y, u (empty without them)",
+    )
 
 
 class TableRequest(Strict):
@@ -277,7 +281,7 @@ class TuneRequest(Strict):
     rms: Finite = Field(default=0.01, gt=0, le=1e3)
     band_hz: tuple[Finite, Finite] = (0.5, 30.0)
     duration_s: Finite = Field(default=10.0, ge=1.0, le=30.0)
-    seed: int = Field(default=0, ge=0, le=2 ** 32 - 1)
+    seed: int = Field(default=0, ge=0, le=2**32 - 1)
     maxiter: int = Field(default=8, ge=1, le=20)
     popsize: int = Field(default=6, ge=3, le=15)
 

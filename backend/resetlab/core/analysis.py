@@ -28,8 +28,14 @@ class Analysis:
     closed_loop: dict[str, ClosedLoop]  # "reference", "disturbance" (empty when not asked for)
 
 
-def analyze(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, with_margins: bool = True,
-            with_closed_loop: bool = False) -> Analysis:
+def analyze(
+    controller: Controller,
+    plant: Plant,
+    freq_hz,
+    harmonics: int = 9,
+    with_margins: bool = True,
+    with_closed_loop: bool = False,
+) -> Analysis:
     """DF, odd HOSIDFs up to ``harmonics``, DF and harmonic loops, sensitivity, margins and closed-loop harmonics."""
     f = check_freq(freq_hz)
     w = 2 * np.pi * f
@@ -46,5 +52,9 @@ def analyze(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, w
     with np.errstate(divide="ignore", invalid="ignore"):
         S = 1.0 / (1.0 + L)
     m = loop_margins(sys, plant, gain_scale_used=k) if with_margins else None
-    cl = {t: closedloop.from_hosidf(sys, plant, f, H, t) for t in ("reference", "disturbance")} if with_closed_loop else {}
+    cl = (
+        {t: closedloop.from_hosidf(sys, plant, f, H, t) for t in ("reference", "disturbance")}
+        if with_closed_loop
+        else {}
+    )
     return Analysis(f, k, H[0], hos, L, hl, phase, S, m, cl)

@@ -12,9 +12,10 @@ the right states.
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Sequence
+from typing import Any
 
 import control
 import numpy as np
@@ -48,7 +49,7 @@ class ResetStateSpace:
     reset: tuple[Reset, ...]
     #: the block diagram this system was compiled from, if any: the describing functions then evaluate a linear
     #: tail of a series apart (:meth:`Block.split_linear_tail`)
-    structure: "Block | None" = field(default=None, repr=False, kw_only=True)
+    structure: Block | None = field(default=None, repr=False, kw_only=True)
 
     def __post_init__(self):
         mats = {}
@@ -97,7 +98,7 @@ class ResetStateSpace:
         """A_R = diag(1 for linear states, gamma for reset states) (paper eq. 1)."""
         return np.diag([1.0 if g is None else g for g in self.reset])
 
-    def scaled(self, k: float) -> "ResetStateSpace":
+    def scaled(self, k: float) -> ResetStateSpace:
         """Output scaled by k: DF and every HOSIDF scale by k, the reset trigger e is unchanged.
 
         The result remembers (self, k) so the describing functions reuse this system's decomposition of A.
@@ -111,8 +112,13 @@ class ResetStateSpace:
         return control.ss(self.A, self.B, self.C, self.D)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"A": self.A.tolist(), "B": self.B.tolist(), "C": self.C.tolist(), "D": self.D.tolist(),
-                "reset": list(self.reset)}
+        return {
+            "A": self.A.tolist(),
+            "B": self.B.tolist(),
+            "C": self.C.tolist(),
+            "D": self.D.tolist(),
+            "reset": list(self.reset),
+        }
 
 
 def state_space(A, B, C, D, reset: Sequence[Reset] | None = None) -> ResetStateSpace:
@@ -141,7 +147,7 @@ class Block:
         return self.reset is not None or any(b.has_reset_mark for b in getattr(self, "blocks", ()))
 
     @cached_property
-    def split_linear_tail(self) -> tuple["Block | None", tuple["Block", ...]]:
+    def split_linear_tail(self) -> tuple[Block | None, tuple[Block, ...]]:
         """``(head, tail)`` with this block = ``series(head, *tail)``: ``tail`` the linear blocks at the end of the
         (flattened) series, ``head`` the rest, which holds every reset mark (None when the whole tree is linear).
 
@@ -154,7 +160,7 @@ class Block:
         head = None if cut == 0 else factors[0] if cut == 1 else Series(blocks=tuple(factors[:cut]))
         return head, tuple(factors[cut:])
 
-    def _series_factors(self) -> list["Block"]:
+    def _series_factors(self) -> list[Block]:
         return [self]
 
     def freqresp(self, s: np.ndarray) -> np.ndarray:
@@ -163,7 +169,7 @@ class Block:
             raise ValueError("freqresp of a block with reset marks")
         return self._freqresp(np.asarray(s, complex))
 
-    def with_reset(self, gamma: Reset = 0.0) -> "Block":
+    def with_reset(self, gamma: Reset = 0.0) -> Block:
         """A copy of this block whose states all reset to gamma times their value."""
         return _replace(self, reset=_check_gamma(gamma, "reset"))
 
@@ -208,8 +214,12 @@ def _realise_tf(num: tuple[float, ...], den: tuple[float, ...]):
     else:
         A, B, C, D = scipy.signal.tf2ss(np.asarray(num, float), np.asarray(den, float))
     n = A.shape[0]
-    mats = (np.asarray(A, float).reshape(n, n), np.asarray(B, float).reshape(n, 1),
-            np.asarray(C, float).reshape(1, n), np.asarray(D, float).reshape(1, 1))
+    mats = (
+        np.asarray(A, float).reshape(n, n),
+        np.asarray(B, float).reshape(n, 1),
+        np.asarray(C, float).reshape(1, n),
+        np.asarray(D, float).reshape(1, 1),
+    )
     for m in mats:
         m.setflags(write=False)
     return mats
@@ -276,7 +286,7 @@ def _ss_response(A, B, C, D, s: np.ndarray) -> np.ndarray:
     except np.linalg.LinAlgError:  # some s is a pole: point by point
         if s.size == 1:
             return np.array([np.inf + 0j])
-        return np.concatenate([_ss_response(A, B, C, D, s[i:i + 1]) for i in range(s.size)])
+        return np.concatenate([_ss_response(A, B, C, D, s[i : i + 1]) for i in range(s.size)])
     return (C @ x)[:, 0, 0] + D[0, 0]
 
 
@@ -354,7 +364,7 @@ def _blkdiag(mats):
     i = 0
     for m in mats:
         k = m.shape[0]
-        out[i:i + k, i:i + k] = m
+        out[i : i + k, i : i + k] = m
         i += k
     return out
 
@@ -373,7 +383,7 @@ def _poly(coeffs, name: str) -> np.ndarray:
     if not np.all(np.isfinite(c)):
         raise InvalidSystemError(f"{name} has non-finite coefficients", name)
     nz = np.flatnonzero(c)
-    return c[nz[0]:] if nz.size else np.zeros(1)
+    return c[nz[0] :] if nz.size else np.zeros(1)
 
 
 def tf(num, den, reset: Reset = None, label: str | None = None) -> LTIBlock:
@@ -383,8 +393,8 @@ def tf(num, den, reset: Reset = None, label: str | None = None) -> LTIBlock:
         raise InvalidSystemError("den is zero", "den")
     if num.size > den.size and np.any(num):
         raise InvalidSystemError(
-            f"improper transfer function: numerator degree {num.size - 1} > denominator degree {den.size - 1}",
-            "num")
+            f"improper transfer function: numerator degree {num.size - 1} > denominator degree {den.size - 1}", "num"
+        )
     return LTIBlock(num=tuple(num.tolist()), den=tuple(den.tolist()), reset=reset, label=label)
 
 

@@ -28,8 +28,10 @@ from .loop import scaled_system
 from .plants import Plant
 from .simulate import FS_HZ, Scenario, simulate
 
-ASSUMPTION = ("HOSIDF closed-loop approximation: the reset instants are those of a pure sine error (two resets "
-              "per period at the zero crossings of the first harmonic of e)")
+ASSUMPTION = (
+    "HOSIDF closed-loop approximation: the reset instants are those of a pure sine error (two resets "
+    "per period at the zero crossings of the first harmonic of e)"
+)
 
 
 @dataclass
@@ -72,8 +74,9 @@ def peak_of_harmonics(E: np.ndarray, points: int = 256) -> np.ndarray:
     return signal(fine).max(axis=1)
 
 
-def closed_loop(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9,
-                target: str = "reference") -> ClosedLoop:
+def closed_loop(
+    controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, target: str = "reference"
+) -> ClosedLoop:
     """E_1, E_n (odd n <= harmonics) and S_inf for a unit sine reference or plant-input disturbance."""
     f = check_freq(freq_hz)
     w = 2 * np.pi * f
@@ -82,8 +85,9 @@ def closed_loop(controller: Controller, plant: Plant, freq_hz, harmonics: int = 
     return from_hosidf(sys, plant, f, hosidf_w(sys, w, orders), target)
 
 
-def from_hosidf(sys: ResetStateSpace, plant: Plant, freq_hz: np.ndarray, H: np.ndarray,
-                target: str = "reference") -> ClosedLoop:
+def from_hosidf(
+    sys: ResetStateSpace, plant: Plant, freq_hz: np.ndarray, H: np.ndarray, target: str = "reference"
+) -> ClosedLoop:
     """The closed-loop harmonics from the (scaled) controller's DF and HOSIDFs H (rows n = 1, 3, 5, ...)."""
     f = np.asarray(freq_hz, float)
     w = 2 * np.pi * f
@@ -141,8 +145,15 @@ def check_samples(freq_hz, fs_hz: float = FS_HZ, periods: int = 20) -> int:
     return int(sum(round(_check_run(float(f), fs_hz, periods)[2] * fs_hz) for f in check_freq(freq_hz)))
 
 
-def check(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, target: str = "reference",
-          fs_hz: float = FS_HZ, periods: int = 20) -> list[CheckPoint]:
+def check(
+    controller: Controller,
+    plant: Plant,
+    freq_hz,
+    harmonics: int = 9,
+    target: str = "reference",
+    fs_hz: float = FS_HZ,
+    periods: int = 20,
+) -> list[CheckPoint]:
     """Simulate a unit sine at each frequency; compare the steady-state error peak and harmonics (FFT over an
     integer number of periods) with the prediction; count resets per period."""
     f = check_freq(freq_hz)
@@ -150,11 +161,28 @@ def check(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, tar
     out = []
     for k, fk in enumerate(f):
         settle, n_win, duration = _check_run(float(fk), fs_hz, periods)
-        r = simulate([controller], plant, Scenario("sine", target, 1.0, float(fk), duration_s=duration),
-                     fs_hz=fs_hz, settle_s=settle, max_points=None)[0]
+        r = simulate(
+            [controller],
+            plant,
+            Scenario("sine", target, 1.0, float(fk), duration_s=duration),
+            fs_hz=fs_hz,
+            settle_s=settle,
+            max_points=None,
+        )[0]
         if not r.stable:
-            out.append(CheckPoint(float(fk), float(pred.pseudo_sensitivity[k]), float("nan"), float("nan"),
-                                  float("nan"), False, {}, {}, False))
+            out.append(
+                CheckPoint(
+                    float(fk),
+                    float(pred.pseudo_sensitivity[k]),
+                    float("nan"),
+                    float("nan"),
+                    float("nan"),
+                    False,
+                    {},
+                    {},
+                    False,
+                )
+            )
             continue
         e = r.e[-n_win:]
         spec = np.fft.rfft(e) / n_win
@@ -168,7 +196,17 @@ def check(controller: Controller, plant: Plant, freq_hz, harmonics: int = 9, tar
         sim_peak = float(np.abs(e).max())
         resets = r.metrics["resets_in_window"] / ((duration - settle) * fk)
         linear = controller.system.is_linear
-        out.append(CheckPoint(float(fk), float(pred.pseudo_sensitivity[k]), sim_peak,
-                              float(20 * np.log10(sim_peak / pred.pseudo_sensitivity[k])), float(resets),
-                              bool(linear or abs(resets - 2.0) < 0.05), pred_h, sim_h, True))
+        out.append(
+            CheckPoint(
+                float(fk),
+                float(pred.pseudo_sensitivity[k]),
+                sim_peak,
+                float(20 * np.log10(sim_peak / pred.pseudo_sensitivity[k])),
+                float(resets),
+                bool(linear or abs(resets - 2.0) < 0.05),
+                pred_h,
+                sim_h,
+                True,
+            )
+        )
     return out

@@ -25,17 +25,17 @@ class Controller:
     params: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
-    def from_block(cls, block: Block, **kw) -> "Controller":
+    def from_block(cls, block: Block, **kw) -> Controller:
         return cls(system=block.compile(), structure=block, **kw)
 
-    def with_options(self, **changes) -> "Controller":
+    def with_options(self, **changes) -> Controller:
         return replace(self, **changes)
 
     def structure_dict(self) -> dict[str, Any] | None:
         return self.structure.to_dict() if self.structure is not None else None
 
 
-def as_system(c: "Controller | ResetStateSpace | Block") -> ResetStateSpace:
+def as_system(c: Controller | ResetStateSpace | Block) -> ResetStateSpace:
     if isinstance(c, Controller):
         return c.system
     if isinstance(c, Block):

@@ -31,7 +31,7 @@ decomposed, and the tail is a product of rational functions.
 from __future__ import annotations
 
 import math
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numba
 import numpy as np
@@ -55,7 +55,8 @@ def check_freq(freq, field: str = "freq_hz") -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(f) | (f <= 0))
     if bad.size:
         raise InvalidFrequencyError(
-            f"{field}[{bad[0]}] = {f[bad[0]]!r}: frequencies must be positive and finite", field)
+            f"{field}[{bad[0]}] = {f[bad[0]]!r}: frequencies must be positive and finite", field
+        )
     return f
 
 
@@ -159,7 +160,8 @@ def _check_modes(sys: ResetStateSpace, lam: np.ndarray | None = None) -> None:
     if bad.size and not sys.is_linear:
         raise UnstableModeError(
             f"controller has a mode with positive real part (s = {bad[0]:.6g}); the describing function of a "
-            "reset system is only defined for controllers without unstable modes")
+            "reset system is only defined for controllers without unstable modes"
+        )
 
 
 def _raise_singular(w: np.ndarray, bad: np.ndarray, what: str):
@@ -175,8 +177,15 @@ def _raise_singular(w: np.ndarray, bad: np.ndarray, what: str):
 class _Spectral:
     """Precomputed block diagonalisation of A for one controller."""
 
-    def __init__(self, sys: ResetStateSpace, V: np.ndarray, Vinv: np.ndarray, singles: np.ndarray,
-                 lam: np.ndarray, clusters: list[tuple[np.ndarray, np.ndarray, complex]]):
+    def __init__(
+        self,
+        sys: ResetStateSpace,
+        V: np.ndarray,
+        Vinv: np.ndarray,
+        singles: np.ndarray,
+        lam: np.ndarray,
+        clusters: list[tuple[np.ndarray, np.ndarray, complex]],
+    ):
         self.sys = sys
         r = sys.reset_indices
         self.p = np.array([1.0 - sys.reset[i] for i in r])  # diag(I - A_R) on the reset states
@@ -210,7 +219,7 @@ class _Spectral:
             if (orders == 1).any():
                 out[orders == 1] = self._resolvent_terms(1j * w)[..., 0] + self.D
             return out
-        w2 = w ** 2
+        w2 = w**2
         t = np.pi / w
         # c (jnwI - A)^-1 [B, U]: the B column only for the DF (n = 1), the U columns for every order
         jnw = 1j * orders[:, None] * w[None, :]
@@ -223,9 +232,9 @@ class _Spectral:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
             et = np.exp(t[:, None] * self.lam)
             delta = 1.0 + et  # Delta (F, ns)
-            g = (self.b_s / (w2[:, None] + self.lam ** 2)) @ self.Vr_s.T  # U^T Lambda^-1 B  (F, nr)
+            g = (self.b_s / (w2[:, None] + self.lam**2)) @ self.Vr_s.T  # U^T Lambda^-1 B  (F, nr)
             K = ((et / delta)[:, None, :] * self.Vr_s[None]) @ self.Ur_s  # (F, nr, nr)
-        diag_lam = [w2[:, None] + self.lam ** 2]
+        diag_lam = [w2[:, None] + self.lam**2]
         diag_delta = [delta]
         for cl in self.clusters:
             g = g + cl.lambda_inv_b(w2)
@@ -287,6 +296,7 @@ class _Cluster:
         X = self.X if with_b else self.XU
         return _triu_apply(diag, -np.triu(self.T, 1), X, self.c).reshape(np.shape(s) + (-1,))
 
+
 @numba.njit(cache=True, nogil=True)
 def _triu_apply(diag, upper, R, L):
     """For each point p: L (diag(diag[p]) + upper)^-1 R with ``upper`` strictly upper triangular; (P, l*k)."""
@@ -334,11 +344,11 @@ def _series_terms(m: int, q: float, factorial: bool = False) -> int:
     j, tail = 0, 1.0
     while tail > 1e-17:
         j += 1
-        tail = math.comb(m - 1 + j, m - 1) * q ** j / (math.factorial(j) if factorial else 1.0)
+        tail = math.comb(m - 1 + j, m - 1) * q**j / (math.factorial(j) if factorial else 1.0)
     return m - 1 + j
 
 
-def _cluster_delta(cl: "_Cluster", t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _cluster_delta(cl: _Cluster, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For all t: f(T) Ur = Ur - (I + e^{tT})^-1 Ur and the diagonal of Delta = I + e^{tT} on the cluster.
 
     e^{tT} = e^{t mu} e^{tN}, T = mu I + N upper triangular: N has a small spectral radius rho (the cluster's spread)
@@ -356,8 +366,9 @@ def _cluster_delta(cl: "_Cluster", t: np.ndarray) -> tuple[np.ndarray, np.ndarra
     nrm = float(np.abs(cl.N).sum(0).max())
     with np.errstate(divide="ignore"):
         s_f[t * cl.mu.real + (m - 1) * np.log1p(t * nrm) + t * rho < -760.0] = -1
-    return _delta_kernel(np.ascontiguousarray(t), complex(cl.mu), cl.powers, cl.power_norms, K, s_f,
-                         cl.Ur.astype(complex))
+    return _delta_kernel(
+        np.ascontiguousarray(t), complex(cl.mu), cl.powers, cl.power_norms, K, s_f, cl.Ur.astype(complex)
+    )
 
 
 @numba.njit(cache=True, nogil=True)
@@ -477,8 +488,9 @@ def _spectral(sys: ResetStateSpace, key: tuple | None = None) -> _Spectral | Non
 def _build_spectral(sys: ResetStateSpace) -> _Spectral | None:
     n = sys.n_states
     if n == 0:
-        return _Spectral(sys, np.zeros((0, 0), complex), np.zeros((0, 0), complex), np.zeros(0, int),
-                         np.zeros(0, complex), [])
+        return _Spectral(
+            sys, np.zeros((0, 0), complex), np.zeros((0, 0), complex), np.zeros(0, int), np.zeros(0, complex), []
+        )
     lam, vecs = np.linalg.eig(sys.A)
     _check_modes(sys, lam)
     groups = _cluster(lam, vecs, max(1.0, float(np.linalg.norm(sys.A, 1))))
@@ -497,8 +509,11 @@ def _build_spectral(sys: ResetStateSpace) -> _Spectral | None:
         gap = np.min(np.abs(others[:, None] - members[None, :])) if others.size else np.inf
         radius = np.max(np.abs(members[:, None] - members[None, :]))
         tol = radius + 0.5 * (gap - radius) if np.isfinite(gap) else np.inf
-        T, Z, sdim = sla.schur(sys.A.astype(complex), output="complex",
-                               sort=lambda x, mem=members, tol=tol: bool(np.min(np.abs(x - mem)) <= tol))
+        T, Z, sdim = sla.schur(
+            sys.A.astype(complex),
+            output="complex",
+            sort=lambda x, mem=members, tol=tol: bool(np.min(np.abs(x - mem)) <= tol),
+        )
         if sdim != g.size:
             return None
         m = g.size
@@ -528,13 +543,13 @@ def _direct(sys: ResetStateSpace, w: np.ndarray, orders: np.ndarray) -> np.ndarr
     E = sla.expm((np.pi / w)[:, None, None] * A)
     Delta = eye + E
     DeltaR = eye + AR @ E
-    Lam = (w ** 2)[:, None, None] * eye + A @ A
+    Lam = (w**2)[:, None, None] * eye + A @ A
     if np.any(np.linalg.cond(DeltaR) > 1e13):
         _raise_singular(w, np.linalg.cond(DeltaR) > 1e13, "Delta_R = I + A_R e^{A pi/w}")
     LamInvB = np.linalg.solve(Lam, np.broadcast_to(B, (w.size, n, 1)))
     # Theta_D B = -(2w^2/pi) Delta (Delta_R^-1 A_R Delta Lambda^-1 - Lambda^-1) B
     GB = np.linalg.solve(DeltaR, AR @ (Delta @ LamInvB)) - LamInvB
-    ThB = -(2 * w ** 2 / np.pi)[:, None, None] * (Delta @ GB)
+    ThB = -(2 * w**2 / np.pi)[:, None, None] * (Delta @ GB)
     out = np.empty((orders.size, w.size), complex)
     for i, k in enumerate(orders):
         M = (1j * k * w)[:, None, None] * eye - A
@@ -560,12 +575,15 @@ def hosidf_reference(sys: ResetStateSpace, w_rad_s, n: int) -> np.ndarray:
         E = sla.expm(A * np.pi / w)
         Delta = I + E
         DeltaR = I + AR @ E
-        LamInv = np.linalg.inv(w ** 2 * I + A @ A)
+        LamInv = np.linalg.inv(w**2 * I + A @ A)
         GammaR = np.linalg.solve(DeltaR, AR @ Delta @ LamInv)
         if n == 1:
-            ThetaD = -(2 * w ** 2 / np.pi) * Delta @ (GammaR - LamInv)
+            ThetaD = -(2 * w**2 / np.pi) * Delta @ (GammaR - LamInv)
             out.append((C @ np.linalg.solve(1j * w * I - A, (I + 1j * ThetaD) @ B) + D)[0, 0])
         else:
-            out.append((-2 * w ** 2 / (1j * np.pi) * C @ np.linalg.solve(A - 1j * n * w * I,
-                                                                         Delta @ (GammaR - LamInv) @ B))[0, 0])
+            out.append(
+                (-2 * w**2 / (1j * np.pi) * C @ np.linalg.solve(A - 1j * n * w * I, Delta @ (GammaR - LamInv) @ B))[
+                    0, 0
+                ]
+            )
     return np.array(out, dtype=complex)

@@ -51,9 +51,11 @@ def solve_cglp(target_lead_deg: float, plant: Plant, solve_for: str = "w_r_rad_s
     lead = np.array([cglp_lead_deg(**base, **{solve_for: float(x)}) for x in grid]) - target_lead_deg
     hits = np.flatnonzero(np.sign(lead[:-1]) * np.sign(lead[1:]) <= 0)
     if hits.size == 0:
-        raise ResetLabError(f"a CgLp lead of {target_lead_deg:g}° at w_c is not reachable by changing {solve_for} "
-                            f"(reachable: {lead.min() + target_lead_deg:.2f}° to {lead.max() + target_lead_deg:.2f}°)",
-                            "target_lead_deg")
+        raise ResetLabError(
+            f"a CgLp lead of {target_lead_deg:g}° at w_c is not reachable by changing {solve_for} "
+            f"(reachable: {lead.min() + target_lead_deg:.2f}° to {lead.max() + target_lead_deg:.2f}°)",
+            "target_lead_deg",
+        )
     # the root nearest to the current value of the unknown
     current = resolve_params(**params)[solve_for]
     i = hits[np.argmin(np.abs(grid[hits] - current))]

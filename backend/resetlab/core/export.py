@@ -33,10 +33,13 @@ def _c_array(values) -> str:
     return "{" + ", ".join(f"{v:.17g}" for v in np.ravel(values)) + "}"
 
 
-def export_controller(controller: Controller, plant: Plant, fs_hz: float = 10_000.0, name: str = "resetlab") -> Exported:
+def export_controller(
+    controller: Controller, plant: Plant, fs_hz: float = 10_000.0, name: str = "resetlab"
+) -> Exported:
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,40}", name):
-        raise ResetLabError("name must be a C identifier (letters, digits, underscore; not starting with a digit)",
-                            "name")
+        raise ResetLabError(
+            "name must be a C identifier (letters, digits, underscore; not starting with a digit)", "name"
+        )
     if not (np.isfinite(fs_hz) and 100 <= fs_hz <= 1e6):
         raise ResetLabError("fs_hz must be between 100 Hz and 1 MHz", "fs_hz")
     sys, k = scaled_system(controller, plant)
@@ -105,9 +108,18 @@ double {name}_step({name}_state_t *s, double e)
     return u;
 }}
 """
-    js = {"name": name, "controller": controller.name, "fs_hz": fs_hz, "gain_scale": k,
-          "form": "x_k = Ad x_{k-1} + Bt (e_k + e_{k-1}); if sign(e_k) != sign(e_{k-1}): x_i <- gamma_i x_i for reset "
-                  "states; u_k = C x_k + D e_k (x_{-1} = 0, e_{-1} = 0)",
-          "Ad": dc.Ad.tolist(), "Bt": dc.Bt.tolist(), "C": dc.C.tolist(), "D": dc.D,
-          "gamma": dc.gamma.tolist(), "reset": [bool(r) for r in dc.is_reset]}
+    js = {
+        "name": name,
+        "controller": controller.name,
+        "fs_hz": fs_hz,
+        "gain_scale": k,
+        "form": "x_k = Ad x_{k-1} + Bt (e_k + e_{k-1}); if sign(e_k) != sign(e_{k-1}): x_i <- gamma_i x_i for reset "
+        "states; u_k = C x_k + D e_k (x_{-1} = 0, e_{-1} = 0)",
+        "Ad": dc.Ad.tolist(),
+        "Bt": dc.Bt.tolist(),
+        "C": dc.C.tolist(),
+        "D": dc.D,
+        "gamma": dc.gamma.tolist(),
+        "reset": [bool(r) for r in dc.is_reset],
+    }
     return Exported(name, fs_hz, k, header, source, js)

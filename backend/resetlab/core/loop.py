@@ -43,8 +43,11 @@ def gain_scale(sys: ResetStateSpace, plant: Plant, w_c_rad_s: float) -> float:
     """k with |k C_1(jw_c) P(jw_c)| = 1 (bandwidth normalisation; DF scales linearly with k)."""
     L = df_loop(sys, plant, np.array([float(w_c_rad_s)]))[0]
     if not np.isfinite(L) or L == 0:
-        raise ResetLabError(f"cannot normalise at w_c = {w_c_rad_s:g} rad/s: the loop gain there is "
-                            f"{'unknown (outside the plant data)' if not np.isfinite(L) else 'zero'}", "w_c_rad_s")
+        raise ResetLabError(
+            f"cannot normalise at w_c = {w_c_rad_s:g} rad/s: the loop gain there is "
+            f"{'unknown (outside the plant data)' if not np.isfinite(L) else 'zero'}",
+            "w_c_rad_s",
+        )
     return float(1.0 / abs(L))
 
 
@@ -101,8 +104,9 @@ def _brackets(y: np.ndarray) -> np.ndarray:
     return np.flatnonzero(ok[:-1] & ok[1:] & (s[:-1] * s[1:] < 0))
 
 
-def loop_margins(sys: ResetStateSpace, plant: Plant, scan_hz=SCAN_HZ, points: int = SCAN_POINTS,
-                 gain_scale_used: float = 1.0) -> Margins:
+def loop_margins(
+    sys: ResetStateSpace, plant: Plant, scan_hz=SCAN_HZ, points: int = SCAN_POINTS, gain_scale_used: float = 1.0
+) -> Margins:
     """All gain crossovers with PM, all phase crossovers with GM and the peak of |1/(1+L_1)|."""
     lo, hi = scan_hz
     plo, phi = plant.freq_range_hz()
@@ -128,8 +132,9 @@ def loop_margins(sys: ResetStateSpace, plant: Plant, scan_hz=SCAN_HZ, points: in
         is_gain = np.r_[np.ones(ig.size, bool), np.zeros(ip.size, bool)]
         roots = np.zeros(0)
         if idx.size:  # all brackets refined at once (Chandrupatla, scipy.optimize.elementwise.find_root)
-            roots = find_root(crossing_fun, (x[idx], x[idx + 1]), args=(is_gain,),
-                              tolerances={"xatol": 1e-11, "xrtol": 1e-11}).x
+            roots = find_root(
+                crossing_fun, (x[idx], x[idx + 1]), args=(is_gain,), tolerances={"xatol": 1e-11, "xrtol": 1e-11}
+            ).x
         Lr = L_at(roots)
     order = np.argsort(roots)
     crossings, gms = [], []
@@ -145,8 +150,11 @@ def loop_margins(sys: ResetStateSpace, plant: Plant, scan_hz=SCAN_HZ, points: in
         i = int(np.nanargmax(S))
         res = None
         if 0 < i < x.size - 1:
-            res = find_minimum(lambda xx: -np.abs(1.0 / (1.0 + L_at(xx))), (x[i - 1], x[i], x[i + 1]),
-                               tolerances={"xatol": 1e-7, "xrtol": 1e-7})  # peak |S|: error ~ (dx)^2
+            res = find_minimum(
+                lambda xx: -np.abs(1.0 / (1.0 + L_at(xx))),
+                (x[i - 1], x[i], x[i + 1]),
+                tolerances={"xatol": 1e-7, "xrtol": 1e-7},
+            )  # peak |S|: error ~ (dx)^2
         xs, smax = (res.x, -res.f_x) if res is not None and res.success and -res.f_x >= S[i] else (x[i], S[i])
         peak_db, peak_hz = 20 * np.log10(smax), np.exp(xs) / (2 * np.pi)
     else:

@@ -124,15 +124,21 @@ class FrdPlant(Plant):
         return np.where(inside, out, np.nan + 0j)
 
     def simulation_model(self):
-        raise PlantError("a measured FRF has no time-domain model: it can be used for frequency analysis only; "
-                         "fit a transfer function (kind 'tf') to simulate")
+        raise PlantError(
+            "a measured FRF has no time-domain model: it can be used for frequency analysis only; "
+            "fit a transfer function (kind 'tf') to simulate"
+        )
 
     def freq_range_hz(self):
         return float(self.freq_hz[0]), float(self.freq_hz[-1])
 
     def to_dict(self):
-        return {"kind": "frd", "freq_hz": self.freq_hz.tolist(), "re": self.response.real.tolist(),
-                "im": self.response.imag.tolist()}
+        return {
+            "kind": "frd",
+            "freq_hz": self.freq_hz.tolist(),
+            "re": self.response.real.tolist(),
+            "im": self.response.imag.tolist(),
+        }
 
 
 def tf_plant(num, den, delay_s: float = 0.0, name: str = "custom") -> TransferFunctionPlant:
@@ -149,8 +155,8 @@ def solve_stage_gain_delay(w_c_rad_s: float = STAGE_W_C_RAD_S, pm_deg: float = S
     |PID(jw_c) P0(jw_c)| K = 1 fixes K; the phase condition angle(PID P0)(jw_c) - w_c tau = -180° + PM fixes tau
     (P0 = 1/(s^2 + 2 zeta w_n s + w_n^2), DESIGN.md).
     """
-    from .presets import structure
     from .describing import hosidf_w
+    from .presets import structure
 
     pid = structure("pid").compile()
     w = np.array([w_c_rad_s])

@@ -71,8 +71,9 @@ def resolve_params(**params) -> dict[str, Any]:
         except (TypeError, ValueError):
             raise ResetLabError(f"{name} must be a number", f"params.{name}") from None
         if not np.isfinite(v) or v < spec.min or v > spec.max:
-            raise ResetLabError(f"{name} = {value!r} is outside [{spec.min:g}, {spec.max:g}] {spec.unit}".rstrip(),
-                                f"params.{name}")
+            raise ResetLabError(
+                f"{name} = {value!r} is outside [{spec.min:g}, {spec.max:g}] {spec.unit}".rstrip(), f"params.{name}"
+            )
         out[name] = v
     return out
 
@@ -105,8 +106,12 @@ def _band_pass(p, which: str | None) -> Block:
     hpf = tf([1.0, 0.0], [1.0, wb], reset=g if which == "hpf" else None, label="HPF s/(s+ω_b)")
     i_l = _integrator2(p, g if which == "iblpf" else None)
     i_h = _integrator2(p, g if which == "ibhpf" else None)
-    return parallel(gain(1.0, label="1"), series(i_l, lpf, label="I·LPF"), series(i_h, hpf, label="I·HPF"),
-                    label="band-pass reset factor")
+    return parallel(
+        gain(1.0, label="1"),
+        series(i_l, lpf, label="I·LPF"),
+        series(i_h, hpf, label="I·HPF"),
+        label="band-pass reset factor",
+    )
 
 
 def band_pass_factor(which: str | None = None, **params) -> Block:
@@ -154,8 +159,15 @@ def preset(preset_id: str, **params) -> Controller:
     """Preset controller with the paper's defaults; ``params`` override by name (see :data:`PARAMS`)."""
     p = resolve_params(**params)
     block, system = _compiled(preset_id, tuple((k, v) for k, v in p.items() if k not in _GAIN_ONLY))
-    return Controller(system=system, structure=block, name=PRESETS[preset_id], id=preset_id,
-                      normalize=bool(p["normalize"]), w_c_rad_s=p["w_c_rad_s"], params=p)
+    return Controller(
+        system=system,
+        structure=block,
+        name=PRESETS[preset_id],
+        id=preset_id,
+        normalize=bool(p["normalize"]),
+        w_c_rad_s=p["w_c_rad_s"],
+        params=p,
+    )
 
 
 def all_presets(**params) -> list[Controller]:

@@ -21,9 +21,9 @@ The disturbance w enters at the plant input, held, without the actuation delay.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numba
 import numpy as np
@@ -116,8 +116,35 @@ def discretise_plant(plant: Plant, fs_hz: float) -> DiscretePlant:
 
 
 @numba.njit(cache=True, nogil=True)
-def _run_batch(nst, Ad, Bt, Cc, Dc, gam, rst, Phi, G0, G1, Gw, Cp, Dp, delay, scn, ref, dist, noise, q_um, limit,
-               k_window, store, e_out, y_out, u_out, stats, u_hist):
+def _run_batch(
+    nst,
+    Ad,
+    Bt,
+    Cc,
+    Dc,
+    gam,
+    rst,
+    Phi,
+    G0,
+    G1,
+    Gw,
+    Cp,
+    Dp,
+    delay,
+    scn,
+    ref,
+    dist,
+    noise,
+    q_um,
+    limit,
+    k_window,
+    store,
+    e_out,
+    y_out,
+    u_out,
+    stats,
+    u_hist,
+):
     """Run J jobs (controller j on scenario scn[j]) of N samples each; no allocation inside the loop.
 
     stats[j] = (sum e^2 over the window, max |e| over the window, resets, samples run, stable, resets in window)
@@ -241,8 +268,9 @@ class Scenario:
         if self.kind not in ("step", "sine", "noise"):
             raise ResetLabError(f"scenario kind must be step, sine or noise, got {self.kind!r}", "scenario.kind")
         if self.target not in ("reference", "disturbance"):
-            raise ResetLabError(f"scenario target must be reference or disturbance, got {self.target!r}",
-                                "scenario.target")
+            raise ResetLabError(
+                f"scenario target must be reference or disturbance, got {self.target!r}", "scenario.target"
+            )
         for name in ("amplitude", "freq_hz", "rms"):
             v = getattr(self, name)
             if not np.isfinite(v):
@@ -283,7 +311,7 @@ class Scenario:
         warm = int(round(max(2.0, 5.0 / lo) * fs_hz))  # let the filter settle before the record starts
         white = np.random.default_rng(self.seed).standard_normal(n + warm)
         x = sig.sosfilt(sos, white)[warm:]
-        std = float(np.sqrt(np.mean(x ** 2))) if n else 1.0
+        std = float(np.sqrt(np.mean(x**2))) if n else 1.0
         return x * (self.rms / std) if std > 0 else x
 
 
@@ -390,9 +418,19 @@ def _pad_controllers(dcs: Sequence[DiscreteController]):
     return nst, Ad, Bt, Cc, Dc, gam, rst
 
 
-def run_kernel(dcs: Sequence[DiscreteController], dp: DiscretePlant, scn: np.ndarray, ref: np.ndarray,
-               dist: np.ndarray, noise: np.ndarray, q_um: float, limit: np.ndarray, k_window: int,
-               store: bool, threads: int = 1):
+def run_kernel(
+    dcs: Sequence[DiscreteController],
+    dp: DiscretePlant,
+    scn: np.ndarray,
+    ref: np.ndarray,
+    dist: np.ndarray,
+    noise: np.ndarray,
+    q_um: float,
+    limit: np.ndarray,
+    k_window: int,
+    store: bool,
+    threads: int = 1,
+):
     """Run the compiled kernel for jobs (controller dcs[j], scenario scn[j]); optionally on several threads."""
     J, N = len(dcs), ref.shape[1]
     shape = (J, N) if store else (J, 0)
@@ -402,9 +440,29 @@ def run_kernel(dcs: Sequence[DiscreteController], dp: DiscretePlant, scn: np.nda
 
     def part(sl):
         hist = np.zeros(N)
-        _run_batch(*(m[sl] for m in mats), dp.Phi, dp.G0, dp.G1, dp.Gw, dp.C, dp.D, dp.delay_samples, scn[sl],
-                   ref, dist, noise, float(q_um), limit, int(k_window), store, e_out[sl], y_out[sl], u_out[sl],
-                   stats[sl], hist)
+        _run_batch(
+            *(m[sl] for m in mats),
+            dp.Phi,
+            dp.G0,
+            dp.G1,
+            dp.Gw,
+            dp.C,
+            dp.D,
+            dp.delay_samples,
+            scn[sl],
+            ref,
+            dist,
+            noise,
+            float(q_um),
+            limit,
+            int(k_window),
+            store,
+            e_out[sl],
+            y_out[sl],
+            u_out[sl],
+            stats[sl],
+            hist,
+        )
 
     if threads > 1 and J > 1:
         chunks = np.array_split(np.arange(J), min(threads, J))
@@ -442,10 +500,18 @@ def _check_common(fs_hz: float, quantization_um: float, noise_rms_um: float):
 SIGNALS = ("e", "y", "u", "cumulative_psd")
 
 
-def simulate(controllers: Sequence[Controller | ResetStateSpace], plant: Plant, scenario: Scenario,
-             fs_hz: float = FS_HZ, settle_s: float | None = None, quantization_um: float = 0.0,
-             noise_rms_um: float = 0.0, noise_seed: int = 0, max_points: int | None = 5000,
-             signals: Sequence[str] = SIGNALS) -> list[SimResult]:
+def simulate(
+    controllers: Sequence[Controller | ResetStateSpace],
+    plant: Plant,
+    scenario: Scenario,
+    fs_hz: float = FS_HZ,
+    settle_s: float | None = None,
+    quantization_um: float = 0.0,
+    noise_rms_um: float = 0.0,
+    noise_seed: int = 0,
+    max_points: int | None = 5000,
+    signals: Sequence[str] = SIGNALS,
+) -> list[SimResult]:
     """Simulate each controller (normalised to its w_c on ``plant`` when asked) in closed loop.
 
     ``signals`` selects what the results carry besides the metrics (a subset of :data:`SIGNALS`); the
@@ -464,14 +530,16 @@ def simulate(controllers: Sequence[Controller | ResetStateSpace], plant: Plant, 
     if N < 2:
         raise ResetLabError(f"duration_s × fs_hz gives {N} samples; at least 2 are needed", "scenario.duration_s")
     if N * len(dcs) > MAX_SAMPLES:
-        raise ResetLabError(f"{N * len(dcs):,} simulated samples exceed the limit of {MAX_SAMPLES:,} per request",
-                            "scenario.duration_s")
+        raise ResetLabError(
+            f"{N * len(dcs):,} simulated samples exceed the limit of {MAX_SAMPLES:,} per request", "scenario.duration_s"
+        )
     settle = scenario.default_settle_s() if settle_s is None else float(settle_s)
     if not (np.isfinite(settle) and 0 <= settle < scenario.duration):
         raise ResetLabError("settle_s must be >= 0 and shorter than the scenario", "settle_s")
     k0 = int(round(settle * fs_hz))
-    e, y, u, stats = run_kernel(dcs, dp, np.zeros(len(dcs), np.int64), ref, dist, noise, quantization_um, limit,
-                                k0, True)
+    e, y, u, stats = run_kernel(
+        dcs, dp, np.zeros(len(dcs), np.int64), ref, dist, noise, quantization_um, limit, k0, True
+    )
     t = np.arange(N) / fs_hz
     out = []
     for j, c in enumerate(controllers):
@@ -484,7 +552,9 @@ def simulate(controllers: Sequence[Controller | ResetStateSpace], plant: Plant, 
             "max": float(stats[j, 1]) if win else None,
             "resets": int(stats[j, 2]) if has_reset else 0,
             "resets_in_window": int(stats[j, 5]) if has_reset else 0,
-            "overshoot_pct": None, "rise_time_s": None, "settling_time_s": None,
+            "overshoot_pct": None,
+            "rise_time_s": None,
+            "settling_time_s": None,
         }
         if scenario.kind == "step" and scenario.target == "reference" and stable:
             metrics.update(step_metrics(t[:done], y[j, :done], scenario.amplitude))
@@ -502,6 +572,9 @@ def simulate(controllers: Sequence[Controller | ResetStateSpace], plant: Plant, 
         picked = dict(zip(asked, kept))
         name = c.name if isinstance(c, Controller) else "controller"
         cid = c.id if isinstance(c, Controller) else None
-        out.append(SimResult(cid, name, stable, metrics, tt, picked.get("e"), picked.get("y"), picked.get("u"), cpsd,
-                             scaled[j][1]))
+        out.append(
+            SimResult(
+                cid, name, stable, metrics, tt, picked.get("e"), picked.get("y"), picked.get("u"), cpsd, scaled[j][1]
+            )
+        )
     return out

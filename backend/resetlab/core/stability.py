@@ -75,20 +75,29 @@ def h_beta(controller: Controller, plant: Plant, pade_order: int = 3, eps: float
     base_stable = bool(np.all(eig.real < 0) and not marginal.any())
     assumptions = [
         "reset when the controller input e crosses zero; reference and disturbance zero (internal stability)",
-        f"plant delay replaced by its Padé approximant of order {pade_order}" if plant.delay_s > 0 else
-        "plant without delay",
+        f"plant delay replaced by its Padé approximant of order {pade_order}"
+        if plant.delay_s > 0
+        else "plant without delay",
         "sufficient condition: 'not certified' does not prove instability",
     ]
     if n_rho == 0:
-        return Certificate(TEST_NAME, "certified" if base_stable else "not certified", base_stable, assumptions,
-                           "linear controller: stable exactly when the closed loop is" if base_stable else
-                           "linear controller with an unstable closed loop")
+        return Certificate(
+            TEST_NAME,
+            "certified" if base_stable else "not certified",
+            base_stable,
+            assumptions,
+            "linear controller: stable exactly when the closed loop is"
+            if base_stable
+            else "linear controller with an unstable closed loop",
+        )
     if not base_stable:
         worst = eig[np.argmax(eig.real)]
-        why = (f"the base-linear closed loop has a marginal mode (eigenvalue {worst:.3g}, e.g. an uncontrollable "
-               "integrator of a non-minimal realisation): not asymptotically stable, H_beta needs A Hurwitz"
-               if marginal.any() and np.all(eig.real <= 1e-9 * max(1.0, float(np.abs(eig).max()))) else
-               f"the base-linear closed loop is unstable (eigenvalue {worst:.4g})")
+        why = (
+            f"the base-linear closed loop has a marginal mode (eigenvalue {worst:.3g}, e.g. an uncontrollable "
+            "integrator of a non-minimal realisation): not asymptotically stable, H_beta needs A Hurwitz"
+            if marginal.any() and np.all(eig.real <= 1e-9 * max(1.0, float(np.abs(eig).max())))
+            else f"the base-linear closed loop is unstable (eigenvalue {worst:.4g})"
+        )
         return Certificate(TEST_NAME, "not certified", False, assumptions, why)
     # time scaling (A -> A / s_t keeps the LMI) and diagonal balancing (a similarity T) for conditioning
     s_t = float(np.max(np.abs(eig)))
@@ -97,7 +106,7 @@ def h_beta(controller: Controller, plant: Plant, pade_order: int = 3, eps: float
     Ti = np.diag(1.0 / d)
     As = Ti @ (A / s_t) @ T
     B0 = np.zeros((n, n_rho))
-    B0[n - n_rho:, :] = np.eye(n_rho)
+    B0[n - n_rho :, :] = np.eye(n_rho)
     B0s = Ti @ B0
     P = cp.Variable((n, n), symmetric=True)
     Prho = cp.Variable((n_rho, n_rho), symmetric=True)
@@ -118,7 +127,12 @@ def h_beta(controller: Controller, plant: Plant, pade_order: int = 3, eps: float
     except cp.error.SolverError as exc:
         status, margin = f"solver error: {exc}", float("nan")
     ok = status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and margin > eps
-    return Certificate(TEST_NAME, "certified" if ok else "not certified", True, assumptions,
-                       f"LMI margin t* = {margin:.3g} ({'feasible' if ok else 'no strictly feasible point'}; "
-                       f"Clarabel status: {status})",
-                       beta.value.ravel().tolist() if ok and beta.value is not None else None)
+    return Certificate(
+        TEST_NAME,
+        "certified" if ok else "not certified",
+        True,
+        assumptions,
+        f"LMI margin t* = {margin:.3g} ({'feasible' if ok else 'no strictly feasible point'}; "
+        f"Clarabel status: {status})",
+        beta.value.ravel().tolist() if ok and beta.value is not None else None,
+    )

@@ -14,7 +14,7 @@ from .errors import ResetLabError
 from .loop import scaled_system
 from .plants import Plant, stage_plant
 from .presets import PRESETS, all_presets
-from .simulate import FS_HZ, Scenario, discretise_controller, discretise_plant, run_kernel, _scenario_arrays
+from .simulate import FS_HZ, Scenario, _scenario_arrays, discretise_controller, discretise_plant, run_kernel
 
 UNIT_UM = 0.1  # the paper's unit: 100 nm, the encoder resolution
 TARGETS = ("reference", "disturbance")
@@ -32,8 +32,10 @@ _ROWS = {
     "cglp_pi2d": (4.37, 12, 11.30, 28, 44.32, 71, 0.81, 2, 134.49, 198, 248.43, 337),
 }
 MEASURED: dict[str, dict[str, dict[float, tuple[float, float]]]] = {
-    pid: {tg: {f: (float(row[2 * (3 * ti + fi)]), float(row[2 * (3 * ti + fi) + 1]))
-               for fi, f in enumerate(FREQS_HZ)} for ti, tg in enumerate(TARGETS)}
+    pid: {
+        tg: {f: (float(row[2 * (3 * ti + fi)]), float(row[2 * (3 * ti + fi) + 1])) for fi, f in enumerate(FREQS_HZ)}
+        for ti, tg in enumerate(TARGETS)
+    }
     for pid, row in _ROWS.items()
 }
 
@@ -55,8 +57,14 @@ class Cell:
     stable: bool
 
 
-def vibration_table(plant: Plant | None = None, fs_hz: float = FS_HZ, duration_s: float = 60.0,
-                    quantization_um: float = 0.0, threads: int = 2, **params) -> list[Cell]:
+def vibration_table(
+    plant: Plant | None = None,
+    fs_hz: float = FS_HZ,
+    duration_s: float = 60.0,
+    quantization_um: float = 0.0,
+    threads: int = 2,
+    **params,
+) -> list[Cell]:
     """The 8 presets × {reference, disturbance} × {0.5, 10, 20 Hz} matrix, scaled to the measured PID RMS.
 
     Reset systems with zero-crossing resets are homogeneous of degree one (scaling the input scales every
@@ -77,8 +85,19 @@ def vibration_table(plant: Plant | None = None, fs_hz: float = FS_HZ, duration_s
         ref, dist, noise, limit = _scenario_arrays(scs, fs_hz, 0.0, 0)
         jobs = [(si, ci) for si in range(len(scs)) for ci in range(len(dcs))]
         k0 = int(round(min(max(1.0, 2.0 / min(FREQS_HZ)), 0.5 * duration_s) * fs_hz))  # steady-state window
-        _, _, _, stats = run_kernel([dcs[ci] for _, ci in jobs], dp, np.array([si for si, _ in jobs], np.int64),
-                                    ref, dist, noise, q_um, limit, k0, False, threads=threads)
+        _, _, _, stats = run_kernel(
+            [dcs[ci] for _, ci in jobs],
+            dp,
+            np.array([si for si, _ in jobs], np.int64),
+            ref,
+            dist,
+            noise,
+            q_um,
+            limit,
+            k0,
+            False,
+            threads=threads,
+        )
         n = ref.shape[1] - k0
         out = {}
         for (si, ci), st in zip(jobs, stats):
@@ -96,6 +115,7 @@ def vibration_table(plant: Plant | None = None, fs_hz: float = FS_HZ, duration_s
         res = run(scale, quantization_um)
     else:
         res = {k: (v[0] * scale[k[0]], v[1] * scale[k[0]], v[2]) for k, v in unit.items()}
+
     def ratio(a, b, ok):
         return a / b if ok and b > 0 else None
 
@@ -106,9 +126,23 @@ def vibration_table(plant: Plant | None = None, fs_hz: float = FS_HZ, duration_s
         for ci, c in enumerate(controllers):
             rms, mx, ok = res[(si, ci)]
             m = MEASURED[c.id][tg][f]
-            cells.append(Cell(c.id, tg, f, scale[si], rms / UNIT_UM if ok else None, mx / UNIT_UM if ok else None,
-                              m[0], m[1], ratio(rms, p_rms, ok and p_ok), m[0] / m_pid[0],
-                              ratio(mx, p_max, ok and p_ok), m[1] / m_pid[1], ok))
+            cells.append(
+                Cell(
+                    c.id,
+                    tg,
+                    f,
+                    scale[si],
+                    rms / UNIT_UM if ok else None,
+                    mx / UNIT_UM if ok else None,
+                    m[0],
+                    m[1],
+                    ratio(rms, p_rms, ok and p_ok),
+                    m[0] / m_pid[0],
+                    ratio(mx, p_max, ok and p_ok),
+                    m[1] / m_pid[1],
+                    ok,
+                )
+            )
     return cells
 
 
@@ -120,15 +154,22 @@ def table_markdown(cells: list[Cell]) -> str:
     """One row per controller; per scenario: RMS predicted / measured (100 nm) and both as ratios to PID."""
     keys = [(tg, f) for tg in TARGETS for f in FREQS_HZ]
     head = "| controller | " + " | ".join(f"{'ref' if tg == 'reference' else 'dist'} {f:g} Hz" for tg, f in keys) + " |"
-    lines = ["RMS error in 100 nm: predicted (simulated, scaled so PID matches) / measured (paper Table 1); "
-             "[ratio to PID: predicted / measured]", "", head, "|---" * (len(keys) + 1) + "|"]
+    lines = [
+        "RMS error in 100 nm: predicted (simulated, scaled so PID matches) / measured (paper Table 1); "
+        "[ratio to PID: predicted / measured]",
+        "",
+        head,
+        "|---" * (len(keys) + 1) + "|",
+    ]
     by = {(c.preset, c.target, c.freq_hz): c for c in cells}
     for pid in PRESETS:
         row = [PRESETS[pid]]
         for tg, f in keys:
             c = by[(pid, tg, f)]
-            row.append(f"{_fmt(c.predicted_rms)} / {c.measured_rms:.2f} [{_fmt(c.predicted_rms_ratio)} / "
-                       f"{c.measured_rms_ratio:.2f}]")
+            row.append(
+                f"{_fmt(c.predicted_rms)} / {c.measured_rms:.2f} [{_fmt(c.predicted_rms_ratio)} / "
+                f"{c.measured_rms_ratio:.2f}]"
+            )
         lines.append("| " + " | ".join(row) + " |")
     lines += ["", "Max error in 100 nm: predicted / measured", "", head, "|---" * (len(keys) + 1) + "|"]
     for pid in PRESETS:
@@ -141,11 +182,29 @@ def table_markdown(cells: list[Cell]) -> str:
 
 
 def table_csv(cells: list[Cell]) -> str:
-    cols = ["preset", "target", "freq_hz", "amplitude", "predicted_rms", "measured_rms", "predicted_rms_ratio",
-            "measured_rms_ratio", "predicted_max", "measured_max", "predicted_max_ratio", "measured_max_ratio",
-            "stable"]
+    cols = [
+        "preset",
+        "target",
+        "freq_hz",
+        "amplitude",
+        "predicted_rms",
+        "measured_rms",
+        "predicted_rms_ratio",
+        "measured_rms_ratio",
+        "predicted_max",
+        "measured_max",
+        "predicted_max_ratio",
+        "measured_max_ratio",
+        "stable",
+    ]
     lines = [",".join(cols)]
     for c in cells:
-        lines.append(",".join("" if getattr(c, k) is None else (f"{getattr(c, k):.6g}" if isinstance(getattr(c, k), float)
-                                                                 else str(getattr(c, k))) for k in cols))
+        lines.append(
+            ",".join(
+                ""
+                if getattr(c, k) is None
+                else (f"{getattr(c, k):.6g}" if isinstance(getattr(c, k), float) else str(getattr(c, k)))
+                for k in cols
+            )
+        )
     return "\n".join(lines)

@@ -7,8 +7,8 @@ NonlinearConstraint on the DF loop's smallest phase margin. Every tried design i
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 from scipy.optimize import NonlinearConstraint, differential_evolution
@@ -38,11 +38,20 @@ class TuneResult:
     message: str = ""
 
 
-def tune_cglp(plant: Plant, params: dict | None = None, pm_floor_deg: float = 25.0, rms: float = 0.01,
-              band_hz: tuple[float, float] = (0.5, 30.0), duration_s: float = 10.0, seed: int = 0,
-              maxiter: int = 8, popsize: int = 6, w_r_bounds_rad_s: tuple[float, float] | None = None,
-              gamma_bounds: tuple[float, float] = (0.0, 0.9),
-              progress: Callable[[float, list[Trial]], None] | None = None) -> TuneResult:
+def tune_cglp(
+    plant: Plant,
+    params: dict | None = None,
+    pm_floor_deg: float = 25.0,
+    rms: float = 0.01,
+    band_hz: tuple[float, float] = (0.5, 30.0),
+    duration_s: float = 10.0,
+    seed: int = 0,
+    maxiter: int = 8,
+    popsize: int = 6,
+    w_r_bounds_rad_s: tuple[float, float] | None = None,
+    gamma_bounds: tuple[float, float] = (0.0, 0.9),
+    progress: Callable[[float, list[Trial]], None] | None = None,
+) -> TuneResult:
     """Best (w_r, gamma) of CgLp-PI²D for the seeded band-limited disturbance, with PM >= ``pm_floor_deg``."""
     base = resolve_params(**(params or {}))
     if not (np.isfinite(pm_floor_deg) and -180 < pm_floor_deg < 90):
@@ -64,8 +73,13 @@ def tune_cglp(plant: Plant, params: dict | None = None, pm_floor_deg: float = 25
         c = preset("cglp_pi2d", **p)
         pm = margins(c, plant).phase_margin_deg
         r = simulate([c], plant, scenario, max_points=10)[0]
-        trial = Trial(p["w_r_rad_s"], p["gamma"], r.metrics["rms"] if r.stable else None, pm,
-                      bool(r.stable and pm is not None and pm >= pm_floor_deg))
+        trial = Trial(
+            p["w_r_rad_s"],
+            p["gamma"],
+            r.metrics["rms"] if r.stable else None,
+            pm,
+            bool(r.stable and pm is not None and pm >= pm_floor_deg),
+        )
         memo[key] = trial
         trajectory.append(trial)
         if progress is not None:
@@ -81,8 +95,15 @@ def tune_cglp(plant: Plant, params: dict | None = None, pm_floor_deg: float = 25
         return t.phase_margin_deg if t.phase_margin_deg is not None else -180.0
 
     result = differential_evolution(
-        objective, bounds=[(np.log10(lo), np.log10(hi)), gamma_bounds], seed=seed, maxiter=maxiter,
-        popsize=popsize, tol=1e-3, polish=False, constraints=[NonlinearConstraint(pm_of, pm_floor_deg, np.inf)])
+        objective,
+        bounds=[(np.log10(lo), np.log10(hi)), gamma_bounds],
+        seed=seed,
+        maxiter=maxiter,
+        popsize=popsize,
+        tol=1e-3,
+        polish=False,
+        constraints=[NonlinearConstraint(pm_of, pm_floor_deg, np.inf)],
+    )
     feasible = [t for t in trajectory if t.feasible and t.rms is not None]
     best = min(feasible, key=lambda t: t.rms) if feasible else None
     baseline = evaluate(np.array([np.log10(base["w_r_rad_s"]), base["gamma"]]))

@@ -36,16 +36,26 @@ def _quat_mul(a, b):
     """Hamilton product of two (w, x, y, z) quaternions."""
     w1, x1, y1, z1 = a
     w2, x2, y2, z2 = b
-    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
+    return (
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+    )
 
 
 class StageView:
     """A viser server with two animated stages. ``controllers`` and ``scenario`` can be set from the API too."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, plant: Plant | None = None,
-                 controllers: tuple[str, str] = ("pi2d", "cglp_pi2d"), scenario: str = "step 1 µm (reference)",
-                 fps: float = 30.0):
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        plant: Plant | None = None,
+        controllers: tuple[str, str] = ("pi2d", "cglp_pi2d"),
+        scenario: str = "step 1 µm (reference)",
+        fps: float = 30.0,
+    ):
         self.plant = plant or stage_plant()
         self.server = viser.ViserServer(host=host, port=port, label="ResetLab stage", verbose=False)
         self.port = port
@@ -86,20 +96,43 @@ class StageView:
                 q = (np.cos(ang / 2), 0.0, 0.0, np.sin(ang / 2))  # rotation about z
                 # leaf flexures from the central mass to mass 3 (two thin plates)
                 for j, off in enumerate((-0.025, 0.025)):
-                    self._add("box", f"{root}/flexure_{arm}_{j}", dimensions=(0.08, 0.002, 0.025),
-                              color=(200, 200, 210), wxyz=q,
-                              position=(0.1 * ux - off * uy, 0.1 * uy + off * ux, 0.0))
-                mass = self._add("frame", f"{root}/mass_{arm}", show_axes=False, wxyz=q,
-                                 position=(R_ARM * ux, R_ARM * uy, 0.0))
+                    self._add(
+                        "box",
+                        f"{root}/flexure_{arm}_{j}",
+                        dimensions=(0.08, 0.002, 0.025),
+                        color=(200, 200, 210),
+                        wxyz=q,
+                        position=(0.1 * ux - off * uy, 0.1 * uy + off * ux, 0.0),
+                    )
+                mass = self._add(
+                    "frame", f"{root}/mass_{arm}", show_axes=False, wxyz=q, position=(R_ARM * ux, R_ARM * uy, 0.0)
+                )
                 self._add("box", f"{root}/mass_{arm}/body", dimensions=(0.05, 0.07, 0.03), color=(70, 110, 190))
-                self._add("box", f"{root}/mass_{arm}/encoder_scale", dimensions=(0.05, 0.01, 0.004),
-                          color=(230, 200, 60), position=(0, 0, -0.018))
-                self._add("box", f"{root}/encoder_{arm}", dimensions=(0.012, 0.012, 0.01), color=(40, 40, 40),
-                          position=(R_ARM * ux, R_ARM * uy, -0.028))
+                self._add(
+                    "box",
+                    f"{root}/mass_{arm}/encoder_scale",
+                    dimensions=(0.05, 0.01, 0.004),
+                    color=(230, 200, 60),
+                    position=(0, 0, -0.018),
+                )
+                self._add(
+                    "box",
+                    f"{root}/encoder_{arm}",
+                    dimensions=(0.012, 0.012, 0.01),
+                    color=(40, 40, 40),
+                    position=(R_ARM * ux, R_ARM * uy, -0.028),
+                )
                 # voice coil: a cylinder (axis z) turned 90° about the arm's tangent so it lies along the arm
                 tilt = _quat_mul(q, (np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4), 0.0))
-                self._add("cylinder", f"{root}/actuator_{arm}", radius=0.022, height=0.04, color=(180, 80, 60),
-                          wxyz=tilt, position=(0.215 * ux, 0.215 * uy, 0.0))
+                self._add(
+                    "cylinder",
+                    f"{root}/actuator_{arm}",
+                    radius=0.022,
+                    height=0.04,
+                    color=(180, 80, 60),
+                    wxyz=tilt,
+                    position=(0.215 * ux, 0.215 * uy, 0.0),
+                )
                 if arm == "1A":
                     self.moving[side] = mass
                     self.rest = (R_ARM * ux, R_ARM * uy)
@@ -121,8 +154,10 @@ class StageView:
 
         def changed(_):
             design = ((self.gui_a.value, self.gui_b.value), self.gui_scn.value)
-            if not getattr(self, "_syncing", False) and design != (getattr(self, "controllers", None),
-                                                                   getattr(self, "scenario", None)):
+            if not getattr(self, "_syncing", False) and design != (
+                getattr(self, "controllers", None),
+                getattr(self, "scenario", None),
+            ):
                 self.set_design(*design)
 
         for h in (self.gui_a, self.gui_b, self.gui_scn):
@@ -173,7 +208,9 @@ class StageView:
                 for side, node in self.moving.items():
                     d = self.displacement_um(side, self.time_s) * mag_m_per_um
                     node.position = (self.rest[0] + d * self.axis[0], self.rest[1] + d * self.axis[1], 0.0)
-                self.scale_label.text = f"displacement × {mag_m_per_um * 1e6:.0f} (1 µm shown as {mag_m_per_um * 1e3:.0f} mm)"
+                self.scale_label.text = (
+                    f"displacement × {mag_m_per_um * 1e6:.0f} (1 µm shown as {mag_m_per_um * 1e3:.0f} mm)"
+                )
                 self.gui_time.content = f"t = {self.time_s:.4f} s (scenario {self.scenario})"
                 self.frames += 1
             self._stop.wait(1.0 / self.fps)
