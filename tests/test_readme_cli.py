@@ -1,19 +1,44 @@
-"""The README's Python example runs as written; the CLI prints the margins table."""
+"""The README's Python examples run as written, the docs it links exist, it names every route, it stays within
+its size limit, and the CLI prints the margins table."""
 
 import pathlib
 import re
 import subprocess
 import sys
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+README_MAX_BYTES = 12_000
 
 
 def test_readme_python_examples_run():
-    text = (ROOT / "README.md").read_text()
+    text = README.read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, re.S)
     assert blocks
     for code in blocks:
         exec(compile(code, "README.md", "exec"), {})
+
+
+def test_readme_size_and_links():
+    assert README.stat().st_size <= README_MAX_BYTES
+    links = re.findall(r"\]\(([^)#]+?\.md)\)", README.read_text())
+    assert {"docs/architecture.md", "docs/performance.md"} <= set(links)
+    for link in links:
+        assert (ROOT / link).is_file(), link
+
+
+def test_readme_names_every_route():
+    from resetlab.api import create_app
+
+    text = README.read_text()
+    routes = create_app(static_dir=None).routes
+    paths = {p for p in (getattr(r, "path", "") for r in routes) if p.startswith("/api/")}
+    assert "/api/analyze" in paths and "/api/live" in paths
+    for path in paths:
+        assert path.split("{")[0] in text, path  # path parameters may be named differently in the README
+    assert "/docs" in text and "/openapi.json" in text
 
 
 def test_cli_margins_table():
@@ -24,3 +49,14 @@ def test_cli_margins_table():
     assert len(rows) == 8
     pid = rows[0].split("|")
     assert pid[1].strip() == "PID" and pid[2].strip() == "149.92" and pid[3].strip() == "30.00"
+
+
+def test_cli_commands_in_readme(capsys):
+    from resetlab.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    text = README.read_text()
+    for command in ("serve", "margins", "table"):
+        assert command in out and f"`{command}" in text, command
