@@ -33,10 +33,9 @@ def test_readme_names_every_route():
     from resetlab.api import create_app
 
     text = README.read_text()
-    routes = create_app(static_dir=None).routes
-    paths = {p for p in (getattr(r, "path", "") for r in routes) if p.startswith("/api/")}
-    assert "/api/analyze" in paths and "/api/live" in paths
-    for path in paths:
+    paths = [p for p in create_app(static_dir=None).openapi()["paths"] if p.startswith("/api/")]
+    assert "/api/analyze" in paths and "/api/simulate" in paths
+    for path in [*paths, "/api/live"]:  # the WebSocket is not in /openapi.json
         assert path.split("{")[0] in text, path  # path parameters may be named differently in the README
     assert "/docs" in text and "/openapi.json" in text
 
