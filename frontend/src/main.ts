@@ -404,10 +404,14 @@ class App {
 
   private copyLink(): void {
     const link = location.href;
-    navigator.clipboard?.writeText(link).then(
+    if (!navigator.clipboard) {
+      this.showNotice(`Link: ${link}`);
+      return;
+    }
+    navigator.clipboard.writeText(link).then(
       () => this.showNotice("Link copied to the clipboard."),
       () => this.showNotice(`Link: ${link}`),
-    ) ?? this.showNotice(`Link: ${link}`);
+    );
   }
 
   private exportCsv(): void {

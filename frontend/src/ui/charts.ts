@@ -128,7 +128,7 @@ export abstract class ChartCard {
   }
 
   /** What the chart draws over its curves (its draw hooks). */
-  protected drawOverCurves(_u: uPlot): void {}
+  protected abstract drawOverCurves(u: uPlot): void;
 
   /** Get ready for a drag that changes the curves of the controllers `ids` (see CurveOverlay). */
   prepareOverlay(ids: ReadonlySet<string>): void {
@@ -405,7 +405,7 @@ export class LineChart extends ChartCard {
       if (dataMin === null || dataMax === null || !Number.isFinite(dataMin) || !Number.isFinite(dataMax)) {
         return [0, 1];
       }
-      let low = yClampMin !== undefined ? Math.max(dataMin, yClampMin) : dataMin;
+      const low = yClampMin !== undefined ? Math.max(dataMin, yClampMin) : dataMin;
       let high = yClampMax !== undefined ? Math.min(dataMax, yClampMax) : dataMax;
       if (high <= low) high = low + 1;
       const pad = 0.05 * (high - low);
@@ -490,7 +490,7 @@ export class LineChart extends ChartCard {
     const index = this.curves.findIndex((curve) => curve.id === id);
     if (index < 0 || !this.curves[index].show || this.x.length === 0) return null;
     const values = this.curves[index].values;
-    let hi = this.x.findIndex((value) => value >= xValue);
+    const hi = this.x.findIndex((value) => value >= xValue);
     if (hi <= 0) return hi === 0 ? values[0] : null;
     const lo = hi - 1;
     const a = values[lo];

@@ -63,6 +63,8 @@ class TuneScatter extends ChartCard {
     this.setMessage(data.points.length ? null : "no design tried yet");
   }
 
+  protected drawOverCurves(): void {}
+
   clear(): void {
     this.destroyPlot();
     this.data = null;
