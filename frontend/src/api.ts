@@ -235,3 +235,30 @@ export const api = {
 export function isAbortError(error: unknown): boolean {
   return error instanceof DOMException && error.name === "AbortError";
 }
+
+/** The message for a request that never reached the server (fetch rejects with a TypeError). */
+export const unreachable = (detail: string): string => `cannot reach the ResetLab server (${detail})`;
+
+/** Any failure as validation issues: the API's own, or one general issue (shown next to the control or in the banner). */
+export function errorIssues(error: unknown): ValidationIssue[] {
+  if (error instanceof ApiError) return error.issues.length ? error.issues : [{ loc: [], msg: error.message }];
+  return [{ loc: [], msg: error instanceof TypeError ? unreachable(error.message) : String(error) }];
+}
+
+/** A failure in one line: the issues' messages. */
+export function issueText(error: unknown): string {
+  if (error instanceof ApiError) return error.issues.map((issue) => issue.msg).join("; ") || error.message;
+  return error instanceof TypeError ? unreachable(error.message) : String(error);
+}
+
+/** A failure in one line for a tool's error field: each issue with where it is, and the HTTP status unless 422. */
+export function describeError(error: unknown): string {
+  if (error instanceof ApiError) {
+    const where = (loc: (string | number)[]) => loc.filter((part) => part !== "body").join(".");
+    const text = error.issues.map((issue) => (where(issue.loc) ? `${where(issue.loc)}: ${issue.msg}` : issue.msg))
+      .join("; ") || error.message;
+    return error.status === 422 ? text : `${text} (HTTP ${error.status})`;
+  }
+  if (error instanceof TypeError) return unreachable(error.message);
+  return error instanceof Error ? error.message : String(error);
+}

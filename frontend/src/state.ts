@@ -117,6 +117,10 @@ export function plantSupportsTimeDomain(plant: PlantState): boolean {
   return plant.kind !== "frd";
 }
 
+/** Why a measured FRF plant cannot be simulated, and what to use instead (messages of the time-domain tools). */
+export const FRF_NO_TIME_MODEL = "a measured FRF has no time-domain model";
+export const USE_A_MODEL = "use the stage model or a transfer function";
+
 const isFiniteNumber = (value: unknown): value is number => typeof value === "number" && Number.isFinite(value);
 const isPositive = (value: unknown): value is number => isFiniteNumber(value) && value > 0;
 const isNumberArray = (value: unknown): value is number[] =>

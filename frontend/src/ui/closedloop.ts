@@ -3,7 +3,7 @@
 // error peaks drawn as markers over the curves and listed in a table with their deviation in dB.
 
 import uPlot from "uplot";
-import { ApiError } from "../api";
+import { describeError } from "../api";
 import {
   checkRows, closedLoopOf, dfErrorCurve, DEFAULT_CHECK_FREQS_HZ, formatFrequencyList, isResetResult,
   largestDifference, parseFrequencyList, pseudoSensitivityCurve, worstDeviation,
@@ -326,15 +326,4 @@ export class ClosedLoopPanel {
     });
     ctx.restore();
   }
-}
-
-export function describeError(error: unknown): string {
-  if (error instanceof ApiError) {
-    const where = (loc: (string | number)[]) => loc.filter((part) => part !== "body").join(".");
-    const text = error.issues.map((issue) => (where(issue.loc) ? `${where(issue.loc)}: ${issue.msg}` : issue.msg))
-      .join("; ") || error.message;
-    return error.status === 422 ? text : `${text} (HTTP ${error.status})`;
-  }
-  if (error instanceof TypeError) return `cannot reach the ResetLab server (${error.message})`;
-  return error instanceof Error ? error.message : String(error);
 }

@@ -1,9 +1,9 @@
 // "Export controller": POST /api/export discretises one controller of the current design (Tustin at fs, the
 // reset law as in the simulation) and returns a C header and source and a JSON description, offered as downloads.
 
+import { describeError } from "../api";
 import type { ControllerSpec, ExportRequest, ExportResponse } from "../types";
 import { formatNumber } from "../numeric";
-import { describeError } from "./closedloop";
 import { download, el, uniqueId, setText, setHidden } from "./dom";
 
 export interface ExportContext {

@@ -2,12 +2,12 @@
 // of the CgLp element at ω_c, show the achieved lead and the resulting phase margin, and apply the value to
 // the design (store → URL hash → replot).
 
+import { describeError } from "../api";
 import { sameParamsExcept, solvedValue } from "../closedloop";
 import { formatNumber, radSToDisplay, unitLabel } from "../numeric";
 import type { DesignSpec, DesignState, ParamValue } from "../state";
 import type { DesignStore } from "../store";
 import type { DesignCglpResponse, DesignSolveFor } from "../types";
-import { describeError } from "./closedloop";
 import { el, uniqueId, setProp, setText, setHidden } from "./dom";
 
 export interface DesignSolve {

@@ -3,7 +3,7 @@
 import { controllerStyle } from "../controllers";
 import { parseFrfCsv, type FrfLayout } from "../frf";
 import { formatNumber } from "../numeric";
-import type { DesignState, PlantState, ScenarioState } from "../state";
+import { FRF_NO_TIME_MODEL, type DesignState, type PlantState, type ScenarioState } from "../state";
 import type { DesignStore } from "../store";
 import type { ControllerSpec } from "../types";
 import { el, uniqueId, setProp, setText, setHidden } from "./dom";
@@ -45,7 +45,6 @@ function parseCoefficients(text: string): number[] | null {
   return values.length > 0 && values.every(Number.isFinite) ? values : null;
 }
 
-/** Plant: the stage model, a custom transfer function with delay, or a measured FRF (analysis only). */
 /** An inline error next to a panel: the panel's own check wins over the server's 422 until it clears. */
 class InlineError {
   readonly element: HTMLElement;
@@ -73,6 +72,19 @@ class InlineError {
   }
 }
 
+/** The stage model's transfer function in GET /api/presets' plants: where a custom one starts from. */
+export function stageHint(plants: unknown[]): { num?: number[]; den?: number[]; delay_s?: number } | null {
+  for (const plant of plants) {
+    const candidate = plant as { num?: unknown; den?: unknown; delay_s?: unknown };
+    if (Array.isArray(candidate.num) && Array.isArray(candidate.den)) {
+      return { num: candidate.num as number[], den: candidate.den as number[],
+        delay_s: typeof candidate.delay_s === "number" ? candidate.delay_s : 0 };
+    }
+  }
+  return null;
+}
+
+/** Plant: the stage model, a custom transfer function with delay, or a measured FRF (analysis only). */
 export class PlantPanel {
   private readonly radios = new Map<PlantState["kind"], HTMLInputElement>();
   private readonly numInput: HTMLInputElement;
@@ -85,7 +97,8 @@ export class PlantPanel {
   private readonly frdSection: HTMLElement;
   private loadedFrf: Extract<PlantState, { kind: "frd" }> | null = null;
 
-  constructor(parent: HTMLElement, private readonly store: DesignStore, stageHint: { num?: number[]; den?: number[]; delay_s?: number } | null) {
+  constructor(parent: HTMLElement, private readonly store: DesignStore, plants: unknown[]) {
+    const hint = stageHint(plants);
     const group = uniqueId("plant-kind");
     const choices: [PlantState["kind"], string][] = [
       ["stage", "stage model (paper)"],
@@ -105,11 +118,11 @@ export class PlantPanel {
     const denId = uniqueId("plant-den");
     const delayId = uniqueId("plant-delay");
     this.numInput = el("input", { type: "text", id: numId, "data-plant": "num", spellcheck: "false",
-      value: stageHint?.num?.join(", ") ?? "", placeholder: "e.g. 1" });
+      value: hint?.num?.join(", ") ?? "", placeholder: "e.g. 1" });
     this.denInput = el("input", { type: "text", id: denId, "data-plant": "den", spellcheck: "false",
-      value: stageHint?.den?.join(", ") ?? "", placeholder: "e.g. 1, 2, 1" });
+      value: hint?.den?.join(", ") ?? "", placeholder: "e.g. 1, 2, 1" });
     this.delayInput = el("input", { type: "number", id: delayId, step: "any", min: 0, "data-plant": "delay_s",
-      value: String(stageHint?.delay_s ?? 0) });
+      value: String(hint?.delay_s ?? 0) });
     const applyTf = el("button", { type: "button", "data-plant-apply": "tf" }, "apply TF");
     applyTf.addEventListener("click", () => this.applyTf());
     for (const input of [this.numInput, this.denInput, this.delayInput]) {
@@ -137,7 +150,7 @@ export class PlantPanel {
       el("label", { for: fileId }, "FRF file"), fileInput,
       el("label", { for: layoutId }, "columns (when the file has no header)"), this.layoutSelect,
       this.fileStatus,
-      el("div", { class: "hint" }, "A measured FRF has no time-domain model: step and vibration plots are off."));
+      el("div", { class: "hint" }, `Step and vibration plots are off: ${FRF_NO_TIME_MODEL}.`));
 
     this.error = new InlineError("plant");
     parent.append(radioList, this.tfSection, this.frdSection, this.error.element);

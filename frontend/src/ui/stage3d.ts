@@ -5,8 +5,8 @@
 // frames: measured 5 % of a core each, while the user drags sliders at the top), and the selectors follow changes
 // made in viser's own GUI while the panel is visible.
 
+import { describeError } from "../api";
 import type { ControllerSpec, VizRequest, VizState } from "../types";
-import { describeError } from "./closedloop";
 import { el, uniqueId, setText, setHidden } from "./dom";
 
 export interface Stage3dContext {

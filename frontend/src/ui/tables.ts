@@ -4,7 +4,8 @@
 import { controllerStyle } from "../controllers";
 import { formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
 import type { DesignState } from "../state";
-import type { AnalyzeResult, ControllerSpec, SimulationResult, StabilityResult, TableCell } from "../types";
+import type { StabilityView } from "../session/stability";
+import type { AnalyzeResult, ControllerSpec, SimulationResult, TableCell } from "../types";
 import { el, setAttr, setHidden, setText } from "./dom";
 
 function controllerCell(id: string, index: number, name: string): HTMLTableCellElement {
@@ -13,12 +14,6 @@ function controllerCell(id: string, index: number, name: string): HTMLTableCellE
   swatch.style.background = style.colour;
   return el("th", { scope: "row" }, swatch, style.name);
 }
-
-/** What the stability column shows: verdicts, an error for all rows (e.g. FRF plant), or nothing yet. */
-export type StabilityView =
-  | { kind: "results"; results: StabilityResult[] }
-  | { kind: "error"; text: string; title: string }
-  | { kind: "pending" };
 
 function badge(kind: "ok" | "muted" | "bad", text: string): HTMLElement {
   return el("span", { class: `badge badge-${kind}` }, text);

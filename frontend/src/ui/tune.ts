@@ -3,7 +3,7 @@
 // feasible design is compared with the current one (baseline), and "apply best" writes ω_r and γ into the design.
 
 import uPlot from "uplot";
-import { ApiError } from "../api";
+import { ApiError, describeError } from "../api";
 import { formatNumber, radSToDisplay, unitLabel } from "../numeric";
 import type { DesignSpec, DesignState, ParamValue } from "../state";
 import type { DesignStore } from "../store";
@@ -12,7 +12,6 @@ import {
 } from "../tune";
 import type { TunePoint, TuneRequest, TuneStarted, TuneStatus } from "../types";
 import { ChartCard } from "./charts";
-import { describeError } from "./closedloop";
 import { el, uniqueId, setProp, setText, setHidden } from "./dom";
 
 export const TUNE_POLL_MS = 500;

@@ -1,0 +1,114 @@
+// Request bodies built from the design: what each route is asked for the design on screen. No DOM.
+
+import { plantRequest, type DesignState } from "../state";
+import type {
+  AnalyzeRequest, ClosedLoopCheckRequest, ControllerRequest, DesignCglpRequest, DesignSolveFor, ExportRequest,
+  ScenarioRequest, ScenarioTarget, SimulateRequest, SimulationSignal, StabilityRequest, TableRequest, TuneRequest,
+} from "../types";
+import type { TuneField } from "../tune";
+import { CHECK_HARMONICS } from "../closedloop";
+
+/** Frequency grid of every analysis: wide enough for ω_b = 0.01 Hz and the plant's delay (< 90° of delay phase per point). */
+export const FREQUENCY_GRID = { f_min_hz: 1e-3, f_max_hz: 1e4, points: 320 };
+export const SAMPLE_RATE_HZ = 10_000;
+export const MAX_TIME_POINTS = 2000;
+/** While dragging, fewer points (min/max decimated, so peaks stay): a quarter of the JSON to encode and parse. */
+export const LIVE_MAX_TIME_POINTS = 500;
+/** Short horizons while dragging, so time plots keep up; the full ones come on release. */
+export const LIVE_DURATION_S = { step: 0.05, sine: 0.5 };
+/** Padé order of the plant delay in the stability test. */
+export const STABILITY_PADE_ORDER = 3;
+
+export const TIME_CHANNELS = ["step", "sine", "noise"] as const;
+export type TimeChannelName = (typeof TIME_CHANNELS)[number];
+/** Each time plot asks only for the signal it draws. */
+export const PLOT_SIGNALS: Record<TimeChannelName, SimulationSignal[]> = {
+  step: ["y"], sine: ["e"], noise: ["cumulative_psd"],
+};
+
+/** What the closed-loop check and the stability test depend on besides their own inputs: plant and parameters. */
+export function designKey(design: DesignState): string {
+  return JSON.stringify([plantRequest(design.plant), design.params]);
+}
+
+/** The plant as sent, as JSON: tells whether an answer was made for the plant the design has now. */
+export function plantKey(design: DesignState): string {
+  return JSON.stringify(plantRequest(design.plant));
+}
+
+/** Every controller `ids` with the design's parameters. */
+export function controllerRequests(ids: readonly string[], design: DesignState): ControllerRequest[] {
+  return ids.map((preset) => ({ preset, params: { ...design.params } }));
+}
+
+export function analyzeRequest(ids: readonly string[], design: DesignState): AnalyzeRequest {
+  return {
+    plant: plantRequest(design.plant),
+    controllers: controllerRequests(ids, design),
+    grid: FREQUENCY_GRID,
+    harmonics: design.harmonicN, // highest odd order: the response holds 3 … n
+  };
+}
+
+/** The scenario of time plot `name`: short horizons while `live`; the noise spectrum always has its full record. */
+export function scenarioRequest(name: TimeChannelName, design: DesignState, live: boolean): ScenarioRequest {
+  const scenario = design.scenario;
+  const horizon = (full: number, short: number) => (live ? Math.min(full, short) : full);
+  if (name === "step") {
+    return { kind: "step", target: "reference", amplitude: 1,
+      duration_s: horizon(scenario.stepDurationS, LIVE_DURATION_S.step) };
+  }
+  if (name === "sine") {
+    return { kind: "sine", target: scenario.target, freq_hz: scenario.sineFreqHz, amplitude: scenario.sineAmplitude,
+      duration_s: horizon(scenario.sineDurationS, LIVE_DURATION_S.sine) };
+  }
+  return { kind: "noise", target: scenario.target, rms: scenario.noiseRms, band_hz: scenario.noiseBandHz,
+    duration_s: scenario.noiseDurationS, seed: 0 };
+}
+
+/** The point budget of a time plot's simulation. */
+export const maxTimePoints = (live: boolean): number => (live ? LIVE_MAX_TIME_POINTS : MAX_TIME_POINTS);
+
+export function simulateRequest(analyzed: AnalyzeRequest, controllers: ControllerRequest[], name: TimeChannelName,
+  scenario: ScenarioRequest, live: boolean): SimulateRequest {
+  return {
+    plant: analyzed.plant,
+    controllers,
+    scenario,
+    fs_hz: SAMPLE_RATE_HZ,
+    quantization_um: 0,
+    max_points: maxTimePoints(live),
+    signals: PLOT_SIGNALS[name],
+  };
+}
+
+export function stabilityRequest(ids: readonly string[], design: DesignState): StabilityRequest {
+  return { plant: plantRequest(design.plant), controllers: controllerRequests(ids, design),
+    pade_order: STABILITY_PADE_ORDER };
+}
+
+export function closedLoopCheckRequest(design: DesignState, controllers: ControllerRequest[], freqHz: number[],
+  target: ScenarioTarget): ClosedLoopCheckRequest {
+  return { plant: plantRequest(design.plant), controllers, freq_hz: freqHz, harmonics: CHECK_HARMONICS, target };
+}
+
+export function designCglpRequest(design: DesignState, targetLeadDeg: number, solveFor: DesignSolveFor):
+  DesignCglpRequest {
+  return { plant: plantRequest(design.plant), params: { ...design.params }, target_lead_deg: targetLeadDeg,
+    solve_for: solveFor };
+}
+
+export function tableRequest(design: DesignState): TableRequest {
+  return { plant: plantRequest(design.plant), params: design.params };
+}
+
+export function tuneRequest(design: DesignState, form: Record<TuneField, number>): TuneRequest {
+  return { plant: plantRequest(design.plant), params: { ...design.params }, pm_floor_deg: form.pm_floor_deg,
+    rms: form.rms, band_hz: [...design.scenario.noiseBandHz] as [number, number], duration_s: form.duration_s,
+    seed: form.seed, maxiter: form.maxiter, popsize: form.popsize };
+}
+
+export function exportRequest(design: DesignState, id: string, fsHz: number, name: string): ExportRequest {
+  return { plant: plantRequest(design.plant), controller: { preset: id, params: { ...design.params } },
+    fs_hz: fsHz, name };
+}

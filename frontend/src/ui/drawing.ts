@@ -1,0 +1,171 @@
+// Drawing the analysis and the simulations: the frequency plots (Bode magnitude and phase, harmonic, sensitivity,
+// Nyquist) with the margins and closed-loop panels, and the time plots (step, sine error, cumulative PSD).
+
+import uPlot from "uplot";
+import { isIdenticallyZero, magnitudeDb, phaseDeg, sensitivityDb, unitLabel, unwrapDeg, freqHzToDisplay } from "../numeric";
+import { controllerStyle } from "../controllers";
+import { PHASE_ANCHOR_DEG } from "../export";
+import { perObject } from "../memo";
+import type { TimeChannelName } from "../session/requests";
+import { FRF_NO_TIME_MODEL, plantSupportsTimeDomain, USE_A_MODEL, type DesignState, type FrequencyUnit } from "../state";
+import type { AnalyzeResponse, ComplexSeries, ControllerSpec, SimulateResponse, SimulationResult } from "../types";
+import type { LineChart, NyquistChart } from "./charts";
+import type { CurveSpec } from "./charts";
+import type { ClosedLoopPanel } from "./closedloop";
+import { setText } from "./dom";
+import type { MarginsTable, TimeMetricsTable } from "./tables";
+
+// The curves of controllers an answer did not recompute stay the same arrays, so the charts reuse their paths.
+const magnitudeDbOf = perObject(magnitudeDb);
+const unwrappedPhaseDegOf = perObject((loop: ComplexSeries) => unwrapDeg(phaseDeg(loop), PHASE_ANCHOR_DEG));
+const sensitivityDbOf = perObject(sensitivityDb);
+
+export interface Charts {
+  magnitude: LineChart;
+  phase: LineChart;
+  harmonic: LineChart;
+  sensitivity: LineChart;
+  nyquist: NyquistChart;
+  step: LineChart;
+  sine: LineChart;
+  cpsd: LineChart;
+}
+
+/** The chart of time plot `name`. */
+export function timeChart(charts: Charts, name: TimeChannelName): LineChart {
+  return name === "step" ? charts.step : name === "sine" ? charts.sine : charts.cpsd;
+}
+
+/** The charts an analysis redraws. */
+export const frequencyCharts = (charts: Charts) =>
+  [charts.magnitude, charts.phase, charts.harmonic, charts.sensitivity, charts.nyquist];
+
+export interface DrawingTargets {
+  charts: Charts;
+  margins: MarginsTable;
+  timeMetrics: TimeMetricsTable;
+  closedLoop: ClosedLoopPanel;
+}
+
+export class Drawing {
+  private displayedGrid: { freqHz: number[]; units: FrequencyUnit; x: number[] } | null = null;
+
+  constructor(private readonly controllers: ControllerSpec[], private readonly targets: DrawingTargets) {}
+
+  curveStyle(id: string, index: number) {
+    const controller = this.controllers.find((c) => c.id === id);
+    return controllerStyle(id, index, controller?.name);
+  }
+
+  /** The frequency plots, the margins and (from the last committed analysis) the closed-loop plot. */
+  drawFrequency(analysis: AnalyzeResponse | null, closedLoopAnalysis: AnalyzeResponse | null, design: DesignState):
+    void {
+    if (!analysis) return;
+    const { charts, margins, closedLoop } = this.targets;
+    const x = this.frequencyAxis(analysis.freq_hz, design.units);
+    const xLabel = `frequency (${unitLabel(design.units)})`;
+    const curves = (values: (result: AnalyzeResponse["results"][number]) => CurveSpec["values"]) =>
+      analysis.results.map((result, index): CurveSpec => {
+        const style = this.curveStyle(result.id, index);
+        return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
+          values: values(result), show: design.visible[result.id] ?? true };
+      });
+    charts.magnitude.render(x, curves((r) => magnitudeDbOf(r.loop)), xLabel);
+    charts.phase.render(x, curves((r) => unwrappedPhaseDegOf(r.loop)), xLabel);
+    charts.sensitivity.render(x, curves((r) => sensitivityDbOf(r.loop)), xLabel);
+
+    charts.nyquist.render(analysis.results.map((result, index) => {
+      const style = this.curveStyle(result.id, index);
+      return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
+        re: result.loop.re, im: result.loop.im, show: design.visible[result.id] ?? true };
+    }));
+    margins.render(analysis.results, design);
+    if (closedLoopAnalysis) closedLoop.render(closedLoopAnalysis, design);
+    this.drawHarmonic(analysis, design, x, xLabel);
+  }
+
+  /** The frequency grid in display units: the last array while the grid and the units are the same. */
+  private frequencyAxis(freqHz: number[], units: FrequencyUnit): number[] {
+    const last = this.displayedGrid;
+    if (last && last.units === units && last.freqHz.length === freqHz.length &&
+      last.freqHz.every((f, i) => f === freqHz[i])) return last.x;
+    const x = freqHz.map((f) => freqHzToDisplay(f, units));
+    this.displayedGrid = { freqHz, units, x };
+    return x;
+  }
+
+  /** n-th harmonic: the harmonic loop H_n(ω)·P(jnω) when the API sends it, else the controller's HOSIDF. */
+  private drawHarmonic(analysis: AnalyzeResponse, design: DesignState, x: number[], xLabel: string): void {
+    const n = String(design.harmonicN);
+    if (!analysis.results.some((r) => r.hosidf[n] || r.harmonic_loops?.[n])) {
+      return; // harmonic n not computed yet: the request for it is on its way
+    }
+    const withLoops = analysis.results.some((r) => r.harmonic_loops?.[n]);
+    const resetResults = analysis.results.filter((r) => !isIdenticallyZero(r.harmonic_loops?.[n] ?? r.hosidf[n]));
+    const harmonicCurves = resetResults.map((result): CurveSpec => {
+      const index = analysis.results.indexOf(result);
+      const style = this.curveStyle(result.id, index);
+      const series = (withLoops ? result.harmonic_loops?.[n] : result.hosidf[n])!;
+      return { id: result.id, label: style.name, colour: style.colour, dash: style.dash,
+        values: magnitudeDbOf(series), show: design.visible[result.id] ?? true };
+    });
+    const chart = this.targets.charts.harmonic;
+    setText(chart.card.querySelector("h3")!, withLoops
+      ? `Harmonic n = ${n}: |H${n}(ω)·P(j${n}ω)| of the reset controllers`
+      : `Harmonic n = ${n}: HOSIDF |H${n}(ω)| of the reset controllers`);
+    chart.render(x, harmonicCurves, xLabel);
+  }
+
+  /** The time plots say why they are off for a plant without a time-domain model, and are cleared. */
+  updateTimeMessages(design: DesignState): void {
+    const { charts, timeMetrics } = this.targets;
+    const allowed = plantSupportsTimeDomain(design.plant);
+    const message = allowed ? null : `Time-domain plots are off: ${FRF_NO_TIME_MODEL} to simulate (${USE_A_MODEL}).`;
+    for (const chart of [charts.step, charts.sine, charts.cpsd]) chart.setMessage(message);
+    if (!allowed) {
+      charts.step.clear();
+      charts.sine.clear();
+      charts.cpsd.clear();
+      timeMetrics.render({}, design);
+    }
+  }
+
+  /** Time plot `name` from `simulations[name]`, and the time-domain metrics of all three. */
+  drawTime(name: TimeChannelName, simulations: Partial<Record<TimeChannelName, SimulateResponse>>,
+    design: DesignState): void {
+    const response = simulations[name];
+    if (!response || !plantSupportsTimeDomain(design.plant)) return;
+    const results = response.results;
+    const chart = timeChart(this.targets.charts, name);
+    const styled = (result: SimulationResult, index: number) => {
+      const style = this.curveStyle(result.id, index);
+      return { id: result.id, label: result.stable ? style.name : `${style.name} (unstable)`, colour: style.colour,
+        dash: style.dash, show: design.visible[result.id] ?? true };
+    };
+    // Each controller has its own sample times (min/max decimation); uPlot.join aligns them on one x.
+    const tables = results.map((result): uPlot.AlignedData => {
+      if (name === "noise") {
+        const psd = result.cumulative_psd ?? { freq_hz: [], value: [] };
+        const keep = psd.freq_hz.flatMap((f, i) => (f > 0 ? [i] : [])); // log axis: drop DC
+        if (keep.length === 0) return [[1], [null]];
+        return [keep.map((i) => freqHzToDisplay(psd.freq_hz[i], design.units)),
+          keep.map((i) => (result.stable ? psd.value[i] : null))];
+      }
+      const timeS = result.t_s;
+      if (timeS.length === 0) return [[0], [null]];
+      const signal = (name === "step" ? result.y : result.e) ?? timeS.map(() => null);
+      return [timeS, result.stable ? signal : timeS.map(() => null)];
+    });
+    const joined = uPlot.join(tables);
+    const curves = results.map((result, index): CurveSpec => ({ ...styled(result, index),
+      values: joined[index + 1] as CurveSpec["values"] }));
+    const xLabel = name === "noise" ? `frequency (${unitLabel(design.units)})` : "time (s)";
+    if (name === "sine") {
+      chart.card.querySelector("h3")!.textContent =
+        `Error e, ${design.scenario.sineFreqHz} Hz sine ${design.scenario.target} (${design.scenario.target === "reference" ? "µm" : "V"} amplitude ${design.scenario.sineAmplitude})`;
+    }
+    chart.render(joined[0] as number[], curves, xLabel);
+    this.targets.timeMetrics.render({ step: simulations.step?.results, sine: simulations.sine?.results,
+      noise: simulations.noise?.results }, design);
+  }
+}
