@@ -9,6 +9,7 @@ import type { DesignSpec, DesignState } from "../state";
 import type { DesignStore } from "../store";
 import type { LineChart } from "./charts";
 import { el, setAttr, setHidden } from "./dom";
+import { hideSyncedCursor } from "./uplot-private";
 
 export interface HandleSpec {
   param: string;
@@ -74,9 +75,7 @@ export class BodeHandles {
       knob.setPointerCapture(event.pointerId);
       // Hide the (synced) cursor: it would stay where the pointer crossed the plot on its way to the handle, and
       // every redraw of the drag would update it and the legends of all five frequency plots.
-      const hide = this.plot?.setCursor as ((opts: { left: number; top: number }, fire: boolean, publish: boolean) =>
-        void) | undefined;
-      hide?.call(this.plot, { left: -10, top: -10 }, true, true);
+      if (this.plot) hideSyncedCursor(this.plot);
       this.dragging = entry();
       // the plot does not move during a drag: measuring it once spares a forced layout per pointer move
       this.overRect = this.plot?.over.getBoundingClientRect() ?? null;

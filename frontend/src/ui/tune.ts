@@ -11,7 +11,7 @@ import {
   parseTuneField, sameParamsExceptTuned, scatterData, TUNE_FIELDS, tunedValues, type ScatterData, type TuneField,
 } from "../tune";
 import type { TunePoint, TuneRequest, TuneStarted, TuneStatus } from "../types";
-import { ChartCard } from "./charts";
+import { ChartCard } from "./chartcard";
 import { el, uniqueId, setProp, setText, setHidden } from "./dom";
 
 export const TUNE_POLL_MS = 500;

@@ -1,6 +1,6 @@
 import { describe, expect, it } from "vitest";
 import type uPlot from "uplot";
-import { extent, partlyChanged, reusingPaths } from "../src/ui/charts";
+import { extent, partlyChanged, reusingPaths } from "../src/ui/overlay";
 
 /** The parts of a uPlot instance a path builder reads. */
 function fakePlot(data: unknown[], xRange = [1, 10], yRange = [-20, 20]) {
