@@ -5,12 +5,8 @@
 // init script), Emulation (viewport, focus) and Input (the mouse). No Network domain and no automation framework
 // sit in the page's way, so the page runs as in a user's browser, with one client asking for little.
 // playwrightPage (--playwright) drives the same page through Playwright, as the browser tests do. Playwright
-// attaches to every target, enables Network, Runtime, Page and Log on each, and handles every event Chromium then
-// sends in its Node process (each WebSocket frame included, i.e. every 79 kB live answer a second time); on this
-// 2-core VM that is CPU the page, the server and the compositor compete for. Measured 2026-12-14 (interleaved,
-// see frontend/README.md): slider drag p95 medians 20.4–41.8 ms through Playwright and 19.1–23.2 ms with CDP in a
-// quiet phase, 57 and 37 ms in a slow one, and under load from busy loops 51 and 40 ms. Playwright's own
-// Chromium switches, given to the CDP driver, did not slow the drags: the cost is the client, not the switches.
+// enables Network, Runtime, Page and Log on every target and handles every event Chromium then sends in its Node
+// process (each WebSocket frame included): CPU the page, the server and the compositor compete for on 2 cores.
 
 import { spawn } from "node:child_process";
 import fs from "node:fs";

@@ -14,8 +14,7 @@
 // The pointer moves as a mouse does: one move every 16 ms (60 Hz) sent without waiting for the page, which takes
 // them in at most once per frame (Chromium coalesces pointer moves), so a busy page gets fewer, larger steps.
 // --acked waits for the page to take each move before the next one is sent, as Playwright's mouse.move does: the
-// page then sets the pace (every 30–50 ms on this 2-core VM, 20–30 inputs per second); this is how the
-// bench drove the pointer until 2026-12-13 and its figures are kept comparable that way.
+// page then sets the pace (fewer, larger steps).
 // A last pass moves one position at a time and waits for the redraw (pure round trip, no queueing).
 //
 // The bench drives Chromium over the DevTools protocol directly (bench/page.mjs: only Runtime, Page, Emulation and
@@ -23,10 +22,9 @@
 // included) on the same 2 cores as the drag; --playwright runs the same drags through Playwright, as the browser
 // tests drive the page, to compare.
 //
-// One drag gives 30–45 inputs, so its p95 is its second or third slowest input, and on this noisy VM the p95 of
-// one drag swings between 20 and 60 ms from run to run. Each pass is therefore repeated (--repeat, default 5,
-// the passes interleaved) and judged on the median of its drags' p95 (the guide's rule for noisy machines:
-// report medians); every drag's p95 and the p95 of all inputs pooled are printed too.
+// One drag gives 30–45 inputs, so its p95 is its second or third slowest input and swings from drag to drag on a
+// shared machine. Each pass is therefore repeated (--repeat, default 5, the passes interleaved) and judged on the
+// median of its drags' p95; every drag's p95 and the p95 of all inputs pooled are printed too.
 // Goals: frequency p95 ≤ 50 ms (page at the top), with time plots p95 ≤ 200 ms (time plots in view), ≥ 20
 // frequency redraws per second.
 
@@ -257,11 +255,10 @@ async function randomStart(page) {
 }
 
 /**
- * How fast this VM is right now, to read a run's drag figures against: a fixed CPython loop (6 million additions)
- * timed before each drag, alone and two at once, and the share of CPU time the hypervisor took (steal, /proc/stat)
- * over the drags. With two free cores two loops at once take as long as one. The machine has quiet and slow phases:
- * on 2026-12-14 one loop took ~400 ms and two at once ~430 ms in a quiet one; 520–690 ms and 780–860 ms in a slow
- * one, which is then closer to one core than to two. PYTHON overrides the interpreter.
+ * How fast the machine is right now, to read a run's drag figures against: a fixed CPython loop (6 million
+ * additions) timed before each drag, alone and two at once, and the share of CPU time the hypervisor took (steal,
+ * /proc/stat) over the drags. With two free cores two loops at once take as long as one. PYTHON overrides the
+ * interpreter.
  */
 function stealTicks() {
   try {

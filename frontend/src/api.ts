@@ -194,9 +194,7 @@ export class LiveSocket {
 /**
  * Answers that go over the socket: at most this many controller × frequency (analyze) or controller × sample
  * (simulate) values. Chromium takes a WebSocket message in through a small buffer it refills step by step, each
- * step a task on a busy machine, so large answers arrive sooner over HTTP. Measured with the UI bench on 2 cores:
- * an ω_c drag (8 controllers × 320 frequencies, 0.54 MB answers) had p50 49–62 ms over the socket vs 37–46 ms over
- * HTTP; an ω_b drag (4 controllers, 0.27 MB) was no slower over the socket, and ω_r (1 controller) much faster.
+ * step a task on a busy machine, so large answers arrive sooner over HTTP.
  */
 export const LIVE_MAX_VALUES = { analyze: 4 * 320, simulate: 8 * 500 };
 

@@ -1,14 +1,9 @@
 // Which controllers a parameter enters, learned from the API's own answers, so a drag asks only for those.
 //
-// When two successive full analyses differ in exactly one parameter, the controllers whose analysed
-// response (fingerprint) changed are the ones that parameter enters, everything else being equal. While that
-// parameter is dragged with the rest of the design fixed, only those controllers are sent; the others'
-// results are reused from the last full answer (they depend on nothing that changed). Which controllers a
-// numeric parameter enters is a matter of their structure (DESIGN.md: each preset uses its own subset of the one
-// parameter set), not of the other parameters' values, so what was learned holds for any values of those; the
-// switches (booleans such as `normalize`), the plant, grid, harmonics and shown controllers stay part of the
-// context. Until 2026-12-14 any other value counted too: after each change of another parameter, a drag's first
-// two inputs asked for all eight controllers (0.54 MB answers over HTTP, 17–47 ms round trips).
+// When two successive full analyses differ in exactly one parameter, the controllers whose analysed response
+// (fingerprint) changed are the ones it enters. That is a matter of the presets' structure, not of the other
+// parameters' values, so it holds for any values of those; switches (booleans such as `normalize`), plant, grid,
+// harmonics and controllers stay part of the context.
 
 import type { AnalyzeRequest, AnalyzeResponse } from "./types";
 

@@ -1,10 +1,9 @@
-// Keys of the client-side cache of simulation results per controller (an LruCache in main.ts).
+// Keys of the per-controller cache of simulation results (session/session.ts): while ω_r is dragged only
+// CgLp-PI²D changes, and the seven others need no new simulation.
 //
-// While ω_r is dragged only CgLp-PI²D changes; re-simulating the seven others would cost the server ~10 ms
-// each for nothing. A controller is identified by what the API says it is: its describing function, first
-// higher harmonic and gain scale on the analysis grid (two parameter sets giving bit-identical responses
-// are the same system for simulation, e.g. k_p under bandwidth normalisation). A simulation result is
-// reused when the controller, plant, scenario, sample rate and point budget are all the same.
+// A controller is identified by what the API says it is: its describing function, first higher harmonic and gain
+// scale on the analysis grid (bit-identical responses are the same system, e.g. k_p under bandwidth
+// normalisation). A result is reused when controller, plant, scenario, sample rate and point budget are the same.
 
 import { perObject } from "./memo";
 import type { AnalyzeResult } from "./types";

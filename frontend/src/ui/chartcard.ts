@@ -8,8 +8,15 @@ import { CurveOverlay, partlyChanged } from "./overlay";
 
 export const axisFont = "11px system-ui, sans-serif";
 /** Curve width in CSS pixels: one device pixel at ratio 1 is Skia's hairline path, far cheaper to rasterise. */
-export const CURVE_WIDTH_PX = 1;
+const CURVE_WIDTH_PX = 1;
 export const gridStroke = "#e4e4e4";
+
+/** A curve's series options, as every chart draws it: its style, visibility and path builder, no points. */
+export function curveSeries(curve: { label: string; colour: string; dash?: number[]; show: boolean },
+  paths: uPlot.Series.PathBuilder): uPlot.Series {
+  return { label: curve.label, stroke: curve.colour, width: CURVE_WIDTH_PX, dash: curve.dash, show: curve.show, paths,
+    points: { show: false } };
+}
 
 /** Which cards are on screen (at least partly): one observer for all of them. */
 const onScreenCards = new WeakMap<Element, ChartCard>();

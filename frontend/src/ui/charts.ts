@@ -3,7 +3,7 @@
 
 import uPlot from "uplot";
 import { formatNumber, type Curve } from "../numeric";
-import { axisFont, ChartCard, CURVE_WIDTH_PX, gridStroke, logTicks, numberTicks } from "./chartcard";
+import { axisFont, ChartCard, curveSeries, gridStroke, logTicks, numberTicks } from "./chartcard";
 import { el, setAttr } from "./dom";
 import { CurveOverlay, extent, partlyChanged, reusingPaths } from "./overlay";
 
@@ -192,14 +192,8 @@ export class LineChart extends ChartCard {
       series: [
         { label: xLabel, value: (_u, value) => formatNumber(value, 4) },
         ...curves.map((curve) => ({
-          label: curve.label,
-          stroke: curve.colour,
-          width: CURVE_WIDTH_PX,
-          dash: curve.dash,
-          show: curve.show,
+          ...curveSeries(curve, paths),
           spanGaps: spanGaps ?? false,
-          paths,
-          points: { show: false },
           value: (_u: uPlot, value: number | null) => formatNumber(value, 4),
         })),
       ],
@@ -365,13 +359,7 @@ export class NyquistChart extends ChartCard {
       series: [
         {},
         ...this.curves.map((curve) => ({
-          label: curve.label,
-          stroke: curve.colour,
-          width: CURVE_WIDTH_PX,
-          dash: curve.dash,
-          show: curve.show,
-          paths,
-          points: { show: false },
+          ...curveSeries(curve, paths),
           facets: [{ scale: "x", auto: false }, { scale: "y", auto: false }],
         })),
       ] as uPlot.Series[],

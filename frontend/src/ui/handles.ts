@@ -69,8 +69,7 @@ export class BodeHandles {
       event.preventDefault();
       event.stopPropagation();
       // The handle takes the focus (arrow keys then move it), as a slider does when grabbed. Left in a numeric
-      // entry, the focus would make every drag step rewrite a focused text field: a caret update and a
-      // synchronous layout each time (about 1 ms a step).
+      // entry, the focus would make every drag step rewrite a focused text field (a caret update and a layout).
       knob.focus({ preventScroll: true });
       knob.setPointerCapture(event.pointerId);
       // Hide the (synced) cursor: it would stay where the pointer crossed the plot on its way to the handle, and

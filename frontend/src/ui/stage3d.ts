@@ -1,9 +1,8 @@
 // "Stage in 3D": the viser view the server runs on its own port (GET /api/viz says which), embedded as an
 // iframe, with the two animated controllers and the scenario chosen here (POST /api/viz). The iframe is
 // loaded when the panel scrolls into view (a WebGL scene costs CPU the 2D plots would rather have) and unloaded
-// when it has been off screen for a while (the connected view keeps the server animating and the page taking its
-// frames: measured 5 % of a core each, while the user drags sliders at the top), and the selectors follow changes
-// made in viser's own GUI while the panel is visible.
+// when it has been off screen for a while (a connected view keeps the server animating and the page taking its
+// frames); the selectors follow changes made in viser's own GUI while the panel is visible.
 
 import { describeError } from "../api";
 import type { ControllerSpec, VizRequest, VizState } from "../types";
