@@ -1,8 +1,16 @@
-"""Property fuzzing of the OpenAPI contract with schemathesis (bounded, seeded): no input produces a 5xx."""
+"""Property fuzzing of the OpenAPI contract with schemathesis (bounded, seeded): no input produces a 5xx, and every
+answer has a documented status, content type and the declared schema."""
+
+from typing import Any
 
 import schemathesis
 from hypothesis import HealthCheck, settings
-from schemathesis.checks import not_a_server_error
+from schemathesis.checks import (
+    content_type_conformance,
+    not_a_server_error,
+    response_schema_conformance,
+    status_code_conformance,
+)
 
 from resetlab.api import create_app
 
@@ -11,16 +19,17 @@ schema = schemathesis.openapi.from_asgi("/openapi.json", create_app(static_dir=N
 SLOW = ("/api/table", "/api/tune", "/api/closed_loop_check")
 FAST = schema.exclude(path=list(SLOW))
 SLOW_OPS = schema.include(path=list(SLOW))
-SETTINGS = dict(deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+SETTINGS: dict[str, Any] = dict(deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+CHECKS = [not_a_server_error, status_code_conformance, content_type_conformance, response_schema_conformance]
 
 
 @FAST.parametrize()
 @settings(max_examples=60, **SETTINGS)
 def test_no_server_errors(case):
-    case.call_and_validate(checks=[not_a_server_error])
+    case.call_and_validate(checks=CHECKS)
 
 
 @SLOW_OPS.parametrize()
 @settings(max_examples=5, **SETTINGS)  # each example simulates for seconds (table: 48 runs of up to 120 s)
 def test_slow_operations_no_server_errors(case):
-    case.call_and_validate(checks=[not_a_server_error])
+    case.call_and_validate(checks=CHECKS)

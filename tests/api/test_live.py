@@ -4,10 +4,8 @@ import json
 import threading
 
 import pytest
-from fastapi.testclient import TestClient
 
 from resetlab.api import app as server
-from resetlab.api import create_app
 
 ANALYZE = {
     "controllers": [{"preset": "cglp_pi2d"}, {"preset": "pid"}],
@@ -19,11 +17,6 @@ SIMULATE = {
     "scenario": {"kind": "step", "duration_s": 0.02},
     "max_points": 50,
 }
-
-
-@pytest.fixture(scope="module")
-def client():
-    return TestClient(create_app(static_dir=None))
 
 
 def ask(ws, msg_id, path, body):

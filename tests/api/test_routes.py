@@ -17,11 +17,6 @@ from resetlab.core.presets import PRESETS, preset
 IDS = list(PRESETS)
 
 
-@pytest.fixture(scope="module")
-def client():
-    return TestClient(create_app())
-
-
 def _c(d):
     return np.array([complex(r, i) for r, i in zip(d["re"], d["im"])])
 

@@ -18,7 +18,7 @@ from fastapi import FastAPI, Request, WebSocket, WebSocketDisconnect
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 from starlette.concurrency import run_in_threadpool
 
 from .. import __version__
@@ -38,6 +38,20 @@ from ..core.table1 import UNIT_UM, vibration_table
 from ..core.tuning import tune_cglp
 from .schemas import (
     AnalyzeRequest,
+    AnalyzeResponse,
+    ClosedLoopCheckResponse,
+    DesignCglpResponse,
+    ErrorResponse,
+    ExportResponse,
+    ParseErrorResponse,
+    HealthResponse,
+    PresetsResponse,
+    SimulateResponse,
+    StabilityResponse,
+    TableResponse,
+    TuneStarted,
+    TuneStatus,
+    VizState,
     CglpDesignRequest,
     ClosedLoopCheckRequest,
     ControllerSpec,
@@ -724,6 +738,36 @@ class _TooLarge(Exception):
     pass
 
 
+_REFUSALS = {
+    400: "the body could not be read",
+    404: "no such resource",
+    413: "request body over the limit (2 MB)",
+    422: "refused: where in the request (`loc`) and why (`msg`)",
+    429: "too many tuning jobs running",
+}
+
+
+def answers(model: type[BaseModel], *refusals: int, status: int = 200) -> dict[int | str, dict[str, Any]]:
+    """The ``responses=`` of a route: its answer's model (documented, not validated: routes return orjson bytes)
+    and the refusals it can give, each an :class:`ErrorResponse`."""
+    documented: dict[int | str, dict[str, Any]] = {status: {"model": model}}
+    for code in refusals:
+        documented[code] = {
+            "model": ParseErrorResponse if code == 400 else ErrorResponse,
+            "description": _REFUSALS[code],
+        }
+    return documented
+
+
+EXPORT_FILE_ANSWERS: dict[int | str, dict[str, Any]] = {
+    200: {
+        "description": "the file, as an attachment",
+        "content": {"text/x-c": {"schema": {"type": "string"}}, "application/json": {"schema": {"type": "object"}}},
+    },
+    422: {"model": ErrorResponse, "description": _REFUSALS[422]},
+}
+
+
 def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_seconds: float = 300.0) -> FastAPI:
     """The app; ``stage_view`` is the running :class:`resetlab.viz.StageView` (3D view), if any; tuning jobs
     stop after ``tune_seconds``."""
@@ -740,11 +784,11 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
     async def _refused(_: Request, exc: Exception):
         return JSONResponse({"detail": error_detail(exc)}, status_code=422)
 
-    @app.get("/api/health")
+    @app.get("/api/health", response_model=None, responses=answers(HealthResponse))
     def health() -> dict[str, str]:
         return {"status": "ok", "version": __version__}
 
-    @app.get("/api/presets")
+    @app.get("/api/presets", response_model=None, responses=answers(PresetsResponse))
     def presets() -> dict[str, Any]:
         p = stage_plant()
         return {
@@ -767,11 +811,11 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
             ],
         }
 
-    @app.post("/api/analyze")
+    @app.post("/api/analyze", responses=answers(AnalyzeResponse, 422, 413, 400))
     def analyze(req: AnalyzeRequest) -> Response:
         return json_response(_analyze(req))
 
-    @app.post("/api/simulate")
+    @app.post("/api/simulate", responses=answers(SimulateResponse, 422, 413, 400))
     def simulate(req: SimulateRequest) -> Response:
         return json_response(_simulate(req))
 
@@ -779,19 +823,19 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
     async def live(ws: WebSocket) -> None:
         await _LiveSocket(ws).serve()
 
-    @app.post("/api/table")
+    @app.post("/api/table", responses=answers(TableResponse, 422, 413, 400))
     def table(req: TableRequest) -> Response:
         return json_response(_table(req))
 
-    @app.post("/api/closed_loop_check")
+    @app.post("/api/closed_loop_check", responses=answers(ClosedLoopCheckResponse, 422, 413, 400))
     def closed_loop_check(req: ClosedLoopCheckRequest) -> Response:
         return json_response(_closed_loop_check(req))
 
-    @app.post("/api/design/cglp")
+    @app.post("/api/design/cglp", responses=answers(DesignCglpResponse, 422, 413, 400))
     def design_cglp(req: CglpDesignRequest) -> Response:
         return json_response(_design_cglp(req))
 
-    @app.get("/api/viz")
+    @app.get("/api/viz", responses=answers(VizState))
     def viz_state() -> Response:
         """Where the 3D stage view (viser) listens and what it shows; ``port`` null when it is not running."""
         if stage_view is None:
@@ -808,7 +852,7 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
             }
         )
 
-    @app.post("/api/viz")
+    @app.post("/api/viz", responses=answers(VizState, 422, 413, 400))
     def viz_set(req: VizRequest) -> Response:
         if stage_view is None:
             raise FieldError(("body",), "the 3D view is not running (start the server without --no-viser)")
@@ -818,7 +862,7 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
             raise FieldError(("body", "scenario"), str(exc)) from None
         return viz_state()
 
-    @app.post("/api/export")
+    @app.post("/api/export", responses=answers(ExportResponse, 422, 413, 400))
     def export(req: ExportRequest) -> Response:
         ex = _export(req.plant, req.controller, req.fs_hz, req.name)
         return json_response(
@@ -831,7 +875,7 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
             }
         )
 
-    @app.get("/api/export/{preset_id}/{filename}")
+    @app.get("/api/export/{preset_id}/{filename}", responses=EXPORT_FILE_ANSWERS)
     def export_file(preset_id: str, filename: str, request: Request) -> Response:
         """Download ``resetlab.h``, ``resetlab.c`` or ``resetlab.json`` of a preset on the stage model.
 
@@ -859,11 +903,11 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
         media = "application/json" if ext == "json" else "text/x-c"
         return Response(text, media_type=media, headers={"Content-Disposition": f'attachment; filename="{filename}"'})
 
-    @app.post("/api/stability")
+    @app.post("/api/stability", responses=answers(StabilityResponse, 422, 413, 400))
     def stability(req: StabilityRequest) -> Response:
         return json_response(_stability(req))
 
-    @app.post("/api/tune", status_code=202)
+    @app.post("/api/tune", status_code=202, responses=answers(TuneStarted, 422, 413, 400, 429, status=202))
     def tune(req: TuneRequest) -> Response:
         try:
             job_id = jobs.start(req)
@@ -882,7 +926,7 @@ def create_app(static_dir: Path | None = STATIC_DIR, stage_view=None, tune_secon
             )
         return JSONResponse({"job_id": job_id, "poll": f"/api/tune/{job_id}"}, status_code=202)
 
-    @app.get("/api/tune/{job_id}")
+    @app.get("/api/tune/{job_id}", responses=answers(TuneStatus, 404, 422))
     def tune_status(job_id: str) -> Response:
         job = jobs.get(job_id)
         if job is None:

@@ -11,11 +11,11 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ..core import blocks as core_blocks
-from ..core.controller import Controller
-from ..core.errors import ResetLabError
-from ..core.plants import Plant, frd_plant, stage_plant, tf_plant
-from ..core.presets import PARAMS, preset
+from ...core import blocks as core_blocks
+from ...core.controller import Controller
+from ...core.errors import ResetLabError
+from ...core.plants import Plant, frd_plant, stage_plant, tf_plant
+from ...core.presets import PARAMS, preset
 
 MAX_FREQS = 20_000
 MAX_CONTROLLERS = 16

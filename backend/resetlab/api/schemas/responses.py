@@ -1,0 +1,340 @@
+"""The answers of the API: pydantic models describing each JSON body exactly as the routes serialise it.
+
+The routes answer with pre-serialised orjson bytes; these models document the answers in /openapi.json (the
+frontend generates its TypeScript types from it) and are not used to validate them. Class names follow the
+frontend's interfaces. Non-finite numbers are written as null, so every computed float is ``float | None``;
+fields the server always writes are required (no default), fields it may leave out have a default of None.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+Num = float | None
+"""A computed float: null where it is not finite (NaN, infinity)."""
+
+Loc = list[str | int]
+
+
+def _absent_not_null(schema: dict[str, Any]) -> None:
+    """An optional field is left out of the answer, never null: drop its default and its null alternative."""
+    required = set(schema.get("required", ()))
+    for name, prop in schema.get("properties", {}).items():
+        if name in required:
+            continue
+        prop.pop("default", None)
+        alternatives = [a for a in prop.get("anyOf", ()) if a != {"type": "null"}]
+        if "anyOf" in prop and len(alternatives) == 1:
+            del prop["anyOf"]
+            prop.update(alternatives[0])
+
+
+class Answer(BaseModel):
+    model_config = ConfigDict(extra="forbid", json_schema_extra=_absent_not_null)
+
+
+# ------------------------------------------------------------------------------------------------
+# Shared pieces
+
+
+class ComplexSeries(Answer):
+    """A complex array, as its real and imaginary parts (null where not finite)."""
+
+    re: list[Num]
+    im: list[Num]
+
+
+class Complex(Answer):
+    """One complex number (null parts where not finite)."""
+
+    re: Num
+    im: Num
+
+
+class ValidationIssue(Answer):
+    """Where in the request (``loc``) and why (``msg``) it was refused."""
+
+    loc: Loc
+    msg: str
+    type: str
+
+
+class ErrorResponse(Answer):
+    """The body of every refusal (422, 404, 413, 429): a list of issues."""
+
+    detail: list[ValidationIssue]
+
+
+class ParseErrorResponse(Answer):
+    """A body that could not be read at all (not UTF-8 text, say): FastAPI's 400, with a message."""
+
+    detail: str
+
+
+# ------------------------------------------------------------------------------------------------
+# meta
+
+
+class HealthResponse(Answer):
+    status: Literal["ok"]
+    version: str
+
+
+class ParamSpec(Answer):
+    value: float | bool
+    unit: str
+    min: float | None
+    max: float | None
+    label: str
+
+
+class PresetController(Answer):
+    """A preset controller (the frontend's ``ControllerSpec``) with its block structure."""
+
+    id: str
+    name: str
+    structure: dict[str, Any] = Field(description="the block tree, as accepted by a controller's `blocks`")
+
+
+class StagePlantInfo(Answer):
+    """The built-in stage model, with its coefficients."""
+
+    kind: Literal["stage"]
+    name: str
+    num: list[float]
+    den: list[float]
+    delay_s: float
+    default: bool
+
+
+class PlantKindInfo(Answer):
+    """A kind of plant a request may give, with the fields it needs."""
+
+    kind: Literal["tf", "frd"]
+    name: str
+    fields: list[str]
+
+
+class PresetsResponse(Answer):
+    params: dict[str, ParamSpec]
+    controllers: list[PresetController]
+    plants: list[StagePlantInfo | PlantKindInfo]
+
+
+# ------------------------------------------------------------------------------------------------
+# analysis
+
+
+class Crossover(Answer):
+    freq_hz: float
+    phase_margin_deg: float
+
+
+class GainMargin(Answer):
+    freq_hz: float
+    gain_margin_db: float
+
+
+class Margins(Answer):
+    crossovers: list[Crossover]
+    gain_margins: list[GainMargin]
+    peak_sensitivity_db: Num
+    peak_sensitivity_freq_hz: Num
+    phase_margin_deg: Num
+
+
+class ClosedLoop(Answer):
+    """Closed-loop error for a unit sine input at each analysis frequency: the first harmonic E_1, the higher odd
+    harmonics E_n and the pseudo-sensitivity S∞ (dB, the peak of their sum)."""
+
+    e1: ComplexSeries
+    harmonics: dict[str, ComplexSeries]
+    pseudo_sensitivity_db: list[Num]
+    assumption: str
+
+
+class AnalyzeResult(Answer):
+    id: str | None = Field(description="the preset's id; null for a controller given by blocks or ss")
+    name: str
+    gain_scale: Num
+    df: ComplexSeries
+    hosidf: dict[str, ComplexSeries] = Field(description="by odd harmonic order 3, 5, ...")
+    loop: ComplexSeries
+    harmonic_loops: dict[str, ComplexSeries]
+    loop_phase_deg: list[Num] | None
+    sensitivity: ComplexSeries
+    undefined_points: int = Field(description="frequencies where the loop is not defined (null values)")
+    margins: Margins | None = Field(description="null when the request asked for no margins")
+    closed_loop: ClosedLoop | None = Field(default=None, description="for a sine reference; absent if not asked")
+    closed_loop_disturbance: ClosedLoop | None = Field(
+        default=None, description="for a sine disturbance at the plant input; absent if not asked"
+    )
+
+
+class AnalyzeResponse(Answer):
+    freq_hz: list[float]
+    results: list[AnalyzeResult]
+
+
+# ------------------------------------------------------------------------------------------------
+# simulation
+
+
+class SimulationMetrics(Answer):
+    rms: Num
+    max: Num
+    resets: int
+    resets_in_window: int
+    overshoot_pct: Num
+    rise_time_s: Num
+    settling_time_s: Num
+
+
+class CumulativePsd(Answer):
+    freq_hz: list[Num]
+    value: list[Num]
+
+
+class SimulationResult(Answer):
+    id: str | None
+    name: str
+    stable: bool
+    gain_scale: Num
+    metrics: SimulationMetrics
+    t_s: list[Num] = Field(description="empty unless e, y or u is asked for")
+    e: list[Num] | None = Field(default=None, description="present when asked for in `signals`")
+    y: list[Num] | None = None
+    u: list[Num] | None = None
+    cumulative_psd: CumulativePsd | None = None
+
+
+class SimulateResponse(Answer):
+    fs_hz: float
+    results: list[SimulationResult]
+
+
+class TableCell(Answer):
+    preset: str
+    target: Literal["reference", "disturbance"]
+    freq_hz: float
+    amplitude: Num
+    predicted_rms: Num
+    predicted_max: Num
+    measured_rms: Num
+    measured_max: Num
+    predicted_rms_ratio: Num
+    measured_rms_ratio: Num
+    predicted_max_ratio: Num
+    measured_max_ratio: Num
+    stable: bool
+
+
+class TableResponse(Answer):
+    unit: str
+    unit_um: float
+    duration_s: float
+    cells: list[TableCell]
+
+
+# ------------------------------------------------------------------------------------------------
+# closed loop
+
+
+class ClosedLoopCheckPoint(Answer):
+    freq_hz: float
+    predicted_peak_db: Num
+    simulated_peak_db: Num
+    deviation_db: Num
+    resets_per_period: Num
+    resets_as_assumed: bool
+    stable: bool
+    predicted_harmonics: dict[str, Complex]
+    simulated_harmonics: dict[str, Complex]
+
+
+class ClosedLoopCheckResult(Answer):
+    id: str | None
+    name: str
+    points: list[ClosedLoopCheckPoint]
+
+
+class ClosedLoopCheckResponse(Answer):
+    assumption: str
+    target: Literal["reference", "disturbance"]
+    results: list[ClosedLoopCheckResult]
+
+
+class StabilityResult(Answer):
+    id: str | None
+    name: str
+    test: str
+    verdict: Literal["certified", "not certified"]
+    base_linear_stable: bool
+    assumptions: list[str]
+    detail: str
+    beta: list[Num] | None
+
+
+class StabilityResponse(Answer):
+    results: list[StabilityResult]
+
+
+# ------------------------------------------------------------------------------------------------
+# design, export, tuning, 3D view
+
+
+class DesignCglpResponse(Answer):
+    solve_for: Literal["w_r_rad_s", "gamma"]
+    value: Num
+    lead_deg: Num
+    phase_margin_deg: Num
+    params: dict[str, float | bool]
+
+
+class ExportResponse(Answer):
+    name: str
+    fs_hz: float
+    gain_scale: Num
+    files: dict[str, str] = Field(description="NAME.h, NAME.c and NAME.json by file name")
+    json_: dict[str, Any] = Field(alias="json", description="the discretised controller (NAME.json's content)")
+
+
+class TuneStarted(Answer):
+    job_id: str
+    poll: str = Field(description="the URL to poll: GET /api/tune/{job_id}")
+
+
+class TunePoint(Answer):
+    w_r_rad_s: float
+    gamma: float
+    rms: Num
+    phase_margin_deg: Num
+    feasible: bool
+
+
+class JobError(Answer):
+    """Why a tuning job failed: where in its request (``loc``) and why (``msg``)."""
+
+    loc: Loc
+    msg: str
+
+
+class TuneStatus(Answer):
+    status: Literal["running", "done", "error"]
+    progress: float
+    trajectory: list[TunePoint]
+    best: TunePoint | None
+    baseline: TunePoint | None
+    params: dict[str, float | bool] | None
+    message: str
+    error: JobError | None
+
+
+class VizState(Answer):
+    port: int | None = Field(description="where the 3D view (viser) listens; null when it is not running")
+    scenarios: list[str]
+    controllers: list[str] | None
+    scenario: str | None
+    nodes: int | None = Field(default=None, description="scene nodes; absent when the view is not running")

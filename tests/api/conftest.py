@@ -1,0 +1,42 @@
+"""Shared fixtures of the API tests: a client whose every answer is checked against /openapi.json."""
+
+from collections.abc import Callable
+
+import httpx
+import pytest
+import schemathesis
+from fastapi import FastAPI
+from fastapi.testclient import TestClient
+
+from resetlab.api import create_app
+
+SCHEMA = schemathesis.openapi.from_dict(create_app(static_dir=None).openapi())
+
+
+def conforms(response: httpx.Response) -> None:
+    """Raise unless ``response`` has a documented status and matches the schema documented for it."""
+    operation = SCHEMA.find_operation_by_path(response.request.method, response.request.url.path)
+    if operation is None:  # the socket, the static files
+        return
+    response.read()
+    assert operation.responses.find_by_status_code(response.status_code) is not None, (
+        f"{response.request.method} {response.request.url.path}: undocumented status {response.status_code}"
+    )
+    operation.validate_response(response)
+
+
+def conforming_client(app: FastAPI) -> TestClient:
+    client = TestClient(app)
+    client.event_hooks["response"] = [conforms]
+    return client
+
+
+@pytest.fixture(scope="module")
+def client() -> TestClient:
+    return conforming_client(create_app())
+
+
+@pytest.fixture
+def new_client() -> Callable[..., TestClient]:
+    """A client of a fresh app (fresh caches, its own options): ``new_client(static_dir=None, ...)``."""
+    return lambda **options: conforming_client(create_app(**options))
