@@ -4,7 +4,7 @@ import { defineConfig } from "eslint/config";
 import tseslint from "typescript-eslint";
 
 export default defineConfig(
-  { ignores: ["src/**/*.gen.ts"] },
+  { ignores: ["src/generated/**"] },
   {
     files: ["src/**/*.ts"],
     extends: [js.configs.recommended, tseslint.configs.recommended],
