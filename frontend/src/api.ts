@@ -10,6 +10,7 @@ import type {
   DesignCglpResponse,
   ExportRequest,
   ExportResponse,
+  HealthResponse,
   PresetsResponse,
   StabilityRequest,
   StabilityResponse,
@@ -205,8 +206,7 @@ export const live = new LiveSocket(() => {
 });
 
 export const api = {
-  health: (signal?: AbortSignal) =>
-    requestJson<{ status: string; version?: string }>(`${API_ROOT}/health`, { signal }),
+  health: (signal?: AbortSignal) => requestJson<HealthResponse>(`${API_ROOT}/health`, { signal }),
   presets: (signal?: AbortSignal) => requestJson<PresetsResponse>(`${API_ROOT}/presets`, { signal }),
   analyze: (request: AnalyzeRequest, signal?: AbortSignal) => live.post<AnalyzeResponse>("analyze", request, signal,
     request.controllers.length * request.grid.points <= LIVE_MAX_VALUES.analyze),

@@ -129,5 +129,5 @@ export function solvedValue(
   if (!spec) return { error: `unknown parameter ${name}` };
   const value = typeof response.params?.[name] === "number" ? (response.params[name] as number) : response.value;
   const problem = paramProblem(name, spec, value);
-  return problem ? { error: problem } : { name, value };
+  return problem ? { error: problem } : { name, value: value as number }; // no problem: a finite number
 }

@@ -4,7 +4,7 @@ import {
   pseudoSensitivityCurve, sameParamsExcept, solvedValue, worstDeviation,
 } from "../src/closedloop";
 import type { AnalyzeResult, ClosedLoop, ClosedLoopCheckPoint, ClosedLoopCheckResponse } from "../src/types";
-import { PRESETS } from "./fixtures";
+import { NO_MARGINS, PRESETS, RESULT_REST } from "./fixtures";
 
 const zero = { re: [0, 0], im: [0, 0] };
 
@@ -13,7 +13,7 @@ function result(id: string, reset: boolean, closed?: Partial<ClosedLoop>): Analy
     id, name: id, gain_scale: 1, df: { re: [1, 1], im: [0, 0] },
     hosidf: { "3": reset ? { re: [0.1, 0.2], im: [0, 0] } : zero },
     loop: { re: [1, 0], im: [0, 1] }, // |1/(1+L)|: 1/2 and 1/√2
-    margins: { crossovers: [], gain_margins: [], peak_sensitivity_db: null },
+    margins: NO_MARGINS, ...RESULT_REST,
     closed_loop: closed ? { e1: { re: [0.5, 0.5], im: [0, 0.5] }, harmonics: {}, pseudo_sensitivity_db: [-5, null],
       assumption: "two resets per period", ...closed } : undefined,
   };
@@ -21,7 +21,7 @@ function result(id: string, reset: boolean, closed?: Partial<ClosedLoop>): Analy
 
 const point = (over: Partial<ClosedLoopCheckPoint>): ClosedLoopCheckPoint => ({
   freq_hz: 150, predicted_peak_db: 8.4, simulated_peak_db: 8.9, deviation_db: 0.5, resets_per_period: 2,
-  resets_as_assumed: true, stable: true, ...over,
+  resets_as_assumed: true, stable: true, predicted_harmonics: {}, simulated_harmonics: {}, ...over,
 });
 
 describe("frequency list of the check", () => {
@@ -73,6 +73,7 @@ describe("closed-loop curves", () => {
 describe("check results", () => {
   const response: ClosedLoopCheckResponse = {
     assumption: "two resets per period",
+    target: "reference",
     results: [
       { id: "cglp_pi2d", name: "CgLp-PI²D", points: [point({ freq_hz: 300, deviation_db: -0.7 }), point({})] },
       { id: "c_hpf", name: "C(HPF)", points: [

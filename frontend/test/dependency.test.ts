@@ -1,6 +1,7 @@
 import { describe, expect, it } from "vitest";
 import { contextKey, DependencyMap, mergeAnalysis, singleChangedParam } from "../src/dependency";
 import type { AnalyzeRequest, AnalyzeResponse, AnalyzeResult } from "../src/types";
+import { NO_MARGINS, RESULT_REST } from "./fixtures";
 
 const request = (params: Record<string, number | boolean>, plant: AnalyzeRequest["plant"] = { kind: "stage" }): AnalyzeRequest => ({
   plant, grid: { f_min_hz: 1, f_max_hz: 10, points: 3 }, harmonics: 3,
@@ -9,7 +10,7 @@ const request = (params: Record<string, number | boolean>, plant: AnalyzeRequest
 
 const result = (id: string, value: number): AnalyzeResult => ({
   id, name: id, gain_scale: 1, df: { re: [value], im: [0] }, hosidf: {}, loop: { re: [value], im: [0] },
-  margins: { crossovers: [], gain_margins: [], peak_sensitivity_db: null },
+  margins: NO_MARGINS, ...RESULT_REST,
 });
 
 describe("dependency learning", () => {

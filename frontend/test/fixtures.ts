@@ -1,5 +1,5 @@
 // A GET /api/presets body shaped like the contract (parameter specs as in backend/resetlab/core/presets.py).
-import type { PresetsResponse } from "../src/types";
+import type { AnalyzeResult, Margins, PresetsResponse, SimulationMetrics } from "../src/types";
 
 export const PRESETS: PresetsResponse = {
   params: {
@@ -17,14 +17,26 @@ export const PRESETS: PresetsResponse = {
     normalize: { value: true, unit: "", min: null, max: null, label: "bandwidth normalisation" },
   },
   controllers: [
-    { id: "pid", name: "PID", structure: null },
-    { id: "pi2d", name: "PI²D", structure: null },
-    { id: "picid", name: "PI(CI)D", structure: null },
-    { id: "c_iblpf", name: "C(IbLPF)", structure: null },
-    { id: "c_ibhpf", name: "C(IbHPF)", structure: null },
-    { id: "c_lpf", name: "C(LPF)", structure: null },
-    { id: "c_hpf", name: "C(HPF)", structure: null },
-    { id: "cglp_pi2d", name: "CgLp-PI²D", structure: null },
+    { id: "pid", name: "PID", structure: {} },
+    { id: "pi2d", name: "PI²D", structure: {} },
+    { id: "picid", name: "PI(CI)D", structure: {} },
+    { id: "c_iblpf", name: "C(IbLPF)", structure: {} },
+    { id: "c_ibhpf", name: "C(IbHPF)", structure: {} },
+    { id: "c_lpf", name: "C(LPF)", structure: {} },
+    { id: "c_hpf", name: "C(HPF)", structure: {} },
+    { id: "cglp_pi2d", name: "CgLp-PI²D", structure: {} },
   ],
-  plants: [{ kind: "stage" }],
+  plants: [{ kind: "stage", name: "stage model", num: [5.049e4], den: [1, 3.343, 6984.6], delay_s: 4.848e-4,
+    default: true }],
 };
+
+/** The margins of a loop without crossovers. */
+export const NO_MARGINS: Margins = { crossovers: [], gain_margins: [], peak_sensitivity_db: null,
+  peak_sensitivity_freq_hz: null, phase_margin_deg: null };
+
+/** What an analysed result carries besides the fields a test sets. */
+export const RESULT_REST: Pick<AnalyzeResult, "harmonic_loops" | "loop_phase_deg" | "sensitivity" | "undefined_points"> = {
+  harmonic_loops: {}, loop_phase_deg: null, sensitivity: { re: [], im: [] }, undefined_points: 0 };
+
+export const METRICS: SimulationMetrics = { rms: 0, max: 0, overshoot_pct: null, rise_time_s: null, settling_time_s: null,
+  resets: 0, resets_in_window: 0 };

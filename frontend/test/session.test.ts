@@ -4,7 +4,7 @@ import { designKey, LIVE_DURATION_S, MAX_TIME_POINTS, LIVE_MAX_TIME_POINTS } fro
 import { defaultDesign, specFromPresets } from "../src/state";
 import { DesignStore } from "../src/store";
 import type { AnalyzeRequest, AnalyzeResponse, SimulateRequest, SimulateResponse, StabilityRequest } from "../src/types";
-import { PRESETS } from "./fixtures";
+import { METRICS, NO_MARGINS, PRESETS, RESULT_REST } from "./fixtures";
 
 const IDS = PRESETS.controllers.map((c) => c.id);
 /** Which parameter (besides k_p) each fake controller's response depends on. */
@@ -21,15 +21,13 @@ function fakeClient() {
       return Promise.resolve({ freq_hz: [1, 10], results: body.controllers.map((c) => {
         const value = Number(c.params.k_p) + Number(ENTERS[c.preset] ? c.params[ENTERS[c.preset]] : 0);
         return { id: c.preset, name: c.preset, gain_scale: 1, df: { re: [value, value], im: [0, 0] }, hosidf: {},
-          loop: { re: [value, value], im: [0, 0] },
-          margins: body.margins === false ? null! : { crossovers: [], gain_margins: [], peak_sensitivity_db: null } };
+          loop: { re: [value, value], im: [0, 0] }, margins: body.margins === false ? null : NO_MARGINS, ...RESULT_REST };
       }) });
     },
     simulate: (body: SimulateRequest): Promise<SimulateResponse> => {
       simulations.push(body);
-      return Promise.resolve({ results: body.controllers.map((c) => ({ id: c.preset, name: c.preset, stable: true,
-        metrics: { rms: 0, max: 0, overshoot_pct: null, rise_time_s: null, settling_time_s: null, resets: null },
-        t_s: [0, 1], y: [0, 1] })) });
+      return Promise.resolve({ fs_hz: body.fs_hz, results: body.controllers.map((c) => ({ id: c.preset, name: c.preset,
+        stable: true, gain_scale: 1, metrics: METRICS, t_s: [0, 1], y: [0, 1] })) });
     },
     stability: (body: StabilityRequest) => {
       stability.push(body);

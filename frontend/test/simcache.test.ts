@@ -2,15 +2,16 @@ import { describe, expect, it } from "vitest";
 import { LruCache } from "../src/memo";
 import { controllerFingerprint, hashString } from "../src/simcache";
 import type { AnalyzeResult, SimulationResult } from "../src/types";
+import { METRICS, NO_MARGINS, RESULT_REST } from "./fixtures";
 
 const result = (id: string, re: number[], gainScale = 1): AnalyzeResult => ({
   id, name: id, gain_scale: gainScale, df: { re, im: re.map((v) => -v) }, hosidf: { "3": { re, im: re } },
-  loop: { re, im: re }, margins: { crossovers: [], gain_margins: [], peak_sensitivity_db: null },
+  loop: { re, im: re }, margins: NO_MARGINS, ...RESULT_REST,
 });
 
 const simulation = (id: string): SimulationResult => ({
-  id, name: id, stable: true, t_s: [0], e: [0], y: [0], u: [0], cumulative_psd: { freq_hz: [], value: [] },
-  metrics: { rms: 0, max: 0, overshoot_pct: null, rise_time_s: null, settling_time_s: null, resets: 0 },
+  id, name: id, stable: true, gain_scale: 1, t_s: [0], e: [0], y: [0], u: [0], cumulative_psd: { freq_hz: [], value: [] },
+  metrics: METRICS,
 });
 
 describe("controller fingerprints", () => {

@@ -9,7 +9,7 @@ import { controllerFingerprint, hashString } from "../simcache";
 import { plantSupportsTimeDomain, type DesignState } from "../state";
 import type { Change } from "../store";
 import type {
-  AnalyzeRequest, AnalyzeResponse, SimulateRequest, SimulateResponse, SimulationResult, ValidationIssue,
+  AnalyzeRequest, AnalyzeResponse, Margins, SimulateRequest, SimulateResponse, SimulationResult, ValidationIssue,
 } from "../types";
 import {
   analyzeRequest, maxTimePoints, PLOT_SIGNALS, SAMPLE_RATE_HZ, scenarioRequest, simulateRequest, TIME_CHANNELS,
@@ -19,6 +19,9 @@ import { StabilityTests, type StabilityOutput } from "./stability";
 
 export type ChannelName = "analyze" | TimeChannelName;
 
+/** What the margins table shows for a controller no full answer has described yet. */
+const NO_MARGINS: Margins = { crossovers: [], gain_margins: [], peak_sensitivity_db: null, peak_sensitivity_freq_hz: null,
+  phase_margin_deg: null };
 /** While dragging, time plots are asked for at most this often, so the frequency plots keep the server. */
 export const LIVE_TIME_INTERVAL_MS = 100;
 /** Simulated while dragging; the noise spectrum needs a long record and follows on release. */
@@ -175,7 +178,7 @@ export class Session {
       // a live answer has no margins: keep the last known ones per controller until the release
       const known = new Map(this.analysis.results.map((r) => [r.id, r.margins]));
       response = { ...response, results: response.results.map((r) =>
-        (r.margins ? r : { ...r, margins: known.get(r.id) ?? { crossovers: [], gain_margins: [], peak_sensitivity_db: null } })) };
+        (r.margins ? r : { ...r, margins: known.get(r.id) ?? NO_MARGINS })) };
     }
     const fingerprints = this.view.timed("fingerprint", () => response.results.map(controllerFingerprint));
     const previous = this.latestAnalysis;

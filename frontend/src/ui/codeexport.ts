@@ -2,7 +2,7 @@
 // reset law as in the simulation) and returns a C header and source and a JSON description, offered as downloads.
 
 import { describeError } from "../api";
-import type { ControllerSpec, ExportRequest, ExportResponse } from "../types";
+import type { PresetController, ExportRequest, ExportResponse } from "../types";
 import { formatNumber } from "../numeric";
 import { download, el, uniqueId, setText, setHidden } from "./dom";
 
@@ -24,7 +24,7 @@ export class ExportPanel {
   private readonly buttons: HTMLButtonElement[];
   private abort: AbortController | null = null;
 
-  constructor(parent: HTMLElement, controllers: ControllerSpec[], private readonly context: ExportContext) {
+  constructor(parent: HTMLElement, controllers: PresetController[], private readonly context: ExportContext) {
     const controllerId = uniqueId("export-controller");
     const fsId = uniqueId("export-fs");
     const nameId = uniqueId("export-name");

@@ -142,8 +142,9 @@ export class DesignHelper {
     const { response } = solved;
     const angular = response.solve_for === "w_r_rad_s";
     setText(this.valueLabel, angular ? `ω_r (${unitLabel(design.units)})` : "γ");
-    setText(this.cells.value, formatNumber(angular ? radSToDisplay(response.value, design.units) : response.value, 5));
-    this.cells.value.title = angular ? `${formatNumber(response.value, 6)} rad/s` : "";
+    const value = response.value;
+    setText(this.cells.value, formatNumber(angular && value !== null ? radSToDisplay(value, design.units) : value, 5));
+    this.cells.value.title = angular ? `${formatNumber(value, 6)} rad/s` : "";
     setText(this.cells.lead_deg, formatNumber(response.lead_deg, 4));
     setText(this.cells.phase_margin_deg, formatNumber(response.phase_margin_deg, 4));
     const fits = sameParamsExcept(solved.params, design.params, response.solve_for) &&

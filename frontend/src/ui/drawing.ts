@@ -8,7 +8,7 @@ import { PHASE_ANCHOR_DEG } from "../export";
 import { perObject } from "../memo";
 import type { TimeChannelName } from "../session/requests";
 import { FRF_NO_TIME_MODEL, plantSupportsTimeDomain, USE_A_MODEL, type DesignState, type FrequencyUnit } from "../state";
-import type { AnalyzeResponse, ComplexSeries, ControllerSpec, SimulateResponse, SimulationResult } from "../types";
+import type { AnalyzeResponse, ComplexSeries, PresetController, SimulateResponse, SimulationResult } from "../types";
 import type { LineChart, NyquistChart } from "./charts";
 import type { CurveSpec } from "./charts";
 import type { ClosedLoopPanel } from "./closedloop";
@@ -50,7 +50,7 @@ export interface DrawingTargets {
 export class Drawing {
   private displayedGrid: { freqHz: number[]; units: FrequencyUnit; x: number[] } | null = null;
 
-  constructor(private readonly controllers: ControllerSpec[], private readonly targets: DrawingTargets) {}
+  constructor(private readonly controllers: PresetController[], private readonly targets: DrawingTargets) {}
 
   curveStyle(id: string, index: number) {
     const controller = this.controllers.find((c) => c.id === id);
@@ -146,12 +146,12 @@ export class Drawing {
     const tables = results.map((result): uPlot.AlignedData => {
       if (name === "noise") {
         const psd = result.cumulative_psd ?? { freq_hz: [], value: [] };
-        const keep = psd.freq_hz.flatMap((f, i) => (f > 0 ? [i] : [])); // log axis: drop DC
+        const keep = psd.freq_hz.flatMap((f, i) => (f !== null && f > 0 ? [i] : [])); // log axis: drop DC
         if (keep.length === 0) return [[1], [null]];
-        return [keep.map((i) => freqHzToDisplay(psd.freq_hz[i], design.units)),
+        return [keep.map((i) => freqHzToDisplay(psd.freq_hz[i]!, design.units)),
           keep.map((i) => (result.stable ? psd.value[i] : null))];
       }
-      const timeS = result.t_s;
+      const timeS = result.t_s as number[]; // sample times are finite
       if (timeS.length === 0) return [[0], [null]];
       const signal = (name === "step" ? result.y : result.e) ?? timeS.map(() => null);
       return [timeS, result.stable ? signal : timeS.map(() => null)];

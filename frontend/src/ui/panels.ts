@@ -5,13 +5,13 @@ import { parseFrfCsv, type FrfLayout } from "../frf";
 import { formatNumber } from "../numeric";
 import { FRF_NO_TIME_MODEL, type DesignState, type PlantState, type ScenarioState } from "../state";
 import type { DesignStore } from "../store";
-import type { ControllerSpec } from "../types";
+import type { PresetController } from "../types";
 import { el, uniqueId, setProp, setText, setHidden } from "./dom";
 
 export class ControllerToggles {
   private readonly boxes = new Map<string, HTMLInputElement>();
 
-  constructor(parent: HTMLElement, controllers: ControllerSpec[], store: DesignStore) {
+  constructor(parent: HTMLElement, controllers: PresetController[], store: DesignStore) {
     const list = el("ul", { class: "toggle-list" });
     controllers.forEach((controller, index) => {
       const style = controllerStyle(controller.id, index, controller.name);

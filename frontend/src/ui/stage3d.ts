@@ -5,7 +5,7 @@
 // frames); the selectors follow changes made in viser's own GUI while the panel is visible.
 
 import { describeError } from "../api";
-import type { ControllerSpec, VizRequest, VizState } from "../types";
+import type { PresetController, VizRequest, VizState } from "../types";
 import { el, uniqueId, setText, setHidden } from "./dom";
 
 export interface Stage3dContext {
@@ -38,7 +38,7 @@ export class Stage3dPanel {
   private unloadTimer: number | null = null;
   private posting = 0;
 
-  constructor(parent: HTMLElement, controllers: ControllerSpec[], private readonly context: Stage3dContext) {
+  constructor(parent: HTMLElement, controllers: PresetController[], private readonly context: Stage3dContext) {
     const selector = (label: string, attr: string) => {
       const id = uniqueId(`viz-${attr}`);
       const select = el("select", { id, "data-viz": attr, disabled: true },

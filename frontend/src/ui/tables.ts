@@ -5,7 +5,7 @@ import { controllerStyle } from "../controllers";
 import { formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
 import type { DesignState } from "../state";
 import type { StabilityView } from "../session/stability";
-import type { AnalyzeResult, ControllerSpec, SimulationResult, TableCell } from "../types";
+import type { AnalyzeResult, PresetController, SimulationResult, TableCell } from "../types";
 import { el, setAttr, setHidden, setText } from "./dom";
 
 function controllerCell(id: string, index: number, name: string): HTMLTableCellElement {
@@ -23,7 +23,7 @@ export class MarginsTable {
   private readonly rows = new Map<string, HTMLTableRowElement>();
   private readonly crossoverHeader: HTMLElement;
 
-  constructor(parent: HTMLElement, private readonly controllers: ControllerSpec[]) {
+  constructor(parent: HTMLElement, private readonly controllers: PresetController[]) {
     this.crossoverHeader = el("th", { scope: "col" }, "crossover (Hz)");
     const head = el("thead", {}, el("tr", {}, el("th", { scope: "col" }, "controller"), this.crossoverHeader,
       el("th", { scope: "col", title: "DF phase margin at the first gain crossover" }, "PM (°)"),
@@ -55,7 +55,7 @@ export class MarginsTable {
         for (const metric of ["crossover", "pm", "gm", "peak_s", "gain_scale"]) setText(cell(metric), "—");
         continue;
       }
-      const margins = result.margins;
+      const margins = result.margins!; // live answers come with the margins of the last full one (session.ts)
       const first = margins.crossovers[0];
       setText(cell("crossover"), first ? formatNumber(freqHzToDisplay(first.freq_hz, design.units), 4) : "none");
       setText(cell("pm"), first ? formatNumber(first.phase_margin_deg, 4) : "—");
@@ -133,7 +133,7 @@ export class TimeMetricsTable {
   /** One row per controller, built once; render() only rewrites the cells whose text changed. */
   private readonly rows = new Map<string, { row: HTMLTableRowElement; cells: HTMLTableCellElement[]; warning: HTMLTableCellElement }>();
 
-  constructor(parent: HTMLElement, private readonly controllers: ControllerSpec[]) {
+  constructor(parent: HTMLElement, private readonly controllers: PresetController[]) {
     const body = el("tbody");
     const head = el("thead", {}, el("tr", {}, ...["controller", "step overshoot (%)", "rise (ms)", "settling (ms)",
       "sine rms (µm)", "sine max (µm)", "noise rms (µm)", "resets (sine)", ""].map((text) => el("th", { scope: "col" }, text))));
@@ -186,7 +186,7 @@ export class VibrationTable {
 
   constructor(
     parent: HTMLElement,
-    private readonly controllers: ControllerSpec[],
+    private readonly controllers: PresetController[],
     private readonly run: (signal: AbortSignal) => Promise<TableCell[]>,
   ) {
     this.runButton = el("button", { type: "button", "data-action": "run-table" }, "run 60 s vibration matrix");
