@@ -72,11 +72,11 @@ export class Session {
   analysis: AnalyzeResponse | null = null;
   /** The last analysis that carried closed_loop (a committed one): drawn in the pseudo-sensitivity plot. */
   closedLoopAnalysis: AnalyzeResponse | null = null;
-  latestAnalysis: AnalysedDesign | null = null;
+  private latestAnalysis: AnalysedDesign | null = null;
   simulations: Partial<Record<TimeChannelName, SimulateResponse>> = {};
   /** Whether the last change was part of a drag (short time horizons). */
   dragging = false;
-  readonly stability: StabilityTests;
+  private readonly stability: StabilityTests;
   private readonly analyzeChannel: LatestRequestChannel<AnalyzeJob, AnalyzeResponse>;
   private readonly timeChannels: Record<TimeChannelName, LatestRequestChannel<TimeJob, SimulateResponse>>;
   private readonly dependencies = new DependencyMap();
