@@ -10,6 +10,7 @@ import type {
   DesignCglpResponse,
   ExportRequest,
   ExportResponse,
+  HealthResponse,
   PresetsResponse,
   StabilityRequest,
   StabilityResponse,
@@ -194,9 +195,7 @@ export class LiveSocket {
 /**
  * Answers that go over the socket: at most this many controller × frequency (analyze) or controller × sample
  * (simulate) values. Chromium takes a WebSocket message in through a small buffer it refills step by step, each
- * step a task on a busy machine, so large answers arrive sooner over HTTP. Measured with the UI bench on 2 cores:
- * an ω_c drag (8 controllers × 320 frequencies, 0.54 MB answers) had p50 49–62 ms over the socket vs 37–46 ms over
- * HTTP; an ω_b drag (4 controllers, 0.27 MB) was no slower over the socket, and ω_r (1 controller) much faster.
+ * step a task on a busy machine, so large answers arrive sooner over HTTP.
  */
 export const LIVE_MAX_VALUES = { analyze: 4 * 320, simulate: 8 * 500 };
 
@@ -207,8 +206,7 @@ export const live = new LiveSocket(() => {
 });
 
 export const api = {
-  health: (signal?: AbortSignal) =>
-    requestJson<{ status: string; version?: string }>(`${API_ROOT}/health`, { signal }),
+  health: (signal?: AbortSignal) => requestJson<HealthResponse>(`${API_ROOT}/health`, { signal }),
   presets: (signal?: AbortSignal) => requestJson<PresetsResponse>(`${API_ROOT}/presets`, { signal }),
   analyze: (request: AnalyzeRequest, signal?: AbortSignal) => live.post<AnalyzeResponse>("analyze", request, signal,
     request.controllers.length * request.grid.points <= LIVE_MAX_VALUES.analyze),
@@ -234,4 +232,31 @@ export const api = {
 
 export function isAbortError(error: unknown): boolean {
   return error instanceof DOMException && error.name === "AbortError";
+}
+
+/** The message for a request that never reached the server (fetch rejects with a TypeError). */
+export const unreachable = (detail: string): string => `cannot reach the ResetLab server (${detail})`;
+
+/** Any failure as validation issues: the API's own, or one general issue (shown next to the control or in the banner). */
+export function errorIssues(error: unknown): ValidationIssue[] {
+  if (error instanceof ApiError) return error.issues.length ? error.issues : [{ loc: [], msg: error.message }];
+  return [{ loc: [], msg: error instanceof TypeError ? unreachable(error.message) : String(error) }];
+}
+
+/** A failure in one line: the issues' messages. */
+export function issueText(error: unknown): string {
+  if (error instanceof ApiError) return error.issues.map((issue) => issue.msg).join("; ") || error.message;
+  return error instanceof TypeError ? unreachable(error.message) : String(error);
+}
+
+/** A failure in one line for a tool's error field: each issue with where it is, and the HTTP status unless 422. */
+export function describeError(error: unknown): string {
+  if (error instanceof ApiError) {
+    const where = (loc: (string | number)[]) => loc.filter((part) => part !== "body").join(".");
+    const text = error.issues.map((issue) => (where(issue.loc) ? `${where(issue.loc)}: ${issue.msg}` : issue.msg))
+      .join("; ") || error.message;
+    return error.status === 422 ? text : `${text} (HTTP ${error.status})`;
+  }
+  if (error instanceof TypeError) return unreachable(error.message);
+  return error instanceof Error ? error.message : String(error);
 }

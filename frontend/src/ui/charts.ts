@@ -1,10 +1,11 @@
-// uPlot charts: a card with a title, a PNG export button and a message overlay (busy, disabled, empty).
-// LineChart draws curves over a shared x (log frequency or time); NyquistChart draws Re/Im loci (uPlot
-// mode 2 with an xy path builder).
+// uPlot charts: LineChart draws curves over a shared x (log frequency or time); NyquistChart draws Re/Im loci
+// (uPlot mode 2 with an xy path builder).
 
 import uPlot from "uplot";
 import { formatNumber, type Curve } from "../numeric";
-import { el, setAttr, setText, setHidden } from "./dom";
+import { axisFont, ChartCard, curveSeries, gridStroke, logTicks, numberTicks } from "./chartcard";
+import { el, setAttr } from "./dom";
+import { CurveOverlay, extent, partlyChanged, reusingPaths } from "./overlay";
 
 export interface CurveSpec {
   id: string;
@@ -35,356 +36,6 @@ export interface ChartOptions {
   onToggle?: (id: string, show: boolean) => void;
 }
 
-/** Which cards are on screen (at least partly): one observer for all of them. */
-const onScreenCards = new WeakMap<Element, ChartCard>();
-const onScreen = typeof IntersectionObserver === "undefined" ? null : new IntersectionObserver((entries) => {
-  for (const entry of entries) {
-    const card = onScreenCards.get(entry.target);
-    if (card) card.onScreen = entry.isIntersecting;
-  }
-});
-
-/** The card (title bar, PNG button, plot host, message overlay) shared by all charts. */
-export abstract class ChartCard {
-  readonly card: HTMLElement;
-  /** Whether the card is at least partly in the viewport (true where that cannot be observed). */
-  onScreen = true;
-  protected readonly host: HTMLElement;
-  private readonly message: HTMLElement;
-  protected plot: uPlot | null = null;
-  private resizeObserver: ResizeObserver;
-  /** Redraws that change some curves only, as during a drag (see CurveOverlay). */
-  readonly overlay = new CurveOverlay((u) => this.drawOverCurves(u));
-
-  constructor(parent: HTMLElement, readonly options: { key: string; title: string; heightPx: number }) {
-    this.host = el("div", { class: "chart-host" });
-    this.message = el("div", { class: "chart-message", role: "status", hidden: true });
-    const pngButton = el("button", { type: "button", class: "small", "data-export-png": options.key,
-      title: `Save the ${options.title} plot as PNG` }, "PNG");
-    pngButton.addEventListener("click", () => this.downloadPng());
-    this.card = el("section", { class: "chart-card", "data-chart": options.key, "aria-label": options.title },
-      el("header", { class: "chart-title" }, el("h3", {}, options.title), pngButton),
-      this.host, this.message);
-    parent.append(this.card);
-    this.resizeObserver = new ResizeObserver(() => this.resize());
-    this.resizeObserver.observe(this.host);
-    onScreenCards.set(this.card, this);
-    onScreen?.observe(this.card);
-  }
-
-  protected width(): number {
-    return Math.max(200, Math.floor(this.host.clientWidth));
-  }
-
-  private resize(): void {
-    if (this.plot && Math.abs(this.plot.width - this.width()) > 1) {
-      this.plot.setSize({ width: this.width(), height: this.options.heightPx });
-    }
-  }
-
-  /** Show a message over the plot (null hides it). */
-  setMessage(text: string | null): void {
-    setHidden(this.message, text === null);
-    setText(this.message, text ?? "");
-    this.card.toggleAttribute("data-disabled", text !== null);
-  }
-
-  setBusy(busy: boolean): void {
-    this.card.toggleAttribute("data-busy", busy);
-  }
-
-  /** The plot as a PNG: the uPlot canvas on white with the title and a legend of the shown curves. */
-  toCanvas(): HTMLCanvasElement | null {
-    if (!this.plot) return null;
-    const source = this.plot.ctx.canvas;
-    const ratio = uPlot.pxRatio;
-    const titleHeight = Math.round(28 * ratio);
-    const canvas = document.createElement("canvas");
-    canvas.width = source.width;
-    canvas.height = source.height + titleHeight;
-    const ctx = canvas.getContext("2d")!;
-    ctx.fillStyle = "#ffffff";
-    ctx.fillRect(0, 0, canvas.width, canvas.height);
-    ctx.fillStyle = "#111111";
-    ctx.font = `${Math.round(14 * ratio)}px sans-serif`;
-    ctx.fillText(this.options.title, 8 * ratio, 19 * ratio);
-    ctx.drawImage(source, 0, titleHeight);
-    let legendX = canvas.width - 8 * ratio;
-    ctx.font = `${Math.round(11 * ratio)}px sans-serif`;
-    ctx.textAlign = "right";
-    for (const entry of [...this.legendEntries()].reverse()) {
-      ctx.fillStyle = entry.colour;
-      ctx.fillText(entry.label, legendX, 19 * ratio);
-      legendX -= ctx.measureText(entry.label).width + 12 * ratio;
-    }
-    return canvas;
-  }
-
-  protected abstract legendEntries(): { label: string; colour: string }[];
-
-  /** The curves the overlay may redraw, in uPlot's series order (after the x series); none by default. */
-  protected curveList(): readonly { id: string; show: boolean }[] {
-    return [];
-  }
-
-  /** What the chart draws over its curves (its draw hooks). */
-  protected drawOverCurves(_u: uPlot): void {}
-
-  /** Get ready for a drag that changes the curves of the controllers `ids` (see CurveOverlay). */
-  prepareOverlay(ids: ReadonlySet<string>): void {
-    const changing = partlyChanged(this.curveList().map((curve) => (curve.show ? ids.has(curve.id) : null)));
-    if (this.plot && changing) this.overlay.prepare(this.plot, changing);
-  }
-
-  downloadPng(): void {
-    const canvas = this.toCanvas();
-    if (!canvas) return;
-    canvas.toBlob((blob) => {
-      if (!blob) return;
-      const url = URL.createObjectURL(blob);
-      const link = el("a", { href: url, download: `resetlab-${this.options.key}.png` });
-      document.body.append(link);
-      link.click();
-      link.remove();
-      setTimeout(() => URL.revokeObjectURL(url), 1000);
-    });
-  }
-
-  protected destroyPlot(): void {
-    this.plot?.destroy();
-    this.plot = null;
-  }
-}
-
-const axisFont = "11px system-ui, sans-serif";
-/**
- * Curve width in CSS pixels. One device pixel at ratio 1 is drawn by Skia's hairline path, 8× faster than
- * 1.6 px in a software-rendered canvas (measured: 0.43 vs 3.4 ms for 8 curves × 320 points), which is what
- * lets every frequency plot follow a drag.
- */
-const CURVE_WIDTH_PX = 1;
-const gridStroke = "#e4e4e4";
-
-/**
- * A path builder that hands back a series' last paths while what they depend on is the same: its data arrays, the
- * index range, both scales and the plot box. uPlot rebuilds every series' paths on setData; during a drag only the
- * curves of the controllers the parameter acts on change (the app keeps the other curves' arrays), so most paths
- * are reused. `dataOf` lists the arrays a series is drawn from.
- */
-export function reusingPaths(build: uPlot.Series.PathBuilder,
-  dataOf: (u: uPlot, seriesIdx: number) => unknown[]): uPlot.Series.PathBuilder {
-  const last = new Map<number, { key: unknown[]; paths: uPlot.Series.Paths | null }>();
-  return (u, seriesIdx, idx0, idx1) => {
-    const { x, y } = u.scales;
-    const { left, top, width, height } = u.bbox;
-    const key = [...dataOf(u, seriesIdx), idx0, idx1, x.min, x.max, y.min, y.max, left, top, width, height];
-    const kept = last.get(seriesIdx);
-    if (kept && kept.key.length === key.length && kept.key.every((value, i) => value === key[i])) return kept.paths;
-    const paths = build(u, seriesIdx, idx0, idx1);
-    last.set(seriesIdx, { key, paths });
-    return paths;
-  };
-}
-
-/** uPlot's per-series caches (not in its types): paths, and the extent of the values (per facet in mode 2). */
-type SeriesInternals = Omit<uPlot.Series, "min" | "max" | "facets"> & { min?: number | null; max?: number | null;
-  _paths?: unknown; pxAlign?: number; facets?: { min: number | null; max: number | null }[] };
-
-/**
- * Redraws in which only some curves change: during a drag, those of the controllers the dragged parameter enters
- * (the app hands the chart the other controllers' arrays unchanged, so identity tells which changed). uPlot redraws
- * everything on setData: clear, axes, grid, tick labels and every curve. Here the plot is drawn once by uPlot
- * without the changing curves and kept as a bitmap (the base); each further step with the same scales, size and
- * changing curves copies the base back and strokes only those curves, as uPlot's drawPath does, then the chart's
- * draw hooks. The pixels are uPlot's own except that the changing curves lie on top of the others. Any redraw
- * uPlot makes by itself (resize, legend toggle, zoom, new data for every curve) drops the base.
- * ω_r slider drag with every process on one core (`taskset -c 0`), p95 input → redraw of each drag, way out, 4–5
- * drags: 46–73 ms with full redraws, 22–37 ms with the base copied back and one curve stroked per plot.
- */
-export class CurveOverlay {
-  /** The plot without the changing curves, as an image (drawn back without a canvas snapshot each time). */
-  private base: ImageBitmap | null = null;
-  private baseKey = "";
-  private scratch: OffscreenCanvas | null = null;
-  /** Series uPlot's next redraw leaves out, to make a base of it (set by `update`, cleared by the draw hook). */
-  private leftOut: number[] | null = null;
-  /** The base is an ImageBitmap of an OffscreenCanvas; without them every step is uPlot's full redraw. */
-  private static readonly supported = typeof OffscreenCanvas !== "undefined";
-  /** Steps drawn over the base and redraws by uPlot that made one, for the bench and the browser tests. */
-  readonly counts = { overBase: 0, newBase: 0 };
-
-  constructor(private readonly afterCurves: (u: uPlot) => void) {}
-
-  /** The series path builder, drawing nothing for the curves being left out of a base. */
-  paths(build: uPlot.Series.PathBuilder): uPlot.Series.PathBuilder {
-    return (u, seriesIdx, idx0, idx1) => (this.leftOut?.includes(seriesIdx) ? null : build(u, seriesIdx, idx0, idx1));
-  }
-
-  /** uPlot's draw hook, ahead of the chart's own hooks. */
-  onDraw(u: uPlot): void {
-    const leftOut = this.leftOut;
-    this.leftOut = null;
-    this.base?.close();
-    this.base = null;
-    if (leftOut === null) return; // uPlot redrew everything by itself: the base is stale
-    const source = u.ctx.canvas;
-    if (source.width > 0 && source.height > 0) { // (drawImage of an empty canvas throws)
-      this.scratch ??= new OffscreenCanvas(source.width, source.height);
-      if (this.scratch.width !== source.width || this.scratch.height !== source.height) {
-        this.scratch.width = source.width;
-        this.scratch.height = source.height;
-      }
-      const ctx = this.scratch.getContext("2d")!;
-      ctx.globalCompositeOperation = "copy";
-      ctx.drawImage(source, 0, 0);
-      this.base = this.scratch.transferToImageBitmap();
-      this.baseKey = CurveOverlay.key(u, leftOut, CurveOverlay.scalesOf(u));
-      this.counts.newBase += 1;
-    }
-    this.stroke(u, leftOut);
-  }
-
-  /**
-   * New arrays for the series `changed` (indices into `data`, the rest being the arrays uPlot has) and the
-   * scales [x min, x max, y min, y max] uPlot's redraw would give them. Drawn over the base when it was made for
-   * these series, scales and size; else uPlot redraws (`redraw`, the chart's usual setData) without them and a
-   * new base is taken.
-   */
-  update(u: uPlot, data: unknown[], changed: number[], scales: (number | null | undefined)[], redraw: () => void): void {
-    if (!CurveOverlay.supported) {
-      redraw();
-      return;
-    }
-    if (this.base === null || this.baseKey !== CurveOverlay.key(u, changed, scales)) {
-      this.leftOut = changed;
-      redraw();
-      return;
-    }
-    const uData = u.data as unknown as unknown[];
-    for (const i of changed) {
-      uData[i] = data[i];
-      // uPlot's caches of this series (paths, extent), rebuilt should it redraw by itself
-      const series = u.series[i] as unknown as SeriesInternals;
-      series._paths = null;
-      series.min = series.max = null;
-      series.facets?.forEach((facet) => { facet.min = facet.max = null; });
-    }
-    const ctx = u.ctx;
-    ctx.save();
-    ctx.globalCompositeOperation = "copy";
-    ctx.drawImage(this.base, 0, 0);
-    ctx.restore();
-    this.stroke(u, changed);
-    this.afterCurves(u);
-    if (u.cursor.idx !== null && u.cursor.idx !== undefined) u.setLegend({ idx: u.cursor.idx }, false);
-    this.counts.overBase += 1;
-  }
-
-  /**
-   * Make the base for steps that will change `series` now, with the data and scales the plot has (a drag is about
-   * to start: its first step then draws over the base too). Nothing to do when the base is made already.
-   */
-  prepare(u: uPlot, series: number[]): void {
-    if (!CurveOverlay.supported) return;
-    if (this.base !== null && this.baseKey === CurveOverlay.key(u, series, CurveOverlay.scalesOf(u))) return;
-    this.leftOut = series;
-    u.batch(() => u.redraw());
-  }
-
-  /** The plot's scales now: [x min, x max, y min, y max]. */
-  static scalesOf(u: uPlot): (number | undefined)[] {
-    return [u.scales.x.min, u.scales.x.max, u.scales.y.min, u.scales.y.max];
-  }
-
-  private static key(u: uPlot, series: number[], scales: (number | null | undefined)[]): string {
-    return [series.join(), ...scales, u.ctx.canvas.width, u.ctx.canvas.height].join("|");
-  }
-
-  /** Stroke the series as uPlot's drawPath does: its path builder, style, pixel alignment, clip to the plot box. */
-  private stroke(u: uPlot, indices: number[]): void {
-    const ctx = u.ctx;
-    const mode2 = (u as uPlot & { mode?: number }).mode === 2; // Nyquist: each series is [re, im]
-    const { left, top, width: boxWidth, height: boxHeight } = u.bbox;
-    const [i0, i1] = u.series[0].idxs ?? [0, 0];
-    for (const i of indices) {
-      const series = u.series[i] as unknown as SeriesInternals;
-      if (!series.show || !series.paths) continue;
-      const values = u.data[i] as unknown as (number | null)[];
-      let a = 0;
-      let b = values.length - 1;
-      if (mode2) {
-        b = (values as unknown as unknown[][])[0].length - 1;
-      } else {
-        // uPlot's getOuterIdxs: one point beyond the view each side, then on to the nearest value
-        a = Math.min(Math.max((i0 ?? 0) - 1, 0), b);
-        b = Math.min(Math.max((i1 ?? b) + 1, 0), b);
-        while (values[a] == null && a > 0) a--;
-        while (values[b] == null && b < values.length - 1) b++;
-      }
-      const paths = series.paths(u, i, a, b);
-      if (!paths?.stroke) continue;
-      const width = Math.round((series.width ?? 1) * uPlot.pxRatio * 1000) / 1000;
-      const offset = (width % 2) / 2;
-      ctx.save();
-      if (series.pxAlign === 1 && offset > 0) ctx.translate(offset, offset);
-      const bounds = new Path2D();
-      bounds.rect(left - width / 2, top - width / 2, boxWidth + width, boxHeight + width);
-      ctx.clip(bounds);
-      if (paths.clip) ctx.clip(paths.clip);
-      const stroke = series.stroke;
-      ctx.strokeStyle = (typeof stroke === "function" ? stroke(u, i) : stroke) as string;
-      ctx.lineWidth = width;
-      ctx.lineJoin = "round";
-      ctx.lineCap = series.cap ?? "butt";
-      ctx.setLineDash(series.dash ?? []);
-      ctx.globalAlpha = series.alpha ?? 1;
-      if (paths.stroke instanceof Path2D) ctx.stroke(paths.stroke);
-      ctx.restore();
-    }
-  }
-}
-
-const extents = new WeakMap<object, { from: number; to: number; min: number; max: number }>();
-
-/** Smallest and largest value of `values[from..to]`, nulls skipped (±Infinity if none); kept per array. */
-export function extent(values: (number | null | undefined)[], from: number, to: number): [number, number] {
-  const known = extents.get(values);
-  if (known && known.from === from && known.to === to) return [known.min, known.max];
-  let min = Infinity;
-  let max = -Infinity;
-  for (let k = from; k <= to; k++) {
-    const value = values[k];
-    if (value === null || value === undefined) continue;
-    if (value < min) min = value;
-    if (value > max) max = value;
-  }
-  extents.set(values, { from, to, min, max });
-  return [min, max];
-}
-
-/**
- * Indices (1-based, as uPlot's series) of the entries that are true, when some but not all of the non-null
- * entries are (null: a hidden series); null otherwise.
- */
-export function partlyChanged(changedBySeries: (boolean | null)[]): number[] | null {
-  const shown = changedBySeries.filter((changed) => changed !== null);
-  const changed = changedBySeries.flatMap((changed, i) => (changed ? [i + 1] : []));
-  return changed.length > 0 && changed.length < shown.length ? changed : null;
-}
-
-// Tick labels: null draws none (uPlot skips it; an empty string would still be drawn).
-function numberTicks(_u: uPlot, splits: number[]): (string | null)[] {
-  return splits.map((value) => (value === null ? null : formatNumber(value, 3)));
-}
-
-/** Decade ticks only on log axes, so labels never overlap. */
-function logTicks(_u: uPlot, splits: number[]): (string | null)[] {
-  return splits.map((value) => {
-    const exponent = Math.log10(value);
-    return Math.abs(exponent - Math.round(exponent)) < 1e-9 ? formatNumber(value, 3) : null;
-  });
-}
-
 export class LineChart extends ChartCard {
   private ids: string[] = [];
   private curves: CurveSpec[] = [];
@@ -405,7 +56,7 @@ export class LineChart extends ChartCard {
       if (dataMin === null || dataMax === null || !Number.isFinite(dataMin) || !Number.isFinite(dataMax)) {
         return [0, 1];
       }
-      let low = yClampMin !== undefined ? Math.max(dataMin, yClampMin) : dataMin;
+      const low = yClampMin !== undefined ? Math.max(dataMin, yClampMin) : dataMin;
       let high = yClampMax !== undefined ? Math.min(dataMax, yClampMax) : dataMax;
       if (high <= low) high = low + 1;
       const pad = 0.05 * (high - low);
@@ -490,7 +141,7 @@ export class LineChart extends ChartCard {
     const index = this.curves.findIndex((curve) => curve.id === id);
     if (index < 0 || !this.curves[index].show || this.x.length === 0) return null;
     const values = this.curves[index].values;
-    let hi = this.x.findIndex((value) => value >= xValue);
+    const hi = this.x.findIndex((value) => value >= xValue);
     if (hi <= 0) return hi === 0 ? values[0] : null;
     const lo = hi - 1;
     const a = values[lo];
@@ -541,14 +192,8 @@ export class LineChart extends ChartCard {
       series: [
         { label: xLabel, value: (_u, value) => formatNumber(value, 4) },
         ...curves.map((curve) => ({
-          label: curve.label,
-          stroke: curve.colour,
-          width: CURVE_WIDTH_PX,
-          dash: curve.dash,
-          show: curve.show,
+          ...curveSeries(curve, paths),
           spanGaps: spanGaps ?? false,
-          paths,
-          points: { show: false },
           value: (_u: uPlot, value: number | null) => formatNumber(value, 4),
         })),
       ],
@@ -612,7 +257,7 @@ export class NyquistChart extends ChartCard {
   private spanIm: [number, number] = [-2.5, 1.5];
 
   constructor(parent: HTMLElement, options: { key: string; title: string; heightPx: number }) {
-    super(parent, options);
+    super(parent, options, true);
     const views: [string, [number, number], [number, number]][] = [
       ["near −1", [-3, 1], [-2.5, 1.5]],
       ["wide", [-12, 4], [-10, 6]],
@@ -714,13 +359,7 @@ export class NyquistChart extends ChartCard {
       series: [
         {},
         ...this.curves.map((curve) => ({
-          label: curve.label,
-          stroke: curve.colour,
-          width: CURVE_WIDTH_PX,
-          dash: curve.dash,
-          show: curve.show,
-          paths,
-          points: { show: false },
+          ...curveSeries(curve, paths),
           facets: [{ scale: "x", auto: false }, { scale: "y", auto: false }],
         })),
       ] as uPlot.Series[],

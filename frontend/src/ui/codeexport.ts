@@ -1,9 +1,9 @@
 // "Export controller": POST /api/export discretises one controller of the current design (Tustin at fs, the
 // reset law as in the simulation) and returns a C header and source and a JSON description, offered as downloads.
 
-import type { ControllerSpec, ExportRequest, ExportResponse } from "../types";
+import { describeError } from "../api";
+import type { PresetController, ExportRequest, ExportResponse } from "../types";
 import { formatNumber } from "../numeric";
-import { describeError } from "./closedloop";
 import { download, el, uniqueId, setText, setHidden } from "./dom";
 
 export interface ExportContext {
@@ -24,7 +24,7 @@ export class ExportPanel {
   private readonly buttons: HTMLButtonElement[];
   private abort: AbortController | null = null;
 
-  constructor(parent: HTMLElement, controllers: ControllerSpec[], private readonly context: ExportContext) {
+  constructor(parent: HTMLElement, controllers: PresetController[], private readonly context: ExportContext) {
     const controllerId = uniqueId("export-controller");
     const fsId = uniqueId("export-fs");
     const nameId = uniqueId("export-name");

@@ -2,12 +2,12 @@
 // of the CgLp element at ω_c, show the achieved lead and the resulting phase margin, and apply the value to
 // the design (store → URL hash → replot).
 
+import { describeError } from "../api";
 import { sameParamsExcept, solvedValue } from "../closedloop";
 import { formatNumber, radSToDisplay, unitLabel } from "../numeric";
 import type { DesignSpec, DesignState, ParamValue } from "../state";
 import type { DesignStore } from "../store";
 import type { DesignCglpResponse, DesignSolveFor } from "../types";
-import { describeError } from "./closedloop";
 import { el, uniqueId, setProp, setText, setHidden } from "./dom";
 
 export interface DesignSolve {
@@ -142,8 +142,9 @@ export class DesignHelper {
     const { response } = solved;
     const angular = response.solve_for === "w_r_rad_s";
     setText(this.valueLabel, angular ? `ω_r (${unitLabel(design.units)})` : "γ");
-    setText(this.cells.value, formatNumber(angular ? radSToDisplay(response.value, design.units) : response.value, 5));
-    this.cells.value.title = angular ? `${formatNumber(response.value, 6)} rad/s` : "";
+    const value = response.value;
+    setText(this.cells.value, formatNumber(angular && value !== null ? radSToDisplay(value, design.units) : value, 5));
+    this.cells.value.title = angular ? `${formatNumber(value, 6)} rad/s` : "";
     setText(this.cells.lead_deg, formatNumber(response.lead_deg, 4));
     setText(this.cells.phase_margin_deg, formatNumber(response.phase_margin_deg, 4));
     const fits = sameParamsExcept(solved.params, design.params, response.solve_for) &&

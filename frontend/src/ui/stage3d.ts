@@ -1,12 +1,11 @@
 // "Stage in 3D": the viser view the server runs on its own port (GET /api/viz says which), embedded as an
 // iframe, with the two animated controllers and the scenario chosen here (POST /api/viz). The iframe is
 // loaded when the panel scrolls into view (a WebGL scene costs CPU the 2D plots would rather have) and unloaded
-// when it has been off screen for a while (the connected view keeps the server animating and the page taking its
-// frames: measured 5 % of a core each, while the user drags sliders at the top), and the selectors follow changes
-// made in viser's own GUI while the panel is visible.
+// when it has been off screen for a while (a connected view keeps the server animating and the page taking its
+// frames); the selectors follow changes made in viser's own GUI while the panel is visible.
 
-import type { ControllerSpec, VizRequest, VizState } from "../types";
-import { describeError } from "./closedloop";
+import { describeError } from "../api";
+import type { PresetController, VizRequest, VizState } from "../types";
 import { el, uniqueId, setText, setHidden } from "./dom";
 
 export interface Stage3dContext {
@@ -39,7 +38,7 @@ export class Stage3dPanel {
   private unloadTimer: number | null = null;
   private posting = 0;
 
-  constructor(parent: HTMLElement, controllers: ControllerSpec[], private readonly context: Stage3dContext) {
+  constructor(parent: HTMLElement, controllers: PresetController[], private readonly context: Stage3dContext) {
     const selector = (label: string, attr: string) => {
       const id = uniqueId(`viz-${attr}`);
       const select = el("select", { id, "data-viz": attr, disabled: true },

@@ -3,7 +3,7 @@
 // feasible design is compared with the current one (baseline), and "apply best" writes ω_r and γ into the design.
 
 import uPlot from "uplot";
-import { ApiError } from "../api";
+import { ApiError, describeError } from "../api";
 import { formatNumber, radSToDisplay, unitLabel } from "../numeric";
 import type { DesignSpec, DesignState, ParamValue } from "../state";
 import type { DesignStore } from "../store";
@@ -11,8 +11,7 @@ import {
   parseTuneField, sameParamsExceptTuned, scatterData, TUNE_FIELDS, tunedValues, type ScatterData, type TuneField,
 } from "../tune";
 import type { TunePoint, TuneRequest, TuneStarted, TuneStatus } from "../types";
-import { ChartCard } from "./charts";
-import { describeError } from "./closedloop";
+import { ChartCard } from "./chartcard";
 import { el, uniqueId, setProp, setText, setHidden } from "./dom";
 
 export const TUNE_POLL_MS = 500;
@@ -62,6 +61,8 @@ class TuneScatter extends ChartCard {
     this.card.dataset.points = String(data.points.length);
     this.setMessage(data.points.length ? null : "no design tried yet");
   }
+
+  protected drawOverCurves(): void {}
 
   clear(): void {
     this.destroyPlot();
