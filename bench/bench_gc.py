@@ -14,10 +14,12 @@ import time
 
 import resetlab.viz  # noqa: F401  (the 3D view's modules are loaded by `serve` too)
 from resetlab.api import create_app
-from resetlab.api.app import _analyze, dumps
+from resetlab.api.compute import Computations
 from resetlab.api.schemas import AnalyzeRequest
+from resetlab.api.serialize import dumps
 
 N = 800
+COMPUTATIONS = Computations()
 
 
 def body(w_r_rad_s: float) -> dict:
@@ -36,7 +38,7 @@ def drag(start: float) -> list[float]:
     times = []
     for k in range(N):
         t = time.perf_counter()
-        dumps(_analyze(AnalyzeRequest.model_validate(body(start * (1 + 0.0007 * k)))))
+        dumps(COMPUTATIONS.analyze(AnalyzeRequest.model_validate(body(start * (1 + 0.0007 * k)))))
         times.append((time.perf_counter() - t) * 1e3)
     return times
 

@@ -2,10 +2,13 @@
 
 import json
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import pytest
 
-from resetlab.api import app as server
+from resetlab.api import deps, live
+from resetlab.api.compute import Computations
 
 ANALYZE = {
     "controllers": [{"preset": "cglp_pi2d"}, {"preset": "pid"}],
@@ -37,13 +40,13 @@ LIVE_ANALYZE = ANALYZE | {"margins": False, "closed_loop": False}  # a drag step
 
 def test_a_drag_steps_analysis_runs_on_the_event_loop_and_others_in_the_pool(client, monkeypatch):
     pooled = []
-    real = server.run_in_threadpool
+    real = live.run_in_threadpool
 
     async def counting(fn, *args):
         pooled.append(fn)
         return await real(fn, *args)
 
-    monkeypatch.setattr(server, "run_in_threadpool", counting)
+    monkeypatch.setattr(live, "run_in_threadpool", counting)
     big = LIVE_ANALYZE | {
         "controllers": [{"preset": p} for p in ("pid", "pi2d", "picid", "c_lpf", "cglp_pi2d")],
         "grid": {"f_min_hz": 1.0, "f_max_hz": 1000.0, "points": 320},
@@ -108,19 +111,35 @@ def test_bad_messages_are_refused_and_the_socket_keeps_working(client):
         assert json.loads(ws.receive_text())["status"] == 200
 
 
-@pytest.fixture
-def held_simulations(monkeypatch):
-    """Simulations that wait until the test releases them."""
-    release, started = threading.Event(), threading.Semaphore(0)
+@contextmanager
+def overridden(client, dependency, value) -> Iterator[None]:
+    """The app of ``client`` with ``dependency`` answering ``value``."""
+    client.app.dependency_overrides[dependency] = lambda: value
+    try:
+        yield
+    finally:
+        del client.app.dependency_overrides[dependency]
 
-    def held(req):
-        started.release()
-        assert release.wait(10)
+
+class HeldSimulations(Computations):
+    """Simulations that wait until the test releases them."""
+
+    def __init__(self):
+        super().__init__()
+        self.release, self.started = threading.Event(), threading.Semaphore(0)
+
+    def simulate(self, req):
+        self.started.release()
+        assert self.release.wait(10)
         return {"held": True}
 
-    monkeypatch.setattr(server, "_simulate", held)
-    yield release, started
-    release.set()
+
+@pytest.fixture
+def held_simulations(client):
+    held = HeldSimulations()
+    with overridden(client, deps.computations, held):
+        yield held.release, held.started
+    held.release.set()
 
 
 def test_answers_go_out_as_they_finish(client, held_simulations):
@@ -139,10 +158,12 @@ def test_answers_go_out_as_they_finish(client, held_simulations):
         }
 
 
-def test_requests_computing_at_once_are_limited(client, held_simulations, monkeypatch):
+def test_requests_computing_at_once_are_limited(client, held_simulations):
     release, started = held_simulations
-    monkeypatch.setattr(server._LiveSocket, "MAX_PENDING", 2)
-    with client.websocket_connect("/api/live") as ws:
+    with (
+        overridden(client, deps.settings, deps.Settings(live_max_pending=2)),
+        client.websocket_connect("/api/live") as ws,
+    ):
         for msg_id in range(3):
             ws.send_text(json.dumps({"id": msg_id, "path": "simulate", "body": SIMULATE}))
         refused = json.loads(ws.receive_text())
@@ -151,12 +172,13 @@ def test_requests_computing_at_once_are_limited(client, held_simulations, monkey
         assert sorted(json.loads(ws.receive_text())["id"] for _ in range(2)) == [0, 1]
 
 
-def test_a_failure_is_answered_with_500(client, monkeypatch):
-    def broken(req):
+class BrokenAnalyses(Computations):
+    def analyze(self, req):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(server, "_analyze", broken)
-    with client.websocket_connect("/api/live") as ws:
+
+def test_a_failure_is_answered_with_500(client):
+    with overridden(client, deps.computations, BrokenAnalyses()), client.websocket_connect("/api/live") as ws:
         reply = ask(ws, 9, "analyze", ANALYZE)
         assert reply["status"] == 500 and "boom" in reply["detail"][0]["msg"]
         assert ask(ws, 10, "simulate", SIMULATE)["status"] == 200

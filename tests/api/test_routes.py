@@ -417,7 +417,7 @@ def test_analyze_without_margins_or_closed_loop(client):
 
 
 def test_compiled_controllers_are_shared_only_by_equal_specs():
-    from resetlab.api.app import _controller
+    from resetlab.api.compute import controller as _controller
     from resetlab.api.schemas import ControllerSpec
 
     spec = lambda **p: ControllerSpec.model_validate({"preset": "cglp_pi2d", "params": p})
@@ -444,11 +444,9 @@ def test_server_timing_header(client):
 
 
 def test_simulations_yield_to_a_running_analysis(client):
-    from resetlab.api import app as server
-
     body = {"controllers": [{"preset": "pid"}], "scenario": {"kind": "step", "duration_s": 0.02}}
     assert client.post("/api/simulate", json=body).status_code == 200
-    gate = server._analyses_first
+    gate = client.app.state.computations.analyses_first
     with gate:  # an analysis is running: the simulation waits for it, at most max_wait_s
         started = time.perf_counter()
         r = client.post("/api/simulate", json=body)

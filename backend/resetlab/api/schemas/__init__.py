@@ -12,7 +12,6 @@ from .requests import (
     ClosedLoopCheckRequest,
     ControllerSpec,
     ExportRequest,
-    FieldError,
     Finite,
     Gamma,
     GridSpec,
@@ -27,7 +26,6 @@ from .requests import (
     TFSpec,
     TuneRequest,
     VizRequest,
-    domain,
 )
 from .responses import (
     AnalyzeResponse,
@@ -96,7 +94,6 @@ __all__ = [
     "ErrorResponse",
     "ExportRequest",
     "ExportResponse",
-    "FieldError",
     "Finite",
     "GainMargin",
     "Gamma",
@@ -135,5 +132,4 @@ __all__ = [
     "ValidationIssue",
     "VizRequest",
     "VizState",
-    "domain",
 ]

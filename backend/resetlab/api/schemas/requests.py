@@ -6,7 +6,7 @@ errors, re-raised as :class:`FieldError` with the path of the offending field.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -16,6 +16,7 @@ from ...core.controller import Controller
 from ...core.errors import ResetLabError
 from ...core.plants import Plant, frd_plant, stage_plant, tf_plant
 from ...core.presets import PARAMS, preset
+from ..errors import domain
 
 MAX_FREQS = 20_000
 MAX_CONTROLLERS = 16
@@ -26,20 +27,6 @@ MAX_BLOCK_DEPTH = 12
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 PresetId = Literal["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"]
 Gamma = Annotated[float, Field(gt=-1.0, le=1.0, allow_inf_nan=False, description="reset value (0 = full reset)")]
-
-
-class FieldError(Exception):
-    """A domain error with its location in the request body."""
-
-    def __init__(self, loc: tuple[Any, ...], msg: str):
-        super().__init__(msg)
-        self.loc = loc
-        self.msg = msg
-
-
-def domain(loc_prefix: tuple[Any, ...], exc: ResetLabError) -> FieldError:
-    field = tuple(p for p in (exc.field or "").split(".") if p)
-    return FieldError(("body",) + loc_prefix + field, str(exc))
 
 
 class Strict(BaseModel):
@@ -130,12 +117,13 @@ class ControllerSpec(Strict):
                     self.blocks.to_core(), name=self.name or "blocks", normalize=norm, w_c_rad_s=w_c
                 )
             s = self.ss
+            assert s is not None  # exactly one kind (the validator)
             sys = core_blocks.state_space(s.A, s.B, s.C, s.D, s.reset)
             return Controller(sys, name=self.name or "state space", normalize=norm, w_c_rad_s=w_c)
         except ResetLabError as exc:
             kind = "preset" if self.preset is not None else ("blocks" if self.blocks is not None else "ss")
             field = exc.field or ""
-            prefix = loc if field.startswith("params") else loc + (kind,)
+            prefix = loc if field.startswith("params") else (*loc, kind)
             raise domain(prefix, exc) from None
 
 
@@ -210,7 +198,10 @@ class AnalyzeRequest(Strict):
         return self
 
     def frequencies(self) -> np.ndarray:
-        return np.asarray(self.freq_hz, float) if self.freq_hz is not None else self.grid.freq_hz()
+        if self.freq_hz is not None:
+            return np.asarray(self.freq_hz, float)
+        assert self.grid is not None  # exactly one of freq_hz and grid (the validator)
+        return self.grid.freq_hz()
 
 
 class ScenarioSpec(Strict):

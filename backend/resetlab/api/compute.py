@@ -1,0 +1,251 @@
+"""The routes' work: a validated request → the core → the content of its answer (a dict for :func:`.serialize.dumps`).
+
+Also the process-wide caches these share (compiled controllers, per-controller analyses) and the gate that lets a
+running analysis go before simulations.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import numpy as np
+
+from ..core import closedloop
+from ..core.analysis import analyze as core_analyze
+from ..core.cache import LRU
+from ..core.controller import Controller
+from ..core.design import solve_cglp
+from ..core.errors import ResetLabError
+from ..core.export import Exported, export_controller
+from ..core.plants import Plant
+from ..core.simulate import FS_HZ, MAX_SAMPLES, Scenario
+from ..core.simulate import simulate as core_simulate
+from ..core.stability import h_beta
+from ..core.table1 import vibration_table
+from .errors import FieldError, domain
+from .schemas import (
+    AnalyzeRequest,
+    CglpDesignRequest,
+    ClosedLoopCheckRequest,
+    ControllerSpec,
+    ExportRequest,
+    PlantSpec,
+    SimulateRequest,
+    StabilityRequest,
+    TableRequest,
+)
+from .serialize import (
+    JSONDict,
+    analysis_json,
+    check_point_json,
+    design_json,
+    flist,
+    simulation_json,
+    table_json,
+)
+
+# Compiled controllers by their request JSON: the analysis and the simulations of one design compile it once
+# and share its decomposition of A (cached on the system), e.g. the step and sine plots after a drag step.
+_CONTROLLERS = LRU(256)
+
+
+def controller(spec: ControllerSpec, index: int) -> Controller:
+    """The compiled controller of ``spec`` (``index``: its place in the request, for error locations)."""
+    key = spec.model_dump_json()
+    hit = _CONTROLLERS.get(key)
+    if hit is None:
+        hit = spec.to_core(index)
+        _CONTROLLERS.put(key, hit)
+    return hit
+
+
+# Analyses are pure functions of (compiled controller, normalisation, plant, grid, harmonics): while a user drags
+# one parameter, the controllers it does not enter are served from here.
+_ANALYSES = LRU(512)
+
+
+def _analysis_key(c: Controller, plant_key: str, f: np.ndarray, harmonics: int, *flags: bool) -> tuple[Any, ...]:
+    # the system's content, written out here (the core's own content key is to replace it)
+    s = c.system
+    return (
+        s.A.tobytes(),
+        s.A.shape,
+        s.B.tobytes(),
+        s.C.tobytes(),
+        s.D.tobytes(),
+        s.reset,
+        c.normalize,
+        c.w_c_rad_s if c.normalize else None,
+        plant_key,
+        f.tobytes(),
+        harmonics,
+        *flags,
+    )
+
+
+def cached_analysis(
+    c: Controller,
+    plant: Plant,
+    plant_key: str,
+    f: np.ndarray,
+    harmonics: int,
+    with_closed_loop: bool,
+    with_margins: bool = True,
+) -> JSONDict:
+    """The analysis of one controller as answered (:func:`.serialize.analysis_json`), from the cache if it can."""
+    key = _analysis_key(c, plant_key, f, harmonics, with_closed_loop, with_margins)
+    hit = _ANALYSES.get(key)
+    if hit is not None:
+        return hit
+    out = analysis_json(core_analyze(c, plant, f, harmonics, with_margins, with_closed_loop))
+    _ANALYSES.put(key, out)
+    return out
+
+
+class AnalysesFirst:
+    """Simulations wait (at most ``max_wait_s``) while analyses run: on a small machine the time plots of a drag
+    then do not share the CPU with the frequency plots' analysis, which the user is waiting for."""
+
+    def __init__(self, max_wait_s: float = 0.05):
+        self.cond, self.running, self.max_wait_s = threading.Condition(), 0, max_wait_s
+
+    def __enter__(self) -> None:
+        with self.cond:
+            self.running += 1
+
+    def __exit__(self, *exc: object) -> None:
+        with self.cond:
+            self.running -= 1
+            self.cond.notify_all()
+
+    def wait_turn(self) -> None:
+        with self.cond:
+            self.cond.wait_for(lambda: self.running == 0, timeout=self.max_wait_s)
+
+
+def model_plant(spec: PlantSpec, why: str) -> Plant:
+    """The plant of a request that needs a time-domain model: a measured FRF is refused with a 422 on `plant`."""
+    plant = spec.to_core()
+    try:
+        plant.simulation_model()
+    except ResetLabError as exc:
+        raise FieldError(("body", "plant"), f"{why}: {exc}") from None
+    return plant
+
+
+class Computations:
+    """What the routes compute, one method per route; the app holds one (``app.state``, see :mod:`.deps`).
+
+    Each method raises :class:`.errors.FieldError` (a 422) with the location of the part of the request the core
+    refused.
+    """
+
+    def __init__(self) -> None:
+        self.analyses_first = AnalysesFirst()
+
+    def analyze(self, req: AnalyzeRequest) -> JSONDict:
+        with self.analyses_first:
+            plant = req.plant.to_core()
+            plant_key = req.plant.model_dump_json()
+            f = req.frequencies()
+            results = []
+            for i, spec in enumerate(req.controllers):
+                c = controller(spec, i)
+                try:
+                    body = cached_analysis(c, plant, plant_key, f, req.harmonics, req.closed_loop, req.margins)
+                except ResetLabError as exc:
+                    raise domain(("controllers", i), exc) from None
+                results.append({"id": c.id, "name": c.name} | body)
+            return {"freq_hz": flist(f), "results": results}
+
+    def simulate(self, req: SimulateRequest) -> JSONDict:
+        self.analyses_first.wait_turn()
+        plant = req.plant.to_core()
+        controllers = [controller(s, i) for i, s in enumerate(req.controllers)]
+        sc = req.scenario
+        try:
+            scenario = Scenario(
+                sc.kind, sc.target, sc.amplitude, sc.freq_hz, sc.rms, sc.band_hz, sc.duration_s, sc.seed
+            )
+            # the sample budget, checked here before the core's own check (the core's helper is to replace it)
+            n = round(scenario.duration * req.fs_hz) * len(controllers)
+            if n > MAX_SAMPLES:
+                raise ResetLabError(
+                    f"{n:,} simulated samples (duration × fs × controllers) exceed the limit of "
+                    f"{MAX_SAMPLES:,} per request",
+                    "scenario.duration_s",
+                )
+            results = core_simulate(
+                controllers,
+                plant,
+                scenario,
+                fs_hz=req.fs_hz,
+                settle_s=req.settle_s,
+                quantization_um=req.quantization_um,
+                noise_rms_um=req.noise_rms_um,
+                noise_seed=req.noise_seed,
+                max_points=req.max_points,
+                signals=req.signals,
+            )
+        except ResetLabError as exc:
+            raise domain((), exc) from None
+        return {"fs_hz": req.fs_hz, "results": [simulation_json(r) for r in results]}
+
+    def table(self, req: TableRequest) -> JSONDict:
+        plant = req.plant.to_core()
+        params: dict[str, Any] = req.params or {}
+        try:
+            cells = vibration_table(plant, duration_s=req.duration_s, quantization_um=req.quantization_um, **params)
+        except ResetLabError as exc:
+            raise domain((), exc) from None
+        return table_json(cells, req.duration_s)
+
+    def closed_loop_check(self, req: ClosedLoopCheckRequest) -> JSONDict:
+        plant = model_plant(req.plant, "the check simulates the loop")
+        # the sample budget of the check (the core's helper is to replace it)
+        samples = len(req.controllers) * closedloop.check_samples(req.freq_hz, FS_HZ)
+        if samples > MAX_SAMPLES:
+            raise FieldError(
+                ("body", "freq_hz"),
+                f"the check would simulate {samples:,} samples (more than "
+                f"{MAX_SAMPLES:,}): fewer controllers or higher frequencies",
+            )
+        results = []
+        for i, spec in enumerate(req.controllers):
+            c = controller(spec, i)
+            try:
+                points = closedloop.check(c, plant, req.freq_hz, req.harmonics, req.target)
+            except ResetLabError as exc:
+                raise domain(("controllers", i), exc) from None
+            results.append({"id": c.id, "name": c.name, "points": [check_point_json(p) for p in points]})
+        return {"assumption": closedloop.ASSUMPTION, "target": req.target, "results": results}
+
+    def design_cglp(self, req: CglpDesignRequest) -> JSONDict:
+        plant = req.plant.to_core()
+        params: dict[str, Any] = req.params or {}
+        try:
+            d = solve_cglp(req.target_lead_deg, plant, req.solve_for, **params)
+        except ResetLabError as exc:
+            raise domain((), exc) from None
+        return design_json(d)
+
+    def export(self, req: ExportRequest) -> Exported:
+        plant = req.plant.to_core()
+        c = controller(req.controller, 0)
+        try:
+            return export_controller(c, plant, req.fs_hz, req.name)
+        except ResetLabError as exc:
+            raise domain(("controller",), exc) from None
+
+    def stability(self, req: StabilityRequest) -> JSONDict:
+        plant = model_plant(req.plant, "the stability test needs a model (state space) of the plant")
+        results = []
+        for i, spec in enumerate(req.controllers):
+            c = controller(spec, i)
+            try:
+                cert = h_beta(c, plant, req.pade_order)
+            except ResetLabError as exc:
+                raise domain(("controllers", i), exc) from None
+            results.append({"id": c.id, "name": c.name} | vars(cert))
+        return {"results": results}

@@ -1,0 +1,58 @@
+"""What the routes share, kept in ``app.state`` by :func:`.app.create_app` and handed to them through ``Depends``.
+
+Tests replace any of them with ``app.dependency_overrides[deps.computations] = lambda: ...``. The dependencies are
+async so that FastAPI resolves them on the event loop, not with a trip through its thread pool.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, Protocol
+
+from fastapi import Depends
+from starlette.requests import HTTPConnection
+
+from .compute import Computations
+from .jobs import TuneJobs
+
+
+class StageView(Protocol):
+    """What the API uses of :class:`resetlab.viz.StageView` (not imported here: it loads viser)."""
+
+    port: int
+    controllers: tuple[str, ...]
+    scenario: str
+    node_names: list[str]
+
+    def set_design(self, controllers: tuple[str, str], scenario: str) -> None: ...
+
+
+@dataclass(frozen=True)
+class Settings:
+    tune_seconds: float = 300.0
+    """tuning jobs stop after this long"""
+    live_max_pending: int = 8
+    """requests of one /api/live socket computing at once; more are refused with 429"""
+
+
+async def settings(conn: HTTPConnection) -> Settings:
+    return conn.app.state.settings
+
+
+async def computations(conn: HTTPConnection) -> Computations:
+    return conn.app.state.computations
+
+
+async def jobs(conn: HTTPConnection) -> TuneJobs:
+    return conn.app.state.jobs
+
+
+async def stage_view(conn: HTTPConnection) -> StageView | None:
+    """The running 3D stage view (viser), None when the server runs without it."""
+    return conn.app.state.stage_view
+
+
+SettingsDep = Annotated[Settings, Depends(settings)]
+ComputationsDep = Annotated[Computations, Depends(computations)]
+JobsDep = Annotated[TuneJobs, Depends(jobs)]
+StageViewDep = Annotated[StageView | None, Depends(stage_view)]

@@ -1,0 +1,47 @@
+"""The server's version and what it offers: parameters, preset controllers, plant kinds."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+
+from ... import __version__
+from ...core.plants import stage_plant
+from ...core.presets import PARAMS, PRESETS, structure
+from ..schemas import HealthResponse, PresetsResponse
+from .common import answers
+
+router = APIRouter(tags=["meta"])
+
+
+@router.get("/api/health", response_model=None, responses=answers(HealthResponse))
+def health() -> dict[str, str]:
+    """The server is up; its version."""
+    return {"status": "ok", "version": __version__}
+
+
+@router.get("/api/presets", response_model=None, responses=answers(PresetsResponse))
+def presets() -> dict[str, Any]:
+    """The preset parameters (value, unit, range), the eight preset controllers with their block structure, and
+    the plants a request may give (the stage model with its coefficients, a transfer function, a measured FRF)."""
+    p = stage_plant()
+    return {
+        "params": {
+            k: {"value": v.value, "unit": v.unit, "min": v.min, "max": v.max, "label": v.label}
+            for k, v in PARAMS.items()
+        },
+        "controllers": [{"id": i, "name": n, "structure": structure(i).to_dict()} for i, n in PRESETS.items()],
+        "plants": [
+            {
+                "kind": "stage",
+                "name": "stage model",
+                "num": list(p.num),
+                "den": list(p.den),
+                "delay_s": p.delay_s,
+                "default": True,
+            },
+            {"kind": "tf", "name": "custom transfer function", "fields": ["num", "den", "delay_s"]},
+            {"kind": "frd", "name": "measured FRF (analysis only)", "fields": ["freq_hz", "re", "im"]},
+        ],
+    }

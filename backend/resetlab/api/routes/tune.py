@@ -1,0 +1,35 @@
+"""Tuning jobs: CgLp-PI²D's w_r and gamma for the least noise RMS above a phase-margin floor, in the background."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse, Response
+
+from ..deps import JobsDep
+from ..errors import refusal
+from ..jobs import Busy, TuneJobs
+from ..schemas import TuneRequest, TuneStarted, TuneStatus
+from ..serialize import json_response
+from .common import BODY_REFUSALS, answers
+
+router = APIRouter(tags=["tune"])
+
+
+@router.post("/api/tune", status_code=202, responses=answers(TuneStarted, *BODY_REFUSALS, 429, status=202))
+def tune(req: TuneRequest, jobs: JobsDep) -> Response:
+    """Start a tuning job; poll it at ``poll``. A 429 while too many jobs are running."""
+    try:
+        job_id = jobs.start(req)
+    except Busy:
+        msg = f"{TuneJobs.MAX_RUNNING} tuning jobs are running; poll them or try again shortly"
+        return refusal(429, ["body"], msg, "busy")
+    return JSONResponse({"job_id": job_id, "poll": f"/api/tune/{job_id}"}, status_code=202)
+
+
+@router.get("/api/tune/{job_id}", responses=answers(TuneStatus, 404, 422))
+def tune_status(job_id: str, jobs: JobsDep) -> Response:
+    """A tuning job's progress, the trials so far and, once done, the best one and its parameters."""
+    job = jobs.get(job_id)
+    if job is None:
+        return refusal(404, ["path", "job_id"], "no such tuning job", "not_found")
+    return json_response(job)

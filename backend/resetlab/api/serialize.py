@@ -1,0 +1,155 @@
+"""JSON of the answers: orjson with numpy arrays, complex arrays as ``{"re", "im"}``, non-finite values as null.
+
+The ``*_json`` functions turn a core result into the content of its answer (see :mod:`.schemas.responses`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import orjson
+from fastapi.responses import Response
+
+from ..core import closedloop
+from ..core.analysis import Analysis
+from ..core.closedloop import CheckPoint
+from ..core.design import CglpDesign
+from ..core.export import Exported
+from ..core.simulate import SimResult
+from ..core.table1 import UNIT_UM, Cell
+
+JSONDict = dict[str, Any]
+
+
+def flist(x: Any) -> np.ndarray:
+    """A float array for the response; orjson writes non-finite values as null."""
+    return np.ascontiguousarray(np.asarray(x, dtype=float).ravel())
+
+
+def cjson(z: Any) -> dict[str, np.ndarray]:
+    z = np.asarray(z, dtype=complex)
+    return {"re": flist(z.real), "im": flist(z.imag)}
+
+
+def fnum(x: float | None) -> float | None:
+    return float(x) if x is not None and np.isfinite(x) else None
+
+
+def dumps(content: Any) -> bytes:
+    """JSON with numpy arrays; NaN and infinities become null (never NaN in the output)."""
+    return orjson.dumps(content, option=orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS)
+
+
+def json_response(content: Any) -> Response:
+    return Response(dumps(content), media_type="application/json")
+
+
+def _finite_floats(d: dict[str, Any]) -> JSONDict:
+    return {k: (fnum(v) if isinstance(v, float) else v) for k, v in d.items()}
+
+
+def analysis_json(a: Analysis) -> JSONDict:
+    """One controller's analysis (:class:`.schemas.AnalyzeResult` without its id and name)."""
+    m, cl = a.margins, a.closed_loop
+    out: JSONDict = {
+        "gain_scale": a.gain_scale,
+        "df": cjson(a.df),
+        "hosidf": {str(n): cjson(v) for n, v in a.hosidf.items()},
+        "loop": cjson(a.loop),
+        "harmonic_loops": {str(n): cjson(v) for n, v in a.harmonic_loops.items()},
+        "loop_phase_deg": flist(a.loop_phase_deg) if a.loop_phase_deg is not None else None,
+        "sensitivity": cjson(a.sensitivity),
+        "undefined_points": int(np.count_nonzero(~np.isfinite(a.loop))),
+        "margins": None
+        if m is None
+        else {
+            "crossovers": [{"freq_hz": x.freq_hz, "phase_margin_deg": x.phase_margin_deg} for x in m.crossovers],
+            "gain_margins": [{"freq_hz": g.freq_hz, "gain_margin_db": g.gain_margin_db} for g in m.gain_margins],
+            "peak_sensitivity_db": fnum(m.peak_sensitivity_db),
+            "peak_sensitivity_freq_hz": fnum(m.peak_sensitivity_freq_hz),
+            "phase_margin_deg": fnum(m.phase_margin_deg),
+        },
+    }
+    for t, name in (("reference", "closed_loop"), ("disturbance", "closed_loop_disturbance")):
+        if t not in cl:
+            continue
+        out[name] = {
+            "e1": cjson(cl[t].e1),
+            "harmonics": {str(n): cjson(v) for n, v in cl[t].harmonics.items()},
+            "pseudo_sensitivity_db": flist(cl[t].pseudo_sensitivity_db),
+            "assumption": closedloop.ASSUMPTION,
+        }
+    return out
+
+
+def simulation_json(r: SimResult) -> JSONDict:
+    """One controller's simulation (:class:`.schemas.SimulationResult`): the signals it was asked for."""
+    out: JSONDict = {
+        "id": r.id,
+        "name": r.name,
+        "stable": r.stable,
+        "gain_scale": r.gain_scale,
+        "metrics": _finite_floats(r.metrics),
+        "t_s": flist(r.t_s),
+    }
+    for k in ("e", "y", "u"):
+        if getattr(r, k) is not None:
+            out[k] = flist(getattr(r, k))
+    if r.cumulative_psd is not None:
+        out["cumulative_psd"] = {
+            "freq_hz": flist(r.cumulative_psd["freq_hz"]),
+            "value": flist(r.cumulative_psd["value"]),
+        }
+    return out
+
+
+def table_json(cells: list[Cell], duration_s: float) -> JSONDict:
+    return {
+        "unit": "100 nm",
+        "unit_um": UNIT_UM,
+        "duration_s": duration_s,
+        "cells": [_finite_floats(vars(c)) for c in cells],
+    }
+
+
+def _peak_db(peak: float) -> float | None:
+    return fnum(20 * np.log10(peak)) if peak > 0 else None
+
+
+def check_point_json(p: CheckPoint) -> JSONDict:
+    """One frequency of the closed-loop check (:class:`.schemas.ClosedLoopCheckPoint`)."""
+    return {
+        "freq_hz": p.freq_hz,
+        "predicted_peak_db": _peak_db(p.predicted_peak),
+        "simulated_peak_db": _peak_db(p.simulated_peak),
+        "deviation_db": fnum(p.deviation_db),
+        "resets_per_period": fnum(p.resets_per_period),
+        "resets_as_assumed": p.resets_as_assumed,
+        "stable": p.stable,
+        "predicted_harmonics": {str(n): {"re": v.real, "im": v.imag} for n, v in p.predicted_harmonics.items()},
+        "simulated_harmonics": {str(n): {"re": v.real, "im": v.imag} for n, v in p.simulated_harmonics.items()},
+    }
+
+
+def design_json(d: CglpDesign) -> JSONDict:
+    return {
+        "solve_for": d.solve_for,
+        "value": d.value,
+        "lead_deg": d.lead_deg,
+        "phase_margin_deg": fnum(d.phase_margin_deg),
+        "params": d.params,
+    }
+
+
+def export_files(ex: Exported) -> dict[str, str]:
+    """The generated files by name: ``NAME.h``, ``NAME.c``, ``NAME.json``."""
+    return {
+        f"{ex.name}.h": ex.header,
+        f"{ex.name}.c": ex.source,
+        f"{ex.name}.json": orjson.dumps(ex.json, option=orjson.OPT_INDENT_2).decode(),
+    }
+
+
+def export_json(ex: Exported) -> JSONDict:
+    return {"name": ex.name, "fs_hz": ex.fs_hz, "gain_scale": ex.gain_scale, "files": export_files(ex), "json": ex.json}
