@@ -40,3 +40,15 @@ def client() -> TestClient:
 def new_client() -> Callable[..., TestClient]:
     """A client of a fresh app (fresh caches, its own options): ``new_client(static_dir=None, ...)``."""
     return lambda **options: conforming_client(create_app(**options))
+
+
+def _assert_refused(r: httpx.Response, loc: list[str | int], msg: str = "") -> None:
+    """A 422 whose first issue is at ``loc`` (a prefix of its path) and says ``msg``."""
+    assert r.status_code == 422, r.text
+    d = r.json()["detail"][0]
+    assert d["loc"][: len(loc)] == loc and msg in d["msg"], d
+
+
+@pytest.fixture
+def assert_refused() -> Callable[..., None]:
+    return _assert_refused

@@ -159,7 +159,7 @@ def test_answers_go_out_as_they_finish(client, held_simulations):
 
 
 def test_requests_computing_at_once_are_limited(client, held_simulations):
-    release, started = held_simulations
+    release, _ = held_simulations
     with (
         overridden(client, deps.settings, deps.Settings(live_max_pending=2)),
         client.websocket_connect("/api/live") as ws,

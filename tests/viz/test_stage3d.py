@@ -10,6 +10,7 @@ import pytest
 import viser
 from fastapi.testclient import TestClient
 from websockets.sync.client import connect
+from websockets.typing import Subprotocol
 
 from resetlab.api import create_app
 from resetlab.viz import StageView
@@ -53,7 +54,7 @@ def _until(condition, timeout_s=2.5):
 @contextmanager
 def viewer(view):
     """A browser showing the view: viser counts a connection as a client once its first camera pose arrives."""
-    with connect(f"ws://127.0.0.1:{view.port}", subprotocols=[f"viser-v{viser.__version__}"]) as ws:
+    with connect(f"ws://127.0.0.1:{view.port}", subprotocols=[Subprotocol(f"viser-v{viser.__version__}")]) as ws:
         ws.send(
             msgspec.msgpack.encode(
                 {
@@ -92,7 +93,7 @@ def test_animation_advances_and_follows_the_scenario(view):
         t0, f0 = view.time_s, view.frames
         time.sleep(0.5)
         assert view.time_s > t0 and view.frames > f0
-        t_pid, y_pid = view.traces["a"]
+        _, y_pid = view.traces["a"]
         assert abs(y_pid).max() == pytest.approx(1.0, rel=0.1)  # tracks the 1 µm sine
         x_before = tuple(view.moving["a"].position)
         time.sleep(0.3)

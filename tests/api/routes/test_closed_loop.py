@@ -1,0 +1,20 @@
+"""/api/closed_loop_check and /api/stability."""
+
+
+def test_closed_loop_check_route(client):
+    r = client.post("/api/closed_loop_check", json={"controllers": [{"preset": "picid"}], "freq_hz": [150.0, 5.0]})
+    assert r.status_code == 200
+    p150, p5 = r.json()["results"][0]["points"]
+    assert abs(p150["deviation_db"]) < 1 and p150["resets_as_assumed"] is True
+    assert p5["resets_as_assumed"] is False and p5["resets_per_period"] > 2.5
+    frd = {"kind": "frd", "freq_hz": [1, 2], "re": [1, 1], "im": [0, 0]}
+    r = client.post("/api/closed_loop_check", json={"plant": frd, "controllers": [{"preset": "pid"}], "freq_hz": [10]})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "plant"]
+
+
+def test_stability_route(client):
+    r = client.post("/api/stability", json={"controllers": [{"preset": "pid"}, {"preset": "c_hpf"}], "pade_order": 2})
+    assert r.status_code == 200
+    a, b = r.json()["results"]
+    assert a["verdict"] == "certified" and b["verdict"] == "not certified" and "H_beta" in a["test"]
+    assert any("order 2" in s for s in a["assumptions"])

@@ -1,0 +1,40 @@
+"""/api/viz without the 3D view, and with a stand-in for it (the view itself: tests/viz/test_stage3d.py)."""
+
+import pytest
+
+from resetlab.api import deps
+
+
+class FakeView:
+    port, node_names = 8123, ["/stage_a/central_mass", "/stage_b/central_mass"]
+
+    def __init__(self):
+        self.controllers, self.scenario = ("pi2d", "cglp_pi2d"), "step 1 µm (reference)"
+
+    def set_design(self, controllers, scenario):
+        if scenario.startswith("ramp"):
+            raise ValueError("scenario must be one of ...")
+        self.controllers, self.scenario = tuple(controllers), scenario
+
+
+@pytest.fixture
+def view(client):
+    fake = FakeView()
+    client.app.dependency_overrides[deps.stage_view] = lambda: fake
+    yield fake
+    del client.app.dependency_overrides[deps.stage_view]
+
+
+def test_without_the_view(client, assert_refused):
+    assert client.get("/api/viz").json() == {"port": None, "scenarios": [], "controllers": None, "scenario": None}
+    assert_refused(client.post("/api/viz", json={}), ["body"], "not running")
+
+
+def test_the_view_is_driven(client, view, assert_refused):
+    state = client.get("/api/viz").json()
+    assert state["port"] == 8123 and state["nodes"] == 2 and state["controllers"] == ["pi2d", "cglp_pi2d"]
+    assert len(state["scenarios"]) == 5
+    r = client.post("/api/viz", json={"controllers": ["pid", "c_lpf"], "scenario": "sine 20 Hz 0.05 V (disturbance)"})
+    assert r.status_code == 200 and r.json()["controllers"] == ["pid", "c_lpf"] and view.controllers == ("pid", "c_lpf")
+    assert_refused(client.post("/api/viz", json={"scenario": "ramp"}), ["body", "scenario"], "one of")
+    assert_refused(client.post("/api/viz", json={"controllers": ["pid", "lqr"]}), ["body", "controllers", 1])

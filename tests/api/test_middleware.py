@@ -1,0 +1,49 @@
+"""The middlewares: the body limit, the Server-Timing header, the response cache."""
+
+from resetlab.api import deps
+from resetlab.api.compute import Computations
+
+
+def test_body_limit_is_413(client):
+    r = client.post(
+        "/api/analyze",
+        content=b'{"controllers": [' + b" " * (2 * 1024 * 1024) + b"]}",
+        headers={"content-type": "application/json"},
+    )
+    assert r.status_code == 413 and "2 MB" in r.json()["detail"][0]["msg"]
+
+
+def test_server_timing_header(client):
+    r = client.post("/api/analyze", json={"controllers": [{"preset": "pid"}], "freq_hz": [10.0], "margins": False})
+    name, dur = r.headers["server-timing"].split(";dur=")
+    assert name == "app" and 0 < float(dur) < 10_000
+    assert client.get("/api/health").headers["server-timing"].startswith("app;dur=")
+
+
+class CountedAnalyses(Computations):
+    def __init__(self):
+        super().__init__()
+        self.calls = 0
+
+    def analyze(self, req):
+        self.calls += 1
+        return super().analyze(req)
+
+
+def test_identical_analyses_are_answered_from_memory(new_client):
+    client, counted = new_client(static_dir=None), CountedAnalyses()
+    client.app.dependency_overrides[deps.computations] = lambda: counted
+    body = {"controllers": [{"preset": "pid"}], "freq_hz": [10.0, 20.0], "margins": False}
+    first, second = (client.post("/api/analyze", json=body) for _ in range(2))
+    assert counted.calls == 1 and first.content == second.content
+    assert second.headers["content-type"] == "application/json"
+    client.post("/api/analyze", json=body | {"freq_hz": [10.0]})
+    assert counted.calls == 2
+    for _ in range(2):  # refusals are not kept
+        assert (
+            client.post(
+                "/api/analyze", json=body | {"controllers": [{"preset": "pid", "params": {"k_p": -1}}]}
+            ).status_code
+            == 422
+        )
+    assert counted.calls == 2 + 2
