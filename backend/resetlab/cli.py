@@ -68,9 +68,8 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
         app = create_app(stage_view=view)
-        # What is loaded by now (libraries, app, 3D view) lives as long as the server: gc.freeze() keeps it out of
-        # the cyclic collector's full collections, which otherwise walk all of it (~260 000 objects: a 100-180 ms
-        # pause in the middle of a drag; see bench/bench_gc.py).
+        # what is loaded by now lives as long as the server: frozen, full collections do not walk it (a pause
+        # in the middle of a drag otherwise; bench/bench_gc.py measures it)
         gc.freeze()
         try:
             uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws_per_message_deflate=False)

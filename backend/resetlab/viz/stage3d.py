@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
+from typing import cast
 
 import numpy as np
 import viser
@@ -172,17 +173,18 @@ class StageView:
         results = simulate([preset(controllers[0]), preset(controllers[1])], self.plant, sc, max_points=None)
         with self.lock:
             self.controllers, self.scenario = tuple(controllers), scenario
-            self.traces = {side: (r.t_s, r.y) for side, r in zip(SIDES, results)}
+            # y is among simulate's default signals, never None here
+            self.traces = {side: (r.t_s, cast(np.ndarray, r.y)) for side, r in zip(SIDES, results, strict=True)}
             self.time_s = 0.0
             self.revision = getattr(self, "revision", 0) + 1
-            for side, r in zip(SIDES, results):
+            for side, r in zip(SIDES, results, strict=True):
                 self.labels[side].text = f"{r.name}{'' if r.stable else ' (unstable)'}"
         # mirror a change made through the API in the GUI (its callbacks see no difference and do nothing)
         self._syncing = True
         try:
             for h, v in ((self.gui_a, controllers[0]), (self.gui_b, controllers[1]), (self.gui_scn, scenario)):
                 if h.value != v:
-                    h.value = v
+                    h.value = v  # type: ignore[misc]  # viser's dropdown types value read-only; it has a setter
         finally:
             self._syncing = False
 
