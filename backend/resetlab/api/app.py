@@ -31,9 +31,9 @@ def create_app(
         version=__version__,
         description="Describing functions, harmonics, margins and simulation of reset control loops.",
     )
-    app.state.settings = Settings(tune_seconds=tune_seconds)
+    app.state.settings = settings = Settings(tune_seconds=tune_seconds)
     app.state.computations = Computations()
-    app.state.jobs = TuneJobs(tune_seconds)
+    app.state.jobs = TuneJobs(settings.tune_seconds)
     app.state.stage_view = stage_view
 
     for exc in (FieldError, ResetLabError, RequestValidationError):

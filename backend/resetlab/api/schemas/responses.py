@@ -193,7 +193,7 @@ class SimulationMetrics(Answer):
 
 
 class CumulativePsd(Answer):
-    freq_hz: list[Num]
+    freq_hz: list[float]
     value: list[Num]
 
 
@@ -203,7 +203,7 @@ class SimulationResult(Answer):
     stable: bool
     gain_scale: Num
     metrics: SimulationMetrics
-    t_s: list[Num] = Field(description="empty unless e, y or u is asked for")
+    t_s: list[float] = Field(description="empty unless e, y or u is asked for")
     e: list[Num] | None = Field(default=None, description="present when asked for in `signals`")
     y: list[Num] | None = None
     u: list[Num] | None = None
@@ -274,7 +274,7 @@ class StabilityResult(Answer):
     base_linear_stable: bool
     assumptions: list[str]
     detail: str
-    beta: list[Num] | None
+    beta: list[float] | None
 
 
 class StabilityResponse(Answer):
@@ -287,7 +287,7 @@ class StabilityResponse(Answer):
 
 class DesignCglpResponse(Answer):
     solve_for: Literal["w_r_rad_s", "gamma"]
-    value: Num
+    value: float
     lead_deg: Num
     phase_margin_deg: Num
     params: dict[str, float | bool]
