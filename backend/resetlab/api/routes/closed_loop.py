@@ -10,7 +10,7 @@ from ..schemas import ClosedLoopCheckRequest, ClosedLoopCheckResponse, Stability
 from ..serialize import json_response
 from .common import BODY_REFUSALS, answers
 
-router = APIRouter(tags=["closed loop"])
+router = APIRouter(tags=["closed_loop"])
 
 
 @router.post("/api/closed_loop_check", responses=answers(ClosedLoopCheckResponse, *BODY_REFUSALS))
