@@ -7,7 +7,10 @@ export interface paths {
             path?: never;
             cookie?: never;
         };
-        /** Health */
+        /**
+         * Health
+         * @description The server is up; its version.
+         */
         get: operations["health_api_health_get"];
         put?: never;
         post?: never;
@@ -24,7 +27,11 @@ export interface paths {
             path?: never;
             cookie?: never;
         };
-        /** Presets */
+        /**
+         * Presets
+         * @description The preset parameters (value, unit, range), the eight preset controllers with their block structure, and
+         *     the plants a request may give (the stage model with its coefficients, a transfer function, a measured FRF).
+         */
         get: operations["presets_api_presets_get"];
         put?: never;
         post?: never;
@@ -43,7 +50,12 @@ export interface paths {
         };
         get?: never;
         put?: never;
-        /** Analyze */
+        /**
+         * Analyze
+         * @description Describing function, odd higher-order sinusoidal input describing functions, open loop with the plant,
+         *     sensitivity and margins of each controller on a frequency grid; with ``closed_loop``, the closed-loop error
+         *     harmonics for a unit sine reference and disturbance. Identical requests are answered from a cache.
+         */
         post: operations["analyze_api_analyze_post"];
         delete?: never;
         options?: never;
@@ -60,7 +72,11 @@ export interface paths {
         };
         get?: never;
         put?: never;
-        /** Simulate */
+        /**
+         * Simulate
+         * @description Simulate each controller in the loop with the plant on a step, sine or noise scenario: its metrics and the
+         *     signals asked for in ``signals`` (decimated to ``max_points``, keeping each bucket's extrema).
+         */
         post: operations["simulate_api_simulate_post"];
         delete?: never;
         options?: never;
@@ -77,7 +93,11 @@ export interface paths {
         };
         get?: never;
         put?: never;
-        /** Table */
+        /**
+         * Table
+         * @description The paper's Table 1 (measured RMS and maximum errors) beside the simulated vibration matrix of the eight
+         *     presets, in units of 100 nm.
+         */
         post: operations["table_api_table_post"];
         delete?: never;
         options?: never;
@@ -94,8 +114,33 @@ export interface paths {
         };
         get?: never;
         put?: never;
-        /** Closed Loop Check */
+        /**
+         * Closed Loop Check
+         * @description At each frequency: the closed-loop error peak predicted from the HOSIDFs against the simulated one, and
+         *     whether the loop resets twice per period as the prediction assumes.
+         */
         post: operations["closed_loop_check_api_closed_loop_check_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/stability": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Stability
+         * @description The H_beta condition for each controller on the plant (its delay as a Padé approximation of
+         *     ``pade_order``): certified, or not certified (which does not mean unstable).
+         */
+        post: operations["stability_api_stability_post"];
         delete?: never;
         options?: never;
         head?: never;
@@ -111,29 +156,12 @@ export interface paths {
         };
         get?: never;
         put?: never;
-        /** Design Cglp */
-        post: operations["design_cglp_api_design_cglp_post"];
-        delete?: never;
-        options?: never;
-        head?: never;
-        patch?: never;
-        trace?: never;
-    };
-    "/api/viz": {
-        parameters: {
-            query?: never;
-            header?: never;
-            path?: never;
-            cookie?: never;
-        };
         /**
-         * Viz State
-         * @description Where the 3D stage view (viser) listens and what it shows; ``port`` null when it is not running.
+         * Design Cglp
+         * @description ``w_r_rad_s`` (or ``gamma``) giving the CgLp element ``target_lead_deg`` of phase lead at the crossover;
+         *     the parameters with it and the phase margin they give.
          */
-        get: operations["viz_state_api_viz_get"];
-        put?: never;
-        /** Viz Set */
-        post: operations["viz_set_api_viz_post"];
+        post: operations["design_cglp_api_design_cglp_post"];
         delete?: never;
         options?: never;
         head?: never;
@@ -149,7 +177,11 @@ export interface paths {
         };
         get?: never;
         put?: never;
-        /** Export */
+        /**
+         * Export
+         * @description The controller discretised at ``fs_hz`` (Tustin, resets at the sampling instants) as ``NAME.h``, ``NAME.c``
+         *     and ``NAME.json``.
+         */
         post: operations["export_api_export_post"];
         delete?: never;
         options?: never;
@@ -179,23 +211,6 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
-    "/api/stability": {
-        parameters: {
-            query?: never;
-            header?: never;
-            path?: never;
-            cookie?: never;
-        };
-        get?: never;
-        put?: never;
-        /** Stability */
-        post: operations["stability_api_stability_post"];
-        delete?: never;
-        options?: never;
-        head?: never;
-        patch?: never;
-        trace?: never;
-    };
     "/api/tune": {
         parameters: {
             query?: never;
@@ -205,7 +220,10 @@ export interface paths {
         };
         get?: never;
         put?: never;
-        /** Tune */
+        /**
+         * Tune
+         * @description Start a tuning job; poll it at ``poll``. A 429 while too many jobs are running.
+         */
         post: operations["tune_api_tune_post"];
         delete?: never;
         options?: never;
@@ -220,10 +238,37 @@ export interface paths {
             path?: never;
             cookie?: never;
         };
-        /** Tune Status */
+        /**
+         * Tune Status
+         * @description A tuning job's progress, the trials so far and, once done, the best one and its parameters.
+         */
         get: operations["tune_status_api_tune__job_id__get"];
         put?: never;
         post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/viz": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Viz State
+         * @description Where the 3D stage view (viser) listens and what it shows; ``port`` null when it is not running.
+         */
+        get: operations["viz_state_api_viz_get"];
+        put?: never;
+        /**
+         * Viz Set
+         * @description Show two preset controllers side by side on a scenario of the view; a 422 when it is not running.
+         */
+        post: operations["viz_set_api_viz_post"];
         delete?: never;
         options?: never;
         head?: never;
@@ -470,7 +515,7 @@ export interface components {
         /** CumulativePsd */
         CumulativePsd: {
             /** Freq Hz */
-            freq_hz: (number | null)[];
+            freq_hz: number[];
             /** Value */
             value: (number | null)[];
         };
@@ -482,7 +527,7 @@ export interface components {
              */
             solve_for: "w_r_rad_s" | "gamma";
             /** Value */
-            value: number | null;
+            value: number;
             /** Lead Deg */
             lead_deg: number | null;
             /** Phase Margin Deg */
@@ -820,7 +865,7 @@ export interface components {
              * T S
              * @description empty unless e, y or u is asked for
              */
-            t_s: (number | null)[];
+            t_s: number[];
             /**
              * E
              * @description present when asked for in `signals`
@@ -868,7 +913,7 @@ export interface components {
             /** Detail */
             detail: string;
             /** Beta */
-            beta: (number | null)[] | null;
+            beta: number[] | null;
         };
         /**
          * StagePlantInfo
@@ -1355,7 +1400,7 @@ export interface operations {
             };
         };
     };
-    design_cglp_api_design_cglp_post: {
+    stability_api_stability_post: {
         parameters: {
             query?: never;
             header?: never;
@@ -1364,7 +1409,7 @@ export interface operations {
         };
         requestBody: {
             content: {
-                "application/json": components["schemas"]["CglpDesignRequest"];
+                "application/json": components["schemas"]["StabilityRequest"];
             };
         };
         responses: {
@@ -1374,7 +1419,7 @@ export interface operations {
                     [name: string]: unknown;
                 };
                 content: {
-                    "application/json": components["schemas"]["DesignCglpResponse"];
+                    "application/json": components["schemas"]["StabilityResponse"];
                 };
             };
             /** @description the body could not be read */
@@ -1406,27 +1451,7 @@ export interface operations {
             };
         };
     };
-    viz_state_api_viz_get: {
-        parameters: {
-            query?: never;
-            header?: never;
-            path?: never;
-            cookie?: never;
-        };
-        requestBody?: never;
-        responses: {
-            /** @description Successful Response */
-            200: {
-                headers: {
-                    [name: string]: unknown;
-                };
-                content: {
-                    "application/json": components["schemas"]["VizState"];
-                };
-            };
-        };
-    };
-    viz_set_api_viz_post: {
+    design_cglp_api_design_cglp_post: {
         parameters: {
             query?: never;
             header?: never;
@@ -1435,7 +1460,7 @@ export interface operations {
         };
         requestBody: {
             content: {
-                "application/json": components["schemas"]["VizRequest"];
+                "application/json": components["schemas"]["CglpDesignRequest"];
             };
         };
         responses: {
@@ -1445,7 +1470,7 @@ export interface operations {
                     [name: string]: unknown;
                 };
                 content: {
-                    "application/json": components["schemas"]["VizState"];
+                    "application/json": components["schemas"]["DesignCglpResponse"];
                 };
             };
             /** @description the body could not be read */
@@ -1561,57 +1586,6 @@ export interface operations {
             };
         };
     };
-    stability_api_stability_post: {
-        parameters: {
-            query?: never;
-            header?: never;
-            path?: never;
-            cookie?: never;
-        };
-        requestBody: {
-            content: {
-                "application/json": components["schemas"]["StabilityRequest"];
-            };
-        };
-        responses: {
-            /** @description Successful Response */
-            200: {
-                headers: {
-                    [name: string]: unknown;
-                };
-                content: {
-                    "application/json": components["schemas"]["StabilityResponse"];
-                };
-            };
-            /** @description the body could not be read */
-            400: {
-                headers: {
-                    [name: string]: unknown;
-                };
-                content: {
-                    "application/json": components["schemas"]["ParseErrorResponse"];
-                };
-            };
-            /** @description request body over the limit (2 MB) */
-            413: {
-                headers: {
-                    [name: string]: unknown;
-                };
-                content: {
-                    "application/json": components["schemas"]["ErrorResponse"];
-                };
-            };
-            /** @description refused: where in the request (`loc`) and why (`msg`) */
-            422: {
-                headers: {
-                    [name: string]: unknown;
-                };
-                content: {
-                    "application/json": components["schemas"]["ErrorResponse"];
-                };
-            };
-        };
-    };
     tune_api_tune_post: {
         parameters: {
             query?: never;
@@ -1694,6 +1668,77 @@ export interface operations {
             };
             /** @description no such resource */
             404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description refused: where in the request (`loc`) and why (`msg`) */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    viz_state_api_viz_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["VizState"];
+                };
+            };
+        };
+    };
+    viz_set_api_viz_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["VizRequest"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["VizState"];
+                };
+            };
+            /** @description the body could not be read */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ParseErrorResponse"];
+                };
+            };
+            /** @description request body over the limit (2 MB) */
+            413: {
                 headers: {
                     [name: string]: unknown;
                 };
