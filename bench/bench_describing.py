@@ -26,7 +26,7 @@ W = 2 * np.pi * np.logspace(-1, 4, 1000)
 
 
 def fast(systems):
-    describing._RESPONSES.clear()  # the grid responses are computed, not looked up
+    describing._RESPONSES_BY_CONTENT.clear()  # the grid responses are computed, not looked up
     for s in systems:
         hosidf_w(s, W, ORDERS)
 
@@ -48,7 +48,7 @@ def main(repeats: int = 51):
     t_cold = []
     for _ in range(repeats):
         fresh = [structure(i).compile() for i in PRESETS]  # new objects, no content cache: decomposition rebuilt
-        describing._SPECTRA.clear()
+        describing._DECOMPOSITIONS_BY_CONTENT.clear()
         t0 = time.perf_counter()
         fast(fresh)
         t_cold.append(time.perf_counter() - t0)

@@ -6,7 +6,7 @@ import pytest
 from numerics import rel_norm_err
 
 import resetlab
-from resetlab.core import describing
+from resetlab.core import describing, spectral
 from resetlab.core.blocks import series, state_space, tf
 from resetlab.core.errors import InvalidFrequencyError, ResetLabError, SingularResetError, UnstableModeError
 from resetlab.core.presets import PRESETS, preset, structure
@@ -160,7 +160,7 @@ def test_output_gain_scales_every_harmonic():
     scaled = sys.scaled(2.5)
     b = describing.hosidf_w(scaled, W_GRID, [1, 3, 5])
     # the scaled system reuses sys's decomposition; the same matrices built afresh are evaluated on their own
-    assert "_spectral_cache" not in scaled.__dict__
+    assert scaled not in describing._DECOMPOSITION_OF
     fresh = state_space(scaled.A, scaled.B, scaled.C, scaled.D, scaled.reset)
     np.testing.assert_allclose(b, describing.hosidf_w(fresh, W_GRID, [1, 3, 5]), rtol=1e-12)
     for i, n in enumerate([1, 3, 5]):
@@ -178,11 +178,11 @@ def test_equal_systems_share_decomposition_and_responses():
     # equal matrices (no structure: evaluated whole) share one decomposition, and the shared answer is the
     # uncached one: the decomposition evaluated directly
     ra, rb = (state_space(s.A, s.B, s.C, s.D, s.reset) for s in (a, b))
-    describing._RESPONSES.clear()  # (the responses are cached by content: a's are there)
-    assert describing._spectral(ra) is describing._spectral(rb)
+    describing._RESPONSES_BY_CONTENT.clear()  # (the responses are cached by content: a's are there)
+    assert describing.decomposition(ra) is describing.decomposition(rb)
     describing.hosidf_w(ra, w, [1, 3])
     np.testing.assert_array_equal(
-        describing.hosidf_w(rb, w, [1, 3]), describing._build_spectral(rb).evaluate(w, np.array([1, 3]))
+        describing.hosidf_w(rb, w, [1, 3]), spectral.decompose(rb).evaluate(w, np.array([1, 3]))
     )
 
 
@@ -205,10 +205,9 @@ def test_linear_tail_is_evaluated_apart_and_agrees(pid, monkeypatch):
     head, tail = c.structure.split_linear_tail
     assert tail and (head is None) == c.system.is_linear
     built = []
-    real_build = describing._build_spectral
-    monkeypatch.setattr(describing, "_build_spectral", lambda s: built.append(s.n_states) or real_build(s))
-    describing._SPECTRA.clear()
-    describing._RESPONSES.clear()
+    real_build = describing.decompose
+    monkeypatch.setattr(describing, "decompose", lambda s: built.append(s.n_states) or real_build(s))
+    describing.clear_caches()
     orders = [1, 3, 5, 9]
     got = describing.hosidf_w(c.system, W_GRID, orders)
     assert built == ([] if head is None else [head.compile().n_states]) and max(built, default=0) < c.system.n_states
@@ -261,7 +260,7 @@ def test_nearly_parallel_eigenvectors_are_one_cluster():
     # the band-pass reset factor alone: eigenvalues 0 and -w_b/3000 (twice each) with nearly parallel eigenvectors.
     # Split into two blocks, the decomposition lost 6 digits of its small 3rd harmonic at 1 kHz (1.4e-6).
     sys = _whole(structure("c_lpf").split_linear_tail[0].compile())
-    assert [len(cl.T) for cl in describing._build_spectral(sys).clusters] == [4]
+    assert [len(cl.T) for cl in spectral.decompose(sys).clusters] == [4]
     w = 2 * np.pi * 1000.0
     exact = _mp_hosidf(sys, w, 3)
     assert abs(describing.hosidf_w(sys, np.array([w]), [3])[0, 0] - exact) <= 1e-12 * abs(exact)

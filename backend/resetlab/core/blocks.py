@@ -40,22 +40,27 @@ class ResetStateSpace:
     """Reset controller ``x' = A x + B e``, ``x+ = A_R x`` at ``e = 0``, ``u = C x + D e`` (paper eq. 1).
 
     ``reset`` holds one entry per state: ``None`` (linear) or gamma, so ``A_R = diag(1 or gamma)``.
+    A, B, C and D are private read-only copies (an in-place edit raises): a system does not change, so what is derived
+    from it once (:attr:`content_key`, the describing functions' decomposition of A) stays true.
     """
 
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
     D: np.ndarray
-    reset: tuple[Reset, ...]
+    reset: tuple[Reset, ...]  # None is accepted too (all linear): see state_space
     #: the block diagram this system was compiled from, if any: the describing functions then evaluate a linear
     #: tail of a series apart (:meth:`Block.split_linear_tail`)
     structure: Block | None = field(default=None, repr=False, kw_only=True)
+    #: (base, k) when this system is ``base`` with its output scaled by k (:meth:`scaled`): the describing functions
+    #: evaluate ``base``, whose decomposition may be known already, and scale (eqs. 2, 4 are linear in C and D)
+    scaled_from: tuple[ResetStateSpace, float] | None = field(default=None, repr=False, kw_only=True)
 
     def __post_init__(self):
         mats = {}
         for name in ("A", "B", "C", "D"):
             try:
-                mats[name] = np.asarray(getattr(self, name), dtype=float)
+                mats[name] = np.array(getattr(self, name), dtype=float)  # a copy: the caller's array stays its own
             except (TypeError, ValueError):
                 raise InvalidSystemError(f"{name} must be a rectangular matrix of numbers", name) from None
         A = np.atleast_2d(mats["A"]) if mats["A"].size else np.zeros((0, 0))
@@ -77,8 +82,22 @@ class ResetStateSpace:
         if len(reset) != n:
             raise InvalidSystemError(f"reset needs one entry per state ({n}), got {len(reset)}", "reset")
         reset = tuple(_check_gamma(g, f"reset[{i}]") for i, g in enumerate(reset))
+        for M in (A, B, C, D):
+            M.flags.writeable = False
         for name, value in (("A", A), ("B", B), ("C", C), ("D", D), ("reset", reset)):
-            object.__setattr__(self, name, value)
+            object.__setattr__(self, name, value)  # the frozen dataclass's own fields, normalised once
+        if self.scaled_from is not None:
+            base, k = self.scaled_from
+            same = np.array_equal(A, base.A) and np.array_equal(B, base.B) and reset == base.reset
+            if not (same and np.array_equal(C, k * base.C) and np.array_equal(D, k * base.D)):
+                raise InvalidSystemError("scaled_from = (base, k) but this system is not base with k C, k D", "scaled_from")
+
+    @cached_property
+    def content_key(self) -> tuple:
+        """A hashable key of the content (A, B, C, D, reset): two systems with the same matrices (two compiles of one
+        design) have equal keys, so what is computed from the content is shared between them. Neither the block
+        diagram nor ``scaled_from`` is part of it."""
+        return (self.A.shape, self.A.tobytes(), self.B.tobytes(), self.C.tobytes(), self.D.tobytes(), self.reset)
 
     @property
     def n_states(self) -> int:
@@ -87,7 +106,7 @@ class ResetStateSpace:
     @cached_property
     def reset_indices(self) -> np.ndarray:
         """Indices of the states that actually jump (gamma != 1)."""
-        return np.array([i for i, g in enumerate(self.reset) if g is not None and g != 1.0], dtype=int)
+        return _read_only(np.array([i for i, g in enumerate(self.reset) if g is not None and g != 1.0], dtype=int))
 
     @property
     def is_linear(self) -> bool:
@@ -96,16 +115,14 @@ class ResetStateSpace:
     @cached_property
     def reset_matrix(self) -> np.ndarray:
         """A_R = diag(1 for linear states, gamma for reset states) (paper eq. 1)."""
-        return np.diag([1.0 if g is None else g for g in self.reset])
+        return _read_only(np.diag([1.0 if g is None else g for g in self.reset]))
 
     def scaled(self, k: float) -> ResetStateSpace:
         """Output scaled by k: DF and every HOSIDF scale by k, the reset trigger e is unchanged.
 
-        The result remembers (self, k) so the describing functions reuse this system's decomposition of A.
+        The result remembers (self, k) in ``scaled_from``: the describing functions reuse this system's decomposition.
         """
-        out = ResetStateSpace(self.A, self.B, k * self.C, k * self.D, self.reset)
-        object.__setattr__(out, "_scaled_from", (self, float(k)))
-        return out
+        return ResetStateSpace(self.A, self.B, k * self.C, k * self.D, self.reset, scaled_from=(self, float(k)))
 
     def base_linear(self) -> control.StateSpace:
         """The same controller with no reset (its base-linear system)."""
@@ -121,9 +138,15 @@ class ResetStateSpace:
         }
 
 
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
 def state_space(A, B, C, D, reset: Sequence[Reset] | None = None) -> ResetStateSpace:
     """A raw reset state space; ``reset`` lists ``None`` or gamma per state (default: all linear)."""
-    return ResetStateSpace(A, B, C, D, tuple(reset) if reset is not None else None)
+    # None becomes one linear entry per state once __post_init__ knows the state count
+    return ResetStateSpace(A, B, C, D, tuple(reset) if reset is not None else None)  # type: ignore[arg-type]
 
 
 # --------------------------------------------------------------------------------------------
@@ -400,7 +423,7 @@ def tf(num, den, reset: Reset = None, label: str | None = None) -> LTIBlock:
 
 def ss_block(A, B, C, D, reset: Reset = None, label: str | None = None) -> LTIBlock:
     """State-space leaf block (use :func:`state_space` for a per-state reset list)."""
-    s = ResetStateSpace(A, B, C, D, None)
+    s = state_space(A, B, C, D)
     return LTIBlock(mats=(s.A, s.B, s.C, s.D), reset=reset, label=label)
 
 
