@@ -88,8 +88,8 @@ class ResetStateSpace:
             object.__setattr__(self, name, value)  # the frozen dataclass's own fields, normalised once
         if self.scaled_from is not None:
             base, k = self.scaled_from
-            same = np.array_equal(A, base.A) and np.array_equal(B, base.B) and reset == base.reset
-            if not (same and np.array_equal(C, k * base.C) and np.array_equal(D, k * base.D)):
+            same = A.tobytes() == base.A.tobytes() and B.tobytes() == base.B.tobytes() and reset == base.reset
+            if not (same and C.tobytes() == (k * base.C).tobytes() and D.tobytes() == (k * base.D).tobytes()):
                 raise InvalidSystemError("scaled_from = (base, k) but this system is not base with k C, k D", "scaled_from")
 
     @cached_property

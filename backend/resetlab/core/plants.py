@@ -18,6 +18,18 @@ STAGE_STIFFNESS = 5.837e5
 STAGE_W_C_RAD_S = 942.0  # the paper's bandwidth, 150 Hz
 STAGE_PM_DEG = 30.0  # the paper's PID phase margin
 
+#: Why a measured FRF cannot be simulated: the reason of its :class:`PlantError` (see :func:`no_time_domain_model`)
+FRF_NO_TIME_DOMAIN_MODEL = (
+    "a measured FRF has no time-domain model: it can be used for frequency analysis only; "
+    "fit a transfer function (kind 'tf') to simulate"
+)
+
+
+def no_time_domain_model(purpose: str | None = None) -> str:
+    """The refusal of a measured FRF where a time-domain model is needed, after ``purpose`` when given:
+    ``no_time_domain_model("tuning simulates the loop")`` is "tuning simulates the loop: a measured FRF has no ..."."""
+    return f"{purpose}: {FRF_NO_TIME_DOMAIN_MODEL}" if purpose else FRF_NO_TIME_DOMAIN_MODEL
+
 
 class Plant:
     """A SISO plant P(jw), input in volts, output in micrometres."""
@@ -124,10 +136,7 @@ class FrdPlant(Plant):
         return np.where(inside, out, np.nan + 0j)
 
     def simulation_model(self):
-        raise PlantError(
-            "a measured FRF has no time-domain model: it can be used for frequency analysis only; "
-            "fit a transfer function (kind 'tf') to simulate"
-        )
+        raise PlantError(no_time_domain_model())
 
     def freq_range_hz(self):
         return float(self.freq_hz[0]), float(self.freq_hz[-1])

@@ -24,6 +24,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -37,7 +38,19 @@ from .loop import scaled_system
 from .plants import Plant
 
 FS_HZ = 10_000.0
-MAX_SAMPLES = 30_000_000
+MAX_SAMPLES = 30_000_000  # simulated samples per request (duration × fs × controllers)
+#: :func:`check_sample_budget`'s message, a :meth:`str.format` template with ``samples`` and ``limit``
+SAMPLE_BUDGET_MESSAGE = "{samples:,} simulated samples exceed the limit of {limit:,} per request"
+
+
+def check_sample_budget(samples: int, field: str, message: str = SAMPLE_BUDGET_MESSAGE) -> None:
+    """Raise ``ResetLabError(message, field)`` when ``samples`` exceeds :data:`MAX_SAMPLES`.
+
+    ``message`` is a :meth:`str.format` template with the fields ``samples`` and ``limit`` (e.g. ``{samples:,}``), so
+    each caller says what was counted and what to change.
+    """
+    if samples > MAX_SAMPLES:
+        raise ResetLabError(message.format(samples=samples, limit=MAX_SAMPLES), field)
 
 
 # --------------------------------------------------------------------------------------------
@@ -69,16 +82,55 @@ def discretise_controller(sys: ResetStateSpace, fs_hz: float) -> DiscreteControl
     return DiscreteController(Ad, Bt, sys.C[0].copy(), float(sys.D[0, 0]), gamma, is_reset)
 
 
-@dataclass(frozen=True)
-class DiscretePlant:
+class DiscretePlant(NamedTuple):
+    """The plant sampled with a zero-order hold and its delay (d + eps) T; a NamedTuple, so the kernel takes it whole.
+
+    x_p <- Phi x_p + G1 u_{k-d-1} + G0 u_{k-d} + Gw w_k,  y = C x_p + D v.
+    """
+
     Phi: np.ndarray
     G0: np.ndarray
     G1: np.ndarray
     Gw: np.ndarray
     C: np.ndarray
     D: float
-    delay_samples: int
-    delay_frac: float
+    delay_samples: int  # d
+    delay_frac: float  # eps
+
+
+class ControllerBank(NamedTuple):
+    """J discrete controllers (:class:`DiscreteController`) zero-padded to a common state count n, for the kernel."""
+
+    n_states: np.ndarray  # (J,) int64: the states of each controller
+    Ad: np.ndarray  # (J, n, n)
+    Bt: np.ndarray  # (J, n)
+    C: np.ndarray  # (J, n)
+    D: np.ndarray  # (J,)
+    gamma: np.ndarray  # (J, n): gamma for reset states, 1 for linear ones
+    is_reset: np.ndarray  # (J, n) bool
+
+    def rows(self, sl: slice) -> ControllerBank:
+        return ControllerBank(*(a[sl] for a in self))
+
+
+class Signals(NamedTuple):
+    """The kernel's inputs: job j runs scenario ``scenario[j]``, a row of the (S, N) arrays."""
+
+    scenario: np.ndarray  # (J,) int64
+    ref: np.ndarray  # (S, N) reference, µm
+    dist: np.ndarray  # (S, N) disturbance at the plant input, V
+    noise: np.ndarray  # (S, N) measurement noise, µm
+    limit: np.ndarray  # (S,) |y| beyond which a run counts as unstable
+
+
+class Outputs(NamedTuple):
+    """The kernel's outputs, written in place; ``e``, ``y``, ``u`` are (J, N) or (J, 0) when not stored."""
+
+    e: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    stats: np.ndarray  # (J, 6), see _run_batch
+    u_hist: np.ndarray  # (N,) scratch: the controller output history of the running job
 
 
 def _zoh_integrals(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -116,39 +168,17 @@ def discretise_plant(plant: Plant, fs_hz: float) -> DiscretePlant:
 
 
 @numba.njit(cache=True, nogil=True)
-def _run_batch(
-    nst,
-    Ad,
-    Bt,
-    Cc,
-    Dc,
-    gam,
-    rst,
-    Phi,
-    G0,
-    G1,
-    Gw,
-    Cp,
-    Dp,
-    delay,
-    scn,
-    ref,
-    dist,
-    noise,
-    q_um,
-    limit,
-    k_window,
-    store,
-    e_out,
-    y_out,
-    u_out,
-    stats,
-    u_hist,
-):
-    """Run J jobs (controller j on scenario scn[j]) of N samples each; no allocation inside the loop.
+def _run_batch(bank, plant, signals, out, q_um, k_window, store):
+    """Run J jobs (controller j of ``bank`` on scenario ``signals.scenario[j]``) of N samples each; no allocation
+    inside the loop. ``q_um``: quantisation step (0: none); ``k_window``: first sample of the metrics window;
+    ``store``: write e, y, u to ``out``.
 
-    stats[j] = (sum e^2 over the window, max |e| over the window, resets, samples run, stable, resets in window)
+    out.stats[j] = (sum e^2 over the window, max |e| over the window, resets, samples run, stable, resets in window)
     """
+    nst, Ad, Bt, Cc, Dc, gam, rst = bank
+    Phi, G0, G1, Gw, Cp, Dp, delay = plant.Phi, plant.G0, plant.G1, plant.Gw, plant.C, plant.D, plant.delay_samples
+    scn, ref, dist, noise, limit = signals
+    e_out, y_out, u_out, stats, u_hist = out
     J = Ad.shape[0]
     npl = Phi.shape[0]
     N = ref.shape[1]
@@ -401,7 +431,7 @@ def decimate_minmax(max_points: int, t: np.ndarray, *signals: np.ndarray) -> tup
 # Driver
 
 
-def _pad_controllers(dcs: Sequence[DiscreteController]):
+def _pad_controllers(dcs: Sequence[DiscreteController]) -> ControllerBank:
     J = len(dcs)
     n = max(1, max(d.Ad.shape[0] for d in dcs))
     nst = np.array([d.Ad.shape[0] for d in dcs], np.int64)
@@ -415,7 +445,7 @@ def _pad_controllers(dcs: Sequence[DiscreteController]):
         k = d.Ad.shape[0]
         Ad[j, :k, :k], Bt[j, :k], Cc[j, :k], Dc[j] = d.Ad, d.Bt, d.C, d.D
         gam[j, :k], rst[j, :k] = d.gamma, d.is_reset
-    return nst, Ad, Bt, Cc, Dc, gam, rst
+    return ControllerBank(nst, Ad, Bt, Cc, Dc, gam, rst)
 
 
 def run_kernel(
@@ -436,33 +466,12 @@ def run_kernel(
     shape = (J, N) if store else (J, 0)
     e_out, y_out, u_out = np.zeros(shape), np.zeros(shape), np.zeros(shape)
     stats = np.zeros((J, 6))
-    mats = _pad_controllers(dcs)
+    bank = _pad_controllers(dcs)
+    signals = Signals(scn, ref, dist, noise, limit)
 
     def part(sl):
-        hist = np.zeros(N)
-        _run_batch(
-            *(m[sl] for m in mats),
-            dp.Phi,
-            dp.G0,
-            dp.G1,
-            dp.Gw,
-            dp.C,
-            dp.D,
-            dp.delay_samples,
-            scn[sl],
-            ref,
-            dist,
-            noise,
-            float(q_um),
-            limit,
-            int(k_window),
-            store,
-            e_out[sl],
-            y_out[sl],
-            u_out[sl],
-            stats[sl],
-            hist,
-        )
+        outputs = Outputs(e_out[sl], y_out[sl], u_out[sl], stats[sl], np.zeros(N))
+        _run_batch(bank.rows(sl), dp, signals._replace(scenario=scn[sl]), outputs, float(q_um), int(k_window), store)
 
     if threads > 1 and J > 1:
         chunks = np.array_split(np.arange(J), min(threads, J))
@@ -529,10 +538,7 @@ def simulate(
     N = ref.shape[1]
     if N < 2:
         raise ResetLabError(f"duration_s × fs_hz gives {N} samples; at least 2 are needed", "scenario.duration_s")
-    if N * len(dcs) > MAX_SAMPLES:
-        raise ResetLabError(
-            f"{N * len(dcs):,} simulated samples exceed the limit of {MAX_SAMPLES:,} per request", "scenario.duration_s"
-        )
+    check_sample_budget(N * len(dcs), "scenario.duration_s")
     settle = scenario.default_settle_s() if settle_s is None else float(settle_s)
     if not (np.isfinite(settle) and 0 <= settle < scenario.duration):
         raise ResetLabError("settle_s must be >= 0 and shorter than the scenario", "settle_s")
