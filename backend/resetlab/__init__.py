@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import os
 
-# The numerics work on many small matrices: a multi-threaded BLAS only spins there, and on a loaded 2-core machine
-# its threads thrash (measured: the DF/HOSIDF benchmark 5x slower). One BLAS thread, set before numpy loads it,
-# and enforced with threadpoolctl when numpy was imported first.
+# The numerics work on many small matrices: a multi-threaded BLAS only spins there, and on a loaded machine its
+# threads thrash. One BLAS thread: set before numpy loads it, and enforced below (threadpoolctl) for a numpy
+# imported before this package.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
@@ -22,8 +22,6 @@ from collections.abc import Sequence
 
 import numpy as np
 from threadpoolctl import threadpool_limits
-
-threadpool_limits(limits=int(os.environ["OPENBLAS_NUM_THREADS"]), user_api="blas")
 
 from .core import describing as _describing
 from .core import loop as _loop
@@ -50,6 +48,8 @@ from .core.simulate import Scenario, SimResult
 from .core.simulate import simulate as _simulate
 from .core.stability import h_beta
 from .core.tuning import tune_cglp
+
+threadpool_limits(limits=int(os.environ["OPENBLAS_NUM_THREADS"]), user_api="blas")
 
 __version__ = "0.1.0"
 

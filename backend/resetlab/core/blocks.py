@@ -230,8 +230,8 @@ def _replace(block: Block, **changes) -> Block:
 def _realise_tf(num: tuple[float, ...], den: tuple[float, ...]):
     """The realisation of num/den that python-control's ``ss(tf(num, den))`` gives (it calls scipy's tf2ss for a
     SISO system without slycot), taken from scipy directly: a drag step realises its changed leaves anew, and the
-    python-control objects around it cost 0.17 ms per leaf against 0.03 ms. Cached: presets rebuild the same leaves
-    on every change. ``test_realisation_is_python_controls`` checks the two agree."""
+    python-control objects around the realisation cost more than the realisation itself. Cached: presets rebuild the
+    same leaves on every change. ``test_realisation_is_python_controls`` checks the two agree."""
     if len(den) == 1 or not any(num):  # a static gain (or zero): no states, as python-control makes it
         A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[-1] / den[0]]])
     else:
@@ -327,7 +327,7 @@ class Series(Block):
             A2, B2, C2, D2, r2 = blk._parts()
             n1, n2 = A.shape[0], A2.shape[0]
             # x1' = A1 x1 + B1 e, y1 = C1 x1 + D1 e ; x2' = A2 x2 + B2 y1 ; u = C2 x2 + D2 y1
-            joint = np.zeros((n1 + n2, n1 + n2))  # (np.block: 3x slower, on every drag step)
+            joint = np.zeros((n1 + n2, n1 + n2))  # not np.block: slower, and this runs on every drag step
             joint[:n1, :n1], joint[n1:, :n1], joint[n1:, n1:] = A, B2 @ C, A2
             A = joint
             B = np.vstack([B, B2 @ D])

@@ -145,7 +145,7 @@ def structure(preset_id: str, **params) -> Block:
 
 
 # ω_c and normalize only set the normalisation gain (applied in the analysis); every other parameter shapes the
-# block diagram. An ω_c drag then compiles nothing (analysis of the 8 presets, in-process: 6.4 -> 4.3 ms).
+# block diagram, so an ω_c drag compiles nothing.
 _GAIN_ONLY = ("w_c_rad_s", "normalize")
 
 
