@@ -90,7 +90,9 @@ class ResetStateSpace:
             base, k = self.scaled_from
             same = A.tobytes() == base.A.tobytes() and B.tobytes() == base.B.tobytes() and reset == base.reset
             if not (same and C.tobytes() == (k * base.C).tobytes() and D.tobytes() == (k * base.D).tobytes()):
-                raise InvalidSystemError("scaled_from = (base, k) but this system is not base with k C, k D", "scaled_from")
+                raise InvalidSystemError(
+                    "scaled_from = (base, k) but this system is not base with k C, k D", "scaled_from"
+                )
 
     @cached_property
     def content_key(self) -> tuple:
@@ -288,7 +290,7 @@ class LTIBlock(Block):
         if self.num is not None:
             d = {"tf": {"num": list(self.num), "den": list(self.den)}}
         else:
-            d = {"ss": {k: m.tolist() for k, m in zip("ABCD", self.mats)}}
+            d = {"ss": {k: m.tolist() for k, m in zip("ABCD", self.mats, strict=True)}}
         return self._meta(d)
 
     def describe(self) -> str:

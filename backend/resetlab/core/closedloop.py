@@ -1,7 +1,6 @@
 """Closed-loop harmonics of a reset control loop (HOSIDF-based), and their check against simulation.
 
-For a unit sine reference r = sin(wt) (Saikumar, Heinen & HosseinNia, Control Eng. Practice 2021;
-van Eijk, Kostić & HosseinNia, IEEE Control Systems Letters 2025):
+For a unit sine reference r = sin(wt) ([Saikumar2021], [vanEijk2025]):
 
     E_1(w) = 1 / (1 + L_1(w))
     E_n(w) = -L_n(w) · S_bl(jnw) · |E_1| e^{jn∠E_1},   odd n >= 3,   L_n = C_n(w) P(jnw)
@@ -13,6 +12,13 @@ disturbance at the plant input, E_1 = -P(jw) / (1 + L_1(w)) and the same E_n. Th
 
 Assumption (stated in every result): the loop resets exactly at the zero crossings of the first harmonic
 of e, i.e. twice per period; higher harmonics of e that add zero crossings break it (low frequencies).
+
+References
+----------
+.. [Saikumar2021] N. Saikumar, K. Heinen, S. H. HosseinNia, "Loop-shaping for reset control systems: a higher-order
+   sinusoidal-input describing functions approach", Control Engineering Practice 111, 2021.
+.. [vanEijk2025] van Eijk, Kostić, HosseinNia, IEEE Control Systems Letters, 2025 (closed-loop HOSIDF of reset
+   control systems).
 """
 
 from __future__ import annotations
@@ -54,7 +60,7 @@ def peak_of_harmonics(E: np.ndarray, points: int = 256) -> np.ndarray:
     Sampled on ``points`` angles, then refined on a fine grid (1/64 of a step) around each maximum; e^{jn theta}
     from powers of e^{j theta} (relative error ~1e-9).
     """
-    orders, F = E.shape
+    orders = E.shape[0]
     step = 2 * np.pi / points
 
     def signal(theta):  # theta (F, K) -> |s| (F, K), with e^{jn theta} = z (z^2)^((n-1)/2)
@@ -94,7 +100,7 @@ def from_hosidf(
     orders = range(1, 2 * H.shape[0], 2)
     P1 = plant.freqresp(w)
     with np.errstate(divide="ignore", invalid="ignore"):
-        e1 = 1.0 / (1.0 + H[0] * P1)
+        e1 = 1.0 / (1.0 + H[0] * P1)  # E_1 = 1 / (1 + L_1)
         if target == "disturbance":
             e1 = -P1 * e1
         base = ResetStateSpace(sys.A, sys.B, sys.C, sys.D, None)  # the same controller without reset
@@ -106,7 +112,7 @@ def from_hosidf(
                 continue
             Pn = plant.freqresp(n * w)
             S_bl = 1.0 / (1.0 + C_bl[i - 1] * Pn)  # base-linear sensitivity at nw
-            out[n] = -H[i] * Pn * S_bl * np.abs(e1) * np.exp(1j * n * np.angle(e1))
+            out[n] = -H[i] * Pn * S_bl * np.abs(e1) * np.exp(1j * n * np.angle(e1))  # E_n ([Saikumar2021])
     E = np.vstack([e1] + [out[n] for n in orders if n > 1])
     return ClosedLoop(f, target, e1, out, peak_of_harmonics(E))
 
@@ -129,8 +135,8 @@ def _periods_window(f_hz: float, fs_hz: float, min_periods: int) -> int:
     for p in range(min_periods, min_periods + 2000):
         n = p * fs_hz / f_hz
         if abs(n - round(n)) < 1e-9:
-            return int(round(n))
-    return int(round(min_periods * fs_hz / f_hz))
+            return round(n)
+    return round(min_periods * fs_hz / f_hz)
 
 
 def _check_run(f_hz: float, fs_hz: float, periods: int) -> tuple[float, int, float]:
@@ -189,7 +195,7 @@ def check(
         periods_in = n_win * fk / fs_hz
         sim_h = {}
         for n in range(1, harmonics + 1, 2):
-            b = int(round(n * periods_in))
+            b = round(n * periods_in)
             if b < spec.size:
                 sim_h[n] = complex(2j * spec[b])  # e ≈ sum Im(E_n e^{jnwt})  =>  E_n = 2j a_n
         pred_h = {1: complex(pred.e1[k])} | {n: complex(v[k]) for n, v in pred.harmonics.items()}

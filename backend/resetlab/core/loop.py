@@ -1,10 +1,15 @@
 """Open loops, margins, sensitivity peak and bandwidth normalisation.
 
 L_1(w) = C_1(w) P(jw) (DF open loop) and L_n(w) = C_n(w) P(jnw) (harmonic loops). Margins are
-found on a dense log grid and refined (Chandrupatla, vectorised) on the exact L_1:
+found on a dense log grid and refined ([Chandrupatla1997], vectorised in scipy) on the exact L_1:
 gain crossovers where |L_1| = 1 (PM = 180° + angle L_1, wrapped to (-180°, 180°]), phase crossovers
 where L_1 crosses the negative real axis (GM = -20 log10 |L_1|). Neither needs an unwrapped phase;
 :func:`unwrapped_phase_deg` gives the phase for plotting (delay part added exactly).
+
+References
+----------
+.. [Chandrupatla1997] T. R. Chandrupatla, "A new hybrid quadratic/bisection algorithm for finding the zero of a
+   nonlinear function without using derivatives", Advances in Engineering Software 28(3), 145-149, 1997.
 """
 
 from __future__ import annotations

@@ -1,4 +1,13 @@
-"""The eight controllers of the paper (§4.1, DESIGN.md) from one parameter set."""
+"""The eight controllers of the paper (§4.1, DESIGN.md) from one parameter set.
+
+References
+----------
+.. [Akyuz2019] E. Akyüz, N. Saikumar, S. H. HosseinNia, "Reset Control for Vibration Disturbance Rejection",
+   IFAC-PapersOnLine (IFAC conference paper), 2019: "the paper" of the comments.
+.. [Saikumar2019] N. Saikumar, R. K. Sinha, S. H. HosseinNia, "'Constant in gain lead in phase' element: application
+   in precision motion control", IEEE/ASME Transactions on Mechatronics 24(3), 2019: the CgLp element and the
+   correction of its reset corner (alpha).
+"""
 
 from __future__ import annotations
 
@@ -135,7 +144,7 @@ def structure(preset_id: str, **params) -> Block:
         return series(_band_pass(p, preset_id[2:]), pid, label=PRESETS[preset_id])
     if preset_id == "cglp_pi2d":
         # CgLp = R·L, R = 1/(s/w_ra + 1) reset with gamma, w_ra = w_r/alpha, alpha = sqrt(1 + Θ∞²);
-        # L = (s/w_r + 1)/(s/w_f,cglp + 1)  (paper eq. 5, DESIGN.md); in series before PI²D
+        # L = (s/w_r + 1)/(s/w_f,cglp + 1)  (paper eq. 5, DESIGN.md, [Saikumar2019]); in series before PI²D
         w_ra = p["w_r_rad_s"] / np.sqrt(1 + cglp_theta_inf(g) ** 2)
         r = tf([1.0], [1 / w_ra, 1.0], reset=g, label="R 1/(s/ω_rα+1) reset")
         lead = tf([1 / p["w_r_rad_s"], 1.0], [1 / p["w_f_cglp_rad_s"], 1.0], label="L (s/ω_r+1)/(s/ω_f+1)")

@@ -12,11 +12,18 @@ Loop (per sample k, fs = 1/T):
 The controller is discretised with Tustin written on x itself: python-control's ``c2d(..., "tustin")``
 realises the same transfer function but in shifted coordinates, where resetting a state would not be
 the reset of x. The plant is discretised exactly (zero-order hold) including its delay with the
-fractional part eps handled by the modified z-transform (Franklin, Powell & Workman, Digital Control,
-§4.3.4): G_0 = int_0^{(1-eps)T} e^{As} ds B, G_1 = e^{A(1-eps)T} int_0^{eps T} e^{As} ds B. The model's
-delay tau is the loop's total delay; the hold contributes T/2 of it, so the discrete plant carries
-tau - T/2 and the sampled loop matches the continuous model (tested: |S| within 1 % up to 150 Hz).
+fractional part eps handled by the modified z-transform ([Franklin1998], §4.3.4):
+G_0 = int_0^{(1-eps)T} e^{As} ds B, G_1 = e^{A(1-eps)T} int_0^{eps T} e^{As} ds B. The model's delay tau is the
+loop's total delay; the hold contributes T/2 of it, so the discrete plant carries tau - T/2 and the sampled loop
+matches the continuous model (tested: |S| within 1 % up to 150 Hz).
 The disturbance w enters at the plant input, held, without the actuation delay.
+
+References
+----------
+.. [Franklin1998] G. F. Franklin, J. D. Powell, M. L. Workman, "Digital Control of Dynamic Systems", 3rd ed.,
+   Addison-Wesley, 1998.
+.. [VanLoan1978] C. F. Van Loan, "Computing integrals involving the matrix exponential", IEEE Transactions on
+   Automatic Control 23(3), 395-404, 1978.
 """
 
 from __future__ import annotations
@@ -134,7 +141,7 @@ class Outputs(NamedTuple):
 
 
 def _zoh_integrals(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """(e^{Ah}, int_0^h e^{As} ds B) from one matrix exponential (Van Loan)."""
+    """(e^{Ah}, int_0^h e^{As} ds B) from one matrix exponential of [[A, B], [0, 0]] h ([VanLoan1978])."""
     n = A.shape[0]
     M = np.zeros((n + 1, n + 1))
     M[:n, :n] = A * h
@@ -328,7 +335,7 @@ class Scenario:
         return min(1.0, 0.5 * self.duration)
 
     def signal(self, fs_hz: float) -> np.ndarray:
-        n = int(round(self.duration * fs_hz))
+        n = round(self.duration * fs_hz)
         t = np.arange(n) / fs_hz
         if self.kind == "step":
             return np.full(n, float(self.amplitude))
@@ -338,7 +345,7 @@ class Scenario:
         if hi >= fs_hz / 2:
             raise ResetLabError(f"band_hz upper edge must be below fs/2 = {fs_hz / 2:g} Hz", "scenario.band_hz")
         sos = sig.butter(4, [lo, hi], btype="bandpass", fs=fs_hz, output="sos")
-        warm = int(round(max(2.0, 5.0 / lo) * fs_hz))  # let the filter settle before the record starts
+        warm = round(max(2.0, 5.0 / lo) * fs_hz)  # let the filter settle before the record starts
         white = np.random.default_rng(self.seed).standard_normal(n + warm)
         x = sig.sosfilt(sos, white)[warm:]
         std = float(np.sqrt(np.mean(x**2))) if n else 1.0
@@ -410,7 +417,7 @@ def decimate_minmax(max_points: int, t: np.ndarray, *signals: np.ndarray) -> tup
     n = t.size
     per = 2 * len(signals)
     if n <= max_points or max_points < per:
-        return (t,) + signals
+        return (t, *signals)
     buckets = max(1, max_points // per)
     edges = np.linspace(0, n, buckets + 1).astype(int)
     width = int(np.max(np.diff(edges)))
@@ -423,8 +430,8 @@ def decimate_minmax(max_points: int, t: np.ndarray, *signals: np.ndarray) -> tup
         base = np.arange(buckets) * width
         idx.append(np.minimum(base + m.argmin(1), n - 1))
         idx.append(np.minimum(base + m.argmax(1), n - 1))
-    keep = np.unique(np.concatenate(idx + [np.array([0, n - 1])]))
-    return (t[keep],) + tuple(s[keep] for s in signals)
+    keep = np.unique(np.concatenate([*idx, np.array([0, n - 1])]))
+    return (t[keep], *(s[keep] for s in signals))
 
 
 # --------------------------------------------------------------------------------------------
@@ -487,7 +494,7 @@ def _scenario_arrays(scenarios: Sequence[Scenario], fs_hz: float, noise_rms_um: 
     N = max(len(x) for x in sigs)
     ref = np.zeros((len(sigs), N))
     dist = np.zeros((len(sigs), N))
-    for i, (s, x) in enumerate(zip(scenarios, sigs)):
+    for i, (s, x) in enumerate(zip(scenarios, sigs, strict=True)):
         (ref if s.target == "reference" else dist)[i, : len(x)] = x
     noise = np.zeros((len(sigs), N))
     if noise_rms_um > 0:
@@ -542,7 +549,7 @@ def simulate(
     settle = scenario.default_settle_s() if settle_s is None else float(settle_s)
     if not (np.isfinite(settle) and 0 <= settle < scenario.duration):
         raise ResetLabError("settle_s must be >= 0 and shorter than the scenario", "settle_s")
-    k0 = int(round(settle * fs_hz))
+    k0 = round(settle * fs_hz)
     e, y, u, stats = run_kernel(
         dcs, dp, np.zeros(len(dcs), np.int64), ref, dist, noise, quantization_um, limit, k0, True
     )
@@ -575,7 +582,7 @@ def simulate(
         kept = [series[k] for k in asked]
         if max_points is not None and asked:
             tt, *kept = decimate_minmax(max_points, tt, *kept)
-        picked = dict(zip(asked, kept))
+        picked = dict(zip(asked, kept, strict=True))
         name = c.name if isinstance(c, Controller) else "controller"
         cid = c.id if isinstance(c, Controller) else None
         out.append(

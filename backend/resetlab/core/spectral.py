@@ -261,7 +261,8 @@ def _cluster_exp(cl: Cluster, half_period: np.ndarray) -> tuple[np.ndarray, np.n
 
 @numba.njit(cache=True, nogil=True)
 def _cluster_exp_kernel(t, shift, powers, power_norms, max_power, squarings, U):
-    """The loop of :func:`_cluster_exp`: per t, E = e^{tT} (series, squarings), Delta = I + E, f(T) U = U - Delta^-1 U."""
+    """The loop of :func:`_cluster_exp`: per t, E = e^{tT} (series, squarings), Delta = I + E and
+    f(T) U = U - Delta^-1 U."""
     n_freq = t.size
     m = powers.shape[1]
     n_reset = U.shape[1]
@@ -392,4 +393,5 @@ def decompose(sys: ResetStateSpace) -> Decomposition | None:
     V = np.hstack(cols)
     if np.linalg.cond(V) > 1e8:
         return None
-    return Decomposition(sys, V, np.linalg.inv(V), np.array(single_pos, dtype=int), np.array(single_eig, complex), clusters)
+    single_pos_arr, single_eig_arr = np.array(single_pos, dtype=int), np.array(single_eig, complex)
+    return Decomposition(sys, V, np.linalg.inv(V), single_pos_arr, single_eig_arr, clusters)

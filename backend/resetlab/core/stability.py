@@ -1,4 +1,4 @@
-"""Stability certificate: the H_beta condition (Beker, Hollot, Chait & Han, Automatica 40, 2004).
+"""Stability certificate: the H_beta condition of [Beker2004].
 
 Closed loop (r = 0) of the plant and the reset controller, states ordered x = [x_p, x_nr, x_rho] (plant,
 non-reset controller states, reset states). The reset system is (uniformly bounded-input bounded-state and
@@ -14,6 +14,11 @@ By the Kalman-Yakubovich-Popov lemma this is the LMI feasibility problem
 
 solved with cvxpy and Clarabel. A delay in the plant is replaced by its Padé approximant of stated order. The
 condition is sufficient, not necessary: "not certified" does not mean unstable.
+
+References
+----------
+.. [Beker2004] O. Beker, C. V. Hollot, Y. Chait, H. Han, "Fundamental properties of reset control systems",
+   Automatica 40(6), 905-915, 2004.
 """
 
 from __future__ import annotations
@@ -68,7 +73,7 @@ def h_beta(controller: Controller, plant: Plant, pade_order: int = 3, eps: float
     """The H_beta certificate of the loop (controller normalised on ``plant`` when it asks to be)."""
     plant.simulation_model()  # a measured FRF has no state space: PlantError
     sys, _ = scaled_system(controller, plant)
-    A, Cp, npl, n_nr, n_rho, gam = _closed_loop(sys, plant, pade_order)
+    A, Cp, _, n_nr, n_rho, gam = _closed_loop(sys, plant, pade_order)
     n = A.shape[0]
     eig = np.linalg.eigvals(A)
     marginal = np.abs(eig.real) <= 1e-9 * max(1.0, float(np.abs(eig).max()))

@@ -1,7 +1,12 @@
 """The paper's measured Table 1 and the simulated vibration matrix side by side.
 
-Table 1 (Akyüz, Saikumar & HosseinNia 2019): RMS and max of the error, in units of 100 nm, for
-sinusoidal references and input disturbances at 0.5, 10 and 20 Hz, 60 s each, on the stage.
+Table 1 of [Akyuz2019]: RMS and max of the error, in units of 100 nm, for sinusoidal references and input
+disturbances at 0.5, 10 and 20 Hz, 60 s each, on the stage.
+
+References
+----------
+.. [Akyuz2019] E. Akyüz, N. Saikumar, S. H. HosseinNia, "Reset Control for Vibration Disturbance Rejection",
+   IFAC-PapersOnLine (IFAC conference paper), 2019.
 """
 
 from __future__ import annotations
@@ -81,10 +86,11 @@ def vibration_table(
     keys = [(tg, f) for tg in TARGETS for f in FREQS_HZ]
 
     def run(amplitudes, q_um):
-        scs = [Scenario("sine", tg, float(a), f, duration_s=duration_s) for (tg, f), a in zip(keys, amplitudes)]
+        pairs = zip(keys, amplitudes, strict=True)
+        scs = [Scenario("sine", tg, float(a), f, duration_s=duration_s) for (tg, f), a in pairs]
         ref, dist, noise, limit = _scenario_arrays(scs, fs_hz, 0.0, 0)
         jobs = [(si, ci) for si in range(len(scs)) for ci in range(len(dcs))]
-        k0 = int(round(min(max(1.0, 2.0 / min(FREQS_HZ)), 0.5 * duration_s) * fs_hz))  # steady-state window
+        k0 = round(min(max(1.0, 2.0 / min(FREQS_HZ)), 0.5 * duration_s) * fs_hz)  # steady-state window
         _, _, _, stats = run_kernel(
             [dcs[ci] for _, ci in jobs],
             dp,
@@ -100,7 +106,7 @@ def vibration_table(
         )
         n = ref.shape[1] - k0
         out = {}
-        for (si, ci), st in zip(jobs, stats):
+        for (si, ci), st in zip(jobs, stats, strict=True):
             ok = bool(st[4]) and int(st[3]) == ref.shape[1]
             out[(si, ci)] = (float(np.sqrt(st[0] / n)), float(st[1]), ok)
         return out
