@@ -15,7 +15,7 @@ import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, cast
 
 import control
 import numpy as np
@@ -209,6 +209,9 @@ class Block:
     def _linear_parts(self):  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def _freqresp(self, s: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
     def to_dict(self) -> dict[str, Any]:
         raise NotImplementedError
 
@@ -266,39 +269,52 @@ class LTIBlock(Block):
             raise InvalidSystemError("an LTI block is either a transfer function or a state space")
         object.__setattr__(self, "reset", _check_gamma(self.reset, "reset"))
 
+    def _num_den(self) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        """(num, den) of a transfer-function leaf (:func:`tf` sets both), None for a state-space leaf."""
+        return None if self.num is None else (self.num, cast(tuple[float, ...], self.den))
+
+    def _abcd(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, C, D) of a state-space leaf (:func:`ss_block`)."""
+        return cast(tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], self.mats)
+
     @cached_property
     def sys(self) -> control.TransferFunction | control.StateSpace:
-        if self.num is not None:
-            return control.tf(list(self.num), list(self.den))
-        return control.ss(*self.mats)
+        nd = self._num_den()
+        if nd is not None:
+            return control.tf(list(nd[0]), list(nd[1]))
+        return control.ss(*self._abcd())
 
     def _freqresp(self, s: np.ndarray) -> np.ndarray:
         # num(s)/den(s), C (sI - A)^-1 B + D: plain numpy (python-control's objects cost more than the evaluation)
-        if self.num is not None:
+        nd = self._num_den()
+        if nd is not None:
             with np.errstate(divide="ignore", invalid="ignore"):
-                return np.polyval(self.num, s) / np.polyval(self.den, s)
-        return _ss_response(*self.mats, s.ravel()).reshape(s.shape)
+                return np.polyval(nd[0], s) / np.polyval(nd[1], s)
+        return _ss_response(*self._abcd(), s.ravel()).reshape(s.shape)
 
     def _linear_parts(self):
-        if self.num is not None:
-            A, B, C, D = _realise_tf(self.num, self.den)
+        nd = self._num_den()
+        if nd is not None:
+            A, B, C, D = _realise_tf(*nd)
         else:
-            A, B, C, D = self.mats
+            A, B, C, D = self._abcd()
         return A, B, C, D, [None] * A.shape[0]
 
     def to_dict(self) -> dict[str, Any]:
-        if self.num is not None:
-            d = {"tf": {"num": list(self.num), "den": list(self.den)}}
+        nd = self._num_den()
+        if nd is not None:
+            d: dict[str, Any] = {"tf": {"num": list(nd[0]), "den": list(nd[1])}}
         else:
-            d = {"ss": {k: m.tolist() for k, m in zip("ABCD", self.mats, strict=True)}}
+            d = {"ss": {k: m.tolist() for k, m in zip("ABCD", self._abcd(), strict=True)}}
         return self._meta(d)
 
     def describe(self) -> str:
         if self.label:
             return self.label
-        if self.num is not None:
-            return f"tf({list(self.num)}, {list(self.den)})"
-        return f"ss({self.mats[0].shape[0]} states)"
+        nd = self._num_den()
+        if nd is not None:
+            return f"tf({list(nd[0])}, {list(nd[1])})"
+        return f"ss({self._abcd()[0].shape[0]} states)"
 
 
 def _ss_response(A, B, C, D, s: np.ndarray) -> np.ndarray:

@@ -103,7 +103,7 @@ def from_hosidf(
         e1 = 1.0 / (1.0 + H[0] * P1)  # E_1 = 1 / (1 + L_1)
         if target == "disturbance":
             e1 = -P1 * e1
-        base = ResetStateSpace(sys.A, sys.B, sys.C, sys.D, None)  # the same controller without reset
+        base = ResetStateSpace(sys.A, sys.B, sys.C, sys.D, (None,) * sys.n_states)  # the same controller, no reset
         nw = np.concatenate([n * w for n in orders if n > 1]) if H.shape[0] > 1 else np.zeros(0)
         C_bl = hosidf_w(base, nw, [1])[0].reshape(-1, w.size) if nw.size else np.zeros((0, w.size))
         out = {}
@@ -190,6 +190,7 @@ def check(
                 )
             )
             continue
+        assert r.e is not None  # simulate() returns e unless asked not to
         e = r.e[-n_win:]
         spec = np.fft.rfft(e) / n_win
         periods_in = n_win * fk / fs_hz

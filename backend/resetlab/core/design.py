@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from scipy.optimize import brentq
 
+from .blocks import Series
 from .describing import hosidf_w
 from .errors import ResetLabError
 from .loop import margins
@@ -17,7 +19,7 @@ from .presets import PARAMS, preset, resolve_params, structure
 def cglp_lead_deg(**params) -> float:
     """Phase of the CgLp element's DF (R·L) at w_c, in degrees (paper eq. 2 on R·L alone)."""
     p = resolve_params(**params)
-    cglp = structure("cglp_pi2d", **params).blocks[0].compile()
+    cglp = cast(Series, structure("cglp_pi2d", **params)).blocks[0].compile()  # series(CgLp, PI²D)
     return float(np.degrees(np.angle(hosidf_w(cglp, np.array([p["w_c_rad_s"]]), [1])[0, 0])))
 
 
@@ -42,12 +44,12 @@ def solve_cglp(target_lead_deg: float, plant: Plant, solve_for: str = "w_r_rad_s
     if not np.isfinite(target_lead_deg):
         raise ResetLabError("target_lead_deg must be finite", "target_lead_deg")
     base = {k: v for k, v in params.items() if k != solve_for}
-    spec = PARAMS[solve_for]
+    lo, hi = PARAMS[solve_for].range
     if solve_for == "w_r_rad_s":
         w_f = resolve_params(**base)["w_f_cglp_rad_s"]
-        grid = np.geomspace(max(spec.min, 1e-3 * w_f), 0.999 * w_f, 200)
+        grid = np.geomspace(max(lo, 1e-3 * w_f), 0.999 * w_f, 200)
     else:
-        grid = np.linspace(spec.min, spec.max, 199)
+        grid = np.linspace(lo, hi, 199)
     lead = np.array([cglp_lead_deg(**base, **{solve_for: float(x)}) for x in grid]) - target_lead_deg
     hits = np.flatnonzero(np.sign(lead[:-1]) * np.sign(lead[1:]) <= 0)
     if hits.size == 0:

@@ -30,6 +30,13 @@ class ParamSpec:
     max: float | None
     label: str
 
+    @property
+    def range(self) -> tuple[float, float]:
+        """(min, max) of a numeric parameter."""
+        if self.min is None or self.max is None:
+            raise TypeError(f"{self.label} has no numeric range")
+        return self.min, self.max
+
 
 W_C_DEFAULT = 942.0
 
@@ -79,9 +86,10 @@ def resolve_params(**params) -> dict[str, Any]:
             v = float(value)
         except (TypeError, ValueError):
             raise ResetLabError(f"{name} must be a number", f"params.{name}") from None
-        if not np.isfinite(v) or v < spec.min or v > spec.max:
+        lo, hi = spec.range
+        if not np.isfinite(v) or v < lo or v > hi:
             raise ResetLabError(
-                f"{name} = {value!r} is outside [{spec.min:g}, {spec.max:g}] {spec.unit}".rstrip(), f"params.{name}"
+                f"{name} = {value!r} is outside [{lo:g}, {hi:g}] {spec.unit}".rstrip(), f"params.{name}"
             )
         out[name] = v
     return out

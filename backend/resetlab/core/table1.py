@@ -112,7 +112,8 @@ def vibration_table(
         return out
 
     unit = run([1.0] * len(keys), 0.0)
-    pid = [p.id for p in controllers].index("pid")
+    ids = list(PRESETS)  # all_presets: one controller per preset, in this order
+    pid = ids.index("pid")
     scale = []
     for si, (tg, f) in enumerate(keys):
         rms_pid = unit[(si, pid)][0]
@@ -129,12 +130,12 @@ def vibration_table(
     for si, (tg, f) in enumerate(keys):
         p_rms, p_max, p_ok = res[(si, pid)]
         m_pid = MEASURED["pid"][tg][f]
-        for ci, c in enumerate(controllers):
+        for ci, preset_id in enumerate(ids):
             rms, mx, ok = res[(si, ci)]
-            m = MEASURED[c.id][tg][f]
+            m = MEASURED[preset_id][tg][f]
             cells.append(
                 Cell(
-                    c.id,
+                    preset_id,
                     tg,
                     f,
                     scale[si],

@@ -57,8 +57,8 @@ def tune_cglp(
     if not (np.isfinite(pm_floor_deg) and -180 < pm_floor_deg < 90):
         raise ResetLabError("pm_floor_deg must be in (-180, 90)", "pm_floor_deg")
     lo, hi = w_r_bounds_rad_s or (base["w_c_rad_s"] / 5, min(0.9 * base["w_f_cglp_rad_s"], 5 * base["w_c_rad_s"]))
-    spec_w, spec_g = PARAMS["w_r_rad_s"], PARAMS["gamma"]
-    if not (spec_w.min <= lo < hi <= spec_w.max) or not (spec_g.min <= gamma_bounds[0] < gamma_bounds[1] <= spec_g.max):
+    (w_min, w_max), (g_min, g_max) = PARAMS["w_r_rad_s"].range, PARAMS["gamma"].range
+    if not (w_min <= lo < hi <= w_max) or not (g_min <= gamma_bounds[0] < gamma_bounds[1] <= g_max):
         raise ResetLabError("bounds outside the parameter ranges", "bounds")
     scenario = Scenario("noise", "disturbance", rms=rms, band_hz=band_hz, duration_s=duration_s, seed=seed)
     trajectory: list[Trial] = []
@@ -104,8 +104,8 @@ def tune_cglp(
         polish=False,
         constraints=[NonlinearConstraint(pm_of, pm_floor_deg, np.inf)],
     )
-    feasible = [t for t in trajectory if t.feasible and t.rms is not None]
-    best = min(feasible, key=lambda t: t.rms) if feasible else None
+    feasible = [(t.rms, t) for t in trajectory if t.feasible and t.rms is not None]
+    best = min(feasible, key=lambda rms_trial: rms_trial[0])[1] if feasible else None
     baseline = evaluate(np.array([np.log10(base["w_r_rad_s"]), base["gamma"]]))
     if progress is not None:
         progress(1.0, trajectory)
