@@ -1,9 +1,8 @@
-"""DF/HOSIDF: analytic Clegg values, the literal transcription, 50-digit arithmetic and errors."""
+"""DF/HOSIDF: analytic Clegg values, the literal transcription, 50-digit arithmetic, errors, linear tails, caches."""
 
-import mpmath as mp
 import numpy as np
 import pytest
-from numerics import rel_norm_err
+from numerics import mp_hosidf, rel_norm_err, whole_system
 
 import resetlab
 from resetlab.core import describing, spectral
@@ -68,29 +67,13 @@ def test_random_systems_match_transcription(seed):
         assert rel_norm_err(describing.hosidf_w(sys, W_GRID, [n])[0], ref) < 1e-9
 
 
-def _mp_hosidf(sys, w, n):
-    """eqs. 2 and 4 in 50-digit arithmetic (independent of double-precision cancellation)."""
-    mp.mp.dps = 50
-    A, B, C = mp.matrix(sys.A.tolist()), mp.matrix(sys.B.tolist()), mp.matrix(sys.C.tolist())
-    AR = mp.matrix(sys.reset_matrix.tolist())
-    I = mp.eye(A.rows)
-    w = mp.mpf(w)
-    E = mp.expm(A * mp.pi / w)
-    Delta, DeltaR, LamInv = I + E, I + AR * E, (w**2 * I + A * A) ** -1
-    GammaR = DeltaR**-1 * AR * Delta * LamInv
-    ThetaD = -2 * w**2 / mp.pi * Delta * (GammaR - LamInv)
-    if n == 1:
-        return complex((C * (mp.mpc(0, 1) * w * I - A) ** -1 * (I + mp.mpc(0, 1) * ThetaD) * B)[0, 0]) + sys.D[0, 0]
-    return complex((C * (mp.mpc(0, 1) * n * w * I - A) ** -1 * mp.mpc(0, 1) * ThetaD * B)[0, 0])
-
-
 @pytest.mark.parametrize(
     "pid,f_hz,n",
     [("c_lpf", 1000.0, 3), ("c_iblpf", 1e4, 3), ("cglp_pi2d", 0.1, 3), ("picid", 10.0, 1), ("c_hpf", 30.0, 5)],
 )
 def test_against_50_digit_arithmetic_pointwise(pid, f_hz, n):
     sys = preset(pid).system
-    exact = _mp_hosidf(sys, 2 * np.pi * f_hz, n)
+    exact = mp_hosidf(sys, 2 * np.pi * f_hz, n)
     got = describing.hosidf(sys, [f_hz], n)[0]
     assert abs(got - exact) <= 1e-10 * abs(exact)
 
@@ -186,11 +169,6 @@ def test_equal_systems_share_decomposition_and_responses():
     )
 
 
-def _whole(sys):
-    """The same matrices without the block diagram: evaluated as one system."""
-    return state_space(sys.A, sys.B, sys.C, sys.D, sys.reset)
-
-
 @pytest.mark.parametrize("pid", list(PRESETS))
 def test_linear_tail_is_evaluated_apart_and_agrees(pid, monkeypatch):
     # every preset is series(head, linear tail): G_n = G_n,head(w) T(jnw). Only the head is decomposed
@@ -211,7 +189,7 @@ def test_linear_tail_is_evaluated_apart_and_agrees(pid, monkeypatch):
     orders = [1, 3, 5, 9]
     got = describing.hosidf_w(c.system, W_GRID, orders)
     assert built == ([] if head is None else [head.compile().n_states]) and max(built, default=0) < c.system.n_states
-    whole = describing.hosidf_w(_whole(c.system), W_GRID, orders)
+    whole = describing.hosidf_w(whole_system(c.system), W_GRID, orders)
     for i, n in enumerate(orders):
         if c.system.is_linear and n > 1:
             assert np.all(got[i] == 0)
@@ -254,51 +232,3 @@ def test_pole_of_a_linear_tail_on_the_frequency_names_it():
     with pytest.raises(SingularResetError) as info:
         describing.hosidf_w(sys, np.array([w0 / 3, w0]), [3])  # the 3rd harmonic of w0/3 is on the pole
     assert info.value.freq_hz == pytest.approx(40.0)
-
-
-def test_nearly_parallel_eigenvectors_are_one_cluster():
-    # the band-pass reset factor alone: eigenvalues 0 and -w_b/3000 (twice each) with nearly parallel eigenvectors.
-    # Split into two blocks, the decomposition lost 6 digits of its small 3rd harmonic at 1 kHz (1.4e-6).
-    sys = _whole(structure("c_lpf").split_linear_tail[0].compile())
-    assert [len(cl.T) for cl in spectral.decompose(sys).clusters] == [4]
-    w = 2 * np.pi * 1000.0
-    exact = _mp_hosidf(sys, w, 3)
-    assert abs(describing.hosidf_w(sys, np.array([w]), [3])[0, 0] - exact) <= 1e-12 * abs(exact)
-
-
-@pytest.mark.parametrize(
-    "pid,params",
-    [
-        ("cglp_pi2d", {"w_r_rad_s": 20.0}),
-        ("cglp_pi2d", {"w_r_rad_s": 100.0}),
-        ("cglp_pi2d", {"w_r_rad_s": 8000.0}),
-        ("cglp_pi2d", {"gamma": 0.5}),
-        ("cglp_pi2d", {"gamma": -0.5}),
-        ("c_lpf", {"w_b_rad_s": 1.0}),
-        ("c_ibhpf", {"w_b_rad_s": 100.0}),
-        ("picid", {"w_i2_rad_s": 2000.0}),
-        ("c_hpf", {"w_b_rad_s": 1e-3}),
-    ],
-)
-def test_parameter_sweeps_stay_accurate(pid, params):
-    # moving a slider merges or splits pole clusters (e.g. the CgLp lag pole next to the integrators):
-    # the decomposition must stay accurate and never overflow at low frequencies
-    sys = preset(pid, **params).system
-    w = 2 * np.pi * np.logspace(-2, 4, 120)
-    fast = describing.hosidf_w(sys, w, [1, 3])
-    for i, n in enumerate((1, 3)):
-        assert rel_norm_err(fast[i], describing.hosidf_reference(sys, w, n)) < 1e-9, (pid, params, n)
-
-
-def test_state_space_leaf_response_and_its_poles():
-    from resetlab.core.blocks import ss_block
-
-    leaf = ss_block([[0.0, 1.0], [-400.0, -4.0]], [[0], [1]], [[400.0, 0]], [[0.5]])
-    s = 1j * np.array([[3.0, 20.0], [50.0, 1e3]])
-    expected = 400 / (s**2 + 4 * s + 400) + 0.5
-    np.testing.assert_allclose(leaf.freqresp(s), expected, rtol=1e-13)
-    undamped = ss_block([[0.0, 1.0], [-400.0, 0.0]], [[0], [1]], [[400.0, 0]], [[0]])
-    got = undamped.freqresp(np.array([10j, 20j, 30j]))  # a pole at 20 rad/s
-    assert np.isinf(got[1]) and np.allclose(got[[0, 2]], 400 / (400 - np.array([100.0, 900.0])))
-    with pytest.raises(ValueError, match="reset"):
-        tf([1], [1, 0], reset=0).freqresp(np.array([1j]))

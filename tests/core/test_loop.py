@@ -1,4 +1,4 @@
-"""Stage model, plants, loops and margins against analytic and python-control values."""
+"""Open loops, margins, sensitivity peak, unwrapped phase and normalisation: analytic and python-control values."""
 
 import control
 import numpy as np
@@ -8,32 +8,14 @@ import resetlab
 from resetlab.core import loop
 from resetlab.core.blocks import gain
 from resetlab.core.describing import hosidf_w
-from resetlab.core.errors import InvalidSystemError, PlantError
-from resetlab.core.plants import frd_plant, tf_plant
+from resetlab.core.plants import tf_plant
 from resetlab.core.presets import PRESETS, preset
-
-
-def test_stage_model_solves_k_and_tau(stage):
-    # DESIGN.md: w_n = 83.574 rad/s, zeta = 0.0200; K ≈ 5.049e4, tau ≈ 0.4848 ms follow from PM 30° at 942 rad/s
-    wn = np.sqrt(stage.den[2])
-    assert wn == pytest.approx(83.574, abs=1e-3)
-    assert stage.den[1] / (2 * wn) == pytest.approx(0.0200, abs=1e-4)
-    assert stage.num[0] == pytest.approx(5.049e4, rel=2e-4)
-    assert stage.delay_s == pytest.approx(0.4848e-3, rel=2e-4)
-
-
-def test_pid_on_stage_crosses_at_942_with_pm_30(stage):
-    m = resetlab.margins(preset("pid"), stage)
-    assert len(m.crossovers) == 1
-    assert 2 * np.pi * m.crossovers[0].freq_hz == pytest.approx(942.0, rel=1e-9)
-    assert m.crossovers[0].phase_margin_deg == pytest.approx(30.0, abs=1e-6)
-    assert m.gain_scale == pytest.approx(1.0, rel=1e-12)
 
 
 @pytest.mark.parametrize("pid", list(PRESETS))
 def test_normalisation_puts_every_preset_at_0db_at_wc(pid, stage):
     c = preset(pid)
-    sys, k = loop.scaled_system(c, stage)
+    sys, _ = loop.scaled_system(c, stage)
     L = loop.df_loop(sys, stage, np.array([942.0]))[0]
     assert abs(L) == pytest.approx(1.0, rel=1e-12)
     m = loop.margins(c, stage)
@@ -51,7 +33,7 @@ def test_margins_match_python_control_on_a_rational_loop():
     assert sorted(x.phase_margin_deg for x in m.crossovers) == pytest.approx(sorted(pm), abs=1e-5)
     ours = sorted((2 * np.pi * g.freq_hz, g.gain_margin_db) for g in m.gain_margins)
     in_scan = lambda w: 2 * np.pi * loop.SCAN_HZ[0] < w < 2 * np.pi * loop.SCAN_HZ[1]  # noqa: E731
-    theirs = sorted((w, 20 * np.log10(g)) for w, g in zip(wpc, gm) if in_scan(w) and np.isfinite(g))
+    theirs = sorted((w, 20 * np.log10(g)) for w, g in zip(wpc, gm, strict=True) if in_scan(w) and np.isfinite(g))
     assert [w for w, _ in ours] == pytest.approx([w for w, _ in theirs], rel=1e-6)
     assert [g for _, g in ours] == pytest.approx([g for _, g in theirs], abs=1e-5)
 
@@ -92,33 +74,3 @@ def test_harmonic_loop_uses_plant_at_n_times_w(stage):
     w = np.array([10.0, 100.0])
     L3 = loop.harmonic_loops(sys, stage, w, [3])[0]
     np.testing.assert_allclose(L3, hosidf_w(sys, w, [3])[0] * stage.freqresp(3 * w), rtol=1e-14)
-
-
-def test_custom_tf_plant_validation():
-    with pytest.raises(InvalidSystemError, match="improper"):
-        tf_plant([1, 0, 0], [1, 1])
-    with pytest.raises(InvalidSystemError, match="delay_s"):
-        tf_plant([1], [1, 1], delay_s=-1e-3)
-    with pytest.raises(InvalidSystemError, match="non-finite"):
-        tf_plant([np.inf], [1, 1])
-
-
-def test_frd_plant_interpolates_and_refuses_simulation(stage):
-    # a power law is a straight line on log-frequency in dB and phase: interpolation is exact there
-    f_c = np.logspace(-1, 4, 12)
-    power = frd_plant(f_c, 30.0 / (2j * np.pi * f_c) ** 2)
-    f_mid = np.sqrt(f_c[:-1] * f_c[1:])
-    np.testing.assert_allclose(power.freqresp(2 * np.pi * f_mid), 30.0 / (2j * np.pi * f_mid) ** 2, rtol=1e-12)
-    # the stage (lightly damped resonance, delay) from a dense measurement
-    f = np.logspace(-1, 4, 20000)
-    frd = frd_plant(f, stage.freqresp(2 * np.pi * f))
-    f_mid = np.sqrt(f[:-1] * f[1:])[::50]
-    np.testing.assert_allclose(frd.freqresp(2 * np.pi * f_mid), stage.freqresp(2 * np.pi * f_mid), rtol=2e-4)
-    assert np.isnan(frd.freqresp(np.array([2 * np.pi * 2e4]))).all()
-    with pytest.raises(PlantError, match="frequency analysis only"):
-        frd.simulation_model()
-    m_frd = loop.margins(preset("cglp_pi2d"), frd)
-    m_tf = loop.margins(preset("cglp_pi2d"), stage)
-    assert m_frd.crossovers[0].phase_margin_deg == pytest.approx(m_tf.crossovers[0].phase_margin_deg, abs=1e-3)
-    with pytest.raises(InvalidSystemError, match="increasing"):
-        frd_plant([2.0, 1.0], [1.0, 1.0])

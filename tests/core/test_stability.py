@@ -1,4 +1,4 @@
-"""H_beta certificate on known cases, and the vibration-spectrum tuner."""
+"""The H_beta certificate on known cases."""
 
 import pytest
 
@@ -6,7 +6,6 @@ import resetlab
 from resetlab.core.presets import preset
 from resetlab.core.simulate import Scenario, simulate
 from resetlab.core.stability import TEST_NAME, h_beta
-from resetlab.core.tuning import tune_cglp
 
 FIRST_ORDER = resetlab.tf_plant([1.0], [1.0, 1.0])
 
@@ -40,18 +39,3 @@ def test_presets_report_which_test_and_why(stage):
 def test_frd_plant_is_refused():
     with pytest.raises(resetlab.PlantError):
         h_beta(preset("pid"), resetlab.frd_plant([1.0, 2.0], [1.0, 1.0]))
-
-
-def test_tuner_respects_the_floor_and_is_seeded(stage):
-    kw = dict(pm_floor_deg=25.0, duration_s=3.0, maxiter=2, popsize=4, seed=3)
-    a = tune_cglp(stage, **kw)
-    b = tune_cglp(stage, **kw)
-    assert a.best is not None and a.best.phase_margin_deg >= 25.0
-    assert [t.rms for t in a.trajectory] == [t.rms for t in b.trajectory]  # seeded
-    assert a.best.rms == min(t.rms for t in a.trajectory if t.feasible)
-    assert a.params["w_r_rad_s"] == a.best.w_r_rad_s
-    # the best design's RMS is what a fresh simulation gives
-    c = preset("cglp_pi2d", w_r_rad_s=a.best.w_r_rad_s, gamma=a.best.gamma)
-    r = simulate([c], stage, Scenario("noise", "disturbance", rms=0.01, duration_s=3.0, seed=3), max_points=10)[0]
-    assert r.metrics["rms"] == pytest.approx(a.best.rms, rel=1e-12)
-    assert a.baseline.phase_margin_deg == pytest.approx(20.61, abs=0.01) and not a.baseline.feasible

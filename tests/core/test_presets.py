@@ -1,102 +1,14 @@
-"""Block composition, reset placement, JSON round trip and the eight presets."""
+"""The eight presets of the paper from one parameter set: structure, contract, validation, compiled-system sharing."""
 
-import control
 import numpy as np
 import pytest
 
 import resetlab
-from resetlab.core import blocks as b
 from resetlab.core.describing import hosidf_w
-from resetlab.core.errors import InvalidSystemError, ResetLabError
+from resetlab.core.errors import ResetLabError
 from resetlab.core.presets import PARAMS, PRESETS, band_pass_factor, cglp_theta_inf, preset, structure
 
 W = 2 * np.pi * np.logspace(-2, 4, 200)
-
-
-def test_series_parallel_equal_python_control_composition():
-    g1 = b.tf([2.0, 3.0], [1.0, 4.0, 5.0])
-    g2 = b.tf([1.0], [0.01, 1.0])
-    g3 = b.tf([5.0, 0.0], [1.0, 2.0])
-    blk = b.series(g1, b.parallel(g2, g3), b.gain(0.7))
-    ref = control.series(g1.sys, control.parallel(g2.sys, g3.sys), 0.7)
-    got = hosidf_w(blk.compile(), W, [1])[0]
-    np.testing.assert_allclose(got, ref(1j * W), rtol=1e-12)
-
-
-def test_realisation_is_python_controls():
-    """blocks realises num/den with scipy's tf2ss directly; python-control's ss(tf(...)) must give the same matrices
-    (static gains without states), for every leaf of the presets and random proper transfer functions."""
-    rng = np.random.default_rng(7)
-    cases = {(lf.num, lf.den) for pid in PRESETS for lf in _leaves(structure(pid)) if lf.num is not None}
-    for _ in range(100):
-        order = int(rng.integers(0, 4))
-        num = b._poly(rng.normal(size=int(rng.integers(1, order + 2))), "num")
-        cases.add((tuple(num.tolist()), tuple(b._poly(rng.normal(size=order + 1), "den").tolist())))
-    cases |= {((0.0,), (1.0, 2.0)), ((3.0,), (2.0,)), ((0.0,), (5.0,))}
-    assert any(len(den) == 1 for _, den in cases) and len(cases) > 100
-    for num, den in cases:
-        ref = control.ss(control.tf(list(num), list(den)))
-        n = ref.nstates
-        want = (
-            np.reshape(ref.A, (n, n)),
-            np.reshape(ref.B, (n, 1)),
-            np.reshape(ref.C, (1, n)),
-            np.reshape(ref.D, (1, 1)),
-        )
-        for got, exp in zip(b._realise_tf(num, den), want):
-            np.testing.assert_array_equal(got, exp, err_msg=f"{num}/{den}")
-
-
-def _leaves(block):
-    if isinstance(block, b.LTIBlock):
-        yield block
-    for child in getattr(block, "blocks", ()):
-        yield from _leaves(child)
-
-
-def test_reset_marks_land_on_the_right_states():
-    blk = b.series(
-        b.tf([1], [1, 1]), b.parallel(b.gain(1.0), b.tf([3], [1, 0], reset=0.2)), b.tf([1], [1, 2, 3], reset=0.0)
-    )
-    sys = blk.compile()
-    assert sys.reset == (None, 0.2, 0.0, 0.0)
-    np.testing.assert_array_equal(sys.reset_indices, [1, 2, 3])
-    np.testing.assert_array_equal(np.diag(sys.reset_matrix), [1, 0.2, 0, 0])
-    # a composite mark resets every state inside it
-    assert b.series(b.tf([1], [1, 1]), b.tf([1], [1, 0]), reset=0.5).compile().reset == (0.5, 0.5)
-
-
-def test_block_json_round_trip():
-    blk = structure("cglp_pi2d")
-    back = b.from_dict(blk.to_dict())
-    s1, s2 = blk.compile(), back.compile()
-    assert s1.reset == s2.reset
-    np.testing.assert_allclose(hosidf_w(s2, W, [1, 3]), hosidf_w(s1, W, [1, 3]), rtol=1e-12)
-
-
-@pytest.mark.parametrize(
-    "num,den,msg",
-    [
-        ([1, 0, 0], [1, 1], "improper"),
-        ([1], [0, 0], "den is zero"),
-        ([np.nan], [1, 1], "non-finite"),
-        ([], [1], "non-empty"),
-    ],
-)
-def test_bad_transfer_functions(num, den, msg):
-    with pytest.raises(InvalidSystemError, match=msg):
-        b.tf(num, den)
-
-
-def test_bad_state_spaces():
-    with pytest.raises(InvalidSystemError, match="one entry per state"):
-        b.state_space([[0]], [[1]], [[1]], [[0]], [0, 0])
-    with pytest.raises(InvalidSystemError, match="gamma"):
-        b.state_space([[0]], [[1]], [[1]], [[0]], [1.5])
-    with pytest.raises(InvalidSystemError, match="B must be"):
-        b.state_space([[0, 1], [0, 0]], [[1]], [[1, 0]], [[0]])
-    with pytest.raises(InvalidSystemError, match="without states"):
-        b.gain(2.0).with_reset(0.0).compile()
 
 
 def test_band_pass_factor_with_nothing_reset_is_one_plus_integrator():
