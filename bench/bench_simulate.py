@@ -17,18 +17,18 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "core"))
 
-from test_simulate import _python_control_loop  # noqa: E402  (the same loop, assembled with python-control)
+from test_simulate import _python_control_loop  # the same loop, assembled with python-control
 
-from resetlab.core import loop  # noqa: E402
-from resetlab.core.plants import stage_plant  # noqa: E402
-from resetlab.core.presets import preset  # noqa: E402
-from resetlab.core.simulate import Scenario, simulate  # noqa: E402
-from resetlab.core.table1 import vibration_table  # noqa: E402
+from resetlab.core import loop
+from resetlab.core.plants import stage_plant
+from resetlab.core.presets import preset
+from resetlab.core.simulate import Scenario, simulate
+from resetlab.core.table1 import vibration_table
 
 
 def main():
     t0 = time.perf_counter()
-    import resetlab.core.simulate as S  # noqa: F401
+    import resetlab.core.simulate as S  # timed: the first import and call load or compile the kernel
 
     plant = stage_plant()
     simulate([preset("pid")], plant, Scenario("step", duration_s=0.01))  # first call: JIT compile or cache load

@@ -110,3 +110,44 @@ def test_state_space_leaf_response_and_its_poles():
     assert np.isinf(got[1]) and np.allclose(got[[0, 2]], 400 / (400 - np.array([100.0, 900.0])))
     with pytest.raises(ValueError, match="reset"):
         b.tf([1], [1, 0], reset=0).freqresp(np.array([1j]))
+
+
+def test_system_arrays_are_read_only_private_copies():
+    A = np.array([[0.0, 1.0], [-4.0, -2.0]])
+    C = np.array([[1.0, 0.5]])
+    sys = b.state_space(A, [[0.0], [1.0]], C, [[0.1]], [0.0, None])
+    for name in ("A", "B", "C", "D", "reset_matrix", "reset_indices"):
+        arr = getattr(sys, name)
+        with pytest.raises(ValueError, match="read-only"):
+            arr[(0,) * arr.ndim] = 5
+    # the caller's arrays are neither frozen nor shared: editing them leaves the system as built
+    A[0, 0], C[0, 1] = 7.0, 9.0
+    assert sys.A[0, 0] == 0.0 and sys.C[0, 1] == 0.5
+    compiled = b.series(b.tf([1], [1, 0], reset=0), b.tf([2.0], [1.0, 3.0])).compile()
+    with pytest.raises(ValueError, match="read-only"):
+        compiled.A[1, 1] = 0.0
+    assert not compiled.scaled(2.0).C.flags.writeable
+
+
+def test_content_key_is_the_content_once():
+    a = b.series(b.tf([1], [1, 0], reset=0.2), b.tf([3.0], [1.0, 5.0])).compile()
+    again = b.series(b.tf([1], [1, 0], reset=0.2), b.tf([3.0], [1.0, 5.0])).compile()
+    assert a is not again and a.content_key == again.content_key and hash(a.content_key) == hash(again.content_key)
+    assert a.content_key is a.content_key  # computed once per system
+    # the block diagram is not part of the content: the bare matrices have the same key
+    assert b.state_space(a.A, a.B, a.C, a.D, a.reset).content_key == a.content_key
+    gamma = b.series(b.tf([1], [1, 0], reset=0.5), b.tf([3.0], [1.0, 5.0])).compile()
+    pole = b.series(b.tf([1], [1, 0], reset=0.2), b.tf([3.0], [1.0, 6.0])).compile()
+    keys = {a.content_key, gamma.content_key, pole.content_key, a.scaled(2.0).content_key}
+    assert len(keys) == 4
+
+
+def test_scaled_system_remembers_its_base_and_is_checked():
+    base = b.tf([2.0], [1.0, 3.0], reset=0.0).compile()
+    k = 2.5
+    s = base.scaled(k)
+    assert s.scaled_from == (base, k) and s.reset == base.reset
+    np.testing.assert_array_equal(s.C, k * base.C)
+    np.testing.assert_array_equal(s.D, k * base.D)
+    with pytest.raises(InvalidSystemError, match="scaled_from"):
+        b.ResetStateSpace(base.A, base.B, 3.0 * base.C, k * base.D, base.reset, scaled_from=(base, k))

@@ -1,12 +1,14 @@
 """DF/HOSIDF: analytic Clegg values, the literal transcription, 50-digit arithmetic, errors, linear tails, caches."""
 
+from typing import Any
+
 import numpy as np
 import pytest
 from numerics import mp_hosidf, rel_norm_err, whole_system
 
 import resetlab
 from resetlab.core import describing, spectral
-from resetlab.core.blocks import series, state_space, tf
+from resetlab.core.blocks import ResetStateSpace, Series, series, state_space, tf
 from resetlab.core.errors import InvalidFrequencyError, ResetLabError, SingularResetError, UnstableModeError
 from resetlab.core.presets import PRESETS, preset, structure
 
@@ -52,7 +54,7 @@ def _random_reset_system(rng, n, n_reset, repeated=False):
     np.fill_diagonal(A, d)
     B = rng.standard_normal((n, 1))
     C = rng.standard_normal((1, n))
-    reset = [None] * n
+    reset: list[float | None] = [None] * n
     for i in rng.choice(n, n_reset, replace=False):
         reset[i] = float(rng.uniform(0, 0.8))
     return state_space(A, B, C, [[0.3]], reset)
@@ -110,7 +112,8 @@ def test_bad_frequencies_raise_typed_error(bad):
 
 
 def test_order_limits():
-    for n in (0, 100, 1.5):
+    bad_orders: tuple[Any, ...] = (0, 100, 1.5)  # 1.5: the wrong type on purpose
+    for n in bad_orders:
         with pytest.raises(ResetLabError):
             resetlab.hosidf(preset("picid"), [1.0], n)
 
@@ -164,9 +167,7 @@ def test_equal_systems_share_decomposition_and_responses():
     describing._RESPONSES_BY_CONTENT.clear()  # (the responses are cached by content: a's are there)
     assert describing.decomposition(ra) is describing.decomposition(rb)
     describing.hosidf_w(ra, w, [1, 3])
-    np.testing.assert_array_equal(
-        describing.hosidf_w(rb, w, [1, 3]), spectral.decompose(rb).evaluate(w, np.array([1, 3]))
-    )
+    np.testing.assert_array_equal(describing.hosidf_w(rb, w, [1, 3]), _decomposed(rb).evaluate(w, np.array([1, 3])))
 
 
 @pytest.mark.parametrize("pid", list(PRESETS))
@@ -180,11 +181,17 @@ def test_linear_tail_is_evaluated_apart_and_agrees(pid, monkeypatch):
         "w_b_rad_s": 10 ** rng.uniform(-1, 2),
     }
     c = preset(pid, **params)
+    assert c.structure is not None
     head, tail = c.structure.split_linear_tail
     assert tail and (head is None) == c.system.is_linear
-    built = []
+    built: list[int] = []
     real_build = describing.decompose
-    monkeypatch.setattr(describing, "decompose", lambda s: built.append(s.n_states) or real_build(s))
+
+    def counting_build(s):
+        built.append(s.n_states)
+        return real_build(s)
+
+    monkeypatch.setattr(describing, "decompose", counting_build)
     describing.clear_caches()
     orders = [1, 3, 5, 9]
     got = describing.hosidf_w(c.system, W_GRID, orders)
@@ -208,7 +215,7 @@ def test_linear_tail_of_a_custom_diagram():
     leaf = ss_block([[-300.0, 0], [1, -40]], [[1], [0]], [[0, 12000.0]], [[0]])
     block = series(lead, reset, tail, leaf)
     head, rest = block.split_linear_tail
-    assert head.blocks == (lead, reset) and rest == (tail, leaf)
+    assert isinstance(head, Series) and head.blocks == (lead, reset) and rest == (tail, leaf)
     sys = block.compile()
     w = 2 * np.pi * np.logspace(-1, 3.5, 80)
     got = describing.hosidf_w(sys, w, [1, 3, 5])
@@ -221,7 +228,7 @@ def test_linear_tail_of_a_custom_diagram():
 
 def test_unstable_mode_in_a_linear_tail_is_refused_too():
     unstable = series(tf([1], [1, 0], reset=0), tf([1], [1, -3.0])).compile()
-    assert unstable.structure.split_linear_tail[1]
+    assert unstable.structure is not None and unstable.structure.split_linear_tail[1]
     with pytest.raises(UnstableModeError, match="positive real part"):
         describing.hosidf(unstable, [1.0], 1)
 
@@ -232,3 +239,67 @@ def test_pole_of_a_linear_tail_on_the_frequency_names_it():
     with pytest.raises(SingularResetError) as info:
         describing.hosidf_w(sys, np.array([w0 / 3, w0]), [3])  # the 3rd harmonic of w0/3 is on the pole
     assert info.value.freq_hz == pytest.approx(40.0)
+
+
+def _decomposed(sys: ResetStateSpace) -> spectral.Decomposition:
+    dec = spectral.decompose(sys)
+    assert dec is not None  # well-conditioned
+    return dec
+
+
+def _counting_decompose(monkeypatch):
+    """Count the decompositions built (describing looks decompose up at call time)."""
+    built: list[ResetStateSpace] = []
+    real = describing.decompose
+
+    def counting(s):
+        built.append(s)
+        return real(s)
+
+    monkeypatch.setattr(describing, "decompose", counting)
+    describing.clear_caches()
+    return built
+
+
+def test_decomposition_is_built_once_per_system_and_not_shared_between_systems(monkeypatch):
+    built = _counting_decompose(monkeypatch)
+    rng = np.random.default_rng(11)
+    a = _random_reset_system(rng, 5, 2)
+    first = describing.hosidf_w(a, W_GRID[:40], [1, 3])
+    describing.hosidf_w(a, W_GRID[40:], [1, 3, 5])  # another grid: not a cached response, the same decomposition
+    assert built == [a]
+    # the per-system cache survives the content cache: still built once
+    describing._DECOMPOSITIONS_BY_CONTENT.clear()
+    np.testing.assert_array_equal(
+        describing.hosidf_w(a, W_GRID[:40] * 1.5, [1]), describing.hosidf_w(a, W_GRID[:40] * 1.5, [1])
+    )
+    assert built == [a]
+    # a different system gets its own decomposition, and its own answers
+    b = state_space(a.A, a.B, a.C, a.D, [None if g is None else g / 2 for g in a.reset])
+    other = describing.hosidf_w(b, W_GRID[:40], [1, 3])
+    assert built == [a, b] and describing.decomposition(a) is not describing.decomposition(b)
+    assert not np.allclose(other[1], first[1])
+    for i, n in enumerate((1, 3)):
+        assert rel_norm_err(other[i], describing.hosidf_reference(b, W_GRID[:40], n)) < 1e-9
+
+
+def test_caches_are_dropped_with_the_system():
+    import gc
+    import weakref
+
+    sys = _random_reset_system(np.random.default_rng(12), 4, 1)
+    describing.hosidf_w(sys, W_GRID, [1, 3])
+    assert sys in describing._DECOMPOSITION_OF and sys in describing._SPLIT_OF
+    ref = weakref.ref(sys)
+    del sys
+    gc.collect()
+    assert ref() is None  # nothing cached refers back to the system
+
+
+def test_linear_tail_split_is_found_once():
+    sys = structure("cglp_pi2d", w_r_rad_s=1234.5).compile()
+    split = describing.linear_tail_split(sys)
+    assert split is not None and describing.linear_tail_split(sys) is split
+    head, tail = split
+    assert head is not None and head.n_states == 1 and len(tail) > 0
+    assert describing.linear_tail_split(whole_system(sys)) is None  # no block diagram: evaluated whole

@@ -16,6 +16,7 @@ def test_cglp_design_for_a_target_lead(stage):
     assert d.phase_margin_deg == pytest.approx(m.phase_margin_deg, abs=1e-9)
     # 11° of lead recovers the ~11° PI²D lost against PID's 30°
     pi2d_pm = loop.margins(preset("pi2d"), stage).phase_margin_deg
+    assert pi2d_pm is not None
     assert d.phase_margin_deg == pytest.approx(pi2d_pm + 11.0, abs=0.1)
     g = solve_cglp(5.0, stage, "gamma")
     assert cglp_lead_deg(gamma=g.value) == pytest.approx(5.0, abs=1e-9)

@@ -47,13 +47,14 @@ def test_c_export_matches_the_simulator(tmp_path, stage, pid):
         check=True,
     )
     r = simulate([c], stage, Scenario("noise", "disturbance", rms=0.05, duration_s=0.5, seed=4), max_points=None)[0]
-    e = r.e
+    e, u = r.e, r.u
+    assert e is not None and u is not None
     run = subprocess.run(
         [str(tmp_path / "ctl")], input="\n".join(f"{v:.17g}" for v in e), capture_output=True, text=True, check=True
     )
     u_c = np.array(run.stdout.split(), float)
     assert u_c.size == e.size
-    assert np.max(np.abs(u_c - r.u)) <= 1e-9 * np.max(np.abs(r.u))
+    assert np.max(np.abs(u_c - u)) <= 1e-9 * np.max(np.abs(u))
     assert int(run.stderr.strip()) == (r.metrics["resets"] if c.system.reset_indices.size else int(run.stderr.strip()))
     assert ex.json["gain_scale"] == pytest.approx(r.gain_scale) and ex.json["fs_hz"] == 10_000.0
 

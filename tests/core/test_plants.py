@@ -55,3 +55,15 @@ def test_frd_plant_interpolates_and_refuses_simulation(stage):
     assert m_frd.crossovers[0].phase_margin_deg == pytest.approx(m_tf.crossovers[0].phase_margin_deg, abs=1e-3)
     with pytest.raises(InvalidSystemError, match="increasing"):
         frd_plant([2.0, 1.0], [1.0, 1.0])
+
+
+def test_frd_refusal_message_is_one_constant():
+    from resetlab.core.plants import FRF_NO_TIME_DOMAIN_MODEL, no_time_domain_model
+
+    frd = frd_plant([1.0, 10.0], [1.0, 0.5])
+    with pytest.raises(PlantError) as info:
+        frd.simulation_model()
+    assert str(info.value) == FRF_NO_TIME_DOMAIN_MODEL == no_time_domain_model() and info.value.field == "plant"
+    assert FRF_NO_TIME_DOMAIN_MODEL.startswith("a measured FRF has no time-domain model")
+    # what the API writes before the reason: "<why>: <reason>"
+    assert no_time_domain_model("tuning simulates the loop") == f"tuning simulates the loop: {info.value}"

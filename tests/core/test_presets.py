@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import resetlab
+from resetlab.core.blocks import Series
 from resetlab.core.describing import hosidf_w
 from resetlab.core.errors import ResetLabError
 from resetlab.core.presets import PARAMS, PRESETS, band_pass_factor, cglp_theta_inf, preset, structure
@@ -62,7 +63,8 @@ def test_presets_contract():
     assert PARAMS["w_f_cglp_rad_s"].value == pytest.approx(10 * 942)
     for pid in PRESETS:
         c = preset(pid)
-        assert c.normalize is True and c.structure_dict()["series"]
+        d = c.structure_dict()
+        assert c.normalize is True and d is not None and d["series"]
 
 
 def test_preset_parameters_are_validated():
@@ -98,7 +100,9 @@ def test_pi2d_is_pid_times_second_integrator():
 def test_cglp_gain_correction_keeps_high_frequency_gain_flat():
     # R·L with w_ra = w_r / sqrt(1 + Θ∞²): for w_r << w << w_f the DF gain of CgLp -> 1 (DESIGN.md)
     assert cglp_theta_inf(0.0) == pytest.approx(4 / np.pi)
-    cglp = structure("cglp_pi2d", w_r_rad_s=10.0, w_f_cglp_rad_s=1e6).blocks[0].compile()
+    cglp_pi2d = structure("cglp_pi2d", w_r_rad_s=10.0, w_f_cglp_rad_s=1e6)
+    assert isinstance(cglp_pi2d, Series)
+    cglp = cglp_pi2d.blocks[0].compile()
     g = hosidf_w(cglp, np.array([1e4]), [1])[0, 0]
     assert abs(g) == pytest.approx(1.0, abs=2e-3)
     assert np.degrees(np.angle(g)) > 45  # the phase lead of the reset lag: 90° - 38.1° - the lead pole

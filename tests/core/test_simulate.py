@@ -25,6 +25,7 @@ def _fundamental(t, x, f_hz):
 def test_linear_pid_error_amplitude_equals_continuous_sensitivity(stage, f_hz):
     r = simulate([preset("pid")], stage, Scenario("sine", "reference", 1.0, f_hz, duration_s=2.0), max_points=None)[0]
     m = r.t_s >= 1.0
+    assert r.e is not None
     amp = _fundamental(r.t_s[m], r.e[m], f_hz)
     sys, _ = loop.scaled_system(preset("pid"), stage)
     S = abs(1.0 / (1.0 + loop.df_loop(sys, stage, np.array([2 * np.pi * f_hz]))[0]))
@@ -95,6 +96,7 @@ def test_quantisation_makes_error_a_multiple_of_the_step(stage):
         quantization_um=q,
         max_points=None,
     )[0]
+    assert r.e is not None
     k = r.e / q
     assert np.max(np.abs(k - np.round(k))) < 1e-9
     assert len(np.unique(np.round(k))) > 3
@@ -103,7 +105,7 @@ def test_quantisation_makes_error_a_multiple_of_the_step(stage):
 def test_unstable_design_is_flagged_without_nan(stage):
     c = preset("pid", k_p=30.0, normalize=False)  # 8.6x the designed gain: GM is 6.3 dB
     r = simulate([c], stage, Scenario("step", duration_s=1.0))[0]
-    assert r.stable is False
+    assert r.stable is False and r.e is not None and r.y is not None and r.u is not None
     assert np.all(np.isfinite(r.e)) and np.all(np.isfinite(r.y)) and np.all(np.isfinite(r.u))
     assert r.t_s[-1] < 1.0  # ended early
     assert r.metrics["overshoot_pct"] is None
@@ -114,6 +116,7 @@ def test_seeds_reproduce(stage):
     a = simulate([preset("pi2d")], stage, sc, noise_rms_um=0.01, noise_seed=2)[0]
     b = simulate([preset("pi2d")], stage, sc, noise_rms_um=0.01, noise_seed=2)[0]
     c = simulate([preset("pi2d")], stage, Scenario("noise", "disturbance", rms=0.01, duration_s=1.0, seed=8))[0]
+    assert a.e is not None and c.e is not None
     np.testing.assert_array_equal(a.e, b.e)
     assert not np.allclose(a.e[:100], c.e[:100])
 
@@ -131,6 +134,7 @@ def test_band_limited_noise_has_the_requested_rms_and_band():
 def test_cumulative_psd_end_value_is_the_variance(stage):
     sc = Scenario("noise", "disturbance", rms=0.05, duration_s=30.0, seed=11)
     for r in simulate([preset("pid"), preset("cglp_pi2d")], stage, sc, max_points=None):
+        assert r.e is not None and r.cumulative_psd is not None
         e = r.e[r.t_s >= sc.default_settle_s()]
         assert r.cumulative_psd["value"][-1] == pytest.approx(np.var(e), rel=0.05)
         assert r.metrics["rms"] == pytest.approx(np.sqrt(np.mean(e**2)), rel=1e-9)
@@ -140,6 +144,7 @@ def test_cumulative_psd_is_sampled_at_log_spaced_frequencies_up_to_max_points(st
     sc = Scenario("noise", "disturbance", rms=0.05, duration_s=10.0, seed=3)
     full = simulate([preset("cglp_pi2d")], stage, sc, max_points=None)[0].cumulative_psd
     few = simulate([preset("cglp_pi2d")], stage, sc, max_points=300)[0].cumulative_psd
+    assert full is not None and few is not None
     assert full["freq_hz"].size > 10_000 and 200 <= few["freq_hz"].size <= 300
     # exact values of the full spectrum, DC and the end value (the variance) among them
     at = np.searchsorted(full["freq_hz"], few["freq_hz"])
@@ -186,3 +191,62 @@ def test_frd_plant_is_refused_and_bad_inputs_are_typed(stage):
         Scenario("ramp")
     with pytest.raises(ResetLabError, match="exceed the limit"):
         simulate([preset("pid")] * 16, stage, Scenario("sine", duration_s=200.0))
+
+
+def test_sample_budget_check_and_its_messages():
+    from resetlab.core.simulate import MAX_SAMPLES, check_sample_budget
+
+    assert MAX_SAMPLES == 30_000_000
+    check_sample_budget(MAX_SAMPLES, "scenario.duration_s")  # at the limit: allowed
+    with pytest.raises(ResetLabError) as info:
+        check_sample_budget(MAX_SAMPLES + 1, "scenario.duration_s")
+    assert info.value.field == "scenario.duration_s"
+    assert str(info.value) == "30,000,001 simulated samples exceed the limit of 30,000,000 per request"
+    # the API's two messages from templates
+    with pytest.raises(
+        ResetLabError, match=r"^40,000,000 simulated samples \(duration × fs × controllers\) exceed"
+    ) as s:
+        check_sample_budget(
+            40_000_000,
+            "scenario.duration_s",
+            "{samples:,} simulated samples (duration × fs × controllers) exceed the limit of {limit:,} per request",
+        )
+    assert str(s.value).endswith("the limit of 30,000,000 per request")
+    with pytest.raises(ResetLabError) as c:
+        check_sample_budget(
+            31_000_000,
+            "freq_hz",
+            "the check would simulate {samples:,} samples (more than {limit:,}): "
+            "fewer controllers or higher frequencies",
+        )
+    assert c.value.field == "freq_hz"
+    assert str(c.value) == (
+        "the check would simulate 31,000,000 samples (more than 30,000,000): fewer controllers or higher frequencies"
+    )
+
+
+def test_simulate_counts_duration_times_rate_times_controllers(stage):
+    # 16 controllers x 200 s x 10 kHz = 32 000 000 samples
+    with pytest.raises(ResetLabError) as info:
+        simulate([preset("pid")] * 16, stage, Scenario("sine", duration_s=200.0))
+    assert str(info.value) == "32,000,000 simulated samples exceed the limit of 30,000,000 per request"
+    assert info.value.field == "scenario.duration_s"
+
+
+def test_kernel_on_threads_equals_one_thread(stage):
+    # the controller bank is cut into row slices per thread: the jobs are independent, so the results are equal
+    from resetlab.core.simulate import _scenario_arrays, run_kernel
+
+    dcs = [
+        discretise_controller(loop.scaled_system(preset(p), stage)[0], FS)
+        for p in ("pid", "picid", "c_hpf", "cglp_pi2d")
+    ]
+    dp = discretise_plant(stage, FS)
+    scs = [Scenario("sine", "disturbance", 1.0, 10.0, duration_s=0.3), Scenario("step", duration_s=0.3)]
+    ref, dist, noise, limit = _scenario_arrays(scs, FS, 0.01, 3)
+    jobs = np.array([0, 1, 1, 0], np.int64)
+    one = run_kernel(dcs, dp, jobs, ref, dist, noise, 0.1, limit, 100, True, threads=1)
+    two = run_kernel(dcs, dp, jobs, ref, dist, noise, 0.1, limit, 100, True, threads=2)
+    for x, y in zip(one, two, strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert one[3][:, 4].all() and one[3][[1, 3], 2].sum() > 0  # all stable; the reset controllers reset

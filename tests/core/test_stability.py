@@ -17,6 +17,7 @@ def test_known_stable_reset_loop_is_certified_and_simulates_stably():
     assert cert.verdict == "certified" and cert.base_linear_stable and cert.test == TEST_NAME
     assert cert.beta is not None and len(cert.beta) == 1
     r = simulate([c], FIRST_ORDER, Scenario("step", duration_s=20.0), max_points=None)[0]
+    assert r.e is not None
     assert r.stable and abs(r.e[-1] - 1 / 3) < 1e-3  # e -> 1/(1 + 2) as for the linear loop at DC
 
 

@@ -26,6 +26,7 @@ def test_reset_loop_is_homogeneous(stage):
     b = simulate([preset("picid")], stage, Scenario("sine", "disturbance", 2.5, 10.0, duration_s=1.0), max_points=None)[
         0
     ]
+    assert a.e is not None and b.e is not None
     np.testing.assert_allclose(b.e, 2.5 * a.e, rtol=1e-9, atol=1e-12 * np.abs(b.e).max())
 
 
