@@ -17,7 +17,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "core"))
 
-from test_simulate import _python_control_loop  # the same loop, assembled with python-control
+from test_discrete import _python_control_loop  # the same loop, assembled with python-control
 
 from resetlab.core import loop
 from resetlab.core.plants import stage_plant

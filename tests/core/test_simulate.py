@@ -1,6 +1,5 @@
-"""Closed-loop simulation: continuous-model consistency, python-control equivalence, resets, metrics."""
+"""Closed-loop simulation: continuous-model consistency, resets, quantisation, noise, metrics, the sample budget."""
 
-import control
 import numpy as np
 import pytest
 
@@ -9,7 +8,7 @@ from resetlab.core import loop
 from resetlab.core.errors import PlantError, ResetLabError
 from resetlab.core.plants import frd_plant, tf_plant
 from resetlab.core.presets import preset
-from resetlab.core.simulate import Scenario, decimate_minmax, discretise_controller, discretise_plant, simulate
+from resetlab.core.simulate import Scenario, decimate_minmax, simulate
 
 FS = 10_000.0
 
@@ -32,46 +31,6 @@ def test_linear_pid_error_amplitude_equals_continuous_sensitivity(stage, f_hz):
     assert amp == pytest.approx(S, rel=0.01)
 
 
-def _python_control_loop(ctrl_sys, plant, fs):
-    """The same discrete loop assembled with python-control: Tustin controller, ZOH plant with delay."""
-    T = 1 / fs
-    Cd = control.c2d(control.ss(ctrl_sys.A, ctrl_sys.B, ctrl_sys.C, ctrl_sys.D), T, "tustin")
-    dp = discretise_plant(plant, fs)
-    n = dp.Phi.shape[0]
-    z = control.tf([1, 0], [1], T)
-    P0 = control.ss(dp.Phi, dp.G0.reshape(n, 1), dp.C.reshape(1, n), 0, T)
-    P1 = control.ss(dp.Phi, dp.G1.reshape(n, 1), dp.C.reshape(1, n), 0, T)
-    Pd = (P0 + P1 / z) / z**dp.delay_samples + dp.D / z ** (dp.delay_samples + 1)
-    return control.feedback(1, Cd * Pd)  # r -> e
-
-
-@pytest.mark.parametrize("pid", ["pid", "pi2d"])
-def test_linear_kernel_equals_python_control_forced_response(stage, pid):
-    c = preset(pid)
-    sys, _ = loop.scaled_system(c, stage)
-    sc = Scenario("noise", "reference", rms=1.0, duration_s=0.5, seed=3)
-    r = simulate([c], stage, sc, max_points=None)[0]
-    S = _python_control_loop(sys, stage, FS)
-    ref = control.forced_response(S, T=np.arange(r.t_s.size) / FS, U=sc.signal(FS)).outputs
-    assert np.max(np.abs(r.e - ref)) <= 1e-9 * np.max(np.abs(ref))
-
-
-def test_fractional_delay_plant_matches_python_control():
-    # a plant whose delay is not a multiple of the sample time, with direct feedthrough
-    plant = tf_plant([2e4, 1e6], [1.0, 40.0, 9e4], delay_s=0.37e-3)
-    dp = discretise_plant(plant, FS)
-    assert dp.delay_samples == 3 and dp.delay_frac == pytest.approx(0.2, abs=1e-9)  # 0.37 ms - T/2 = 3.2 T
-    c = resetlab.state_space([[0.0]], [[30.0]], [[1.0]], [[0.02]])
-    r = simulate([c], plant, Scenario("noise", rms=1.0, duration_s=0.3, seed=1), max_points=None)[0]
-    assert r.stable
-    ref = control.forced_response(
-        _python_control_loop(c.system, plant, FS),
-        T=r.t_s,
-        U=Scenario("noise", rms=1.0, duration_s=0.3, seed=1).signal(FS),
-    ).outputs
-    assert np.max(np.abs(r.e - ref)) <= 1e-9 * np.max(np.abs(ref))
-
-
 def test_clegg_loop_resets_twice_per_period(stage):
     # PI(CI)D near the bandwidth: e is close to a sine and crosses zero twice per period
     f = 150.0
@@ -80,11 +39,6 @@ def test_clegg_loop_resets_twice_per_period(stage):
     periods = (2.0 - sc.default_settle_s()) * f
     assert r.metrics["resets_in_window"] == pytest.approx(2 * periods, abs=1)
     assert simulate([preset("pid")], stage, sc)[0].metrics["resets"] == 0  # linear: nothing resets
-
-
-def test_reset_in_discrete_controller_acts_on_physical_state():
-    dc = discretise_controller(preset("picid").system, FS)
-    assert dc.is_reset.sum() == 1 and dc.gamma[dc.is_reset][0] == 0.0
 
 
 def test_quantisation_makes_error_a_multiple_of_the_step(stage):
@@ -231,22 +185,3 @@ def test_simulate_counts_duration_times_rate_times_controllers(stage):
         simulate([preset("pid")] * 16, stage, Scenario("sine", duration_s=200.0))
     assert str(info.value) == "32,000,000 simulated samples exceed the limit of 30,000,000 per request"
     assert info.value.field == "scenario.duration_s"
-
-
-def test_kernel_on_threads_equals_one_thread(stage):
-    # the controller bank is cut into row slices per thread: the jobs are independent, so the results are equal
-    from resetlab.core.simulate import _scenario_arrays, run_kernel
-
-    dcs = [
-        discretise_controller(loop.scaled_system(preset(p), stage)[0], FS)
-        for p in ("pid", "picid", "c_hpf", "cglp_pi2d")
-    ]
-    dp = discretise_plant(stage, FS)
-    scs = [Scenario("sine", "disturbance", 1.0, 10.0, duration_s=0.3), Scenario("step", duration_s=0.3)]
-    ref, dist, noise, limit = _scenario_arrays(scs, FS, 0.01, 3)
-    jobs = np.array([0, 1, 1, 0], np.int64)
-    one = run_kernel(dcs, dp, jobs, ref, dist, noise, 0.1, limit, 100, True, threads=1)
-    two = run_kernel(dcs, dp, jobs, ref, dist, noise, 0.1, limit, 100, True, threads=2)
-    for x, y in zip(one, two, strict=True):
-        np.testing.assert_array_equal(x, y)
-    assert one[3][:, 4].all() and one[3][[1, 3], 2].sum() > 0  # all stable; the reset controllers reset

@@ -1,6 +1,6 @@
 """Export the discrete-time controller as it runs in the simulator: a self-contained C99 module and JSON.
 
-The form (Tustin on the physical state, reset on a sign change of e before u is computed; see simulate.py):
+The form (Tustin on the physical state, reset on a sign change of e before u is computed; see discrete.py):
     x_k = Ad x_{k-1} + Bt (e_k + e_{k-1});  if e changed sign: x_i <- gamma_i x_i (reset states);  u_k = C x_k + D e_k
 with the normalisation gain scale applied to C and D.
 """
@@ -13,10 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .controller import Controller
+from .discrete import discretise_controller
 from .errors import ResetLabError
 from .loop import scaled_system
 from .plants import Plant
-from .simulate import discretise_controller
 
 
 @dataclass

@@ -1,48 +1,46 @@
-"""Discrete closed-loop simulation of reset control loops, as they run on a 10 kHz FPGA.
+"""Closed-loop simulation of reset control loops: scenarios, the driver and the metrics.
 
-Loop (per sample k, fs = 1/T):
-    y_k   = C_p x_p + D_p v(kT^-)                plant output; v is the held input applied just before kT
-    y_m   = Q(y_k + n_k)                         measured output: seeded noise, encoder quantisation Q
-    e_k   = r_k - y_m                            reference at the summing junction
-    x_k   = A_d x_{k-1} + B_t (e_k + e_{k-1})    controller, Tustin (trapezoidal) on the physical state x
-    x_r  <- gamma x_r   if e changed sign         reset before u is computed (paper eq. 1, A_R)
-    u_k   = C x_k + D e_k
-    x_p  <- Phi x_p + G_1 u_{k-d-1} + G_0 u_{k-d} + G_w w_k   plant, exact ZOH with delay (d + eps) T
-
-The controller is discretised with Tustin written on x itself: python-control's ``c2d(..., "tustin")``
-realises the same transfer function but in shifted coordinates, where resetting a state would not be
-the reset of x. The plant is discretised exactly (zero-order hold) including its delay with the
-fractional part eps handled by the modified z-transform ([Franklin1998], §4.3.4):
-G_0 = int_0^{(1-eps)T} e^{As} ds B, G_1 = e^{A(1-eps)T} int_0^{eps T} e^{As} ds B. The model's delay tau is the
-loop's total delay; the hold contributes T/2 of it, so the discrete plant carries tau - T/2 and the sampled loop
-matches the continuous model (tested: |S| within 1 % up to 150 Hz).
-The disturbance w enters at the plant input, held, without the actuation delay.
-
-References
-----------
-.. [Franklin1998] G. F. Franklin, J. D. Powell, M. L. Workman, "Digital Control of Dynamic Systems", 3rd ed.,
-   Addison-Wesley, 1998.
-.. [VanLoan1978] C. F. Van Loan, "Computing integrals involving the matrix exponential", IEEE Transactions on
-   Automatic Control 23(3), 395-404, 1978.
+The sampled loop itself (10 kHz, Tustin controller with reset on a sign change of e, exact ZOH plant with its delay)
+and its compiled kernel are in :mod:`resetlab.core.discrete`. :func:`simulate` normalises each controller on the
+plant when it asks to be, runs the scenario, and reports the metrics (RMS and max of e over the steady-state window,
+resets, step metrics) with the decimated signals and the cumulative PSD of e.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
-import numba
 import numpy as np
-import scipy.linalg as sla
 import scipy.signal as sig
 
 from .blocks import ResetStateSpace
 from .controller import Controller
+from .discrete import DiscreteController, DiscretePlant, discretise_controller, discretise_plant, run_kernel
 from .errors import ResetLabError
 from .loop import scaled_system
 from .plants import Plant
+
+# with the discrete loop's names (resetlab.core.discrete), which callers import from here too
+__all__ = [
+    "FS_HZ",
+    "MAX_SAMPLES",
+    "SAMPLE_BUDGET_MESSAGE",
+    "SIGNALS",
+    "DiscreteController",
+    "DiscretePlant",
+    "Scenario",
+    "SimResult",
+    "check_sample_budget",
+    "cumulative_psd",
+    "decimate_minmax",
+    "discretise_controller",
+    "discretise_plant",
+    "run_kernel",
+    "sample_spectrum",
+    "simulate",
+    "step_metrics",
+]
 
 FS_HZ = 10_000.0
 MAX_SAMPLES = 30_000_000  # simulated samples per request (duration × fs × controllers)
@@ -58,226 +56,6 @@ def check_sample_budget(samples: int, field: str, message: str = SAMPLE_BUDGET_M
     """
     if samples > MAX_SAMPLES:
         raise ResetLabError(message.format(samples=samples, limit=MAX_SAMPLES), field)
-
-
-# --------------------------------------------------------------------------------------------
-# Discretisation
-
-
-@dataclass(frozen=True)
-class DiscreteController:
-    Ad: np.ndarray
-    Bt: np.ndarray  # (I - AT/2)^-1 B T/2, multiplies e_k + e_{k-1}
-    C: np.ndarray
-    D: float
-    gamma: np.ndarray  # per state: gamma for reset states, 1.0 for linear ones
-    is_reset: np.ndarray
-
-
-def discretise_controller(sys: ResetStateSpace, fs_hz: float) -> DiscreteController:
-    """Tustin on the physical state: x_k = (I - AT/2)^-1 [(I + AT/2) x_{k-1} + B T/2 (e_k + e_{k-1})]."""
-    T = 1.0 / fs_hz
-    n = sys.n_states
-    M = np.eye(n) - sys.A * T / 2
-    Ad = np.linalg.solve(M, np.eye(n) + sys.A * T / 2)
-    Bt = np.linalg.solve(M, sys.B[:, 0] * T / 2)
-    gamma = np.ones(n)
-    is_reset = np.zeros(n, bool)
-    for i in sys.reset_indices:
-        gamma[i] = sys.reset[i]
-        is_reset[i] = True
-    return DiscreteController(Ad, Bt, sys.C[0].copy(), float(sys.D[0, 0]), gamma, is_reset)
-
-
-class DiscretePlant(NamedTuple):
-    """The plant sampled with a zero-order hold and its delay (d + eps) T; a NamedTuple, so the kernel takes it whole.
-
-    x_p <- Phi x_p + G1 u_{k-d-1} + G0 u_{k-d} + Gw w_k,  y = C x_p + D v.
-    """
-
-    Phi: np.ndarray
-    G0: np.ndarray
-    G1: np.ndarray
-    Gw: np.ndarray
-    C: np.ndarray
-    D: float
-    delay_samples: int  # d
-    delay_frac: float  # eps
-
-
-class ControllerBank(NamedTuple):
-    """J discrete controllers (:class:`DiscreteController`) zero-padded to a common state count n, for the kernel."""
-
-    n_states: np.ndarray  # (J,) int64: the states of each controller
-    Ad: np.ndarray  # (J, n, n)
-    Bt: np.ndarray  # (J, n)
-    C: np.ndarray  # (J, n)
-    D: np.ndarray  # (J,)
-    gamma: np.ndarray  # (J, n): gamma for reset states, 1 for linear ones
-    is_reset: np.ndarray  # (J, n) bool
-
-    def rows(self, sl: slice) -> ControllerBank:
-        return ControllerBank(*(a[sl] for a in self))
-
-
-class Signals(NamedTuple):
-    """The kernel's inputs: job j runs scenario ``scenario[j]``, a row of the (S, N) arrays."""
-
-    scenario: np.ndarray  # (J,) int64
-    ref: np.ndarray  # (S, N) reference, µm
-    dist: np.ndarray  # (S, N) disturbance at the plant input, V
-    noise: np.ndarray  # (S, N) measurement noise, µm
-    limit: np.ndarray  # (S,) |y| beyond which a run counts as unstable
-
-
-class Outputs(NamedTuple):
-    """The kernel's outputs, written in place; ``e``, ``y``, ``u`` are (J, N) or (J, 0) when not stored."""
-
-    e: np.ndarray
-    y: np.ndarray
-    u: np.ndarray
-    stats: np.ndarray  # (J, 6), see _run_batch
-    u_hist: np.ndarray  # (N,) scratch: the controller output history of the running job
-
-
-def _zoh_integrals(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """(e^{Ah}, int_0^h e^{As} ds B) from one matrix exponential of [[A, B], [0, 0]] h ([VanLoan1978])."""
-    n = A.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = A * h
-    M[:n, n] = B * h
-    E = sla.expm(M)
-    return E[:n, :n], E[:n, n]
-
-
-def discretise_plant(plant: Plant, fs_hz: float) -> DiscretePlant:
-    import control
-
-    tf_rational, delay_s = plant.simulation_model()  # raises PlantError for an FRF
-    ss = control.ss(tf_rational)
-    A, B = np.asarray(ss.A, float), np.asarray(ss.B, float)[:, 0]
-    C, D = np.asarray(ss.C, float)[0], float(np.asarray(ss.D)[0, 0])
-    T = 1.0 / fs_hz
-    delay = max(delay_s - T / 2, 0.0)  # the hold supplies T/2 of the model's delay
-    d = int(np.floor(delay / T + 1e-12))
-    eps = delay / T - d
-    if eps < 1e-12:
-        eps = 0.0
-    Phi, Gw = _zoh_integrals(A, B, T)
-    E0, G0 = _zoh_integrals(A, B, (1 - eps) * T)
-    _, Ieps = _zoh_integrals(A, B, eps * T)
-    G1 = E0 @ Ieps
-    return DiscretePlant(Phi, G0, G1, Gw, C, D, d, eps)
-
-
-# --------------------------------------------------------------------------------------------
-# The compiled kernel
-
-
-@numba.njit(cache=True, nogil=True)
-def _run_batch(bank, plant, signals, out, q_um, k_window, store):
-    """Run J jobs (controller j of ``bank`` on scenario ``signals.scenario[j]``) of N samples each; no allocation
-    inside the loop. ``q_um``: quantisation step (0: none); ``k_window``: first sample of the metrics window;
-    ``store``: write e, y, u to ``out``.
-
-    out.stats[j] = (sum e^2 over the window, max |e| over the window, resets, samples run, stable, resets in window)
-    """
-    nst, Ad, Bt, Cc, Dc, gam, rst = bank
-    Phi, G0, G1, Gw, Cp, Dp, delay = plant.Phi, plant.G0, plant.G1, plant.Gw, plant.C, plant.D, plant.delay_samples
-    scn, ref, dist, noise, limit = signals
-    e_out, y_out, u_out, stats, u_hist = out
-    J = Ad.shape[0]
-    npl = Phi.shape[0]
-    N = ref.shape[1]
-    xc = np.zeros(Ad.shape[1])
-    xn = np.zeros(Ad.shape[1])
-    xp = np.zeros(npl)
-    xq = np.zeros(npl)
-    for j in range(J):
-        s = scn[j]
-        nc = nst[j]
-        for i in range(nc):
-            xc[i] = 0.0
-        for i in range(npl):
-            xp[i] = 0.0
-        for k in range(N):
-            u_hist[k] = 0.0
-        e_prev = 0.0
-        sum2 = 0.0
-        emax = 0.0
-        resets = 0
-        resets_w = 0
-        stable = 1.0
-        done = N
-        for k in range(N):
-            # plant output with the inputs held just before kT
-            v = 0.0
-            kk = k - 1 - delay
-            if kk >= 0:
-                v = u_hist[kk]
-            if k >= 1:
-                v += dist[s, k - 1]
-            y = Dp * v
-            for i in range(npl):
-                y += Cp[i] * xp[i]
-            ym = y + noise[s, k]
-            if q_um > 0.0:
-                ym = q_um * np.round(ym / q_um)
-            e = ref[s, k] - ym
-            # controller: trapezoidal step, then reset on a sign change of e
-            # (signals are zero before t = 0: e_{-1} = 0, x_{-1} = 0)
-            for i in range(nc):
-                acc = Bt[j, i] * (e + e_prev)
-                for m in range(nc):
-                    acc += Ad[j, i, m] * xc[m]
-                xn[i] = acc
-            for i in range(nc):
-                xc[i] = xn[i]
-            if (e * e_prev < 0.0) or (e == 0.0 and e_prev != 0.0):
-                for i in range(nc):
-                    if rst[j, i]:
-                        xc[i] *= gam[j, i]
-                resets += 1
-                if k >= k_window:
-                    resets_w += 1
-            u = Dc[j] * e
-            for i in range(nc):
-                u += Cc[j, i] * xc[i]
-            if not (np.isfinite(u) and np.isfinite(y)) or abs(y) > limit[s] or abs(u) > 1e12:
-                stable = 0.0
-                done = k
-                break
-            u_hist[k] = u
-            if store:
-                e_out[j, k] = e
-                y_out[j, k] = y
-                u_out[j, k] = u
-            if k >= k_window:
-                sum2 += e * e
-                if abs(e) > emax:
-                    emax = abs(e)
-            e_prev = e
-            # plant state update (ZOH with delay d + eps, disturbance held at the input)
-            u0 = 0.0
-            u1 = 0.0
-            if k - delay >= 0:
-                u0 = u_hist[k - delay]
-            if k - delay - 1 >= 0:
-                u1 = u_hist[k - delay - 1]
-            w = dist[s, k]
-            for i in range(npl):
-                acc = G0[i] * u0 + G1[i] * u1 + Gw[i] * w
-                for m in range(npl):
-                    acc += Phi[i, m] * xp[m]
-                xq[i] = acc
-            for i in range(npl):
-                xp[i] = xq[i]
-        stats[j, 0] = sum2
-        stats[j, 1] = emax
-        stats[j, 2] = resets
-        stats[j, 3] = done
-        stats[j, 4] = stable
-        stats[j, 5] = resets_w
 
 
 # --------------------------------------------------------------------------------------------
@@ -436,57 +214,6 @@ def decimate_minmax(max_points: int, t: np.ndarray, *signals: np.ndarray) -> tup
 
 # --------------------------------------------------------------------------------------------
 # Driver
-
-
-def _pad_controllers(dcs: Sequence[DiscreteController]) -> ControllerBank:
-    J = len(dcs)
-    n = max(1, max(d.Ad.shape[0] for d in dcs))
-    nst = np.array([d.Ad.shape[0] for d in dcs], np.int64)
-    Ad = np.zeros((J, n, n))
-    Bt = np.zeros((J, n))
-    Cc = np.zeros((J, n))
-    Dc = np.zeros(J)
-    gam = np.ones((J, n))
-    rst = np.zeros((J, n), np.bool_)
-    for j, d in enumerate(dcs):
-        k = d.Ad.shape[0]
-        Ad[j, :k, :k], Bt[j, :k], Cc[j, :k], Dc[j] = d.Ad, d.Bt, d.C, d.D
-        gam[j, :k], rst[j, :k] = d.gamma, d.is_reset
-    return ControllerBank(nst, Ad, Bt, Cc, Dc, gam, rst)
-
-
-def run_kernel(
-    dcs: Sequence[DiscreteController],
-    dp: DiscretePlant,
-    scn: np.ndarray,
-    ref: np.ndarray,
-    dist: np.ndarray,
-    noise: np.ndarray,
-    q_um: float,
-    limit: np.ndarray,
-    k_window: int,
-    store: bool,
-    threads: int = 1,
-):
-    """Run the compiled kernel for jobs (controller dcs[j], scenario scn[j]); optionally on several threads."""
-    J, N = len(dcs), ref.shape[1]
-    shape = (J, N) if store else (J, 0)
-    e_out, y_out, u_out = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-    stats = np.zeros((J, 6))
-    bank = _pad_controllers(dcs)
-    signals = Signals(scn, ref, dist, noise, limit)
-
-    def part(sl):
-        outputs = Outputs(e_out[sl], y_out[sl], u_out[sl], stats[sl], np.zeros(N))
-        _run_batch(bank.rows(sl), dp, signals._replace(scenario=scn[sl]), outputs, float(q_um), int(k_window), store)
-
-    if threads > 1 and J > 1:
-        chunks = np.array_split(np.arange(J), min(threads, J))
-        with ThreadPoolExecutor(len(chunks)) as ex:
-            list(ex.map(part, [slice(c[0], c[-1] + 1) for c in chunks]))
-    else:
-        part(slice(0, J))
-    return e_out, y_out, u_out, stats
 
 
 def _scenario_arrays(scenarios: Sequence[Scenario], fs_hz: float, noise_rms_um: float, noise_seed: int):

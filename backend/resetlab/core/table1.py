@@ -15,11 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .discrete import discretise_controller, discretise_plant, run_kernel
 from .errors import ResetLabError
 from .loop import scaled_system
 from .plants import Plant, stage_plant
 from .presets import PRESETS, all_presets
-from .simulate import FS_HZ, Scenario, _scenario_arrays, discretise_controller, discretise_plant, run_kernel
+from .simulate import FS_HZ, Scenario, _scenario_arrays
 
 UNIT_UM = 0.1  # the paper's unit: 100 nm, the encoder resolution
 TARGETS = ("reference", "disturbance")
