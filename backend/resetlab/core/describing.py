@@ -1,6 +1,6 @@
 """Describing function (DF) and higher-order sinusoidal-input describing functions (HOSIDF) of a reset controller.
 
-For e = sin(wt) the steady-state output of the controller (A, B, C, D, A_R) of paper eq. 1 is
+For e = sin(wt) the steady-state output of the controller (A, B, C, D, A_R) of paper eq. 1 ([Akyuz2019]) is
 u = sum_n Im(G(jw, n) e^{jnwt}), with (paper eqs. 2-4, from [Guo2009] and [Heinen2018], after [Nuij2006]):
 
     G(jw)    = C (jwI - A)^-1 (I + j Theta_D(w)) B + D                      (eq. 2, the DF, n = 1)
@@ -211,22 +211,22 @@ def _with_linear_tail(
 def hosidf_direct(sys: ResetStateSpace, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
     """Vectorised literal eqs. 2-4 with batched expm and solve (used when the decomposition is ill-conditioned)."""
     A, B, C, D, AR = sys.A, sys.B, sys.C, sys.D, sys.reset_matrix
-    n = A.shape[0]
-    eye = np.eye(n)
+    n_states = A.shape[0]
+    eye = np.eye(n_states)
     E = sla.expm((np.pi / w)[:, None, None] * A)  # e^{A pi/w}
     Delta = eye + E
     DeltaR = eye + AR @ E
     Lam = (w**2)[:, None, None] * eye + A @ A
     if np.any(np.linalg.cond(DeltaR) > 1e13):
         raise_singular(w, np.linalg.cond(DeltaR) > 1e13, "Delta_R = I + A_R e^{A pi/w}")
-    LamInvB = np.linalg.solve(Lam, np.broadcast_to(B, (w.size, n, 1)))
+    LamInvB = np.linalg.solve(Lam, np.broadcast_to(B, (w.size, n_states, 1)))
     # Theta_D B = -(2w^2/pi) Delta (Delta_R^-1 A_R Delta Lambda^-1 - Lambda^-1) B  (eq. 3)
     GB = np.linalg.solve(DeltaR, AR @ (Delta @ LamInvB)) - LamInvB
     ThB = -(2 * w**2 / np.pi)[:, None, None] * (Delta @ GB)
     out = np.empty((orders.size, w.size), complex)
-    for i, k in enumerate(orders):
-        M = (1j * k * w)[:, None, None] * eye - A
-        if k == 1:
+    for i, n in enumerate(orders):
+        M = (1j * n * w)[:, None, None] * eye - A  # jnwI - A
+        if n == 1:
             out[i] = (C @ np.linalg.solve(M, B + 1j * ThB))[:, 0, 0] + D[0, 0]  # eq. 2
         else:
             out[i] = (C @ np.linalg.solve(M, 1j * ThB))[:, 0, 0]  # eq. 4
