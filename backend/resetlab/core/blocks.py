@@ -76,14 +76,14 @@ class ResetStateSpace:
             raise InvalidSystemError(f"D must be 1x1, got shape {D.shape}", "D")
         B, C, D = B.reshape(n, 1), C.reshape(1, n), D.reshape(1, 1)
         for name, M in (("A", A), ("B", B), ("C", C), ("D", D)):
-            if not np.all(np.isfinite(M)):
+            if not np.isfinite(M).all():
                 raise InvalidSystemError(f"{name} has non-finite entries", name)
         reset = tuple(self.reset) if self.reset is not None else (None,) * n
         if len(reset) != n:
             raise InvalidSystemError(f"reset needs one entry per state ({n}), got {len(reset)}", "reset")
         reset = tuple(_check_gamma(g, f"reset[{i}]") for i, g in enumerate(reset))
         for M in (A, B, C, D):
-            M.flags.writeable = False
+            M.setflags(write=False)
         for name, value in (("A", A), ("B", B), ("C", C), ("D", D), ("reset", reset)):
             object.__setattr__(self, name, value)  # the frozen dataclass's own fields, normalised once
         if self.scaled_from is not None:
@@ -141,7 +141,7 @@ class ResetStateSpace:
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
+    a.setflags(write=False)
     return a
 
 
