@@ -1,13 +1,14 @@
-"""DF/HOSIDF: analytic Clegg values, the literal transcription, 50-digit arithmetic and errors."""
+"""DF/HOSIDF: analytic Clegg values, the literal transcription, 50-digit arithmetic, errors, linear tails, caches."""
 
-import mpmath as mp
+from typing import Any
+
 import numpy as np
 import pytest
-from numerics import rel_norm_err
+from numerics import mp_hosidf, rel_norm_err, whole_system
 
 import resetlab
-from resetlab.core import describing
-from resetlab.core.blocks import series, state_space, tf
+from resetlab.core import describing, spectral
+from resetlab.core.blocks import ResetStateSpace, Series, series, state_space, tf
 from resetlab.core.errors import InvalidFrequencyError, ResetLabError, SingularResetError, UnstableModeError
 from resetlab.core.presets import PRESETS, preset, structure
 
@@ -53,7 +54,7 @@ def _random_reset_system(rng, n, n_reset, repeated=False):
     np.fill_diagonal(A, d)
     B = rng.standard_normal((n, 1))
     C = rng.standard_normal((1, n))
-    reset = [None] * n
+    reset: list[float | None] = [None] * n
     for i in rng.choice(n, n_reset, replace=False):
         reset[i] = float(rng.uniform(0, 0.8))
     return state_space(A, B, C, [[0.3]], reset)
@@ -68,29 +69,13 @@ def test_random_systems_match_transcription(seed):
         assert rel_norm_err(describing.hosidf_w(sys, W_GRID, [n])[0], ref) < 1e-9
 
 
-def _mp_hosidf(sys, w, n):
-    """eqs. 2 and 4 in 50-digit arithmetic (independent of double-precision cancellation)."""
-    mp.mp.dps = 50
-    A, B, C = mp.matrix(sys.A.tolist()), mp.matrix(sys.B.tolist()), mp.matrix(sys.C.tolist())
-    AR = mp.matrix(sys.reset_matrix.tolist())
-    I = mp.eye(A.rows)
-    w = mp.mpf(w)
-    E = mp.expm(A * mp.pi / w)
-    Delta, DeltaR, LamInv = I + E, I + AR * E, (w**2 * I + A * A) ** -1
-    GammaR = DeltaR**-1 * AR * Delta * LamInv
-    ThetaD = -2 * w**2 / mp.pi * Delta * (GammaR - LamInv)
-    if n == 1:
-        return complex((C * (mp.mpc(0, 1) * w * I - A) ** -1 * (I + mp.mpc(0, 1) * ThetaD) * B)[0, 0]) + sys.D[0, 0]
-    return complex((C * (mp.mpc(0, 1) * n * w * I - A) ** -1 * mp.mpc(0, 1) * ThetaD * B)[0, 0])
-
-
 @pytest.mark.parametrize(
     "pid,f_hz,n",
     [("c_lpf", 1000.0, 3), ("c_iblpf", 1e4, 3), ("cglp_pi2d", 0.1, 3), ("picid", 10.0, 1), ("c_hpf", 30.0, 5)],
 )
 def test_against_50_digit_arithmetic_pointwise(pid, f_hz, n):
     sys = preset(pid).system
-    exact = _mp_hosidf(sys, 2 * np.pi * f_hz, n)
+    exact = mp_hosidf(sys, 2 * np.pi * f_hz, n)
     got = describing.hosidf(sys, [f_hz], n)[0]
     assert abs(got - exact) <= 1e-10 * abs(exact)
 
@@ -127,7 +112,8 @@ def test_bad_frequencies_raise_typed_error(bad):
 
 
 def test_order_limits():
-    for n in (0, 100, 1.5):
+    bad_orders: tuple[Any, ...] = (0, 100, 1.5)  # 1.5: the wrong type on purpose
+    for n in bad_orders:
         with pytest.raises(ResetLabError):
             resetlab.hosidf(preset("picid"), [1.0], n)
 
@@ -160,7 +146,7 @@ def test_output_gain_scales_every_harmonic():
     scaled = sys.scaled(2.5)
     b = describing.hosidf_w(scaled, W_GRID, [1, 3, 5])
     # the scaled system reuses sys's decomposition; the same matrices built afresh are evaluated on their own
-    assert "_spectral_cache" not in scaled.__dict__
+    assert scaled not in describing._DECOMPOSITION_OF
     fresh = state_space(scaled.A, scaled.B, scaled.C, scaled.D, scaled.reset)
     np.testing.assert_allclose(b, describing.hosidf_w(fresh, W_GRID, [1, 3, 5]), rtol=1e-12)
     for i, n in enumerate([1, 3, 5]):
@@ -178,17 +164,10 @@ def test_equal_systems_share_decomposition_and_responses():
     # equal matrices (no structure: evaluated whole) share one decomposition, and the shared answer is the
     # uncached one: the decomposition evaluated directly
     ra, rb = (state_space(s.A, s.B, s.C, s.D, s.reset) for s in (a, b))
-    describing._RESPONSES.clear()  # (the responses are cached by content: a's are there)
-    assert describing._spectral(ra) is describing._spectral(rb)
+    describing._RESPONSES_BY_CONTENT.clear()  # (the responses are cached by content: a's are there)
+    assert describing.decomposition(ra) is describing.decomposition(rb)
     describing.hosidf_w(ra, w, [1, 3])
-    np.testing.assert_array_equal(
-        describing.hosidf_w(rb, w, [1, 3]), describing._build_spectral(rb).evaluate(w, np.array([1, 3]))
-    )
-
-
-def _whole(sys):
-    """The same matrices without the block diagram: evaluated as one system."""
-    return state_space(sys.A, sys.B, sys.C, sys.D, sys.reset)
+    np.testing.assert_array_equal(describing.hosidf_w(rb, w, [1, 3]), _decomposed(rb).evaluate(w, np.array([1, 3])))
 
 
 @pytest.mark.parametrize("pid", list(PRESETS))
@@ -202,17 +181,22 @@ def test_linear_tail_is_evaluated_apart_and_agrees(pid, monkeypatch):
         "w_b_rad_s": 10 ** rng.uniform(-1, 2),
     }
     c = preset(pid, **params)
+    assert c.structure is not None
     head, tail = c.structure.split_linear_tail
     assert tail and (head is None) == c.system.is_linear
-    built = []
-    real_build = describing._build_spectral
-    monkeypatch.setattr(describing, "_build_spectral", lambda s: built.append(s.n_states) or real_build(s))
-    describing._SPECTRA.clear()
-    describing._RESPONSES.clear()
+    built: list[int] = []
+    real_build = describing.decompose
+
+    def counting_build(s):
+        built.append(s.n_states)
+        return real_build(s)
+
+    monkeypatch.setattr(describing, "decompose", counting_build)
+    describing.clear_caches()
     orders = [1, 3, 5, 9]
     got = describing.hosidf_w(c.system, W_GRID, orders)
     assert built == ([] if head is None else [head.compile().n_states]) and max(built, default=0) < c.system.n_states
-    whole = describing.hosidf_w(_whole(c.system), W_GRID, orders)
+    whole = describing.hosidf_w(whole_system(c.system), W_GRID, orders)
     for i, n in enumerate(orders):
         if c.system.is_linear and n > 1:
             assert np.all(got[i] == 0)
@@ -231,7 +215,7 @@ def test_linear_tail_of_a_custom_diagram():
     leaf = ss_block([[-300.0, 0], [1, -40]], [[1], [0]], [[0, 12000.0]], [[0]])
     block = series(lead, reset, tail, leaf)
     head, rest = block.split_linear_tail
-    assert head.blocks == (lead, reset) and rest == (tail, leaf)
+    assert isinstance(head, Series) and head.blocks == (lead, reset) and rest == (tail, leaf)
     sys = block.compile()
     w = 2 * np.pi * np.logspace(-1, 3.5, 80)
     got = describing.hosidf_w(sys, w, [1, 3, 5])
@@ -244,7 +228,7 @@ def test_linear_tail_of_a_custom_diagram():
 
 def test_unstable_mode_in_a_linear_tail_is_refused_too():
     unstable = series(tf([1], [1, 0], reset=0), tf([1], [1, -3.0])).compile()
-    assert unstable.structure.split_linear_tail[1]
+    assert unstable.structure is not None and unstable.structure.split_linear_tail[1]
     with pytest.raises(UnstableModeError, match="positive real part"):
         describing.hosidf(unstable, [1.0], 1)
 
@@ -257,49 +241,65 @@ def test_pole_of_a_linear_tail_on_the_frequency_names_it():
     assert info.value.freq_hz == pytest.approx(40.0)
 
 
-def test_nearly_parallel_eigenvectors_are_one_cluster():
-    # the band-pass reset factor alone: eigenvalues 0 and -w_b/3000 (twice each) with nearly parallel eigenvectors.
-    # Split into two blocks, the decomposition lost 6 digits of its small 3rd harmonic at 1 kHz (1.4e-6).
-    sys = _whole(structure("c_lpf").split_linear_tail[0].compile())
-    assert [len(cl.T) for cl in describing._build_spectral(sys).clusters] == [4]
-    w = 2 * np.pi * 1000.0
-    exact = _mp_hosidf(sys, w, 3)
-    assert abs(describing.hosidf_w(sys, np.array([w]), [3])[0, 0] - exact) <= 1e-12 * abs(exact)
+def _decomposed(sys: ResetStateSpace) -> spectral.Decomposition:
+    dec = spectral.decompose(sys)
+    assert dec is not None  # well-conditioned
+    return dec
 
 
-@pytest.mark.parametrize(
-    "pid,params",
-    [
-        ("cglp_pi2d", {"w_r_rad_s": 20.0}),
-        ("cglp_pi2d", {"w_r_rad_s": 100.0}),
-        ("cglp_pi2d", {"w_r_rad_s": 8000.0}),
-        ("cglp_pi2d", {"gamma": 0.5}),
-        ("cglp_pi2d", {"gamma": -0.5}),
-        ("c_lpf", {"w_b_rad_s": 1.0}),
-        ("c_ibhpf", {"w_b_rad_s": 100.0}),
-        ("picid", {"w_i2_rad_s": 2000.0}),
-        ("c_hpf", {"w_b_rad_s": 1e-3}),
-    ],
-)
-def test_parameter_sweeps_stay_accurate(pid, params):
-    # moving a slider merges or splits pole clusters (e.g. the CgLp lag pole next to the integrators):
-    # the decomposition must stay accurate and never overflow at low frequencies
-    sys = preset(pid, **params).system
-    w = 2 * np.pi * np.logspace(-2, 4, 120)
-    fast = describing.hosidf_w(sys, w, [1, 3])
+def _counting_decompose(monkeypatch):
+    """Count the decompositions built (describing looks decompose up at call time)."""
+    built: list[ResetStateSpace] = []
+    real = describing.decompose
+
+    def counting(s):
+        built.append(s)
+        return real(s)
+
+    monkeypatch.setattr(describing, "decompose", counting)
+    describing.clear_caches()
+    return built
+
+
+def test_decomposition_is_built_once_per_system_and_not_shared_between_systems(monkeypatch):
+    built = _counting_decompose(monkeypatch)
+    rng = np.random.default_rng(11)
+    a = _random_reset_system(rng, 5, 2)
+    first = describing.hosidf_w(a, W_GRID[:40], [1, 3])
+    describing.hosidf_w(a, W_GRID[40:], [1, 3, 5])  # another grid: not a cached response, the same decomposition
+    assert built == [a]
+    # the per-system cache survives the content cache: still built once
+    describing._DECOMPOSITIONS_BY_CONTENT.clear()
+    np.testing.assert_array_equal(
+        describing.hosidf_w(a, W_GRID[:40] * 1.5, [1]), describing.hosidf_w(a, W_GRID[:40] * 1.5, [1])
+    )
+    assert built == [a]
+    # a different system gets its own decomposition, and its own answers
+    b = state_space(a.A, a.B, a.C, a.D, [None if g is None else g / 2 for g in a.reset])
+    other = describing.hosidf_w(b, W_GRID[:40], [1, 3])
+    assert built == [a, b] and describing.decomposition(a) is not describing.decomposition(b)
+    assert not np.allclose(other[1], first[1])
     for i, n in enumerate((1, 3)):
-        assert rel_norm_err(fast[i], describing.hosidf_reference(sys, w, n)) < 1e-9, (pid, params, n)
+        assert rel_norm_err(other[i], describing.hosidf_reference(b, W_GRID[:40], n)) < 1e-9
 
 
-def test_state_space_leaf_response_and_its_poles():
-    from resetlab.core.blocks import ss_block
+def test_caches_are_dropped_with_the_system():
+    import gc
+    import weakref
 
-    leaf = ss_block([[0.0, 1.0], [-400.0, -4.0]], [[0], [1]], [[400.0, 0]], [[0.5]])
-    s = 1j * np.array([[3.0, 20.0], [50.0, 1e3]])
-    expected = 400 / (s**2 + 4 * s + 400) + 0.5
-    np.testing.assert_allclose(leaf.freqresp(s), expected, rtol=1e-13)
-    undamped = ss_block([[0.0, 1.0], [-400.0, 0.0]], [[0], [1]], [[400.0, 0]], [[0]])
-    got = undamped.freqresp(np.array([10j, 20j, 30j]))  # a pole at 20 rad/s
-    assert np.isinf(got[1]) and np.allclose(got[[0, 2]], 400 / (400 - np.array([100.0, 900.0])))
-    with pytest.raises(ValueError, match="reset"):
-        tf([1], [1, 0], reset=0).freqresp(np.array([1j]))
+    sys = _random_reset_system(np.random.default_rng(12), 4, 1)
+    describing.hosidf_w(sys, W_GRID, [1, 3])
+    assert sys in describing._DECOMPOSITION_OF and sys in describing._SPLIT_OF
+    ref = weakref.ref(sys)
+    del sys
+    gc.collect()
+    assert ref() is None  # nothing cached refers back to the system
+
+
+def test_linear_tail_split_is_found_once():
+    sys = structure("cglp_pi2d", w_r_rad_s=1234.5).compile()
+    split = describing.linear_tail_split(sys)
+    assert split is not None and describing.linear_tail_split(sys) is split
+    head, tail = split
+    assert head is not None and head.n_states == 1 and len(tail) > 0
+    assert describing.linear_tail_split(whole_system(sys)) is None  # no block diagram: evaluated whole

@@ -15,7 +15,7 @@ import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, cast
 
 import control
 import numpy as np
@@ -40,22 +40,27 @@ class ResetStateSpace:
     """Reset controller ``x' = A x + B e``, ``x+ = A_R x`` at ``e = 0``, ``u = C x + D e`` (paper eq. 1).
 
     ``reset`` holds one entry per state: ``None`` (linear) or gamma, so ``A_R = diag(1 or gamma)``.
+    A, B, C and D are private read-only copies (an in-place edit raises): a system does not change, so what is derived
+    from it once (:attr:`content_key`, the describing functions' decomposition of A) stays true.
     """
 
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
     D: np.ndarray
-    reset: tuple[Reset, ...]
+    reset: tuple[Reset, ...]  # None is accepted too (all linear): see state_space
     #: the block diagram this system was compiled from, if any: the describing functions then evaluate a linear
     #: tail of a series apart (:meth:`Block.split_linear_tail`)
     structure: Block | None = field(default=None, repr=False, kw_only=True)
+    #: (base, k) when this system is ``base`` with its output scaled by k (:meth:`scaled`): the describing functions
+    #: evaluate ``base``, whose decomposition may be known already, and scale (eqs. 2, 4 are linear in C and D)
+    scaled_from: tuple[ResetStateSpace, float] | None = field(default=None, repr=False, kw_only=True)
 
     def __post_init__(self):
         mats = {}
         for name in ("A", "B", "C", "D"):
             try:
-                mats[name] = np.asarray(getattr(self, name), dtype=float)
+                mats[name] = np.array(getattr(self, name), dtype=float)  # a copy: the caller's array stays its own
             except (TypeError, ValueError):
                 raise InvalidSystemError(f"{name} must be a rectangular matrix of numbers", name) from None
         A = np.atleast_2d(mats["A"]) if mats["A"].size else np.zeros((0, 0))
@@ -71,14 +76,30 @@ class ResetStateSpace:
             raise InvalidSystemError(f"D must be 1x1, got shape {D.shape}", "D")
         B, C, D = B.reshape(n, 1), C.reshape(1, n), D.reshape(1, 1)
         for name, M in (("A", A), ("B", B), ("C", C), ("D", D)):
-            if not np.all(np.isfinite(M)):
+            if not np.isfinite(M).all():
                 raise InvalidSystemError(f"{name} has non-finite entries", name)
         reset = tuple(self.reset) if self.reset is not None else (None,) * n
         if len(reset) != n:
             raise InvalidSystemError(f"reset needs one entry per state ({n}), got {len(reset)}", "reset")
         reset = tuple(_check_gamma(g, f"reset[{i}]") for i, g in enumerate(reset))
+        for M in (A, B, C, D):
+            M.setflags(write=False)
         for name, value in (("A", A), ("B", B), ("C", C), ("D", D), ("reset", reset)):
-            object.__setattr__(self, name, value)
+            object.__setattr__(self, name, value)  # the frozen dataclass's own fields, normalised once
+        if self.scaled_from is not None:
+            base, k = self.scaled_from
+            same = A.tobytes() == base.A.tobytes() and B.tobytes() == base.B.tobytes() and reset == base.reset
+            if not (same and C.tobytes() == (k * base.C).tobytes() and D.tobytes() == (k * base.D).tobytes()):
+                raise InvalidSystemError(
+                    "scaled_from = (base, k) but this system is not base with k C, k D", "scaled_from"
+                )
+
+    @cached_property
+    def content_key(self) -> tuple:
+        """A hashable key of the content (A, B, C, D, reset): two systems with the same matrices (two compiles of one
+        design) have equal keys, so what is computed from the content is shared between them. Neither the block
+        diagram nor ``scaled_from`` is part of it."""
+        return (self.A.shape, self.A.tobytes(), self.B.tobytes(), self.C.tobytes(), self.D.tobytes(), self.reset)
 
     @property
     def n_states(self) -> int:
@@ -87,7 +108,7 @@ class ResetStateSpace:
     @cached_property
     def reset_indices(self) -> np.ndarray:
         """Indices of the states that actually jump (gamma != 1)."""
-        return np.array([i for i, g in enumerate(self.reset) if g is not None and g != 1.0], dtype=int)
+        return _read_only(np.array([i for i, g in enumerate(self.reset) if g is not None and g != 1.0], dtype=int))
 
     @property
     def is_linear(self) -> bool:
@@ -96,16 +117,14 @@ class ResetStateSpace:
     @cached_property
     def reset_matrix(self) -> np.ndarray:
         """A_R = diag(1 for linear states, gamma for reset states) (paper eq. 1)."""
-        return np.diag([1.0 if g is None else g for g in self.reset])
+        return _read_only(np.diag([1.0 if g is None else g for g in self.reset]))
 
     def scaled(self, k: float) -> ResetStateSpace:
         """Output scaled by k: DF and every HOSIDF scale by k, the reset trigger e is unchanged.
 
-        The result remembers (self, k) so the describing functions reuse this system's decomposition of A.
+        The result remembers (self, k) in ``scaled_from``: the describing functions reuse this system's decomposition.
         """
-        out = ResetStateSpace(self.A, self.B, k * self.C, k * self.D, self.reset)
-        object.__setattr__(out, "_scaled_from", (self, float(k)))
-        return out
+        return ResetStateSpace(self.A, self.B, k * self.C, k * self.D, self.reset, scaled_from=(self, float(k)))
 
     def base_linear(self) -> control.StateSpace:
         """The same controller with no reset (its base-linear system)."""
@@ -121,9 +140,15 @@ class ResetStateSpace:
         }
 
 
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
 def state_space(A, B, C, D, reset: Sequence[Reset] | None = None) -> ResetStateSpace:
     """A raw reset state space; ``reset`` lists ``None`` or gamma per state (default: all linear)."""
-    return ResetStateSpace(A, B, C, D, tuple(reset) if reset is not None else None)
+    # None becomes one linear entry per state once __post_init__ knows the state count
+    return ResetStateSpace(A, B, C, D, tuple(reset) if reset is not None else None)  # type: ignore[arg-type]
 
 
 # --------------------------------------------------------------------------------------------
@@ -184,6 +209,9 @@ class Block:
     def _linear_parts(self):  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def _freqresp(self, s: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
     def to_dict(self) -> dict[str, Any]:
         raise NotImplementedError
 
@@ -207,8 +235,8 @@ def _replace(block: Block, **changes) -> Block:
 def _realise_tf(num: tuple[float, ...], den: tuple[float, ...]):
     """The realisation of num/den that python-control's ``ss(tf(num, den))`` gives (it calls scipy's tf2ss for a
     SISO system without slycot), taken from scipy directly: a drag step realises its changed leaves anew, and the
-    python-control objects around it cost 0.17 ms per leaf against 0.03 ms. Cached: presets rebuild the same leaves
-    on every change. ``test_realisation_is_python_controls`` checks the two agree."""
+    python-control objects around the realisation cost more than the realisation itself. Cached: presets rebuild the
+    same leaves on every change. ``test_realisation_is_python_controls`` checks the two agree."""
     if len(den) == 1 or not any(num):  # a static gain (or zero): no states, as python-control makes it
         A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[-1] / den[0]]])
     else:
@@ -241,39 +269,52 @@ class LTIBlock(Block):
             raise InvalidSystemError("an LTI block is either a transfer function or a state space")
         object.__setattr__(self, "reset", _check_gamma(self.reset, "reset"))
 
+    def _num_den(self) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        """(num, den) of a transfer-function leaf (:func:`tf` sets both), None for a state-space leaf."""
+        return None if self.num is None else (self.num, cast(tuple[float, ...], self.den))
+
+    def _abcd(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, C, D) of a state-space leaf (:func:`ss_block`)."""
+        return cast(tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], self.mats)
+
     @cached_property
     def sys(self) -> control.TransferFunction | control.StateSpace:
-        if self.num is not None:
-            return control.tf(list(self.num), list(self.den))
-        return control.ss(*self.mats)
+        nd = self._num_den()
+        if nd is not None:
+            return control.tf(list(nd[0]), list(nd[1]))
+        return control.ss(*self._abcd())
 
     def _freqresp(self, s: np.ndarray) -> np.ndarray:
         # num(s)/den(s), C (sI - A)^-1 B + D: plain numpy (python-control's objects cost more than the evaluation)
-        if self.num is not None:
+        nd = self._num_den()
+        if nd is not None:
             with np.errstate(divide="ignore", invalid="ignore"):
-                return np.polyval(self.num, s) / np.polyval(self.den, s)
-        return _ss_response(*self.mats, s.ravel()).reshape(s.shape)
+                return np.polyval(nd[0], s) / np.polyval(nd[1], s)
+        return _ss_response(*self._abcd(), s.ravel()).reshape(s.shape)
 
     def _linear_parts(self):
-        if self.num is not None:
-            A, B, C, D = _realise_tf(self.num, self.den)
+        nd = self._num_den()
+        if nd is not None:
+            A, B, C, D = _realise_tf(*nd)
         else:
-            A, B, C, D = self.mats
+            A, B, C, D = self._abcd()
         return A, B, C, D, [None] * A.shape[0]
 
     def to_dict(self) -> dict[str, Any]:
-        if self.num is not None:
-            d = {"tf": {"num": list(self.num), "den": list(self.den)}}
+        nd = self._num_den()
+        if nd is not None:
+            d: dict[str, Any] = {"tf": {"num": list(nd[0]), "den": list(nd[1])}}
         else:
-            d = {"ss": {k: m.tolist() for k, m in zip("ABCD", self.mats)}}
+            d = {"ss": {k: m.tolist() for k, m in zip("ABCD", self._abcd(), strict=True)}}
         return self._meta(d)
 
     def describe(self) -> str:
         if self.label:
             return self.label
-        if self.num is not None:
-            return f"tf({list(self.num)}, {list(self.den)})"
-        return f"ss({self.mats[0].shape[0]} states)"
+        nd = self._num_den()
+        if nd is not None:
+            return f"tf({list(nd[0])}, {list(nd[1])})"
+        return f"ss({self._abcd()[0].shape[0]} states)"
 
 
 def _ss_response(A, B, C, D, s: np.ndarray) -> np.ndarray:
@@ -304,7 +345,7 @@ class Series(Block):
             A2, B2, C2, D2, r2 = blk._parts()
             n1, n2 = A.shape[0], A2.shape[0]
             # x1' = A1 x1 + B1 e, y1 = C1 x1 + D1 e ; x2' = A2 x2 + B2 y1 ; u = C2 x2 + D2 y1
-            joint = np.zeros((n1 + n2, n1 + n2))  # (np.block: 3x slower, on every drag step)
+            joint = np.zeros((n1 + n2, n1 + n2))  # not np.block: slower, and this runs on every drag step
             joint[:n1, :n1], joint[n1:, :n1], joint[n1:, n1:] = A, B2 @ C, A2
             A = joint
             B = np.vstack([B, B2 @ D])
@@ -400,7 +441,7 @@ def tf(num, den, reset: Reset = None, label: str | None = None) -> LTIBlock:
 
 def ss_block(A, B, C, D, reset: Reset = None, label: str | None = None) -> LTIBlock:
     """State-space leaf block (use :func:`state_space` for a per-state reset list)."""
-    s = ResetStateSpace(A, B, C, D, None)
+    s = state_space(A, B, C, D)
     return LTIBlock(mats=(s.A, s.B, s.C, s.D), reset=reset, label=label)
 
 

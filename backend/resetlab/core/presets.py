@@ -1,4 +1,13 @@
-"""The eight controllers of the paper (§4.1, DESIGN.md) from one parameter set."""
+"""The eight controllers of the paper (§4.1, DESIGN.md) from one parameter set.
+
+References
+----------
+.. [Akyuz2019] E. Akyüz, N. Saikumar, S. H. HosseinNia, "Reset Control for Vibration Disturbance Rejection",
+   IFAC-PapersOnLine (IFAC conference paper), 2019: "the paper" of the comments.
+.. [Saikumar2019] N. Saikumar, R. K. Sinha, S. H. HosseinNia, "'Constant in gain lead in phase' element: application
+   in precision motion control", IEEE/ASME Transactions on Mechatronics 24(3), 2019: the CgLp element and the
+   correction of its reset corner (alpha).
+"""
 
 from __future__ import annotations
 
@@ -20,6 +29,13 @@ class ParamSpec:
     min: float | None
     max: float | None
     label: str
+
+    @property
+    def range(self) -> tuple[float, float]:
+        """(min, max) of a numeric parameter."""
+        if self.min is None or self.max is None:
+            raise TypeError(f"{self.label} has no numeric range")
+        return self.min, self.max
 
 
 W_C_DEFAULT = 942.0
@@ -70,9 +86,10 @@ def resolve_params(**params) -> dict[str, Any]:
             v = float(value)
         except (TypeError, ValueError):
             raise ResetLabError(f"{name} must be a number", f"params.{name}") from None
-        if not np.isfinite(v) or v < spec.min or v > spec.max:
+        lo, hi = spec.range
+        if not np.isfinite(v) or v < lo or v > hi:
             raise ResetLabError(
-                f"{name} = {value!r} is outside [{spec.min:g}, {spec.max:g}] {spec.unit}".rstrip(), f"params.{name}"
+                f"{name} = {value!r} is outside [{lo:g}, {hi:g}] {spec.unit}".rstrip(), f"params.{name}"
             )
         out[name] = v
     return out
@@ -135,7 +152,7 @@ def structure(preset_id: str, **params) -> Block:
         return series(_band_pass(p, preset_id[2:]), pid, label=PRESETS[preset_id])
     if preset_id == "cglp_pi2d":
         # CgLp = R·L, R = 1/(s/w_ra + 1) reset with gamma, w_ra = w_r/alpha, alpha = sqrt(1 + Θ∞²);
-        # L = (s/w_r + 1)/(s/w_f,cglp + 1)  (paper eq. 5, DESIGN.md); in series before PI²D
+        # L = (s/w_r + 1)/(s/w_f,cglp + 1)  (paper eq. 5, DESIGN.md, [Saikumar2019]); in series before PI²D
         w_ra = p["w_r_rad_s"] / np.sqrt(1 + cglp_theta_inf(g) ** 2)
         r = tf([1.0], [1 / w_ra, 1.0], reset=g, label="R 1/(s/ω_rα+1) reset")
         lead = tf([1 / p["w_r_rad_s"], 1.0], [1 / p["w_f_cglp_rad_s"], 1.0], label="L (s/ω_r+1)/(s/ω_f+1)")
@@ -145,7 +162,7 @@ def structure(preset_id: str, **params) -> Block:
 
 
 # ω_c and normalize only set the normalisation gain (applied in the analysis); every other parameter shapes the
-# block diagram. An ω_c drag then compiles nothing (analysis of the 8 presets, in-process: 6.4 -> 4.3 ms).
+# block diagram, so an ω_c drag compiles nothing.
 _GAIN_ONLY = ("w_c_rad_s", "normalize")
 
 

@@ -1,246 +1,61 @@
-"""Discrete closed-loop simulation of reset control loops, as they run on a 10 kHz FPGA.
+"""Closed-loop simulation of reset control loops: scenarios, the driver and the metrics.
 
-Loop (per sample k, fs = 1/T):
-    y_k   = C_p x_p + D_p v(kT^-)                plant output; v is the held input applied just before kT
-    y_m   = Q(y_k + n_k)                         measured output: seeded noise, encoder quantisation Q
-    e_k   = r_k - y_m                            reference at the summing junction
-    x_k   = A_d x_{k-1} + B_t (e_k + e_{k-1})    controller, Tustin (trapezoidal) on the physical state x
-    x_r  <- gamma x_r   if e changed sign         reset before u is computed (paper eq. 1, A_R)
-    u_k   = C x_k + D e_k
-    x_p  <- Phi x_p + G_1 u_{k-d-1} + G_0 u_{k-d} + G_w w_k   plant, exact ZOH with delay (d + eps) T
-
-The controller is discretised with Tustin written on x itself: python-control's ``c2d(..., "tustin")``
-realises the same transfer function but in shifted coordinates, where resetting a state would not be
-the reset of x. The plant is discretised exactly (zero-order hold) including its delay with the
-fractional part eps handled by the modified z-transform (Franklin, Powell & Workman, Digital Control,
-§4.3.4): G_0 = int_0^{(1-eps)T} e^{As} ds B, G_1 = e^{A(1-eps)T} int_0^{eps T} e^{As} ds B. The model's
-delay tau is the loop's total delay; the hold contributes T/2 of it, so the discrete plant carries
-tau - T/2 and the sampled loop matches the continuous model (tested: |S| within 1 % up to 150 Hz).
-The disturbance w enters at the plant input, held, without the actuation delay.
+The sampled loop itself (10 kHz, Tustin controller with reset on a sign change of e, exact ZOH plant with its delay)
+and its compiled kernel are in :mod:`resetlab.core.discrete`. :func:`simulate` normalises each controller on the
+plant when it asks to be, runs the scenario, and reports the metrics (RMS and max of e over the steady-state window,
+resets, step metrics) with the decimated signals and the cumulative PSD of e.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
-import scipy.linalg as sla
 import scipy.signal as sig
 
 from .blocks import ResetStateSpace
 from .controller import Controller
+from .discrete import DiscreteController, DiscretePlant, discretise_controller, discretise_plant, run_kernel
 from .errors import ResetLabError
 from .loop import scaled_system
 from .plants import Plant
 
+# with the discrete loop's names (resetlab.core.discrete), which callers import from here too
+__all__ = [
+    "FS_HZ",
+    "MAX_SAMPLES",
+    "SAMPLE_BUDGET_MESSAGE",
+    "SIGNALS",
+    "DiscreteController",
+    "DiscretePlant",
+    "Scenario",
+    "SimResult",
+    "check_sample_budget",
+    "cumulative_psd",
+    "decimate_minmax",
+    "discretise_controller",
+    "discretise_plant",
+    "run_kernel",
+    "sample_spectrum",
+    "simulate",
+    "step_metrics",
+]
+
 FS_HZ = 10_000.0
-MAX_SAMPLES = 30_000_000
+MAX_SAMPLES = 30_000_000  # simulated samples per request (duration × fs × controllers)
+#: :func:`check_sample_budget`'s message, a :meth:`str.format` template with ``samples`` and ``limit``
+SAMPLE_BUDGET_MESSAGE = "{samples:,} simulated samples exceed the limit of {limit:,} per request"
 
 
-# --------------------------------------------------------------------------------------------
-# Discretisation
+def check_sample_budget(samples: int, field: str, message: str = SAMPLE_BUDGET_MESSAGE) -> None:
+    """Raise ``ResetLabError(message, field)`` when ``samples`` exceeds :data:`MAX_SAMPLES`.
 
-
-@dataclass(frozen=True)
-class DiscreteController:
-    Ad: np.ndarray
-    Bt: np.ndarray  # (I - AT/2)^-1 B T/2, multiplies e_k + e_{k-1}
-    C: np.ndarray
-    D: float
-    gamma: np.ndarray  # per state: gamma for reset states, 1.0 for linear ones
-    is_reset: np.ndarray
-
-
-def discretise_controller(sys: ResetStateSpace, fs_hz: float) -> DiscreteController:
-    """Tustin on the physical state: x_k = (I - AT/2)^-1 [(I + AT/2) x_{k-1} + B T/2 (e_k + e_{k-1})]."""
-    T = 1.0 / fs_hz
-    n = sys.n_states
-    M = np.eye(n) - sys.A * T / 2
-    Ad = np.linalg.solve(M, np.eye(n) + sys.A * T / 2)
-    Bt = np.linalg.solve(M, sys.B[:, 0] * T / 2)
-    gamma = np.ones(n)
-    is_reset = np.zeros(n, bool)
-    for i in sys.reset_indices:
-        gamma[i] = sys.reset[i]
-        is_reset[i] = True
-    return DiscreteController(Ad, Bt, sys.C[0].copy(), float(sys.D[0, 0]), gamma, is_reset)
-
-
-@dataclass(frozen=True)
-class DiscretePlant:
-    Phi: np.ndarray
-    G0: np.ndarray
-    G1: np.ndarray
-    Gw: np.ndarray
-    C: np.ndarray
-    D: float
-    delay_samples: int
-    delay_frac: float
-
-
-def _zoh_integrals(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """(e^{Ah}, int_0^h e^{As} ds B) from one matrix exponential (Van Loan)."""
-    n = A.shape[0]
-    M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = A * h
-    M[:n, n] = B * h
-    E = sla.expm(M)
-    return E[:n, :n], E[:n, n]
-
-
-def discretise_plant(plant: Plant, fs_hz: float) -> DiscretePlant:
-    import control
-
-    tf_rational, delay_s = plant.simulation_model()  # raises PlantError for an FRF
-    ss = control.ss(tf_rational)
-    A, B = np.asarray(ss.A, float), np.asarray(ss.B, float)[:, 0]
-    C, D = np.asarray(ss.C, float)[0], float(np.asarray(ss.D)[0, 0])
-    T = 1.0 / fs_hz
-    delay = max(delay_s - T / 2, 0.0)  # the hold supplies T/2 of the model's delay
-    d = int(np.floor(delay / T + 1e-12))
-    eps = delay / T - d
-    if eps < 1e-12:
-        eps = 0.0
-    Phi, Gw = _zoh_integrals(A, B, T)
-    E0, G0 = _zoh_integrals(A, B, (1 - eps) * T)
-    _, Ieps = _zoh_integrals(A, B, eps * T)
-    G1 = E0 @ Ieps
-    return DiscretePlant(Phi, G0, G1, Gw, C, D, d, eps)
-
-
-# --------------------------------------------------------------------------------------------
-# The compiled kernel
-
-
-@numba.njit(cache=True, nogil=True)
-def _run_batch(
-    nst,
-    Ad,
-    Bt,
-    Cc,
-    Dc,
-    gam,
-    rst,
-    Phi,
-    G0,
-    G1,
-    Gw,
-    Cp,
-    Dp,
-    delay,
-    scn,
-    ref,
-    dist,
-    noise,
-    q_um,
-    limit,
-    k_window,
-    store,
-    e_out,
-    y_out,
-    u_out,
-    stats,
-    u_hist,
-):
-    """Run J jobs (controller j on scenario scn[j]) of N samples each; no allocation inside the loop.
-
-    stats[j] = (sum e^2 over the window, max |e| over the window, resets, samples run, stable, resets in window)
+    ``message`` is a :meth:`str.format` template with the fields ``samples`` and ``limit`` (e.g. ``{samples:,}``), so
+    each caller says what was counted and what to change.
     """
-    J = Ad.shape[0]
-    npl = Phi.shape[0]
-    N = ref.shape[1]
-    xc = np.zeros(Ad.shape[1])
-    xn = np.zeros(Ad.shape[1])
-    xp = np.zeros(npl)
-    xq = np.zeros(npl)
-    for j in range(J):
-        s = scn[j]
-        nc = nst[j]
-        for i in range(nc):
-            xc[i] = 0.0
-        for i in range(npl):
-            xp[i] = 0.0
-        for k in range(N):
-            u_hist[k] = 0.0
-        e_prev = 0.0
-        sum2 = 0.0
-        emax = 0.0
-        resets = 0
-        resets_w = 0
-        stable = 1.0
-        done = N
-        for k in range(N):
-            # plant output with the inputs held just before kT
-            v = 0.0
-            kk = k - 1 - delay
-            if kk >= 0:
-                v = u_hist[kk]
-            if k >= 1:
-                v += dist[s, k - 1]
-            y = Dp * v
-            for i in range(npl):
-                y += Cp[i] * xp[i]
-            ym = y + noise[s, k]
-            if q_um > 0.0:
-                ym = q_um * np.round(ym / q_um)
-            e = ref[s, k] - ym
-            # controller: trapezoidal step, then reset on a sign change of e
-            # (signals are zero before t = 0: e_{-1} = 0, x_{-1} = 0)
-            for i in range(nc):
-                acc = Bt[j, i] * (e + e_prev)
-                for m in range(nc):
-                    acc += Ad[j, i, m] * xc[m]
-                xn[i] = acc
-            for i in range(nc):
-                xc[i] = xn[i]
-            if (e * e_prev < 0.0) or (e == 0.0 and e_prev != 0.0):
-                for i in range(nc):
-                    if rst[j, i]:
-                        xc[i] *= gam[j, i]
-                resets += 1
-                if k >= k_window:
-                    resets_w += 1
-            u = Dc[j] * e
-            for i in range(nc):
-                u += Cc[j, i] * xc[i]
-            if not (np.isfinite(u) and np.isfinite(y)) or abs(y) > limit[s] or abs(u) > 1e12:
-                stable = 0.0
-                done = k
-                break
-            u_hist[k] = u
-            if store:
-                e_out[j, k] = e
-                y_out[j, k] = y
-                u_out[j, k] = u
-            if k >= k_window:
-                sum2 += e * e
-                if abs(e) > emax:
-                    emax = abs(e)
-            e_prev = e
-            # plant state update (ZOH with delay d + eps, disturbance held at the input)
-            u0 = 0.0
-            u1 = 0.0
-            if k - delay >= 0:
-                u0 = u_hist[k - delay]
-            if k - delay - 1 >= 0:
-                u1 = u_hist[k - delay - 1]
-            w = dist[s, k]
-            for i in range(npl):
-                acc = G0[i] * u0 + G1[i] * u1 + Gw[i] * w
-                for m in range(npl):
-                    acc += Phi[i, m] * xp[m]
-                xq[i] = acc
-            for i in range(npl):
-                xp[i] = xq[i]
-        stats[j, 0] = sum2
-        stats[j, 1] = emax
-        stats[j, 2] = resets
-        stats[j, 3] = done
-        stats[j, 4] = stable
-        stats[j, 5] = resets_w
+    if samples > MAX_SAMPLES:
+        raise ResetLabError(message.format(samples=samples, limit=MAX_SAMPLES), field)
 
 
 # --------------------------------------------------------------------------------------------
@@ -298,7 +113,7 @@ class Scenario:
         return min(1.0, 0.5 * self.duration)
 
     def signal(self, fs_hz: float) -> np.ndarray:
-        n = int(round(self.duration * fs_hz))
+        n = round(self.duration * fs_hz)
         t = np.arange(n) / fs_hz
         if self.kind == "step":
             return np.full(n, float(self.amplitude))
@@ -308,7 +123,7 @@ class Scenario:
         if hi >= fs_hz / 2:
             raise ResetLabError(f"band_hz upper edge must be below fs/2 = {fs_hz / 2:g} Hz", "scenario.band_hz")
         sos = sig.butter(4, [lo, hi], btype="bandpass", fs=fs_hz, output="sos")
-        warm = int(round(max(2.0, 5.0 / lo) * fs_hz))  # let the filter settle before the record starts
+        warm = round(max(2.0, 5.0 / lo) * fs_hz)  # let the filter settle before the record starts
         white = np.random.default_rng(self.seed).standard_normal(n + warm)
         x = sig.sosfilt(sos, white)[warm:]
         std = float(np.sqrt(np.mean(x**2))) if n else 1.0
@@ -380,7 +195,7 @@ def decimate_minmax(max_points: int, t: np.ndarray, *signals: np.ndarray) -> tup
     n = t.size
     per = 2 * len(signals)
     if n <= max_points or max_points < per:
-        return (t,) + signals
+        return (t, *signals)
     buckets = max(1, max_points // per)
     edges = np.linspace(0, n, buckets + 1).astype(int)
     width = int(np.max(np.diff(edges)))
@@ -393,84 +208,12 @@ def decimate_minmax(max_points: int, t: np.ndarray, *signals: np.ndarray) -> tup
         base = np.arange(buckets) * width
         idx.append(np.minimum(base + m.argmin(1), n - 1))
         idx.append(np.minimum(base + m.argmax(1), n - 1))
-    keep = np.unique(np.concatenate(idx + [np.array([0, n - 1])]))
-    return (t[keep],) + tuple(s[keep] for s in signals)
+    keep = np.unique(np.concatenate([*idx, np.array([0, n - 1])]))
+    return (t[keep], *(s[keep] for s in signals))
 
 
 # --------------------------------------------------------------------------------------------
 # Driver
-
-
-def _pad_controllers(dcs: Sequence[DiscreteController]):
-    J = len(dcs)
-    n = max(1, max(d.Ad.shape[0] for d in dcs))
-    nst = np.array([d.Ad.shape[0] for d in dcs], np.int64)
-    Ad = np.zeros((J, n, n))
-    Bt = np.zeros((J, n))
-    Cc = np.zeros((J, n))
-    Dc = np.zeros(J)
-    gam = np.ones((J, n))
-    rst = np.zeros((J, n), np.bool_)
-    for j, d in enumerate(dcs):
-        k = d.Ad.shape[0]
-        Ad[j, :k, :k], Bt[j, :k], Cc[j, :k], Dc[j] = d.Ad, d.Bt, d.C, d.D
-        gam[j, :k], rst[j, :k] = d.gamma, d.is_reset
-    return nst, Ad, Bt, Cc, Dc, gam, rst
-
-
-def run_kernel(
-    dcs: Sequence[DiscreteController],
-    dp: DiscretePlant,
-    scn: np.ndarray,
-    ref: np.ndarray,
-    dist: np.ndarray,
-    noise: np.ndarray,
-    q_um: float,
-    limit: np.ndarray,
-    k_window: int,
-    store: bool,
-    threads: int = 1,
-):
-    """Run the compiled kernel for jobs (controller dcs[j], scenario scn[j]); optionally on several threads."""
-    J, N = len(dcs), ref.shape[1]
-    shape = (J, N) if store else (J, 0)
-    e_out, y_out, u_out = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-    stats = np.zeros((J, 6))
-    mats = _pad_controllers(dcs)
-
-    def part(sl):
-        hist = np.zeros(N)
-        _run_batch(
-            *(m[sl] for m in mats),
-            dp.Phi,
-            dp.G0,
-            dp.G1,
-            dp.Gw,
-            dp.C,
-            dp.D,
-            dp.delay_samples,
-            scn[sl],
-            ref,
-            dist,
-            noise,
-            float(q_um),
-            limit,
-            int(k_window),
-            store,
-            e_out[sl],
-            y_out[sl],
-            u_out[sl],
-            stats[sl],
-            hist,
-        )
-
-    if threads > 1 and J > 1:
-        chunks = np.array_split(np.arange(J), min(threads, J))
-        with ThreadPoolExecutor(len(chunks)) as ex:
-            list(ex.map(part, [slice(c[0], c[-1] + 1) for c in chunks]))
-    else:
-        part(slice(0, J))
-    return e_out, y_out, u_out, stats
 
 
 def _scenario_arrays(scenarios: Sequence[Scenario], fs_hz: float, noise_rms_um: float, noise_seed: int):
@@ -478,7 +221,7 @@ def _scenario_arrays(scenarios: Sequence[Scenario], fs_hz: float, noise_rms_um: 
     N = max(len(x) for x in sigs)
     ref = np.zeros((len(sigs), N))
     dist = np.zeros((len(sigs), N))
-    for i, (s, x) in enumerate(zip(scenarios, sigs)):
+    for i, (s, x) in enumerate(zip(scenarios, sigs, strict=True)):
         (ref if s.target == "reference" else dist)[i, : len(x)] = x
     noise = np.zeros((len(sigs), N))
     if noise_rms_um > 0:
@@ -529,14 +272,11 @@ def simulate(
     N = ref.shape[1]
     if N < 2:
         raise ResetLabError(f"duration_s × fs_hz gives {N} samples; at least 2 are needed", "scenario.duration_s")
-    if N * len(dcs) > MAX_SAMPLES:
-        raise ResetLabError(
-            f"{N * len(dcs):,} simulated samples exceed the limit of {MAX_SAMPLES:,} per request", "scenario.duration_s"
-        )
+    check_sample_budget(N * len(dcs), "scenario.duration_s")
     settle = scenario.default_settle_s() if settle_s is None else float(settle_s)
     if not (np.isfinite(settle) and 0 <= settle < scenario.duration):
         raise ResetLabError("settle_s must be >= 0 and shorter than the scenario", "settle_s")
-    k0 = int(round(settle * fs_hz))
+    k0 = round(settle * fs_hz)
     e, y, u, stats = run_kernel(
         dcs, dp, np.zeros(len(dcs), np.int64), ref, dist, noise, quantization_um, limit, k0, True
     )
@@ -569,7 +309,7 @@ def simulate(
         kept = [series[k] for k in asked]
         if max_points is not None and asked:
             tt, *kept = decimate_minmax(max_points, tt, *kept)
-        picked = dict(zip(asked, kept))
+        picked = dict(zip(asked, kept, strict=True))
         name = c.name if isinstance(c, Controller) else "controller"
         cid = c.id if isinstance(c, Controller) else None
         out.append(

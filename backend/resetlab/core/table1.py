@@ -1,7 +1,12 @@
 """The paper's measured Table 1 and the simulated vibration matrix side by side.
 
-Table 1 (Akyüz, Saikumar & HosseinNia 2019): RMS and max of the error, in units of 100 nm, for
-sinusoidal references and input disturbances at 0.5, 10 and 20 Hz, 60 s each, on the stage.
+Table 1 of [Akyuz2019]: RMS and max of the error, in units of 100 nm, for sinusoidal references and input
+disturbances at 0.5, 10 and 20 Hz, 60 s each, on the stage.
+
+References
+----------
+.. [Akyuz2019] E. Akyüz, N. Saikumar, S. H. HosseinNia, "Reset Control for Vibration Disturbance Rejection",
+   IFAC-PapersOnLine (IFAC conference paper), 2019.
 """
 
 from __future__ import annotations
@@ -10,11 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .discrete import discretise_controller, discretise_plant, run_kernel
 from .errors import ResetLabError
 from .loop import scaled_system
 from .plants import Plant, stage_plant
 from .presets import PRESETS, all_presets
-from .simulate import FS_HZ, Scenario, _scenario_arrays, discretise_controller, discretise_plant, run_kernel
+from .simulate import FS_HZ, Scenario, _scenario_arrays
 
 UNIT_UM = 0.1  # the paper's unit: 100 nm, the encoder resolution
 TARGETS = ("reference", "disturbance")
@@ -81,10 +87,11 @@ def vibration_table(
     keys = [(tg, f) for tg in TARGETS for f in FREQS_HZ]
 
     def run(amplitudes, q_um):
-        scs = [Scenario("sine", tg, float(a), f, duration_s=duration_s) for (tg, f), a in zip(keys, amplitudes)]
+        pairs = zip(keys, amplitudes, strict=True)
+        scs = [Scenario("sine", tg, float(a), f, duration_s=duration_s) for (tg, f), a in pairs]
         ref, dist, noise, limit = _scenario_arrays(scs, fs_hz, 0.0, 0)
         jobs = [(si, ci) for si in range(len(scs)) for ci in range(len(dcs))]
-        k0 = int(round(min(max(1.0, 2.0 / min(FREQS_HZ)), 0.5 * duration_s) * fs_hz))  # steady-state window
+        k0 = round(min(max(1.0, 2.0 / min(FREQS_HZ)), 0.5 * duration_s) * fs_hz)  # steady-state window
         _, _, _, stats = run_kernel(
             [dcs[ci] for _, ci in jobs],
             dp,
@@ -100,13 +107,14 @@ def vibration_table(
         )
         n = ref.shape[1] - k0
         out = {}
-        for (si, ci), st in zip(jobs, stats):
+        for (si, ci), st in zip(jobs, stats, strict=True):
             ok = bool(st[4]) and int(st[3]) == ref.shape[1]
             out[(si, ci)] = (float(np.sqrt(st[0] / n)), float(st[1]), ok)
         return out
 
     unit = run([1.0] * len(keys), 0.0)
-    pid = [p.id for p in controllers].index("pid")
+    ids = list(PRESETS)  # all_presets: one controller per preset, in this order
+    pid = ids.index("pid")
     scale = []
     for si, (tg, f) in enumerate(keys):
         rms_pid = unit[(si, pid)][0]
@@ -123,12 +131,12 @@ def vibration_table(
     for si, (tg, f) in enumerate(keys):
         p_rms, p_max, p_ok = res[(si, pid)]
         m_pid = MEASURED["pid"][tg][f]
-        for ci, c in enumerate(controllers):
+        for ci, preset_id in enumerate(ids):
             rms, mx, ok = res[(si, ci)]
-            m = MEASURED[c.id][tg][f]
+            m = MEASURED[preset_id][tg][f]
             cells.append(
                 Cell(
-                    c.id,
+                    preset_id,
                     tg,
                     f,
                     scale[si],
