@@ -25,8 +25,13 @@ run: frontend
 
 test: lint test-python test-frontend test-browser
 
+# static checks: Dockerfile, Python lint + format + types, TypeScript lint, generated API types current
 lint: setup
 	.venv/bin/hadolint Dockerfile
+	.venv/bin/ruff check backend tests bench
+	.venv/bin/ruff format --check backend tests bench
+	.venv/bin/mypy
+	cd frontend && npm run --silent lint && npm run --silent check:api
 
 test-python: setup
 	.venv/bin/python -m pytest

@@ -18,8 +18,8 @@ from ..core.controller import Controller
 from ..core.design import solve_cglp
 from ..core.errors import ResetLabError
 from ..core.export import Exported, export_controller
-from ..core.plants import Plant
-from ..core.simulate import FS_HZ, MAX_SAMPLES, Scenario
+from ..core.plants import Plant, no_time_domain_model
+from ..core.simulate import FS_HZ, Scenario, check_sample_budget
 from ..core.simulate import simulate as core_simulate
 from ..core.stability import h_beta
 from ..core.table1 import vibration_table
@@ -66,22 +66,8 @@ _ANALYSES = LRU(512)
 
 
 def _analysis_key(c: Controller, plant_key: str, f: np.ndarray, harmonics: int, *flags: bool) -> tuple[Any, ...]:
-    # the system's content, written out here (the core's own content key is to replace it)
-    s = c.system
-    return (
-        s.A.tobytes(),
-        s.A.shape,
-        s.B.tobytes(),
-        s.C.tobytes(),
-        s.D.tobytes(),
-        s.reset,
-        c.normalize,
-        c.w_c_rad_s if c.normalize else None,
-        plant_key,
-        f.tobytes(),
-        harmonics,
-        *flags,
-    )
+    normalised_at = c.w_c_rad_s if c.normalize else None
+    return (c.system.content_key, c.normalize, normalised_at, plant_key, f.tobytes(), harmonics, *flags)
 
 
 def cached_analysis(
@@ -129,8 +115,8 @@ def model_plant(spec: PlantSpec, why: str) -> Plant:
     plant = spec.to_core()
     try:
         plant.simulation_model()
-    except ResetLabError as exc:
-        raise FieldError(("body", "plant"), f"{why}: {exc}") from None
+    except ResetLabError:
+        raise FieldError(("body", "plant"), no_time_domain_model(why)) from None
     return plant
 
 
@@ -168,14 +154,12 @@ class Computations:
             scenario = Scenario(
                 sc.kind, sc.target, sc.amplitude, sc.freq_hz, sc.rms, sc.band_hz, sc.duration_s, sc.seed
             )
-            # the sample budget, checked here before the core's own check (the core's helper is to replace it)
-            n = round(scenario.duration * req.fs_hz) * len(controllers)
-            if n > MAX_SAMPLES:
-                raise ResetLabError(
-                    f"{n:,} simulated samples (duration × fs × controllers) exceed the limit of "
-                    f"{MAX_SAMPLES:,} per request",
-                    "scenario.duration_s",
-                )
+            # checked before discretising, with the request's own terms
+            check_sample_budget(
+                round(scenario.duration * req.fs_hz) * len(controllers),
+                "scenario.duration_s",
+                "{samples:,} simulated samples (duration × fs × controllers) exceed the limit of {limit:,} per request",
+            )
             results = core_simulate(
                 controllers,
                 plant,
@@ -203,14 +187,15 @@ class Computations:
 
     def closed_loop_check(self, req: ClosedLoopCheckRequest) -> JSONDict:
         plant = model_plant(req.plant, "the check simulates the loop")
-        # the sample budget of the check (the core's helper is to replace it)
-        samples = len(req.controllers) * closedloop.check_samples(req.freq_hz, FS_HZ)
-        if samples > MAX_SAMPLES:
-            raise FieldError(
-                ("body", "freq_hz"),
-                f"the check would simulate {samples:,} samples (more than "
-                f"{MAX_SAMPLES:,}): fewer controllers or higher frequencies",
+        try:
+            check_sample_budget(
+                len(req.controllers) * closedloop.check_samples(req.freq_hz, FS_HZ),
+                "freq_hz",
+                "the check would simulate {samples:,} samples (more than {limit:,}): fewer controllers or higher "
+                "frequencies",
             )
+        except ResetLabError as exc:
+            raise domain((), exc) from None
         results = []
         for i, spec in enumerate(req.controllers):
             c = controller(spec, i)
