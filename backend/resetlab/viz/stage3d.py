@@ -198,8 +198,7 @@ class StageView:
             now = time.perf_counter()
             dt, last = now - last, now
             if not self.server.get_clients():
-                # Nobody is watching: no frames. Each one holds the GIL ~1 ms, 30 times a second (measured idle:
-                # 3.6 % of a core), time the API's requests would wait for.
+                # nobody is watching: no frames (each holds the GIL, 30 times a second, while requests wait)
                 self._stop.wait(IDLE_POLL_S)
                 last = time.perf_counter()  # the animation resumes where it paused
                 continue
