@@ -75,3 +75,18 @@ def test_kernel_on_threads_equals_one_thread(stage):
     for x, y in zip(one, two, strict=True):
         np.testing.assert_array_equal(x, y)
     assert one[3][:, 4].all() and one[3][[1, 3], 2].sum() > 0  # all stable; the reset controllers reset
+
+
+def test_controller_state_peak_of_an_integrator(stage):
+    # C = 0 opens the loop (u = 0, y = 0), so e = r exactly. Integrator x' = 2 e under a unit step: Tustin from
+    # e_{-1} = 0 gives x_k = 2 T (k + 1/2), so the peak after N samples is 2 T (N - 1/2)
+    ctl = resetlab.state_space([[0.0]], [[2.0]], [[0.0]], [[0.0]])
+    r = simulate([ctl], stage, Scenario("step", duration_s=0.1), max_points=None)[0]
+    assert r.metrics["controller_state_peak"] == pytest.approx(2 * (1000 - 0.5) / FS, rel=1e-12)
+    # the same integrator reset at the zero crossings of e = sin(wt) (Clegg): the state is the integral since the
+    # last crossing, 2 (1 - cos wt) / w, whose peak, just before a crossing, is 4 / w (one sample's error allowed)
+    clegg = resetlab.state_space([[0.0]], [[2.0]], [[0.0]], [[0.0]], reset=[0.0])
+    w = 2 * np.pi * 10.0
+    r = simulate([clegg], stage, Scenario("sine", "reference", 1.0, 10.0, duration_s=0.5), max_points=None)[0]
+    assert (r.metrics["resets"] or 0) > 0
+    assert r.metrics["controller_state_peak"] == pytest.approx(4 / w, rel=1e-3)

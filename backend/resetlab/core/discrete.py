@@ -116,7 +116,7 @@ class Outputs(NamedTuple):
     e: np.ndarray
     y: np.ndarray
     u: np.ndarray
-    stats: np.ndarray  # (J, 6), see _run_batch
+    stats: np.ndarray  # (J, 7), see _run_batch
     u_hist: np.ndarray  # (N,) scratch: the controller output history of the running job
 
 
@@ -160,7 +160,8 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store):
     inside the loop. ``q_um``: quantisation step (0: none); ``k_window``: first sample of the metrics window;
     ``store``: write e, y, u to ``out``.
 
-    out.stats[j] = (sum e^2 over the window, max |e| over the window, resets, samples run, stable, resets in window)
+    out.stats[j] = (sum e^2 over the window, max |e| over the window, resets, samples run, stable, resets in window,
+    peak over the run of the controller state's max-norm ||x_c||_inf, after resets)
     """
     nst, Ad, Bt, Cc, Dc, gam, rst = bank
     Phi, G0, G1, Gw, Cp, Dp, delay = plant.Phi, plant.G0, plant.G1, plant.Gw, plant.C, plant.D, plant.delay_samples
@@ -189,6 +190,7 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store):
         resets_w = 0
         stable = 1.0
         done = N
+        xpeak = 0.0
         for k in range(N):
             # plant output with the inputs held just before kT
             v = 0.0
@@ -220,6 +222,9 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store):
                 resets += 1
                 if k >= k_window:
                     resets_w += 1
+            for i in range(nc):
+                if abs(xc[i]) > xpeak:
+                    xpeak = abs(xc[i])
             u = Dc[j] * e
             for i in range(nc):
                 u += Cc[j, i] * xc[i]
@@ -258,6 +263,7 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store):
         stats[j, 3] = done
         stats[j, 4] = stable
         stats[j, 5] = resets_w
+        stats[j, 6] = xpeak
 
 
 def _pad_controllers(dcs: Sequence[DiscreteController]) -> ControllerBank:
@@ -294,7 +300,7 @@ def run_kernel(
     J, N = len(dcs), ref.shape[1]
     shape = (J, N) if store else (J, 0)
     e_out, y_out, u_out = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-    stats = np.zeros((J, 6))
+    stats = np.zeros((J, 7))
     bank = _pad_controllers(dcs)
     signals = Signals(scn, ref, dist, noise, limit)
 

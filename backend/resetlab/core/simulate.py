@@ -292,6 +292,7 @@ def simulate(
             "max": float(stats[j, 1]) if win else None,
             "resets": int(stats[j, 2]) if has_reset else 0,
             "resets_in_window": int(stats[j, 5]) if has_reset else 0,
+            "controller_state_peak": float(stats[j, 6]),  # max over the run of ||x_c||_inf, after resets
             "overshoot_pct": None,
             "rise_time_s": None,
             "settling_time_s": None,

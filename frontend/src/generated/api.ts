@@ -843,6 +843,11 @@ export interface components {
             resets: number;
             /** Resets In Window */
             resets_in_window: number;
+            /**
+             * Controller State Peak
+             * @description peak over the run of the controller state's max-norm ||x_c||_inf (after resets), in the controller's state units
+             */
+            controller_state_peak: number | null;
             /** Overshoot Pct */
             overshoot_pct: number | null;
             /** Rise Time S */

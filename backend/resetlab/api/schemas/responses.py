@@ -187,6 +187,10 @@ class SimulationMetrics(Answer):
     max: Num
     resets: int
     resets_in_window: int
+    controller_state_peak: Num = Field(
+        description="peak over the run of the controller state's max-norm ||x_c||_inf (after resets), in the "
+        "controller's state units"
+    )
     overshoot_pct: Num
     rise_time_s: Num
     settling_time_s: Num
