@@ -90,3 +90,27 @@ def test_controller_state_peak_of_an_integrator(stage):
     r = simulate([clegg], stage, Scenario("sine", "reference", 1.0, 10.0, duration_s=0.5), max_points=None)[0]
     assert (r.metrics["resets"] or 0) > 0
     assert r.metrics["controller_state_peak"] == pytest.approx(4 / w, rel=1e-3)
+
+
+def test_kernel_in_chunks_equals_one_run(stage):
+    # the loop state carried across calls (controller, plant, the delayed outputs, the held disturbance) makes a run
+    # cut in three chunks equal to the run in one call, reset controllers and quantisation included
+    from resetlab.core.discrete import LoopState, Signals, pad_controllers, run_bank
+
+    bank = pad_controllers(
+        [discretise_controller(loop.scaled_system(preset(p), stage)[0], FS) for p in ("picid", "cglp_pi2d")]
+    )
+    dp = discretise_plant(stage, FS)
+    scs = [Scenario("sine", "disturbance", 1.0, 7.0, duration_s=0.3), Scenario("noise", seed=2, duration_s=0.3)]
+    ref, dist, noise, limit = _scenario_arrays(scs, FS, 0.01, 3)
+    jobs = np.array([0, 1], np.int64)
+    whole = run_bank(bank, dp, Signals(jobs, ref, dist, noise, limit), 0.1, 0, True)
+    carry = LoopState.zeros(2, bank.Ad.shape[1], dp)
+    parts = []
+    for a, b in ((0, 1000), (1000, 1001), (1001, 3000)):
+        sig = Signals(jobs, ref[:, a:b], dist[:, a:b], noise[:, a:b], limit)
+        parts.append(run_bank(bank, dp, sig, 0.1, 0, True, carry=carry, threads=2))
+    np.testing.assert_array_equal(np.hstack([p[0] for p in parts]), whole[0])
+    np.testing.assert_array_equal(np.hstack([p[2] for p in parts]), whole[2])
+    np.testing.assert_array_equal(carry.xc, whole[4].xc)
+    assert sum(p[3][:, 2] for p in parts).tolist() == whole[3][:, 2].tolist()  # the resets add up

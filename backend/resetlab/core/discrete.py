@@ -117,7 +117,28 @@ class Outputs(NamedTuple):
     y: np.ndarray
     u: np.ndarray
     stats: np.ndarray  # (J, 7), see _run_batch
-    u_hist: np.ndarray  # (N,) scratch: the controller output history of the running job
+    u_hist: np.ndarray  # (H + N,) scratch: the controller output history of the running job, H = delay + 1
+
+
+class LoopState(NamedTuple):
+    """The loop's state between two kernel calls, so a run can go on in chunks (read when ``resume``, always written).
+
+    H = ``delay_samples`` + 1 controller outputs are remembered: the plant sees u_{k-d-1} and u_{k-d}.
+    """
+
+    xc: np.ndarray  # (J, n) controller states
+    xp: np.ndarray  # (J, n_p) plant states
+    e_prev: np.ndarray  # (J,) the last error
+    w_prev: np.ndarray  # (J,) the last disturbance sample (held at the plant input)
+    u_tail: np.ndarray  # (J, H) the last H controller outputs, oldest first
+
+    @staticmethod
+    def zeros(J: int, n: int, dp: DiscretePlant) -> LoopState:
+        H = dp.delay_samples + 1
+        return LoopState(np.zeros((J, n)), np.zeros((J, dp.Phi.shape[0])), np.zeros(J), np.zeros(J), np.zeros((J, H)))
+
+    def rows(self, sl) -> LoopState:
+        return LoopState(*(a[sl] for a in self))
 
 
 def _zoh_integrals(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -155,10 +176,11 @@ def discretise_plant(plant: Plant, fs_hz: float) -> DiscretePlant:
 
 
 @numba.njit(cache=True, nogil=True)
-def _run_batch(bank, plant, signals, out, q_um, k_window, store):
+def _run_batch(bank, plant, signals, out, q_um, k_window, store, carry, resume):
     """Run J jobs (controller j of ``bank`` on scenario ``signals.scenario[j]``) of N samples each; no allocation
     inside the loop. ``q_um``: quantisation step (0: none); ``k_window``: first sample of the metrics window;
-    ``store``: write e, y, u to ``out``.
+    ``store``: write e, y, u to ``out``; ``carry`` (:class:`LoopState`): the state each job starts from when
+    ``resume`` (else from rest), and where its final state is written.
 
     out.stats[j] = (sum e^2 over the window, max |e| over the window, resets, samples run, stable, resets in window,
     peak over the run of the controller state's max-norm ||x_c||_inf, after resets)
@@ -174,16 +196,20 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store):
     xn = np.zeros(Ad.shape[1])
     xp = np.zeros(npl)
     xq = np.zeros(npl)
+    H = delay + 1  # u_hist[H + k] is u_k; u_hist[:H] the outputs before this call
     for j in range(J):
         s = scn[j]
         nc = nst[j]
         for i in range(nc):
-            xc[i] = 0.0
+            xc[i] = carry.xc[j, i] if resume else 0.0
         for i in range(npl):
-            xp[i] = 0.0
+            xp[i] = carry.xp[j, i] if resume else 0.0
+        for k in range(H):
+            u_hist[k] = carry.u_tail[j, k] if resume else 0.0
         for k in range(N):
-            u_hist[k] = 0.0
-        e_prev = 0.0
+            u_hist[H + k] = 0.0
+        e_prev = carry.e_prev[j] if resume else 0.0
+        w_prev = carry.w_prev[j] if resume else 0.0
         sum2 = 0.0
         emax = 0.0
         resets = 0
@@ -193,12 +219,7 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store):
         xpeak = 0.0
         for k in range(N):
             # plant output with the inputs held just before kT
-            v = 0.0
-            kk = k - 1 - delay
-            if kk >= 0:
-                v = u_hist[kk]
-            if k >= 1:
-                v += dist[s, k - 1]
+            v = u_hist[H + k - 1 - delay] + (dist[s, k - 1] if k >= 1 else w_prev)
             y = Dp * v
             for i in range(npl):
                 y += Cp[i] * xp[i]
@@ -232,7 +253,7 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store):
                 stable = 0.0
                 done = k
                 break
-            u_hist[k] = u
+            u_hist[H + k] = u
             if store:
                 e_out[j, k] = e
                 y_out[j, k] = y
@@ -243,12 +264,8 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store):
                     emax = abs(e)
             e_prev = e
             # plant state update (ZOH with delay d + eps, disturbance held at the input)
-            u0 = 0.0
-            u1 = 0.0
-            if k - delay >= 0:
-                u0 = u_hist[k - delay]
-            if k - delay - 1 >= 0:
-                u1 = u_hist[k - delay - 1]
+            u0 = u_hist[H + k - delay]
+            u1 = u_hist[H + k - delay - 1]
             w = dist[s, k]
             for i in range(npl):
                 acc = G0[i] * u0 + G1[i] * u1 + Gw[i] * w
@@ -264,9 +281,17 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store):
         stats[j, 4] = stable
         stats[j, 5] = resets_w
         stats[j, 6] = xpeak
+        for i in range(nc):
+            carry.xc[j, i] = xc[i]
+        for i in range(npl):
+            carry.xp[j, i] = xp[i]
+        for k in range(H):
+            carry.u_tail[j, k] = u_hist[done + k]  # u_{done-H} .. u_{done-1}
+        carry.e_prev[j] = e_prev
+        carry.w_prev[j] = dist[s, done - 1] if done >= 1 else w_prev
 
 
-def _pad_controllers(dcs: Sequence[DiscreteController]) -> ControllerBank:
+def pad_controllers(dcs: Sequence[DiscreteController]) -> ControllerBank:
     J = len(dcs)
     n = max(1, max(d.Ad.shape[0] for d in dcs))
     nst = np.array([d.Ad.shape[0] for d in dcs], np.int64)
@@ -297,16 +322,46 @@ def run_kernel(
     threads: int = 1,
 ):
     """Run the compiled kernel for jobs (controller dcs[j], scenario scn[j]); optionally on several threads."""
-    J, N = len(dcs), ref.shape[1]
+    return run_bank(
+        pad_controllers(dcs), dp, Signals(scn, ref, dist, noise, limit), q_um, k_window, store, threads=threads
+    )[:4]
+
+
+def run_bank(
+    bank: ControllerBank,
+    dp: DiscretePlant,
+    signals: Signals,
+    q_um: float,
+    k_window: int,
+    store: bool,
+    carry: LoopState | None = None,
+    threads: int = 1,
+):
+    """:func:`run_kernel` on a padded bank; with ``carry`` the jobs go on from that state (updated in place).
+
+    Returns (e, y, u, stats, carry)."""
+    J, N = bank.Ad.shape[0], signals.ref.shape[1]
     shape = (J, N) if store else (J, 0)
     e_out, y_out, u_out = np.zeros(shape), np.zeros(shape), np.zeros(shape)
     stats = np.zeros((J, 7))
-    bank = _pad_controllers(dcs)
-    signals = Signals(scn, ref, dist, noise, limit)
+    resume = carry is not None
+    state = carry if carry is not None else LoopState.zeros(J, bank.Ad.shape[1], dp)
+    scn = signals.scenario
+    H = dp.delay_samples + 1
 
     def part(sl):
-        outputs = Outputs(e_out[sl], y_out[sl], u_out[sl], stats[sl], np.zeros(N))
-        _run_batch(bank.rows(sl), dp, signals._replace(scenario=scn[sl]), outputs, float(q_um), int(k_window), store)
+        outputs = Outputs(e_out[sl], y_out[sl], u_out[sl], stats[sl], np.zeros(H + N))
+        _run_batch(
+            bank.rows(sl),
+            dp,
+            signals._replace(scenario=scn[sl]),
+            outputs,
+            float(q_um),
+            int(k_window),
+            store,
+            state.rows(sl),
+            resume,
+        )
 
     if threads > 1 and J > 1:
         chunks = np.array_split(np.arange(J), min(threads, J))
@@ -314,4 +369,4 @@ def run_kernel(
             list(ex.map(part, [slice(c[0], c[-1] + 1) for c in chunks]))
     else:
         part(slice(0, J))
-    return e_out, y_out, u_out, stats
+    return e_out, y_out, u_out, stats, state
