@@ -21,7 +21,8 @@ function result(id: string, reset: boolean, closed?: Partial<ClosedLoop>): Analy
 
 const point = (over: Partial<ClosedLoopCheckPoint>): ClosedLoopCheckPoint => ({
   freq_hz: 150, predicted_peak_db: 8.4, simulated_peak_db: 8.9, deviation_db: 0.5, resets_per_period: 2,
-  resets_as_assumed: true, stable: true, predicted_harmonics: {}, simulated_harmonics: {}, ...over,
+  resets_as_assumed: true, stable: true, predicted_harmonics: {}, simulated_harmonics: {}, sim_freq_hz: 150,
+  converged: true, settled_s: 1, residual: 0, orbit_samples: 200, ...over,
 });
 
 describe("frequency list of the check", () => {

@@ -1,10 +1,13 @@
 """Closed-loop HOSIDF prediction: the peak of a harmonic sum, linear loops, and the check against simulation."""
 
+import control
 import numpy as np
 import pytest
 
-from resetlab.core import closedloop, loop
+from resetlab.core import closedloop, loop, steadystate
+from resetlab.core.discrete import discretise_plant
 from resetlab.core.presets import preset
+from resetlab.core.simulate import Scenario, simulate
 
 
 def test_peak_of_a_single_harmonic_is_its_magnitude():
@@ -50,3 +53,70 @@ def test_disturbance_target(stage):
     np.testing.assert_allclose(cl.e1, -stage.freqresp(w) / (1 + loop.df_loop(sys, stage, w)), rtol=1e-12)
     p = closedloop.check(preset("cglp_pi2d"), stage, [150.0], target="disturbance")[0]
     assert abs(p.deviation_db) < 1.0
+
+
+# ------------------------------------------------------------------------------------------------
+# the periodic steady state of the sampled loop (resetlab.core.steadystate)
+
+
+def _long_run_peak(c, stage, target, f_hz, duration_s=12.0, last_s=4.0):
+    """max |e| over the last ``last_s`` of a long simulate() run at f itself, its transient decayed."""
+    r = simulate([c], stage, Scenario("sine", target, 1.0, f_hz, duration_s=duration_s), max_points=None)[0]
+    assert r.stable and r.e is not None
+    return float(np.abs(r.e[-round(last_s * 1e4) :]).max())
+
+
+@pytest.mark.parametrize("target", ["reference", "disturbance"])
+def test_steady_state_stop_matches_a_long_run(stage, target):
+    ids = ["pid", "picid", "c_lpf", "cglp_pi2d"]
+    f = [3.7, 23.0, 150.0, 611.0]
+    pts = closedloop.check_many([preset(i) for i in ids], stage, f, target=target)
+    for pid, row in zip(ids, pts, strict=True):
+        for p in row:
+            long = _long_run_peak(preset(pid), stage, target, p.freq_hz)
+            assert p.stable and abs(p.sim_freq_hz - p.freq_hz) <= 3e-5 * p.freq_hz
+            assert abs(20 * np.log10(p.simulated_peak / long)) <= 0.1, (pid, p.freq_hz, p.simulated_peak, long)
+            if pid == "pid":
+                assert p.converged and p.settled_s < 4.0 and p.residual <= 1e-6  # stops well before the long run
+
+
+def test_linear_first_harmonic_is_the_discrete_sensitivity(stage):
+    # E_1 of the sampled linear loop = S(e^{jωT}) with S = 1 / (1 + C_d P_d): python-control's Tustin controller
+    # (sample_system) and the ZOH plant with its fractional delay, closed with feedback
+    sys, _ = loop.scaled_system(preset("pi2d"), stage)
+    T = 1e-4
+    Cd = control.sample_system(control.ss(sys.A, sys.B, sys.C, sys.D), T, "tustin")
+    dp = discretise_plant(stage, 1e4)
+    n = dp.Phi.shape[0]
+    z = control.tf([1, 0], [1], T)
+    P0 = control.ss(dp.Phi, dp.G0.reshape(n, 1), dp.C.reshape(1, n), 0, T)
+    P1 = control.ss(dp.Phi, dp.G1.reshape(n, 1), dp.C.reshape(1, n), 0, T)
+    Pd = (P0 + P1 / z) / z**dp.delay_samples + dp.D / z ** (dp.delay_samples + 1)
+    S = control.feedback(1, Cd * Pd)
+    pts = closedloop.check(preset("pi2d"), stage, [1.0, 13.3, 150.0, 999.0])
+    for p in pts:
+        expect = complex(S(np.exp(2j * np.pi * p.sim_freq_hz * T)))
+        assert p.converged and abs(p.simulated_harmonics[1] - expect) <= 1e-5 * abs(expect), (p.freq_hz, expect)
+        assert abs(p.simulated_harmonics[3]) <= 1e-6 * abs(expect)  # linear: no harmonics
+
+
+def test_non_convergence_is_reported_not_hung(stage):
+    # a negative tolerance is never met: every lane stops at its cap and says so
+    systems = [loop.scaled_system(preset(i), stage)[0] for i in ("pid", "c_ibhpf")]
+    f = [2.0, 80.0]
+    res = steadystate.sine_steady_state(systems, stage, f, tol=-1.0, max_settle_s=0.5)
+    for row in res:
+        for fk, st in zip(f, row, strict=True):
+            assert st.stable and not st.converged and st.residual >= 0
+            assert st.settled_s * 1e4 <= steadystate.run_samples(fk, 1e4, 0.5)
+            assert np.isfinite(st.peak)
+    # C(IbHPF)'s hidden integrator drifts at low frequency: with the default tolerance it is reported, not hidden
+    st = steadystate.sine_steady_state(systems[1:], stage, [1.0])[0][0]
+    assert not st.converged and st.settled_s * 1e4 <= steadystate.run_samples(1.0, 1e4)
+
+
+def test_discrete_period():
+    assert steadystate.discrete_period(1000.0, 1e4) == (10, 1)  # exact: a long run has only these 10 phases
+    assert steadystate.discrete_period(1.0, 1e4) == (10000, 1)
+    n0, p0 = steadystate.discrete_period(611.0, 1e4)
+    assert n0 >= steadystate.MIN_PHASES and abs(p0 * 1e4 / n0 - 611.0) <= 3e-5 * 611.0

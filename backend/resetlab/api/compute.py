@@ -18,6 +18,7 @@ from ..core.controller import Controller
 from ..core.design import solve_cglp
 from ..core.errors import ResetLabError
 from ..core.export import Exported, export_controller
+from ..core.loop import scaled_system
 from ..core.plants import Plant, no_time_domain_model
 from ..core.simulate import FS_HZ, Scenario, check_sample_budget
 from ..core.simulate import simulate as core_simulate
@@ -191,19 +192,25 @@ class Computations:
             check_sample_budget(
                 len(req.controllers) * closedloop.check_samples(req.freq_hz, FS_HZ),
                 "freq_hz",
-                "the check would simulate {samples:,} samples (more than {limit:,}): fewer controllers or higher "
+                "the check could simulate up to {samples:,} samples (more than {limit:,}): fewer controllers or "
                 "frequencies",
             )
         except ResetLabError as exc:
             raise domain((), exc) from None
-        results = []
-        for i, spec in enumerate(req.controllers):
-            c = controller(spec, i)
+        ctls = [controller(spec, i) for i, spec in enumerate(req.controllers)]
+        for i, c in enumerate(ctls):
             try:
-                points = closedloop.check(c, plant, req.freq_hz, req.harmonics, req.target)
+                scaled_system(c, plant)  # a controller that cannot be normalised is refused by its index
             except ResetLabError as exc:
                 raise domain(("controllers", i), exc) from None
-            results.append({"id": c.id, "name": c.name, "points": [check_point_json(p) for p in points]})
+        try:
+            points = closedloop.check_many(ctls, plant, req.freq_hz, req.harmonics, req.target)
+        except ResetLabError as exc:
+            raise domain((), exc) from None
+        results = [
+            {"id": c.id, "name": c.name, "points": [check_point_json(p) for p in pts]}
+            for c, pts in zip(ctls, points, strict=True)
+        ]
         return {"assumption": closedloop.ASSUMPTION, "target": req.target, "results": results}
 
     def design_cglp(self, req: CglpDesignRequest) -> JSONDict:

@@ -129,6 +129,11 @@ def check_point_json(p: CheckPoint) -> JSONDict:
         "stable": p.stable,
         "predicted_harmonics": {str(n): {"re": v.real, "im": v.imag} for n, v in p.predicted_harmonics.items()},
         "simulated_harmonics": {str(n): {"re": v.real, "im": v.imag} for n, v in p.simulated_harmonics.items()},
+        "sim_freq_hz": fnum(p.sim_freq_hz),
+        "converged": p.converged,
+        "settled_s": fnum(p.settled_s),
+        "residual": fnum(p.residual),
+        "orbit_samples": p.orbit_samples,
     }
 
 

@@ -23,16 +23,18 @@ References
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from . import steadystate
 from .blocks import ResetStateSpace
 from .controller import Controller
 from .describing import check_freq, hosidf_w
 from .loop import scaled_system
 from .plants import Plant
-from .simulate import FS_HZ, Scenario, simulate
+from .simulate import FS_HZ
 
 ASSUMPTION = (
     "HOSIDF closed-loop approximation: the reset instants are those of a pure sine error (two resets "
@@ -128,27 +130,64 @@ class CheckPoint:
     predicted_harmonics: dict[int, complex]
     simulated_harmonics: dict[int, complex]
     stable: bool
+    sim_freq_hz: float = float("nan")  # the frequency simulated (|f' - f| <= 3e-5 f, :mod:`.steadystate`)
+    converged: bool = False  # periodic steady state reached (consecutive orbits agree to 1e-6)
+    settled_s: float = float("nan")  # simulated time until then (or until the lane stopped)
+    residual: float = float("nan")  # the periodicity test's last relative difference
+    orbit_samples: int = 0  # samples after which the steady-state error repeats
 
 
-def _periods_window(f_hz: float, fs_hz: float, min_periods: int) -> int:
-    """Number of samples of a window holding an integer number (>= min_periods) of periods, if any."""
-    for p in range(min_periods, min_periods + 2000):
-        n = p * fs_hz / f_hz
-        if abs(n - round(n)) < 1e-9:
-            return round(n)
-    return round(min_periods * fs_hz / f_hz)
+def check_samples(freq_hz, fs_hz: float = FS_HZ) -> int:
+    """The most samples :func:`check` simulates per controller (each frequency stops at its cap)."""
+    return int(sum(steadystate.run_samples(float(f), fs_hz) for f in check_freq(freq_hz)))
 
 
-def _check_run(f_hz: float, fs_hz: float, periods: int) -> tuple[float, int, float]:
-    """(settling time, window samples, duration) of the simulation that checks frequency f_hz."""
-    settle = max(1.0, 30.0 / f_hz)
-    n_win = _periods_window(f_hz, fs_hz, periods)
-    return settle, n_win, settle + n_win / fs_hz
-
-
-def check_samples(freq_hz, fs_hz: float = FS_HZ, periods: int = 20) -> int:
-    """Samples :func:`check` simulates per controller."""
-    return int(sum(round(_check_run(float(f), fs_hz, periods)[2] * fs_hz) for f in check_freq(freq_hz)))
+def check_many(
+    controllers: Sequence[Controller],
+    plant: Plant,
+    freq_hz,
+    harmonics: int = 9,
+    target: str = "reference",
+    fs_hz: float = FS_HZ,
+    threads: int = 2,
+) -> list[list[CheckPoint]]:
+    """Simulate a unit sine at each frequency until periodic steady state (all controllers × frequencies batched in
+    the kernel, :func:`.steadystate.sine_steady_state`); compare the error peak and harmonics (FFT over a whole
+    number of periods) with the prediction; count resets per period. ``[controller][frequency]``."""
+    f = check_freq(freq_hz)
+    systems = [scaled_system(c, plant)[0] for c in controllers]
+    sims = steadystate.sine_steady_state(systems, plant, f, target, harmonics, fs_hz, threads=threads)
+    out = []
+    for sys, sim in zip(systems, sims, strict=True):
+        orders = list(range(1, int(harmonics) + 1, 2))
+        pred = from_hosidf(sys, plant, f, hosidf_w(sys, 2 * np.pi * f, orders), target)
+        points = []
+        for k, st in enumerate(sim):
+            pred_h = {1: complex(pred.e1[k])} | {n: complex(v[k]) for n, v in pred.harmonics.items()}
+            pk = float(pred.pseudo_sensitivity[k])
+            nan = float("nan")
+            with np.errstate(divide="ignore", invalid="ignore"):
+                dev = float(20 * np.log10(st.peak / pk)) if st.stable else nan
+            points.append(
+                CheckPoint(
+                    float(f[k]),
+                    pk,
+                    st.peak if st.stable else nan,
+                    dev,
+                    st.resets_per_period if st.stable else nan,
+                    bool(st.stable and (sys.is_linear or abs(st.resets_per_period - 2.0) < 0.05)),
+                    pred_h,
+                    st.harmonics if st.stable else {},
+                    st.stable,
+                    st.sim_freq_hz,
+                    st.converged,
+                    st.settled_s,
+                    st.residual,
+                    st.orbit_samples,
+                )
+            )
+        out.append(points)
+    return out
 
 
 def check(
@@ -158,62 +197,6 @@ def check(
     harmonics: int = 9,
     target: str = "reference",
     fs_hz: float = FS_HZ,
-    periods: int = 20,
 ) -> list[CheckPoint]:
-    """Simulate a unit sine at each frequency; compare the steady-state error peak and harmonics (FFT over an
-    integer number of periods) with the prediction; count resets per period."""
-    f = check_freq(freq_hz)
-    pred = closed_loop(controller, plant, f, harmonics, target)
-    out = []
-    for k, fk in enumerate(f):
-        settle, n_win, duration = _check_run(float(fk), fs_hz, periods)
-        r = simulate(
-            [controller],
-            plant,
-            Scenario("sine", target, 1.0, float(fk), duration_s=duration),
-            fs_hz=fs_hz,
-            settle_s=settle,
-            max_points=None,
-        )[0]
-        if not r.stable:
-            out.append(
-                CheckPoint(
-                    float(fk),
-                    float(pred.pseudo_sensitivity[k]),
-                    float("nan"),
-                    float("nan"),
-                    float("nan"),
-                    False,
-                    {},
-                    {},
-                    False,
-                )
-            )
-            continue
-        assert r.e is not None  # simulate() returns e unless asked not to
-        e = r.e[-n_win:]
-        spec = np.fft.rfft(e) / n_win
-        periods_in = n_win * fk / fs_hz
-        sim_h = {}
-        for n in range(1, harmonics + 1, 2):
-            b = round(n * periods_in)
-            if b < spec.size:
-                sim_h[n] = complex(2j * spec[b])  # e ≈ sum Im(E_n e^{jnwt})  =>  E_n = 2j a_n
-        pred_h = {1: complex(pred.e1[k])} | {n: complex(v[k]) for n, v in pred.harmonics.items()}
-        sim_peak = float(np.abs(e).max())
-        resets = r.metrics["resets_in_window"] / ((duration - settle) * fk)
-        linear = controller.system.is_linear
-        out.append(
-            CheckPoint(
-                float(fk),
-                float(pred.pseudo_sensitivity[k]),
-                sim_peak,
-                float(20 * np.log10(sim_peak / pred.pseudo_sensitivity[k])),
-                float(resets),
-                bool(linear or abs(resets - 2.0) < 0.05),
-                pred_h,
-                sim_h,
-                True,
-            )
-        )
-    return out
+    """:func:`check_many` for one controller."""
+    return check_many([controller], plant, freq_hz, harmonics, target, fs_hz)[0]

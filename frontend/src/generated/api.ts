@@ -424,6 +424,31 @@ export interface components {
             simulated_harmonics: {
                 [key: string]: components["schemas"]["Complex"];
             };
+            /**
+             * Sim Freq Hz
+             * @description the frequency simulated: the nearest one (within 3e-5 relative) whose period the 10 kHz samples repeat exactly
+             */
+            sim_freq_hz: number | null;
+            /**
+             * Converged
+             * @description periodic steady state reached: consecutive orbits of e agree to 1e-6
+             */
+            converged: boolean;
+            /**
+             * Settled S
+             * @description simulated time until steady state (or until the run stopped at its cap)
+             */
+            settled_s: number | null;
+            /**
+             * Residual
+             * @description the periodicity test's last max |e_k - e_(k-orbit)| / max |e|
+             */
+            residual: number | null;
+            /**
+             * Orbit Samples
+             * @description samples after which the steady-state error repeats (a whole number of periods; the longest compared when not converged)
+             */
+            orbit_samples: number;
         };
         /** ClosedLoopCheckRequest */
         ClosedLoopCheckRequest: {

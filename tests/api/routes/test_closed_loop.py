@@ -1,5 +1,7 @@
 """/api/closed_loop_check and /api/stability."""
 
+import numpy as np
+
 
 def test_closed_loop_check_route(client):
     r = client.post("/api/closed_loop_check", json={"controllers": [{"preset": "picid"}], "freq_hz": [150.0, 5.0]})
@@ -18,3 +20,19 @@ def test_stability_route(client):
     a, b = r.json()["results"]
     assert a["verdict"] == "certified" and b["verdict"] == "not certified" and "H_beta" in a["test"]
     assert any("order 2" in s for s in a["assumptions"])
+
+
+def test_closed_loop_check_steady_state_fields_and_limits(client):
+    f = [float(x) for x in np.geomspace(1, 1000, 40)]
+    r = client.post("/api/closed_loop_check", json={"controllers": [{"preset": "pid"}], "freq_hz": f})
+    assert r.status_code == 200
+    pts = r.json()["results"][0]["points"]
+    assert [p["freq_hz"] for p in pts] == f
+    assert all(p["converged"] and p["residual"] <= 1e-6 and p["orbit_samples"] > 0 for p in pts)
+    assert all(abs(p["sim_freq_hz"] - p["freq_hz"]) <= 3e-5 * p["freq_hz"] and p["settled_s"] > 0 for p in pts)
+    for bad in ([10.0] * 201, [0.05], [2500.0]):
+        r = client.post("/api/closed_loop_check", json={"controllers": [{"preset": "pid"}], "freq_hz": bad})
+        assert r.status_code == 422 and r.json()["detail"][0]["loc"][:2] == ["body", "freq_hz"], bad
+    # the run-length cap bounds the request: 8 controllers × 200 frequencies could run too long
+    r = client.post("/api/closed_loop_check", json={"controllers": [{"preset": "pid"}] * 8, "freq_hz": [1.0] * 200})
+    assert r.status_code == 422 and "freq_hz" in r.json()["detail"][0]["loc"]

@@ -242,7 +242,7 @@ class TableRequest(Strict):
 class ClosedLoopCheckRequest(Strict):
     plant: PlantSpec = Field(default_factory=PlantSpec)
     controllers: list[ControllerSpec] = Field(min_length=1, max_length=MAX_CONTROLLERS)
-    freq_hz: list[Annotated[float, Field(ge=0.1, le=2000.0, allow_inf_nan=False)]] = Field(min_length=1, max_length=12)
+    freq_hz: list[Annotated[float, Field(ge=0.1, le=2000.0, allow_inf_nan=False)]] = Field(min_length=1, max_length=200)
     harmonics: int = Field(default=9, ge=1, le=99)
     target: Literal["reference", "disturbance"] = "reference"
 

@@ -256,6 +256,17 @@ class ClosedLoopCheckPoint(Answer):
     stable: bool
     predicted_harmonics: dict[str, Complex]
     simulated_harmonics: dict[str, Complex]
+    sim_freq_hz: Num = Field(
+        description="the frequency simulated: the nearest one (within 3e-5 relative) whose period the 10 kHz "
+        "samples repeat exactly"
+    )
+    converged: bool = Field(description="periodic steady state reached: consecutive orbits of e agree to 1e-6")
+    settled_s: Num = Field(description="simulated time until steady state (or until the run stopped at its cap)")
+    residual: Num = Field(description="the periodicity test's last max |e_k - e_(k-orbit)| / max |e|")
+    orbit_samples: int = Field(
+        description="samples after which the steady-state error repeats (a whole number of "
+        "periods; the longest compared when not converged)"
+    )
 
 
 class ClosedLoopCheckResult(Answer):
