@@ -23,6 +23,7 @@ output runs away stops as unstable.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from math import gcd
@@ -49,6 +50,9 @@ MAX_ORBIT_SAMPLES = 20_000
 MAX_SETTLE_S = 3.0
 TOL = 1e-6
 CHUNK = 2000  # samples per kernel call
+DRIFT_WINDOW = 5000  # samples: the window of a reset lane run at f itself
+DRIFT_WINDOWS = 3  # compared (E_1 of consecutive ones) and the peak taken over all: the reset pattern beats slowly
+DRIFT_TOL = 1e-3  # relative change of E_1 between consecutive windows, and a third of it in their peaks
 
 
 @dataclass
@@ -84,10 +88,15 @@ def _orbits(n0: int) -> int:
     return max(1, min(MAX_ORBIT, max(n0, MAX_ORBIT_SAMPLES) // n0))
 
 
+def _drift_window(n0: int) -> int:
+    """The window of a lane run at f itself: whole discrete periods, at least DRIFT_WINDOW samples."""
+    return n0 * -(-DRIFT_WINDOW // n0)
+
+
 def run_samples(f_hz: float, fs_hz: float, max_settle_s: float = MAX_SETTLE_S) -> int:
-    """The most samples a lane at f_hz runs: the settling cap plus the longest orbit compared twice, plus one chunk."""
+    """The most samples a lane at f_hz runs: the settling cap plus the longest window compared twice, plus one chunk."""
     n0, _ = discrete_period(f_hz, fs_hz)
-    return round(max_settle_s * fs_hz) + 2 * _orbits(n0) * n0 + CHUNK
+    return round(max_settle_s * fs_hz) + max(2 * _orbits(n0) * n0, DRIFT_WINDOWS * _drift_window(n0)) + CHUNK
 
 
 def _resets(w: np.ndarray) -> int:
@@ -121,12 +130,58 @@ def sine_steady_state(
     p0 = np.array([periods[i][1] for i in lane_f], np.int64)
     cap = np.array([run_samples(float(freq_hz[i]), fs_hz, max_settle_s) - CHUNK for i in lane_f], np.int64)
     linear = [not d.is_reset.any() for d in dcs]
+    # a reset loop locks onto the snapped frequency's reset-sample pattern (CgLp-PI²D at 203 Hz: 0.13 dB below a
+    # long run at f), so reset lanes at a frequency the samples do not repeat exactly run at f itself
+    commensurate = [
+        abs(periods[i][1] * fs_hz / periods[i][0] - float(freq_hz[i])) <= 1e-12 * float(freq_hz[i]) for i in range(F)
+    ]
+    snapped = np.array([linear[c] or commensurate[i] for c, i in zip(lane_c, lane_f, strict=True)])
+    fw = np.array([float(freq_hz[i]) / fs_hz for i in lane_f])  # cycles per sample at f itself
+    win = np.array([_drift_window(int(n)) for n in n0], np.int64)
     carry = LoopState.zeros(J, full.Ad.shape[1], dp)
     tails = [np.zeros(0) for _ in range(J)]
     ran = np.zeros(J, np.int64)
     active = np.arange(J)
     results: dict[int, SteadyState] = {}
     order = list(range(1, int(harmonics) + 1, 2))
+
+    def finish_drift(j: int, stable: bool, converged: bool, residual: float):
+        W = int(win[j])
+        st = SteadyState(
+            float(freq_hz[lane_f[j]]),
+            float(fw[j] * fs_hz),
+            stable,
+            converged,
+            ran[j] / fs_hz,
+            residual,
+            float("nan"),
+            W,
+        )
+        if stable:
+            st.peak = float(np.abs(tails[j][-DRIFT_WINDOWS * W :]).max())
+            st.harmonics = {n: complex(c) for n, c in zip(order, _project(j, order), strict=True)}
+            st.resets_per_period = _resets(tails[j][-W - 1 :]) / (W * fw[j])
+        results[j] = st
+
+    bases: dict[int, np.ndarray] = {}
+
+    def _project(j: int, ns, back: int = 0):
+        """E_n = 2j mean(e_k e^{-jn 2π f k T}) over a window of W samples ending ``back`` windows before the last."""
+        W = int(win[j])
+        end = tails[j].size - back * W
+        w = tails[j][end - W : end]
+        k0 = int(ran[j]) - back * W - W
+        if ns == [1]:  # the convergence test: e^{-jωmT} over the window, once per lane, times e^{-jωk0T}
+            if j not in bases:
+                bases[j] = np.exp(-2j * np.pi * ((fw[j] * np.arange(W)) % 1.0))
+            return [2j * np.mean(w * bases[j]) * np.exp(-2j * np.pi * ((fw[j] * k0) % 1.0))]
+        z = np.exp(-2j * np.pi * ((fw[j] * (k0 + np.arange(W))) % 1.0))
+        z2, zn, out = z * z, z.copy(), []
+        for n in range(1, max(ns) + 1, 2):  # e^{-jnθ} = z (z^2)^((n-1)/2)
+            if n in ns:
+                out.append(2j * np.mean(w * zn))
+            zn *= z2
+        return out
 
     def finish(j: int, stable: bool, converged: bool, residual: float, m: int):
         fi = int(lane_f[j])
@@ -146,12 +201,17 @@ def sine_steady_state(
             st.resets_per_period = 0.0 if linear[lane_c[j]] else _resets(tails[j][-N0 - 1 :]) / P0
         results[j] = st
 
+    # one discrete period of each lane's sine, sin(2π P0 m / N0), m < N0, read at k mod N0
+    # (one table per frequency, shared by the controllers' lanes)
+    table = np.concatenate([np.sin(2 * np.pi * ((p * np.arange(n)) % n) / n) for n, p in periods])
+    offset = np.concatenate([[0], np.cumsum([n for n, _ in periods])[:-1]])[lane_f]
     while active.size:
         A = active.size
         k = ran[active][:, None] + np.arange(CHUNK)[None, :]
-        s = np.sin(
-            2 * np.pi * ((p0[active][:, None] * (k % n0[active][:, None])) % n0[active][:, None]) / n0[active][:, None]
-        )
+        s = table[offset[active][:, None] + k % n0[active][:, None]]
+        drift = ~snapped[active]
+        if drift.any():
+            s[drift] = np.sin(2 * np.pi * ((fw[active][drift][:, None] * k[drift]) % 1.0))
         zeros = np.zeros_like(s)
         ref, dist = (s, zeros) if target == "reference" else (zeros, s)
         signals = Signals(np.arange(A, dtype=np.int64), ref, dist, zeros, np.full(A, 1e6))
@@ -170,6 +230,33 @@ def sine_steady_state(
                 ran[j] -= CHUNK - int(stats[i, 3])
                 finish(j, False, False, float("nan"), 1)
                 continue
+            if not snapped[j]:
+                W = int(win[j])
+                tails[j] = np.concatenate([tails[j], e[i]])[-(DRIFT_WINDOWS * W + 1) :]
+                if tails[j].size < DRIFT_WINDOWS * W + 1:
+                    keep.append(j)
+                    continue
+                e1 = [_project(j, [1], back=b)[0] for b in range(DRIFT_WINDOWS)]
+                t = tails[j]
+                pk = [np.abs(t[t.size - (b + 1) * W : t.size - b * W]).max() for b in range(DRIFT_WINDOWS)]
+                scale, top = abs(e1[0]), max(pk)
+                residual = (
+                    float(
+                        max(
+                            max(abs(a - b) for a, b in itertools.pairwise(e1)) / scale,
+                            3 * (top - min(pk)) / top,  # the peak weighs 3x: it is the slower to settle
+                        )
+                    )
+                    if scale > 0 and top > 0
+                    else 0.0
+                )
+                if residual <= DRIFT_TOL:
+                    finish_drift(j, True, True, residual)
+                elif ran[j] >= cap[j]:
+                    finish_drift(j, True, False, residual)
+                else:
+                    keep.append(j)
+                continue
             M = _orbits(N0)
             tails[j] = np.concatenate([tails[j], e[i]])[-(2 * M * N0 + 1) :]
             best, best_m = np.inf, M
@@ -178,8 +265,8 @@ def sine_steady_state(
                 if tails[j].size < 2 * n + 1:
                     break
                 last, prev = tails[j][-n:], tails[j][-2 * n : -n]
-                pk = float(np.abs(last).max())
-                residual = float(np.abs(last - prev).max() / pk) if pk > 0 else 0.0
+                top = float(np.abs(last).max())
+                residual = float(np.abs(last - prev).max() / top) if top > 0 else 0.0
                 if residual < best:
                     best = residual
                 if residual <= tol:

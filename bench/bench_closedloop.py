@@ -1,0 +1,101 @@
+"""Benchmark of the simulated closed-loop frequency response (a script, not a test).
+
+The eight presets × 40 log-spaced frequencies (1 Hz – 1 kHz), unit sine on the reference, on the stage model:
+
+1. the previous check (one simulate() per controller and frequency, settling max(1 s, 30/f) then 20 periods)
+   against the periodic-steady-state check (:func:`resetlab.core.closedloop.check_many`), same process, medians;
+2. the largest deviation of the new error peaks from long runs (12 s at f itself, max |e| over the last 4 s), over
+   the lanes that reached steady state and, separately, over those that did not.
+
+Run: .venv/bin/python bench/bench_closedloop.py [--old-runs 3] [--new-runs 5]
+"""
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from resetlab.core import closedloop, loop
+from resetlab.core.discrete import discretise_controller, discretise_plant, run_kernel
+from resetlab.core.plants import stage_plant
+from resetlab.core.presets import PRESETS, preset
+from resetlab.core.simulate import FS_HZ, Scenario, _scenario_arrays, simulate
+
+
+def _periods_window(f_hz, fs_hz, min_periods):  # the previous check's window (copied to keep the comparison)
+    for p in range(min_periods, min_periods + 2000):
+        n = p * fs_hz / f_hz
+        if abs(n - round(n)) < 1e-9:
+            return round(n)
+    return round(min_periods * fs_hz / f_hz)
+
+
+def old_check(controller, plant, freq_hz, periods=20):
+    """The previous method's simulation cost and peak: a fixed run per frequency."""
+    peaks = []
+    for f in freq_hz:
+        settle = max(1.0, 30.0 / f)
+        n_win = _periods_window(f, FS_HZ, periods)
+        sc = Scenario("sine", "reference", 1.0, float(f), duration_s=settle + n_win / FS_HZ)
+        r = simulate([controller], plant, sc, settle_s=settle, max_points=None)[0]
+        peaks.append(float(np.abs(r.e[-n_win:]).max()) if r.stable and r.e is not None else np.nan)
+    return peaks
+
+
+def long_peaks(controller, plant, freq_hz, duration_s=12.0, last_s=4.0):
+    dc = discretise_controller(loop.scaled_system(controller, plant)[0], FS_HZ)
+    dp = discretise_plant(plant, FS_HZ)
+    scs = [Scenario("sine", "reference", 1.0, float(f), duration_s=duration_s) for f in freq_hz]
+    ref, dist, noise, limit = _scenario_arrays(scs, FS_HZ, 0.0, 0)
+    e, _, _, _ = run_kernel([dc] * len(scs), dp, np.arange(len(scs)), ref, dist, noise, 0.0, limit, 0, True, threads=2)
+    return np.abs(e[:, -round(last_s * FS_HZ) :]).max(axis=1)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--old-runs", type=int, default=3)
+    ap.add_argument("--new-runs", type=int, default=5)
+    args = ap.parse_args()
+    plant = stage_plant()
+    ctls = [preset(p) for p in PRESETS]
+    f = np.geomspace(1.0, 1000.0, 40)
+    closedloop.check_many(ctls[:1], plant, [100.0])  # JIT / cache load outside the timings
+    new_t, old_t = [], []
+    for _ in range(args.new_runs):
+        t = time.perf_counter()
+        pts = closedloop.check_many(ctls, plant, f)
+        new_t.append(time.perf_counter() - t)
+    for _ in range(args.old_runs):
+        t = time.perf_counter()
+        for c in ctls:
+            old_check(c, plant, f)
+        old_t.append(time.perf_counter() - t)
+    mo, mn = statistics.median(old_t), statistics.median(new_t)
+    print(f"8 controllers x 40 frequencies (1 Hz - 1 kHz), reference, stage model, {FS_HZ:g} Hz")
+    print(f"  previous check (fixed runs)     median {mo:.2f} s over {args.old_runs} runs")
+    print(f"  periodic steady state (batched) median {mn:.2f} s over {args.new_runs} runs   ratio {mo / mn:.1f}x")
+    worst_c, worst_n, n_conv = (0.0, ""), (0.0, ""), 0
+    for c, row in zip(ctls, pts, strict=True):
+        longs = long_peaks(c, plant, f)
+        for p, lp in zip(row, longs, strict=True):
+            d = abs(20 * np.log10(p.simulated_peak / lp))
+            where = f"{c.name} at {p.freq_hz:.3g} Hz"
+            if p.converged:
+                n_conv += 1
+                worst_c = max(worst_c, (d, where))
+            elif c.id != "c_ibhpf":  # its hidden integrator drifts: a 12 s run has not settled either
+                worst_n = max(worst_n, (d, where))
+    print(f"  reached steady state: {n_conv} of {len(ctls) * f.size} lanes")
+    print(f"  largest |peak deviation| vs 12 s runs, converged lanes: {worst_c[0]:.4f} dB ({worst_c[1]})")
+    if n_conv < len(ctls) * f.size:
+        print(f"  largest |peak deviation| vs 12 s runs, not converged (C(IbHPF) aside): {worst_n[0]:.4f} dB")
+        print(f"    ({worst_n[1]})")
+        missing = [
+            f"{c.name} {p.freq_hz:.3g} Hz" for c, row in zip(ctls, pts, strict=True) for p in row if not p.converged
+        ]
+        print("  not converged:", ", ".join(missing))
+
+
+if __name__ == "__main__":
+    main()
