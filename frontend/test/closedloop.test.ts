@@ -15,7 +15,7 @@ function result(id: string, reset: boolean, closed?: Partial<ClosedLoop>): Analy
     loop: { re: [1, 0], im: [0, 1] }, // |1/(1+L)|: 1/2 and 1/√2
     margins: NO_MARGINS, ...RESULT_REST,
     closed_loop: closed ? { e1: { re: [0.5, 0.5], im: [0, 0.5] }, harmonics: {}, pseudo_sensitivity_db: [-5, null],
-      assumption: "two resets per period", ...closed } : undefined,
+      resets_per_period: [2, 2], assumption: "two resets per period", ...closed } : undefined,
   };
 }
 
@@ -65,7 +65,8 @@ describe("closed-loop curves", () => {
 
   it("turns non-finite S∞ into gaps and finds the largest gap to the DF curve", () => {
     expect(pseudoSensitivityCurve({ e1: zero, harmonics: {}, assumption: "",
-      pseudo_sensitivity_db: [1, null, Number.NaN, -Infinity] })).toEqual([1, null, null, null]);
+      pseudo_sensitivity_db: [1, null, Number.NaN, -Infinity], resets_per_period: [2, 2, 2, 2] }))
+      .toEqual([1, null, null, null]);
     expect(largestDifference([-5, 2, null], [-6, -1, 0])).toEqual({ index: 1, db: 3 });
     expect(largestDifference([null], [1])).toBeNull();
   });

@@ -120,3 +120,24 @@ def test_discrete_period():
     assert steadystate.discrete_period(1.0, 1e4) == (10000, 1)
     n0, p0 = steadystate.discrete_period(611.0, 1e4)
     assert n0 >= steadystate.MIN_PHASES and abs(p0 * 1e4 / n0 - 611.0) <= 3e-5 * 611.0
+
+
+# ------------------------------------------------------------------------------------------------
+# validity of the prediction: resets per period of the predicted error
+
+
+def test_resets_counted_on_hand_made_signals():
+    # columns: sin θ (2), cos θ (2), sin θ + sin 3θ / 2 = sin θ (5/2 - 2 sin²θ) (2),
+    # sin θ - sin 3θ = sin θ (4 sin²θ - 2) (zeros at 0, π and the four sin²θ = 1/2: 6), sin 5θ alone (10), nothing (0)
+    E = np.array([[1, 1j, 1, 1, 0, 0], [0, 0, 0.5, -1, 0, 0], [0, 0, 0, 0, 1, 0]], complex)
+    np.testing.assert_array_equal(closedloop.resets_per_period(E), [2, 2, 2, 6, 10, 0])
+
+
+def test_picid_predicts_extra_resets_at_low_frequency_and_pid_two(stage):
+    f = np.array([2.0, 5.0, 150.0])
+    picid = closedloop.closed_loop(preset("picid"), stage, f)
+    pid = closedloop.closed_loop(preset("pid"), stage, f)
+    assert picid.resets_per_period[0] > 2 and picid.resets_per_period[1] > 2 and picid.resets_per_period[2] == 2
+    np.testing.assert_array_equal(pid.resets_per_period, [2, 2, 2])
+    dist = closedloop.closed_loop(preset("picid"), stage, f, target="disturbance")
+    assert dist.resets_per_period.shape == f.shape and dist.resets_per_period[2] == 2

@@ -78,6 +78,7 @@ def analysis_json(a: Analysis) -> JSONDict:
             "e1": cjson(cl[t].e1),
             "harmonics": {str(n): cjson(v) for n, v in cl[t].harmonics.items()},
             "pseudo_sensitivity_db": flist(cl[t].pseudo_sensitivity_db),
+            "resets_per_period": flist(cl[t].resets_per_period),
             "assumption": closedloop.ASSUMPTION,
         }
     return out

@@ -49,6 +49,7 @@ class ClosedLoop:
     e1: np.ndarray
     harmonics: dict[int, np.ndarray]
     pseudo_sensitivity: np.ndarray  # S_inf, absolute (per unit input amplitude)
+    resets_per_period: np.ndarray  # zero crossings per period of the predicted e (2 where the assumption holds)
 
     @property
     def pseudo_sensitivity_db(self) -> np.ndarray:
@@ -80,6 +81,30 @@ def peak_of_harmonics(E: np.ndarray, points: int = 256) -> np.ndarray:
     i = np.abs((E.T @ basis).imag).argmax(axis=1)
     fine = (i * step)[:, None] + np.linspace(-step, step, 129)[None, :]
     return signal(fine).max(axis=1)
+
+
+def resets_per_period(E: np.ndarray, points: int | None = None) -> np.ndarray:
+    """Zero crossings per period of e(θ) = sum_n Im(E_n e^{jnθ}); E has shape (orders, F) for n = 1, 3, 5, ...
+
+    The resets a reset element triggered by e would make if e were the predicted signal: sign changes of e over
+    ``points`` angles (θ_k = (k + 1/2) 2π/points, cyclic; default max(256, 16 × the highest order): 14 angles or
+    more between crossings on average). Zero crossings of e, as the issue describes the TU Delft ResetScope's nrResets
+    (its source was not compared). A pure sine gives 2; 0 where e vanishes (or is not finite).
+    """
+    n = np.arange(1, 2 * E.shape[0], 2)
+    points = int(points or max(256, 16 * int(n[-1])))
+    E = np.nan_to_num(E)
+    out = np.where(E[0] != 0, 2.0, 0.0)  # a pure sine: 2; nothing: 0
+    rows = np.flatnonzero(np.any(E[1:] != 0, axis=0))  # those with harmonics (none for a linear controller)
+    if rows.size:
+        # Im(E_n e^{jnθ}) = Re E_n sin nθ + Im E_n cos nθ: two real products, (F, orders) @ (orders, points)
+        nt = n[:, None] * ((np.arange(points) + 0.5) * (2 * np.pi / points))[None, :]
+        Er = E[:, rows].T
+        e = Er.real @ np.sin(nt) + Er.imag @ np.cos(nt)
+        neg = np.signbit(e)
+        crossings = np.count_nonzero(neg[:, 1:] != neg[:, :-1], axis=1) + (neg[:, 0] != neg[:, -1])
+        out[rows] = crossings
+    return out
 
 
 def closed_loop(
@@ -116,7 +141,7 @@ def from_hosidf(
             S_bl = 1.0 / (1.0 + C_bl[i - 1] * Pn)  # base-linear sensitivity at nw
             out[n] = -H[i] * Pn * S_bl * np.abs(e1) * np.exp(1j * n * np.angle(e1))  # E_n ([Saikumar2021])
     E = np.vstack([e1] + [out[n] for n in orders if n > 1])
-    return ClosedLoop(f, target, e1, out, peak_of_harmonics(E))
+    return ClosedLoop(f, target, e1, out, peak_of_harmonics(E), resets_per_period(E))
 
 
 @dataclass

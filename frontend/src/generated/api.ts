@@ -397,6 +397,11 @@ export interface components {
             };
             /** Pseudo Sensitivity Db */
             pseudo_sensitivity_db: (number | null)[];
+            /**
+             * Resets Per Period
+             * @description zero crossings per period of the error rebuilt from the predicted harmonics, e(θ) = Σ Im(E_n e^{jnθ}), per frequency: 2 where the prediction's two-resets assumption holds
+             */
+            resets_per_period: (number | null)[];
             /** Assumption */
             assumption: string;
         };

@@ -174,9 +174,22 @@ def test_non_finite_numbers_are_refused(client):
 def test_analyze_carries_the_closed_loop(client):
     r = client.post("/api/analyze", json={"controllers": [{"preset": "cglp_pi2d"}], "freq_hz": [150.0, 300.0]})
     cl = r.json()["results"][0]["closed_loop"]
-    assert set(cl) == {"e1", "harmonics", "pseudo_sensitivity_db", "assumption"} and "two resets" in cl["assumption"]
+    assert set(cl) == {"e1", "harmonics", "pseudo_sensitivity_db", "resets_per_period", "assumption"}
+    assert "two resets" in cl["assumption"]
     assert set(cl["harmonics"]) == {"3", "5", "7", "9"}
     assert r.json()["results"][0]["closed_loop_disturbance"]["pseudo_sensitivity_db"][0] is not None
+
+
+def test_analyze_says_where_the_two_resets_assumption_fails(client):
+    # resets per period counted on the predicted error, one per frequency: PI(CI)D at 2 Hz has more than 2, PID 2
+    f = [2.0, 150.0]
+    body = {"controllers": [{"preset": "picid"}, {"preset": "pid"}], "freq_hz": f}
+    picid, pid = client.post("/api/analyze", json=body).json()["results"]
+    for res in (picid, pid):
+        for key in ("closed_loop", "closed_loop_disturbance"):
+            assert len(res[key]["resets_per_period"]) == len(f)
+    assert picid["closed_loop"]["resets_per_period"][0] > 2 and picid["closed_loop"]["resets_per_period"][1] == 2
+    assert pid["closed_loop"]["resets_per_period"] == [2, 2]
 
 
 def test_analyze_without_margins_or_closed_loop(client):

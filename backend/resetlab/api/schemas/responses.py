@@ -152,6 +152,10 @@ class ClosedLoop(Answer):
     e1: ComplexSeries
     harmonics: dict[str, ComplexSeries]
     pseudo_sensitivity_db: list[Num]
+    resets_per_period: list[Num] = Field(
+        description="zero crossings per period of the error rebuilt from the predicted harmonics, "
+        "e(θ) = Σ Im(E_n e^{jnθ}), per frequency: 2 where the prediction's two-resets assumption holds"
+    )
     assumption: str
 
 
