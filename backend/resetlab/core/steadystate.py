@@ -16,6 +16,12 @@ so the lane runs at the nearest frequency f' = P0·fs/N0 (N0 samples hold exactl
 reported as ``sim_freq_hz``) for which the samples fall on at least ``min_phases`` distinct phases of the period —
 as dense as a long run at f would sample it. The sine is written sin(2π P0 (k mod N0) / N0): exactly periodic.
 
+Reset lanes at a frequency whose period is not a whole number of samples run at f itself instead: snapping locks a
+reset loop onto one reset-sample pattern (CgLp-PI²D at 203 Hz: 0.13 dB below a long run at f), while at f the
+pattern drifts and the orbit is only quasi-periodic. Their test compares E_1 (projected with the exact phase) over
+DRIFT_WINDOWS consecutive windows of whole discrete periods (≥ DRIFT_WINDOW samples) to DRIFT_TOL, and the windows'
+peaks to DRIFT_TOL / 3; the peak is taken over all of them.
+
 A lane that has not converged after ``max_settle_s`` plus the periods compared stops there and says so
 (``converged`` False, the smallest ``residual``; its numbers come from the longest window compared); a lane whose
 output runs away stops as unstable.

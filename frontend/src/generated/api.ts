@@ -431,12 +431,12 @@ export interface components {
             };
             /**
              * Sim Freq Hz
-             * @description the frequency simulated: the nearest one (within 3e-5 relative) whose period the 10 kHz samples repeat exactly
+             * @description the frequency simulated: for a linear controller, or a frequency whose period is a whole number of samples, the nearest one (within 3e-5 relative) whose period the samples repeat exactly; otherwise freq_hz itself
              */
             sim_freq_hz: number | null;
             /**
              * Converged
-             * @description periodic steady state reached: consecutive orbits of e agree to 1e-6
+             * @description steady state reached: consecutive orbits of e agree to 1e-6 (a reset controller at a frequency the samples do not repeat: E_1 over consecutive 0.5 s windows to 1e-3, peaks to 3.3e-4)
              */
             converged: boolean;
             /**

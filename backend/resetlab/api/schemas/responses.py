@@ -261,10 +261,15 @@ class ClosedLoopCheckPoint(Answer):
     predicted_harmonics: dict[str, Complex]
     simulated_harmonics: dict[str, Complex]
     sim_freq_hz: Num = Field(
-        description="the frequency simulated: the nearest one (within 3e-5 relative) whose period the 10 kHz "
-        "samples repeat exactly"
+        description="the frequency simulated: for a linear controller, or a frequency whose period is a whole "
+        "number of samples, the nearest one (within 3e-5 relative) whose period the samples repeat exactly; "
+        "otherwise freq_hz itself"
     )
-    converged: bool = Field(description="periodic steady state reached: consecutive orbits of e agree to 1e-6")
+    converged: bool = Field(
+        description="steady state reached: consecutive orbits of e agree to 1e-6 (a reset "
+        "controller at a frequency the samples do not repeat: E_1 over consecutive 0.5 s windows to 1e-3, peaks "
+        "to 3.3e-4)"
+    )
     settled_s: Num = Field(description="simulated time until steady state (or until the run stopped at its cap)")
     residual: Num = Field(description="the periodicity test's last max |e_k - e_(k-orbit)| / max |e|")
     orbit_samples: int = Field(
