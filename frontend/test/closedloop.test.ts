@@ -15,13 +15,14 @@ function result(id: string, reset: boolean, closed?: Partial<ClosedLoop>): Analy
     loop: { re: [1, 0], im: [0, 1] }, // |1/(1+L)|: 1/2 and 1/√2
     margins: NO_MARGINS, ...RESULT_REST,
     closed_loop: closed ? { e1: { re: [0.5, 0.5], im: [0, 0.5] }, harmonics: {}, pseudo_sensitivity_db: [-5, null],
-      assumption: "two resets per period", ...closed } : undefined,
+      resets_per_period: [2, 2], assumption: "two resets per period", ...closed } : undefined,
   };
 }
 
 const point = (over: Partial<ClosedLoopCheckPoint>): ClosedLoopCheckPoint => ({
   freq_hz: 150, predicted_peak_db: 8.4, simulated_peak_db: 8.9, deviation_db: 0.5, resets_per_period: 2,
-  resets_as_assumed: true, stable: true, predicted_harmonics: {}, simulated_harmonics: {}, ...over,
+  resets_as_assumed: true, stable: true, predicted_harmonics: {}, simulated_harmonics: {}, sim_freq_hz: 150,
+  converged: true, settled_s: 1, residual: 0, orbit_samples: 200, ...over,
 });
 
 describe("frequency list of the check", () => {
@@ -64,7 +65,8 @@ describe("closed-loop curves", () => {
 
   it("turns non-finite S∞ into gaps and finds the largest gap to the DF curve", () => {
     expect(pseudoSensitivityCurve({ e1: zero, harmonics: {}, assumption: "",
-      pseudo_sensitivity_db: [1, null, Number.NaN, -Infinity] })).toEqual([1, null, null, null]);
+      pseudo_sensitivity_db: [1, null, Number.NaN, -Infinity], resets_per_period: [2, 2, 2, 2] }))
+      .toEqual([1, null, null, null]);
     expect(largestDifference([-5, 2, null], [-6, -1, 0])).toEqual({ index: 1, db: 3 });
     expect(largestDifference([null], [1])).toBeNull();
   });

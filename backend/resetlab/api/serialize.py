@@ -78,6 +78,7 @@ def analysis_json(a: Analysis) -> JSONDict:
             "e1": cjson(cl[t].e1),
             "harmonics": {str(n): cjson(v) for n, v in cl[t].harmonics.items()},
             "pseudo_sensitivity_db": flist(cl[t].pseudo_sensitivity_db),
+            "resets_per_period": flist(cl[t].resets_per_period),
             "assumption": closedloop.ASSUMPTION,
         }
     return out
@@ -129,6 +130,11 @@ def check_point_json(p: CheckPoint) -> JSONDict:
         "stable": p.stable,
         "predicted_harmonics": {str(n): {"re": v.real, "im": v.imag} for n, v in p.predicted_harmonics.items()},
         "simulated_harmonics": {str(n): {"re": v.real, "im": v.imag} for n, v in p.simulated_harmonics.items()},
+        "sim_freq_hz": fnum(p.sim_freq_hz),
+        "converged": p.converged,
+        "settled_s": fnum(p.settled_s),
+        "residual": fnum(p.residual),
+        "orbit_samples": p.orbit_samples,
     }
 
 

@@ -397,6 +397,11 @@ export interface components {
             };
             /** Pseudo Sensitivity Db */
             pseudo_sensitivity_db: (number | null)[];
+            /**
+             * Resets Per Period
+             * @description zero crossings per period of the error rebuilt from the predicted harmonics, e(θ) = Σ Im(E_n e^{jnθ}), per frequency: 2 where the prediction's two-resets assumption holds
+             */
+            resets_per_period: (number | null)[];
             /** Assumption */
             assumption: string;
         };
@@ -424,6 +429,31 @@ export interface components {
             simulated_harmonics: {
                 [key: string]: components["schemas"]["Complex"];
             };
+            /**
+             * Sim Freq Hz
+             * @description the frequency simulated: for a linear controller, or a frequency whose period is a whole number of samples, the nearest one (within 3e-5 relative) whose period the samples repeat exactly; otherwise freq_hz itself
+             */
+            sim_freq_hz: number | null;
+            /**
+             * Converged
+             * @description steady state reached: consecutive orbits of e agree to 1e-6 (a reset controller at a frequency the samples do not repeat: E_1 over consecutive 0.5 s windows to 1e-3, peaks to 3.3e-4)
+             */
+            converged: boolean;
+            /**
+             * Settled S
+             * @description simulated time until steady state (or until the run stopped at its cap)
+             */
+            settled_s: number | null;
+            /**
+             * Residual
+             * @description the periodicity test's last max |e_k - e_(k-orbit)| / max |e|
+             */
+            residual: number | null;
+            /**
+             * Orbit Samples
+             * @description samples after which the steady-state error repeats (a whole number of periods; the longest compared when not converged)
+             */
+            orbit_samples: number;
         };
         /** ClosedLoopCheckRequest */
         ClosedLoopCheckRequest: {
@@ -843,6 +873,11 @@ export interface components {
             resets: number;
             /** Resets In Window */
             resets_in_window: number;
+            /**
+             * Controller State Peak
+             * @description peak over the run of the controller state's max-norm ||x_c||_inf (after resets), in the controller's state units
+             */
+            controller_state_peak: number | null;
             /** Overshoot Pct */
             overshoot_pct: number | null;
             /** Rise Time S */
