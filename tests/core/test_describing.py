@@ -74,7 +74,8 @@ def test_random_systems_match_transcription(seed):
     [("c_lpf", 1000.0, 3), ("c_iblpf", 1e4, 3), ("cglp_pi2d", 0.1, 3), ("picid", 10.0, 1), ("c_hpf", 30.0, 5)],
 )
 def test_against_50_digit_arithmetic_pointwise(pid, f_hz, n):
-    sys = preset(pid).system
+    # pinned on the integrator-first band-pass realisation: filter-first C(IbLPF)'s 3rd harmonic at 10 kHz is ~1e-14
+    sys = preset(pid, bandpass_realisation="integrator_first").system
     exact = mp_hosidf(sys, 2 * np.pi * f_hz, n)
     got = describing.hosidf(sys, [f_hz], n)[0]
     assert abs(got - exact) <= 1e-10 * abs(exact)

@@ -106,3 +106,34 @@ def test_cglp_gain_correction_keeps_high_frequency_gain_flat():
     g = hosidf_w(cglp, np.array([1e4]), [1])[0, 0]
     assert abs(g) == pytest.approx(1.0, abs=2e-3)
     assert np.degrees(np.angle(g)) > 45  # the phase lead of the reset lag: 90° - 38.1° - the lead pole
+
+
+@pytest.mark.parametrize("how", ["integrator_first", "filter_first", "reset_with_filter", "minimal_linear_branch"])
+@pytest.mark.parametrize("which", [None, "iblpf", "ibhpf", "lpf", "hpf"])
+def test_every_band_pass_realisation_with_its_resets_removed_is_one_plus_integrator(how, which):
+    # the base-linear system (A, B, C, D without A_R) of every realisation and choice of reset piece is 1 + w_I2/s
+    s = band_pass_factor(which, bandpass_realisation=how).compile()
+    w2 = resetlab.PARAMS["w_i2_rad_s"].value
+    jw = 1j * W
+    lin = np.array([(s.C @ np.linalg.solve(x * np.eye(s.n_states) - s.A, s.B))[0, 0] + s.D[0, 0] for x in jw])
+    np.testing.assert_allclose(lin, 1 + w2 / jw, rtol=1e-9)
+
+
+def test_band_pass_realisations_reset_what_they_say():
+    from resetlab.core.presets import BANDPASS_REALISATION_DEFAULT, BANDPASS_REALISATIONS
+
+    assert BANDPASS_REALISATION_DEFAULT in BANDPASS_REALISATIONS
+    for how in BANDPASS_REALISATIONS:
+        n = {pid: preset(pid, bandpass_realisation=how).system.reset_indices.size for pid in PRESETS if "_" in pid}
+        both = 2 if how == "reset_with_filter" else 1  # the integrator and its branch's filter
+        assert n == {"c_iblpf": both, "c_ibhpf": both, "c_lpf": 1, "c_hpf": 1, "cglp_pi2d": 1}, how
+    # the minimal non-reset branch drops the integrator the HPF's zero cancels
+    full = preset("c_iblpf", bandpass_realisation="integrator_first").system.n_states
+    assert preset("c_iblpf", bandpass_realisation="minimal_linear_branch").system.n_states == full - 1
+    assert preset("c_ibhpf").params["bandpass_realisation"] == BANDPASS_REALISATION_DEFAULT
+    with pytest.raises(ResetLabError) as exc:
+        preset("c_ibhpf", bandpass_realisation="hpf_twice")
+    assert exc.value.field == "params.bandpass_realisation"
+    with pytest.raises(ResetLabError) as exc:
+        preset("c_ibhpf", w_b_rad_s="0.1")
+    assert exc.value.field == "params.w_b_rad_s"

@@ -185,3 +185,40 @@ def test_simulate_counts_duration_times_rate_times_controllers(stage):
         simulate([preset("pid")] * 16, stage, Scenario("sine", duration_s=200.0))
     assert str(info.value) == "32,000,000 simulated samples exceed the limit of 30,000,000 per request"
     assert info.value.field == "scenario.duration_s"
+
+
+def test_hidden_state_detector_on_a_controller_built_to_drift_and_not_on_pid(stage):
+    from resetlab.core.blocks import gain, parallel, series, tf
+    from resetlab.core.controller import Controller
+    from resetlab.core.simulate import unobservable_basis
+
+    p = resetlab.PARAMS
+    w2, wb = p["w_i2_rad_s"].value, 2 * np.pi * 0.01
+    # PD · (1 + I·HPF): the HPF's zero at s = 0 cancels the integrator, so the loop never sees it; a step
+    # disturbance leaves a constant error (no integral action the loop sees) that the hidden integrator ramps up on
+    pd = series(
+        gain(p["k_p"].value),
+        tf([1 / p["w_d_rad_s"].value, 1.0], [1 / p["w_t_rad_s"].value, 1.0]),
+        tf([1.0], [1 / p["w_f_rad_s"].value, 1.0]),
+    )
+    hidden = parallel(gain(1.0), series(tf([w2], [1.0, 0.0]), tf([1.0, 0.0], [1.0, wb])))
+    drifting = Controller.from_block(series(hidden, pd), name="hidden integrator", normalize=True, w_c_rad_s=942.0)
+    sys = drifting.system
+    V = unobservable_basis(sys.A, sys.C)
+    assert V.shape[1] == 1 and np.allclose(sys.C @ V, 0, atol=1e-9)  # exactly the cancelled integrator
+    sc = Scenario("step", "disturbance", 1.0, duration_s=5.0)
+    d, pid, picid = simulate([drifting, preset("pid"), preset("picid")], stage, sc, signals=())
+    assert d.stable and d.metrics["hidden_state_drift"] is True and d.metrics["hidden_state_ratio"] > 10
+    assert pid.metrics["hidden_state_peak"] is None and pid.metrics["hidden_state_drift"] is False
+    assert picid.metrics["hidden_state_peak"] is None and picid.metrics["hidden_state_drift"] is False
+
+
+def test_hidden_state_drift_of_the_integrator_first_band_pass_at_half_a_hertz(stage):
+    # the C(IbHPF) realisation that departs from Table 1 (README "Model vs measurement"): resets become rare and
+    # the integrator before the HPF drifts; the filter-first realisation (the default) keeps it bounded
+    sc = Scenario("sine", "reference", 1.0, 0.5, duration_s=60.0)
+    old, new = simulate(
+        [preset("c_ibhpf", bandpass_realisation="integrator_first"), preset("c_ibhpf")], stage, sc, signals=()
+    )
+    assert old.stable and old.metrics["hidden_state_drift"] is True
+    assert new.stable and new.metrics["hidden_state_drift"] is False

@@ -56,6 +56,37 @@ PARAMS: dict[str, ParamSpec] = {
     "normalize": ParamSpec(True, "", None, None, "bandwidth normalisation (0 dB at ω_c)"),
 }
 
+#: How the band-pass factor 1 + I·LPF + I·HPF (paper §3.1, Fig. "Band-pass resetting part") is realised as states.
+#: The transfer function with nothing reset is 1 + ω_I2/s in every one; they differ in which states exist and so in
+#: what a reset does. ``docs/model-vs-measurement.md`` compares them against Table 1.
+BANDPASS_REALISATIONS: dict[str, str] = {
+    "integrator_first": "each branch e → I → filter; the reset piece alone resets. In C(IbHPF) the integrator "
+    "before the HPF is unobservable (the HPF's zero at s = 0 cancels it) and drifts",
+    "filter_first": "each branch e → filter → I; the reset piece alone resets. Every integrator is observable",
+    "reset_with_filter": "as integrator_first, but in C(IbLPF) and C(IbHPF) the branch's filter state resets "
+    "together with its integrator, so the branch output restarts from 0 as a Clegg integrator's does",
+    "minimal_linear_branch": "as integrator_first, but the branch that does not reset is realised minimally "
+    "(I·HPF = ω_I2/(s+ω_b), one state; I·LPF is minimal already)",
+}
+BANDPASS_REALISATION_DEFAULT = "filter_first"
+
+
+@dataclass(frozen=True)
+class ChoiceSpec:
+    """A parameter that takes one of named values (not a slider: not in :data:`PARAMS`)."""
+
+    value: str
+    options: dict[str, str]  # value → what it means
+    label: str
+
+
+#: Named-choice parameters of the presets, by name; given like the numeric ones (``preset(id, name=value)``).
+CHOICES: dict[str, ChoiceSpec] = {
+    "bandpass_realisation": ChoiceSpec(
+        BANDPASS_REALISATION_DEFAULT, BANDPASS_REALISATIONS, "realisation of the band-pass reset factor"
+    ),
+}
+
 PRESETS: dict[str, str] = {
     "pid": "PID",
     "pi2d": "PI²D",
@@ -69,16 +100,25 @@ PRESETS: dict[str, str] = {
 
 
 def defaults() -> dict[str, Any]:
-    return {k: v.value for k, v in PARAMS.items()}
+    return {**{k: v.value for k, v in PARAMS.items()}, **{k: c.value for k, c in CHOICES.items()}}
 
 
 def resolve_params(**params) -> dict[str, Any]:
     """Paper defaults overridden by ``params``; names and ranges are checked."""
     out = defaults()
     for name, value in params.items():
+        if name in CHOICES:
+            options = CHOICES[name].options
+            if not isinstance(value, str) or value not in options:
+                raise ResetLabError(f"{name} must be one of {', '.join(options)}, got {value!r}", f"params.{name}")
+            out[name] = value
+            continue
         if name not in PARAMS:
-            raise ResetLabError(f"unknown parameter {name!r}; known: {', '.join(PARAMS)}", f"params.{name}")
+            known = ", ".join([*PARAMS, *CHOICES])
+            raise ResetLabError(f"unknown parameter {name!r}; known: {known}", f"params.{name}")
         spec = PARAMS[name]
+        if isinstance(value, str):
+            raise ResetLabError(f"{name} must be a number", f"params.{name}")
         if name == "normalize":
             out[name] = bool(value)
             continue
@@ -116,19 +156,35 @@ def _integrator2(p, reset=None) -> Block:
 
 
 def _band_pass(p, which: str | None) -> Block:
-    """1 + I·LPF + I·HPF with I = w_I2/s, LPF = w_b/(s+w_b), HPF = s/(s+w_b); one piece resets."""
+    """1 + I·LPF + I·HPF with I = w_I2/s, LPF = w_b/(s+w_b), HPF = s/(s+w_b); one piece resets (paper §3.1).
+
+    ``p["bandpass_realisation"]`` (:data:`BANDPASS_REALISATIONS`) chooses the states; the transfer function with
+    nothing reset is 1 + w_I2/s in each: the branches sum to (w_I2/s)(w_b + s)/(s + w_b).
+    """
     g = p["gamma"]
     wb = p["w_b_rad_s"]
-    lpf = tf([wb], [1.0, wb], reset=g if which == "lpf" else None, label="LPF ω_b/(s+ω_b)")
-    hpf = tf([1.0, 0.0], [1.0, wb], reset=g if which == "hpf" else None, label="HPF s/(s+ω_b)")
+    how = p.get("bandpass_realisation", BANDPASS_REALISATION_DEFAULT)
+    with_filter = how == "reset_with_filter"
+    lpf_reset = which == "lpf" or (with_filter and which == "iblpf")
+    lpf = tf([wb], [1.0, wb], reset=g if lpf_reset else None, label="LPF ω_b/(s+ω_b)")
+    hpf = tf(
+        [1.0, 0.0],
+        [1.0, wb],
+        reset=g if which == "hpf" or (with_filter and which == "ibhpf") else None,
+        label="HPF s/(s+ω_b)",
+    )
     i_l = _integrator2(p, g if which == "iblpf" else None)
     i_h = _integrator2(p, g if which == "ibhpf" else None)
-    return parallel(
-        gain(1.0, label="1"),
-        series(i_l, lpf, label="I·LPF"),
-        series(i_h, hpf, label="I·HPF"),
-        label="band-pass reset factor",
-    )
+    b_l: Block
+    b_h: Block
+    if how == "filter_first":
+        b_l, b_h = series(lpf, i_l, label="LPF·I"), series(hpf, i_h, label="HPF·I")
+    else:
+        b_l, b_h = series(i_l, lpf, label="I·LPF"), series(i_h, hpf, label="I·HPF")
+    if how == "minimal_linear_branch" and which in ("iblpf", "lpf"):
+        # I·HPF = w_I2 s/(s (s+w_b)) = w_I2/(s+w_b): the integrator the HPF's zero cancels is not a state
+        b_h = tf([p["w_i2_rad_s"]], [1.0, wb], label="I·HPF minimal ω_I2/(s+ω_b)")
+    return parallel(gain(1.0, label="1"), b_l, b_h, label="band-pass reset factor")
 
 
 def band_pass_factor(which: str | None = None, **params) -> Block:
@@ -167,7 +223,7 @@ _GAIN_ONLY = ("w_c_rad_s", "normalize")
 
 
 @functools.lru_cache(maxsize=256)
-def _compiled(preset_id: str, shape: tuple[tuple[str, float], ...]) -> tuple[Block, ResetStateSpace]:
+def _compiled(preset_id: str, shape: tuple[tuple[str, Any], ...]) -> tuple[Block, ResetStateSpace]:
     block = structure(preset_id, **dict(shape))
     return block, block.compile()
 

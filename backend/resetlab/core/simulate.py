@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 import scipy.signal as sig
 
@@ -139,7 +140,7 @@ class SimResult:
     id: str | None
     name: str
     stable: bool
-    metrics: dict[str, float | int | None]
+    metrics: dict[str, float | int | bool | None]
     t_s: np.ndarray
     e: np.ndarray | None  # None: not asked for (``signals``)
     y: np.ndarray | None
@@ -210,6 +211,95 @@ def decimate_minmax(max_points: int, t: np.ndarray, *signals: np.ndarray) -> tup
         idx.append(np.minimum(base + m.argmax(1), n - 1))
     keep = np.unique(np.concatenate([*idx, np.array([0, n - 1])]))
     return (t[keep], *(s[keep] for s in signals))
+
+
+# --------------------------------------------------------------------------------------------
+# Hidden (unobservable) controller states
+
+#: a hidden state "drifts" when its peak exceeds this many times the peak of the state the loop sees, or exceeds it
+#: and grows by :data:`HIDDEN_GROWTH` from the first to the last third of the run
+HIDDEN_RATIO = 10.0
+HIDDEN_GROWTH = 2.0
+
+
+def unobservable_basis(A: np.ndarray, C: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+    """Orthonormal real basis (n × m) of the unobservable subspace of (A, C), by the PBH test at each eigenvalue.
+
+    The plant sees the controller only through u = C x + D e, so these directions are invisible to the loop
+    (e.g. an integrator before a high-pass filter whose zero at s = 0 cancels it).
+    """
+    n = A.shape[0]
+    scale = max(1.0, float(np.abs(A).max(initial=0.0)), float(np.abs(C).max(initial=0.0)))
+    vs = []
+    for lam in np.linalg.eigvals(A):
+        _, sv, vh = np.linalg.svd(np.vstack([lam * np.eye(n) - A, C]))
+        for k in np.flatnonzero(sv <= rtol * scale):
+            vs += [vh[k].conj().real, vh[k].conj().imag]
+    if not vs:
+        return np.zeros((n, 0))
+    U, sv, _ = np.linalg.svd(np.array(vs).T, full_matrices=False)
+    return np.ascontiguousarray(U[:, sv > 1e-8 * sv.max()])
+
+
+@numba.njit(cache=True, nogil=True)
+def _replay_hidden(Ad, Bt, gam, rst, e, V):  # pragma: no cover - compiled
+    """The controller's states re-run on the recorded e exactly as the kernel runs them (Tustin, reset on a sign
+    change); per sample ||V^T x||_2 (hidden) and ||x - V V^T x||_inf (seen by the loop)."""
+    n, m = V.shape
+    N = e.size
+    x = np.zeros(n)
+    xn = np.zeros(n)
+    p = np.zeros(m)
+    hid = np.zeros(N)
+    obs = np.zeros(N)
+    ep = 0.0
+    for k in range(N):
+        ek = e[k]
+        for i in range(n):
+            acc = Bt[i] * (ek + ep)
+            for j in range(n):
+                acc += Ad[i, j] * x[j]
+            xn[i] = acc
+        for i in range(n):
+            x[i] = xn[i]
+        if (ek * ep < 0.0) or (ek == 0.0 and ep != 0.0):
+            for i in range(n):
+                if rst[i]:
+                    x[i] *= gam[i]
+        ep = ek
+        h = 0.0
+        for a in range(m):
+            acc = 0.0
+            for i in range(n):
+                acc += V[i, a] * x[i]
+            p[a] = acc
+            h += acc * acc
+        hid[k] = np.sqrt(h)
+        o = 0.0
+        for i in range(n):
+            r = x[i]
+            for a in range(m):
+                r -= V[i, a] * p[a]
+            if abs(r) > o:
+                o = abs(r)
+        obs[k] = o
+    return hid, obs
+
+
+def hidden_state_metrics(sys: ResetStateSpace, dc: DiscreteController, e: np.ndarray) -> dict[str, float | bool | None]:
+    """``hidden_state_peak`` (peak of the unobservable part of x_c, None without one), ``hidden_state_ratio`` (that
+    peak over the peak of the part the loop sees) and ``hidden_state_drift`` (see :data:`HIDDEN_RATIO`)."""
+    V = unobservable_basis(np.asarray(sys.A, float), np.asarray(sys.C, float))
+    if V.shape[1] == 0 or e.size < 3:
+        return {"hidden_state_peak": None, "hidden_state_ratio": None, "hidden_state_drift": False}
+    hid, obs = _replay_hidden(dc.Ad, dc.Bt, dc.gamma, dc.is_reset, np.ascontiguousarray(e, float), V)
+    peak, seen = float(hid.max()), float(obs.max())
+    ratio = peak / seen if seen > 0 else (np.inf if peak > 0 else 0.0)
+    third = max(1, e.size // 3)
+    first, last = float(hid[:third].max()), float(hid[-third:].max())
+    growth = last / first if first > 0 else (np.inf if last > 0 else 1.0)
+    drift = bool(ratio > HIDDEN_RATIO or (ratio > 1.0 and growth > HIDDEN_GROWTH))
+    return {"hidden_state_peak": peak, "hidden_state_ratio": float(ratio), "hidden_state_drift": drift}
 
 
 # --------------------------------------------------------------------------------------------
@@ -287,12 +377,13 @@ def simulate(
         stable = bool(stats[j, 4]) and done == N
         win = max(done - k0, 0)
         has_reset = bool(dcs[j].is_reset.any())
-        metrics: dict[str, float | int | None] = {
+        metrics: dict[str, float | int | bool | None] = {
             "rms": float(np.sqrt(stats[j, 0] / win)) if win else None,
             "max": float(stats[j, 1]) if win else None,
             "resets": int(stats[j, 2]) if has_reset else 0,
             "resets_in_window": int(stats[j, 5]) if has_reset else 0,
             "controller_state_peak": float(stats[j, 6]),  # max over the run of ||x_c||_inf, after resets
+            **hidden_state_metrics(scaled[j][0], dcs[j], e[j, :done]),
             "overshoot_pct": None,
             "rise_time_s": None,
             "settling_time_s": None,

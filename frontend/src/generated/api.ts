@@ -492,9 +492,12 @@ export interface components {
         ControllerSpec: {
             /** Preset */
             preset?: ("pid" | "pi2d" | "picid" | "c_iblpf" | "c_ibhpf" | "c_lpf" | "c_hpf" | "cglp_pi2d") | null;
-            /** Params */
+            /**
+             * Params
+             * @description preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of `integrator_first`, `filter_first`, `reset_with_filter`, `minimal_linear_branch` (default `filter_first`): the states of the band-pass factor, see the README
+             */
             params?: {
-                [key: string]: number | boolean;
+                [key: string]: number | boolean | string;
             } | null;
             blocks?: components["schemas"]["BlockSpec"] | null;
             ss?: components["schemas"]["SSSpec"] | null;
@@ -534,7 +537,7 @@ export interface components {
             phase_margin_deg: number | null;
             /** Params */
             params: {
-                [key: string]: number | boolean;
+                [key: string]: number | boolean | string;
             };
         };
         /**
@@ -848,6 +851,21 @@ export interface components {
              * @description peak over the run of the controller state's max-norm ||x_c||_inf (after resets), in the controller's state units
              */
             controller_state_peak: number | null;
+            /**
+             * Hidden State Peak
+             * @description peak of the controller state's component the loop cannot see (the unobservable subspace of (A, C), re-run on the simulated e); null when the controller has none
+             */
+            hidden_state_peak: number | null;
+            /**
+             * Hidden State Ratio
+             * @description hidden_state_peak over the peak of the state the loop sees; null without one
+             */
+            hidden_state_ratio: number | null;
+            /**
+             * Hidden State Drift
+             * @description the hidden state drifts: its peak exceeds 10× the seen state's, or exceeds it and grows 2× from the first to the last third of the run. `stable` only says the loop's signals stayed bounded
+             */
+            hidden_state_drift: boolean;
             /** Overshoot Pct */
             overshoot_pct: number | null;
             /** Rise Time S */
@@ -979,13 +997,21 @@ export interface components {
             measured_max_ratio: number | null;
             /** Stable */
             stable: boolean;
+            /**
+             * Flag
+             * @description why the predicted RMS ratio to PID is more than 3× off the measured one (either way), as the simulation found it; null when within 3×
+             */
+            flag: string | null;
         };
         /** TableRequest */
         TableRequest: {
             plant?: components["schemas"]["PlantSpec"];
-            /** Params */
+            /**
+             * Params
+             * @description preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of `integrator_first`, `filter_first`, `reset_with_filter`, `minimal_linear_branch` (default `filter_first`): the states of the band-pass factor, see the README
+             */
             params?: {
-                [key: string]: number | boolean;
+                [key: string]: number | boolean | string;
             } | null;
             /**
              * Duration S
@@ -1096,7 +1122,7 @@ export interface components {
             baseline: components["schemas"]["TunePoint"] | null;
             /** Params */
             params: {
-                [key: string]: number | boolean;
+                [key: string]: number | boolean | string;
             } | null;
             /** Message */
             message: string;

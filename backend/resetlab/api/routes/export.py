@@ -8,6 +8,7 @@ from fastapi import APIRouter, Request
 from fastapi.responses import Response
 from pydantic import ValidationError
 
+from ...core.presets import CHOICES
 from ..deps import ComputationsDep
 from ..errors import FieldError
 from ..schemas import ControllerSpec, ExportRequest, ExportResponse, PresetId
@@ -40,7 +41,10 @@ def export_file(preset_id: str, filename: str, request: Request, computations: C
     q = dict(request.query_params)
     try:
         fs = float(q.pop("fs_hz", 10_000.0))
-        params = {k: (v.lower() in ("1", "true", "yes") if k == "normalize" else float(v)) for k, v in q.items()}
+        params: dict[str, float | bool | str] = {
+            k: (v.lower() in ("1", "true", "yes") if k == "normalize" else v if k in CHOICES else float(v))
+            for k, v in q.items()
+        }
     except ValueError:
         raise FieldError(("query",), "fs_hz and parameters must be numbers") from None
     stem, _, ext = filename.rpartition(".")

@@ -15,7 +15,7 @@ from ...core import blocks as core_blocks
 from ...core.controller import Controller
 from ...core.errors import ResetLabError
 from ...core.plants import Plant, frd_plant, stage_plant, tf_plant
-from ...core.presets import PARAMS, preset
+from ...core.presets import BANDPASS_REALISATION_DEFAULT, BANDPASS_REALISATIONS, PARAMS, preset
 from ..errors import domain
 
 MAX_FREQS = 20_000
@@ -80,7 +80,12 @@ class ControllerSpec(Strict):
     """Exactly one of ``preset`` (with ``params``), ``blocks``, ``ss``."""
 
     preset: PresetId | None = None
-    params: dict[str, float | bool] | None = None
+    params: dict[str, float | bool | str] | None = Field(
+        default=None,
+        description="preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of "
+        + ", ".join(f"`{k}`" for k in BANDPASS_REALISATIONS)
+        + f" (default `{BANDPASS_REALISATION_DEFAULT}`): the states of the band-pass factor, see the README",
+    )
     blocks: BlockSpec | None = None
     ss: SSSpec | None = None
     name: str | None = Field(default=None, max_length=80)
@@ -234,7 +239,12 @@ class SimulateRequest(Strict):
 
 class TableRequest(Strict):
     plant: PlantSpec = Field(default_factory=PlantSpec)
-    params: dict[str, float | bool] | None = None
+    params: dict[str, float | bool | str] | None = Field(
+        default=None,
+        description="preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of "
+        + ", ".join(f"`{k}`" for k in BANDPASS_REALISATIONS)
+        + f" (default `{BANDPASS_REALISATION_DEFAULT}`): the states of the band-pass factor, see the README",
+    )
     duration_s: Finite = Field(default=60.0, ge=1.0, le=120)
     quantization_um: Finite = Field(default=0.0, ge=0)
 

@@ -191,6 +191,17 @@ class SimulationMetrics(Answer):
         description="peak over the run of the controller state's max-norm ||x_c||_inf (after resets), in the "
         "controller's state units"
     )
+    hidden_state_peak: Num = Field(
+        description="peak of the controller state's component the loop cannot see (the unobservable subspace of "
+        "(A, C), re-run on the simulated e); null when the controller has none",
+    )
+    hidden_state_ratio: Num = Field(
+        description="hidden_state_peak over the peak of the state the loop sees; null without one"
+    )
+    hidden_state_drift: bool = Field(
+        description="the hidden state drifts: its peak exceeds 10× the seen state's, or exceeds it and grows 2× "
+        "from the first to the last third of the run. `stable` only says the loop's signals stayed bounded",
+    )
     overshoot_pct: Num
     rise_time_s: Num
     settling_time_s: Num
@@ -233,6 +244,10 @@ class TableCell(Answer):
     predicted_max_ratio: Num
     measured_max_ratio: Num
     stable: bool
+    flag: str | None = Field(
+        description="why the predicted RMS ratio to PID is more than 3× off the measured one (either way), as the "
+        "simulation found it; null when within 3×",
+    )
 
 
 class TableResponse(Answer):
@@ -294,7 +309,7 @@ class DesignCglpResponse(Answer):
     value: float
     lead_deg: Num
     phase_margin_deg: Num
-    params: dict[str, float | bool]
+    params: dict[str, float | bool | str]
 
 
 class ExportResponse(Answer):
@@ -331,7 +346,7 @@ class TuneStatus(Answer):
     trajectory: list[TunePoint]
     best: TunePoint | None
     baseline: TunePoint | None
-    params: dict[str, float | bool] | None
+    params: dict[str, float | bool | str] | None
     message: str
     error: JobError | None
 
