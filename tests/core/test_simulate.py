@@ -208,7 +208,8 @@ def test_hidden_state_detector_on_a_controller_built_to_drift_and_not_on_pid(sta
     assert V.shape[1] == 1 and np.allclose(sys.C @ V, 0, atol=1e-9)  # exactly the cancelled integrator
     sc = Scenario("step", "disturbance", 1.0, duration_s=5.0)
     d, pid, picid = simulate([drifting, preset("pid"), preset("picid")], stage, sc, signals=())
-    assert d.stable and d.metrics["hidden_state_drift"] is True and d.metrics["hidden_state_ratio"] > 10
+    ratio = d.metrics["hidden_state_ratio"]
+    assert d.stable and d.metrics["hidden_state_drift"] is True and ratio is not None and ratio > 10
     assert pid.metrics["hidden_state_peak"] is None and pid.metrics["hidden_state_drift"] is False
     assert picid.metrics["hidden_state_peak"] is None and picid.metrics["hidden_state_drift"] is False
 
