@@ -53,7 +53,8 @@ def test_pid_is_scaled_to_the_measurement_and_linear_ratios_follow_sensitivity(c
 
 def test_table_renderings(cells):
     md = table_markdown(cells)
-    assert md.count("| CgLp-PI²D |") == 2 and "248.43" in md
+    flagged = sum(1 for c in cells if c.flag and c.preset == "cglp_pi2d")  # its rows in the flags table
+    assert md.count("| CgLp-PI²D |") == 2 + flagged and "248.43" in md
     csv = table_csv(cells).splitlines()
     assert len(csv) == 49 and csv[0].startswith("preset,target,freq_hz")
 
@@ -66,3 +67,38 @@ def test_cli_table_csv():
         check=True,
     ).stdout.splitlines()
     assert len(out) == 49
+
+
+def _cell(pred_ratio, meas_ratio):
+    from resetlab.core.table1 import Cell
+
+    return Cell("picid", "reference", 10.0, 1.0, 1.0, 2.0, 1.0, 2.0, pred_ratio, meas_ratio, 1.0, 1.0, True)
+
+
+def test_a_cell_outside_three_times_is_flagged_with_the_simulated_reason_and_one_inside_is_not():
+    from resetlab.core.table1 import cell_flag
+
+    chatter = {"resets_in_window": 500, "rms": 1.0, "max": 1.5, "hidden_state_drift": False}
+    assert cell_flag(_cell(0.9, 0.31), chatter, 50.0, 0.05) is None  # 2.9× off: inside
+    assert cell_flag(_cell(0.31, 0.9), chatter, 50.0, 0.05) is None
+    flag = cell_flag(_cell(1.0, 0.32), chatter, 50.0, 0.05)  # 3.1× off
+    assert flag is not None and "10 resets per period" in flag and "encoder" not in flag
+    drift = {"resets_in_window": 100, "rms": 1.0, "max": 20.0, "hidden_state_drift": True, "hidden_state_ratio": 1e3}
+    flag = cell_flag(_cell(55.0, 1.0), drift, 50.0, 0.05)
+    assert flag is not None and "hidden state drifts" in flag and "bursts" in flag and "resets per period" not in flag
+    flag = cell_flag(_cell(0.02, 0.8), {"resets_in_window": 0, "rms": 1.0, "max": 1.4}, 50.0, 0.0086)
+    assert flag is not None and "below the encoder floor" in flag
+    assert cell_flag(_cell(0.02, 0.8), {"resets_in_window": 0, "rms": 1.0, "max": 1.4}, 50.0, 0.05) == (
+        "model 0.025× measured: no cause found in the simulation"
+    )
+
+
+def test_flags_of_the_matrix(cells):
+    by = {(c.preset, c.target, c.freq_hz): c for c in cells}
+    for c in cells:
+        off = c.predicted_rms_ratio / c.measured_rms_ratio
+        assert (c.flag is not None) == (not 1 / 3 <= off <= 3), (c.preset, c.target, c.freq_hz, off)
+    # PI²D at 0.5 Hz reference: the model's 9 nm RMS is below what the 100 nm encoder resolves
+    assert "encoder floor" in by[("pi2d", "reference", 0.5)].flag
+    assert by[("pid", "reference", 0.5)].flag is None and by[("picid", "disturbance", 10.0)].flag is None
+    assert "| flag |" in table_markdown(cells) and table_csv(cells).splitlines()[0].endswith(",stable,flag")

@@ -20,7 +20,7 @@ from .errors import ResetLabError
 from .loop import scaled_system
 from .plants import Plant, stage_plant
 from .presets import PRESETS, all_presets
-from .simulate import FS_HZ, Scenario, _scenario_arrays
+from .simulate import FS_HZ, Scenario, _scenario_arrays, simulate
 
 UNIT_UM = 0.1  # the paper's unit: 100 nm, the encoder resolution
 TARGETS = ("reference", "disturbance")
@@ -61,6 +61,49 @@ class Cell:
     predicted_max_ratio: float | None
     measured_max_ratio: float
     stable: bool
+    flag: str | None = None  # why the predicted RMS ratio is > 3× off the measured one (cell_flag); None within 3×
+
+
+#: a cell is flagged when its predicted RMS ratio to PID is more than this factor off the measured one, either way
+FLAG_FACTOR = 3.0
+ENCODER_FLOOR_UM = UNIT_UM / np.sqrt(12)  # RMS of the 100 nm quantisation error: 28.9 nm
+
+
+def cell_flag(cell: Cell, metrics: dict | None, periods: float, unquantised_rms_um: float | None) -> str | None:
+    """The flag of one cell: None within :data:`FLAG_FACTOR`, else what the cell's own simulation shows.
+
+    ``metrics``: the cell's :func:`~resetlab.core.simulate.simulate` metrics (resets in the window, hidden state,
+    max and RMS of e); ``periods``: periods of the sine in the metrics window; ``unquantised_rms_um``: the cell's
+    predicted RMS without the encoder. Reasons, each determined from the simulation:
+    resets per period far from 2 (outside [1, 4]), a drifting hidden state (``hidden_state_drift``), bursts
+    (max |e| over 5× the RMS; a sine's is 1.41), and a predicted error below the encoder's quantisation floor.
+    """
+    pr, mr = cell.predicted_rms_ratio, cell.measured_rms_ratio
+    if pr is None:
+        return "simulation unstable" if not cell.stable else "PID's error is zero"
+    off = pr / mr
+    if 1 / FLAG_FACTOR <= off <= FLAG_FACTOR:
+        return None
+    why = []
+    m = metrics or {}
+    resets = m.get("resets_in_window") or 0
+    if resets and periods > 0:
+        rpp = resets / periods
+        if not 1.0 <= rpp <= 4.0:
+            why.append(f"{rpp:.3g} resets per period, not 2")
+    if m.get("hidden_state_drift"):
+        why.append(f"hidden state drifts ({m.get('hidden_state_ratio') or 0:.3g}× the state the loop sees)")
+    rms, mx = m.get("rms"), m.get("max")
+    if rms and mx and mx / rms > 5.0:
+        why.append(f"bursts: max |e| {mx / rms:.3g}× the RMS")
+    if unquantised_rms_um is not None and unquantised_rms_um < ENCODER_FLOOR_UM:
+        why.append(
+            f"predicted RMS {unquantised_rms_um * 1e3:.3g} nm is below the encoder floor "
+            f"({ENCODER_FLOOR_UM * 1e3:.3g} nm RMS of 100 nm steps)"
+        )
+    if not why:
+        why.append("no cause found in the simulation")
+    return f"model {off:.3g}× measured: " + "; ".join(why)
 
 
 def vibration_table(
@@ -151,6 +194,17 @@ def vibration_table(
                     ok,
                 )
             )
+    # the cells outside 3× are simulated again alone, with their signals, for the reasons (cell_flag)
+    window_s = duration_s - min(max(1.0, 2.0 / min(FREQS_HZ)), 0.5 * duration_s)
+    for c in cells:
+        if c.preset == "pid" or cell_flag(c, None, 0.0, None) is None:
+            continue
+        si, ci = keys.index((c.target, c.freq_hz)), ids.index(c.preset)
+        sc = Scenario("sine", c.target, scale[si], c.freq_hz, duration_s=duration_s)
+        r = simulate([controllers[ci]], plant, sc, fs_hz, quantization_um=quantization_um, signals=())[0]
+        settle = sc.default_settle_s()
+        periods = c.freq_hz * (duration_s - settle) if window_s > 0 else 0.0
+        c.flag = cell_flag(c, r.metrics, periods, unit[(si, ci)][0] * scale[si])
     return cells
 
 
@@ -186,6 +240,10 @@ def table_markdown(cells: list[Cell]) -> str:
             c = by[(pid, tg, f)]
             row.append(f"{_fmt(c.predicted_max, 1)} / {c.measured_max:g}")
         lines.append("| " + " | ".join(row) + " |")
+    flagged = [c for c in cells if c.flag]
+    lines += ["", f"Cells whose predicted RMS ratio is more than {FLAG_FACTOR:g}× off the measured one", ""]
+    lines += ["| controller | scenario | flag |", "|---|---|---|"]
+    lines += [f"| {PRESETS[c.preset]} | {c.target} {c.freq_hz:g} Hz | {c.flag} |" for c in flagged] or ["| — | — | — |"]
     return "\n".join(lines)
 
 
@@ -204,6 +262,7 @@ def table_csv(cells: list[Cell]) -> str:
         "predicted_max_ratio",
         "measured_max_ratio",
         "stable",
+        "flag",
     ]
     lines = [",".join(cols)]
     for c in cells:
@@ -211,7 +270,13 @@ def table_csv(cells: list[Cell]) -> str:
             ",".join(
                 ""
                 if getattr(c, k) is None
-                else (f"{getattr(c, k):.6g}" if isinstance(getattr(c, k), float) else str(getattr(c, k)))
+                else (
+                    f"{getattr(c, k):.6g}"
+                    if isinstance(getattr(c, k), float)
+                    else '"' + getattr(c, k).replace('"', "'") + '"'
+                    if k == "flag"
+                    else str(getattr(c, k))
+                )
                 for k in cols
             )
         )

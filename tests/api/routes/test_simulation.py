@@ -114,6 +114,28 @@ def test_table(client):
     pid = next(c for c in cells if c["preset"] == "pid" and c["target"] == "disturbance" and c["freq_hz"] == 10.0)
     assert pid["predicted_rms"] == pytest.approx(318.82) and pid["measured_rms"] == 318.82
     assert client.post("/api/table", json={"duration_s": 4.0, "params": {"gamma": 5}}).status_code == 422
+    # flag: null within 3× of the measured ratio, the simulated reason otherwise
+    assert pid["flag"] is None
+    pi2d = next(c for c in cells if c["preset"] == "pi2d" and c["target"] == "reference" and c["freq_hz"] == 0.5)
+    assert "encoder floor" in pi2d["flag"]
+    bad = client.post("/api/table", json={"duration_s": 4.0, "params": {"bandpass_realisation": "hpf_twice"}})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][-1] == "bandpass_realisation"
+
+
+def test_simulate_reports_the_hidden_state(client):
+    body = {
+        "controllers": [
+            {"preset": "pid"},
+            {"preset": "c_ibhpf", "params": {"bandpass_realisation": "integrator_first"}},
+        ],
+        "scenario": {"kind": "sine", "freq_hz": 0.5, "duration_s": 60.0},
+        "signals": [],
+    }
+    r = client.post("/api/simulate", json=body)
+    assert r.status_code == 200
+    pid, old = (x["metrics"] for x in r.json()["results"])
+    assert pid["hidden_state_peak"] is None and pid["hidden_state_drift"] is False
+    assert old["hidden_state_drift"] is True and old["hidden_state_ratio"] > 10
 
 
 def test_two_simulations_overlap_in_time(new_client):
