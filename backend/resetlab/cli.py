@@ -1,4 +1,4 @@
-"""Command line: ``resetlab serve`` | ``resetlab margins`` | ``resetlab table [--csv]``."""
+"""Command line: ``resetlab serve`` | ``resetlab margins`` | ``resetlab table [--csv] [--bandpass-realisation R]``."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 from . import __version__
 from .core.loop import margins
 from .core.plants import stage_plant
-from .core.presets import all_presets
+from .core.presets import BANDPASS_REALISATION_DEFAULT, BANDPASS_REALISATIONS, all_presets
 
 
 def margins_table() -> str:
@@ -45,6 +45,12 @@ def main(argv: list[str] | None = None) -> int:
     tp.add_argument("--csv", action="store_true", help="CSV instead of markdown")
     tp.add_argument("--quantization-um", type=float, default=0.0, help="encoder step (the paper's is 0.1 µm)")
     tp.add_argument("--duration-s", type=float, default=60.0, help="length of each run (default 60 s)")
+    tp.add_argument(
+        "--bandpass-realisation",
+        choices=list(BANDPASS_REALISATIONS),
+        default=BANDPASS_REALISATION_DEFAULT,
+        help=f"states of the band-pass factor (default {BANDPASS_REALISATION_DEFAULT}; README 'Model vs measurement')",
+    )
     args = parser.parse_args(argv)
     if args.command in (None, "margins"):
         print(margins_table())
@@ -80,7 +86,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "table":
         from .core.table1 import table_csv, table_markdown, vibration_table
 
-        cells = vibration_table(quantization_um=args.quantization_um, duration_s=args.duration_s)
+        cells = vibration_table(
+            quantization_um=args.quantization_um,
+            duration_s=args.duration_s,
+            bandpass_realisation=args.bandpass_realisation,
+        )
         print(table_csv(cells) if args.csv else table_markdown(cells))
         return 0
     parser.error(f"unknown command {args.command}")
