@@ -7,7 +7,7 @@
 
 import type { AnalyzeRequest, AnalyzeResponse } from "./types";
 
-type Params = Record<string, number | boolean>;
+type Params = Record<string, number | boolean | string>;
 
 /** The one parameter whose value differs between two requests for the same plant and grid, else null. */
 export function singleChangedParam(before: AnalyzeRequest, after: AnalyzeRequest): string | null {
@@ -27,7 +27,7 @@ export function singleChangedParam(before: AnalyzeRequest, after: AnalyzeRequest
 
 /** What the dependencies of `param` hold for: the request without the values of numeric parameters. */
 export function contextKey(request: AnalyzeRequest, param: string): string {
-  const switches = Object.entries(request.controllers[0]?.params ?? {}).filter(([, value]) => typeof value === "boolean");
+  const switches = Object.entries(request.controllers[0]?.params ?? {}).filter(([, value]) => typeof value !== "number");
   return JSON.stringify([param, request.plant, request.grid, request.harmonics,
     request.controllers.map((c) => c.preset), switches]);
 }

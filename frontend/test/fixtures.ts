@@ -39,4 +39,5 @@ export const RESULT_REST: Pick<AnalyzeResult, "harmonic_loops" | "loop_phase_deg
   harmonic_loops: {}, loop_phase_deg: null, sensitivity: { re: [], im: [] }, undefined_points: 0 };
 
 export const METRICS: SimulationMetrics = { rms: 0, max: 0, overshoot_pct: null, rise_time_s: null, settling_time_s: null,
-  resets: 0, resets_in_window: 0 };
+  resets: 0, resets_in_window: 0, controller_state_peak: 0, hidden_state_peak: null, hidden_state_ratio: null,
+  hidden_state_drift: false };
