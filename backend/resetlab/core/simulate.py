@@ -8,7 +8,9 @@ resets, step metrics) with the decimated signals and the cumulative PSD of e.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numba
@@ -222,7 +224,21 @@ HIDDEN_RATIO = 10.0
 HIDDEN_GROWTH = 2.0
 
 
-def unobservable_basis(A: np.ndarray, C: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+@functools.lru_cache(maxsize=256)
+def _unobservable_basis_cached(key: bytes, n: int) -> np.ndarray:
+    flat = np.frombuffer(key, float)
+    return _unobservable_basis(flat[: n * n].reshape(n, n), flat[n * n :].reshape(1, n))
+
+
+def unobservable_basis(A: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """Orthonormal real basis (n × m) of the unobservable subspace of (A, C) (:func:`_unobservable_basis`), cached by
+    content (a simulation asks for it per controller and run)."""
+    A, C = np.asarray(A, float), np.asarray(C, float).reshape(1, -1)
+    n = A.shape[0]
+    return _unobservable_basis_cached(np.concatenate([A.ravel(), C.ravel()]).tobytes(), n).copy()
+
+
+def _unobservable_basis(A: np.ndarray, C: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
     """Orthonormal real basis (n × m) of the unobservable subspace of (A, C), by the PBH test at each eigenvalue.
 
     The plant sees the controller only through u = C x + D e, so these directions are invisible to the loop
@@ -371,6 +387,12 @@ def simulate(
         dcs, dp, np.zeros(len(dcs), np.int64), ref, dist, noise, quantization_um, limit, k0, True
     )
     t = np.arange(N) / fs_hz
+    runs = [(scaled[j][0], dcs[j], e[j, : int(stats[j, 3])]) for j in range(len(dcs))]
+    if N * len(dcs) > 1_000_000 and len(dcs) > 1:  # the re-runs release the GIL: two at a time
+        with ThreadPoolExecutor(2) as ex:
+            hidden = list(ex.map(lambda a: hidden_state_metrics(*a), runs))
+    else:
+        hidden = [hidden_state_metrics(*a) for a in runs]
     out = []
     for j, c in enumerate(controllers):
         done = int(stats[j, 3])
@@ -383,7 +405,7 @@ def simulate(
             "resets": int(stats[j, 2]) if has_reset else 0,
             "resets_in_window": int(stats[j, 5]) if has_reset else 0,
             "controller_state_peak": float(stats[j, 6]),  # max over the run of ||x_c||_inf, after resets
-            **hidden_state_metrics(scaled[j][0], dcs[j], e[j, :done]),
+            **hidden[j],
             "overshoot_pct": None,
             "rise_time_s": None,
             "settling_time_s": None,

@@ -80,7 +80,7 @@ def cell_flag(cell: Cell, metrics: dict | None, periods: float, unquantised_rms_
     """
     pr, mr = cell.predicted_rms_ratio, cell.measured_rms_ratio
     if pr is None:
-        return "simulation unstable" if not cell.stable else "PID's error is zero"
+        return "simulation unstable" if not cell.stable else "no ratio: PID's run unstable or its error zero"
     off = pr / mr
     if 1 / FLAG_FACTOR <= off <= FLAG_FACTOR:
         return None
