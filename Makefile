@@ -52,6 +52,7 @@ test-browser: frontend chromium
 bench: frontend bench-ui
 	.venv/bin/python bench/bench_describing.py
 	.venv/bin/python bench/bench_simulate.py
+	.venv/bin/python bench/bench_closedloop.py
 	.venv/bin/python bench/bench_gc.py
 	.venv/bin/python bench/load.py
 
