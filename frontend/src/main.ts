@@ -4,11 +4,9 @@
 import "uplot/dist/uPlot.min.css";
 import "./style.css";
 import { api, ApiError, issueTarget, live, unreachable } from "./api";
-import { isResetResult } from "./closedloop";
 import { frequencyCurvesCsv } from "./export";
 import {
-  closedLoopCheckRequest, controllerRequests, designCglpRequest, designKey, exportRequest, plantKey, tableRequest,
-  TIME_CHANNELS, tuneRequest,
+  designCglpRequest, designKey, exportRequest, plantKey, tableRequest, TIME_CHANNELS, trustCheckRequest, tuneRequest,
 } from "./session/requests";
 import { Session, type ChannelName } from "./session/session";
 import {
@@ -16,8 +14,8 @@ import {
   USE_A_MODEL, type DesignState,
 } from "./state";
 import { DesignStore, type Change } from "./store";
-import { installTrace, timed, trace, traceChange, traceDraw, traceLive } from "./trace";
-import type { PresetsResponse, ScenarioTarget } from "./types";
+import { installTrace, timed, trace, traceChange, traceDraw, traceLive, traceSweep } from "./trace";
+import type { PresetsResponse } from "./types";
 import { BusyIndicator } from "./ui/busy";
 import { ClosedLoopPanel } from "./ui/closedloop";
 import { ExportPanel } from "./ui/codeexport";
@@ -95,8 +93,16 @@ class App {
     this.closedLoop = new ClosedLoopPanel(layout.frequencyGrid, {
       curveStyle: (id, index) => this.drawing.curveStyle(id, index),
       onToggle,
-      runCheck: (freqHz, target, signal) => this.runClosedLoopCheck(freqHz, target, signal),
+      runCheck: async (freqHz, target, signal) => {
+        const key = designKey(store.state);
+        const request = trustCheckRequest(ids, store.state, this.session.analysis, freqHz, target);
+        return { response: await api.closedLoopCheck(request, signal), target, key };
+      },
       onBusy: (busy) => this.busy.task("check", busy),
+      simulated: {
+        points: (id) => this.session.sweeps?.points(id) ?? [],
+        setTarget: (target) => this.session.sweeps?.setTarget(target),
+      },
     });
     layout.frequencyGrid.insertBefore(this.closedLoop.container, charts.nyquist.card);
     this.closedLoop.setDesignKey(designKey(store.state));
@@ -165,6 +171,10 @@ class App {
       show: (view) => margins.renderStability(view),
       stale: (stale) => margins.setStabilityStale(stale),
       busy: (busy) => this.busy.task("stability", busy),
+    }, {
+      updated: () => this.closedLoop.simulatedUpdated(),
+      progress: (progress) => this.closedLoop.simulatedProgress(progress),
+      sent: (step) => traceSweep(step, this.session.dragging),
     });
 
     store.subscribe((design, change) => timed("change", () => this.onChange(design, change)));
@@ -255,23 +265,6 @@ class App {
     const design = this.store.state;
     const ids = this.presets.controllers.map((c) => c.id).filter((id) => design.visible[id]);
     download("resetlab-curves.csv", frequencyCurvesCsv(analysis, ids, design.harmonicN), "text/csv");
-  }
-
-  /** POST /api/closed_loop_check for the visible reset controllers of the current design. */
-  private async runClosedLoopCheck(freqHz: number[], target: ScenarioTarget, signal: AbortSignal) {
-    const design = this.store.state;
-    if (!plantSupportsTimeDomain(design.plant)) {
-      throw new Error(`the check simulates the loop: ${FRF_NO_TIME_MODEL} (${USE_A_MODEL})`);
-    }
-    const analysis = this.session.analysis;
-    if (!analysis) throw new Error("no analysis yet: wait for the plots");
-    const resetIds = new Set(analysis.results.filter(isResetResult).map((result) => result.id));
-    const controllers = controllerRequests(this.presets.controllers.map((c) => c.id), design)
-      .filter((controller) => resetIds.has(controller.preset) && design.visible[controller.preset]);
-    if (controllers.length === 0) throw new Error("no visible reset controller to check: show one in Controllers");
-    const key = designKey(design);
-    const response = await api.closedLoopCheck(closedLoopCheckRequest(design, controllers, freqHz, target), signal);
-    return { response, target, key };
   }
 }
 

@@ -4,6 +4,7 @@
 import type { Submission } from "./scheduler";
 import type { ChannelName } from "./session/session";
 import type { Change } from "./store";
+import type { SweepStep } from "./session/sweeps";
 
 export interface Trace {
   changes: { revision: number; live: boolean; t: number }[];
@@ -14,6 +15,8 @@ export interface Trace {
   live: { path: string; serverMs: number; roundTripMs: number; t: number }[];
   /** Per chart: drag steps drawn over the kept base and uPlot redraws that made one (ui/overlay CurveOverlay). */
   overlays: Record<string, { overBase: number; newBase: number }>;
+  /** Requests of the simulated closed-loop curves (session/sweeps), and whether a drag was on when each left. */
+  sweeps: { controller: string; freqs: number; dragging: boolean; t: number }[];
 }
 
 declare global {
@@ -25,7 +28,7 @@ declare global {
 /** Entries kept per list (the oldest are dropped). */
 const TRACE_LIMIT = 5000;
 
-export const trace: Trace = { changes: [], draws: [], work: [], live: [], overlays: {} };
+export const trace: Trace = { changes: [], draws: [], work: [], live: [], overlays: {}, sweeps: [] };
 
 export function installTrace(): void {
   window.__resetlabTrace = trace;
@@ -62,4 +65,8 @@ export function traceDraw(channel: ChannelName, submission: Submission<unknown>)
 
 export function traceLive(answer: { path: string; serverMs: number; roundTripMs: number }): void {
   pushBounded(trace.live, { ...answer, t: performance.now() });
+}
+
+export function traceSweep(step: SweepStep, dragging: boolean): void {
+  pushBounded(trace.sweeps, { controller: step.id, freqs: step.freqHz.length, dragging, t: performance.now() });
 }

@@ -1,12 +1,12 @@
 // Request bodies built from the design: what each route is asked for the design on screen. No DOM.
 
-import { plantRequest, type DesignState } from "../state";
+import { FRF_NO_TIME_MODEL, plantRequest, plantSupportsTimeDomain, USE_A_MODEL, type DesignState } from "../state";
 import type {
-  AnalyzeRequest, ClosedLoopCheckRequest, ControllerRequest, DesignCglpRequest, DesignSolveFor, ExportRequest,
+  AnalyzeRequest, AnalyzeResponse, ClosedLoopCheckRequest, ControllerRequest, DesignCglpRequest, DesignSolveFor, ExportRequest,
   ScenarioRequest, ScenarioTarget, SimulateRequest, SimulationSignal, StabilityRequest, TableRequest, TuneRequest,
 } from "../types";
 import type { TuneField } from "../tune";
-import { CHECK_HARMONICS } from "../closedloop";
+import { CHECK_HARMONICS, isResetResult } from "../closedloop";
 
 /** Frequency grid of every analysis: wide enough for ω_b = 0.01 Hz and the plant's delay (< 90° of delay phase per point). */
 export const FREQUENCY_GRID = { f_min_hz: 1e-3, f_max_hz: 1e4, points: 320 };
@@ -90,6 +90,20 @@ export function stabilityRequest(ids: readonly string[], design: DesignState): S
 export function closedLoopCheckRequest(design: DesignState, controllers: ControllerRequest[], freqHz: number[],
   target: ScenarioTarget): ClosedLoopCheckRequest {
   return { plant: plantRequest(design.plant), controllers, freq_hz: freqHz, harmonics: CHECK_HARMONICS, target };
+}
+
+/** The trust check of the visible reset controllers at `freqHz`; throws the reason it cannot run. */
+export function trustCheckRequest(ids: readonly string[], design: DesignState, analysis: AnalyzeResponse | null,
+  freqHz: number[], target: ScenarioTarget): ClosedLoopCheckRequest {
+  if (!plantSupportsTimeDomain(design.plant)) {
+    throw new Error(`the check simulates the loop: ${FRF_NO_TIME_MODEL} (${USE_A_MODEL})`);
+  }
+  if (!analysis) throw new Error("no analysis yet: wait for the plots");
+  const resetIds = new Set(analysis.results.filter(isResetResult).map((result) => result.id));
+  const controllers = controllerRequests(ids, design)
+    .filter((controller) => resetIds.has(controller.preset) && design.visible[controller.preset]);
+  if (controllers.length === 0) throw new Error("no visible reset controller to check: show one in Controllers");
+  return closedLoopCheckRequest(design, controllers, freqHz, target);
 }
 
 export function designCglpRequest(design: DesignState, targetLeadDeg: number, solveFor: DesignSolveFor):

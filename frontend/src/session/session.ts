@@ -16,6 +16,7 @@ import {
   type TimeChannelName,
 } from "./requests";
 import { StabilityTests, type StabilityOutput } from "./stability";
+import { ClosedLoopSweeps, type SweepOutput } from "./sweeps";
 
 export type ChannelName = "analyze" | TimeChannelName;
 
@@ -65,7 +66,7 @@ export interface SessionView {
   timed<T>(task: string, fn: () => T): T;
 }
 
-type Client = Pick<typeof api, "analyze" | "simulate" | "stability">;
+type Client = Pick<typeof api, "analyze" | "simulate" | "stability"> & Partial<Pick<typeof api, "closedLoopCheck">>;
 
 export class Session {
   /** The analysis the frequency plots show (a live one merged into the last full answer). */
@@ -77,6 +78,9 @@ export class Session {
   /** Whether the last change was part of a drag (short time horizons). */
   dragging = false;
   private readonly stability: StabilityTests;
+  /** The simulated closed-loop curves (with a client that checks and an output for them). */
+  readonly sweeps: ClosedLoopSweeps | null;
+  private readonly busyChannels = new Set<ChannelName>();
   private readonly analyzeChannel: LatestRequestChannel<AnalyzeJob, AnalyzeResponse>;
   private readonly timeChannels: Record<TimeChannelName, LatestRequestChannel<TimeJob, SimulateResponse>>;
   private readonly dependencies = new DependencyMap();
@@ -88,12 +92,15 @@ export class Session {
   private liveTimeTimer: ReturnType<typeof setTimeout> | null = null;
 
   constructor(private readonly controllerIds: readonly string[], private readonly store: { readonly state: DesignState },
-    private readonly client: Client, private readonly view: SessionView, stability: StabilityOutput) {
+    private readonly client: Client, private readonly view: SessionView, stability: StabilityOutput,
+    sweeps?: SweepOutput) {
     this.stability = new StabilityTests(controllerIds, client, stability);
+    const check = client.closedLoopCheck;
+    this.sweeps = check && sweeps ? new ClosedLoopSweeps({ closedLoopCheck: check }, sweeps) : null;
     this.analyzeChannel = new LatestRequestChannel((job, signal) => this.runAnalysis(job, signal), {
       onResult: (answer, submission) => this.onAnalysis(answer, submission),
       onError: (error) => this.onChannelError("analyze", error),
-      onBusyChange: (busy) => this.view.busy("analyze", busy),
+      onBusyChange: (busy) => this.channelBusy("analyze", busy),
     });
     const timeChannel = (name: TimeChannelName) =>
       new LatestRequestChannel<TimeJob, SimulateResponse>((job, signal) => this.client.simulate(job.body, signal), {
@@ -104,7 +111,7 @@ export class Session {
           if (!submission.live && name !== "noise") this.prefetchLiveTime(name);
         },
         onError: (error) => this.onChannelError(name, error),
-        onBusyChange: (busy) => this.view.busy(name, busy),
+        onBusyChange: (busy) => this.channelBusy(name, busy),
       });
     this.timeChannels = { step: timeChannel("step"), sine: timeChannel("sine"), noise: timeChannel("noise") };
   }
@@ -121,6 +128,7 @@ export class Session {
     const parts = change.parts;
     const commit = parts.size === 0;
     this.dragging = change.live;
+    if (!change.live && parts.has("visible") && this.closedLoopAnalysis) this.wantSweeps(design);
     if (commit || parts.has("params") || parts.has("plant") || parts.has("harmonicN")) {
       this.requestAnalysis(design, change.revision, change.live);
     }
@@ -132,6 +140,7 @@ export class Session {
     const analysisCurrent = this.latestAnalysis !== null &&
       JSON.stringify(this.latestAnalysis.request) === JSON.stringify(analyzeRequest(this.controllerIds, design));
     if (analysisCurrent && (commit || parts.has("scenario"))) this.requestTime(change.revision);
+    this.holdSweeps(); // after the requests above: they hold it
   }
 
   /** The controllers a drag of `param` will change, when known (the dependency map). */
@@ -184,7 +193,10 @@ export class Session {
     const previous = this.latestAnalysis;
     if (previous && !job.base) this.dependencies.learn(previous.request, previous.fingerprints, job.full, fingerprints);
     this.analysis = response;
-    if (job.body.closed_loop !== false) this.closedLoopAnalysis = response;
+    if (job.body.closed_loop !== false) {
+      this.closedLoopAnalysis = response;
+      if (!this.dragging) this.wantSweeps(this.store.state);
+    }
     this.latestAnalysis = { request: job.full, revision: submission.revision, fingerprints };
     this.view.issues("analyze", []);
     this.view.analysisReady({ ...submission, request: null });
@@ -291,6 +303,23 @@ export class Session {
     this.simulations[name] = { results };
     this.view.issues(name, []);
     this.view.simulationReady(name, submission);
+  }
+
+  private channelBusy(name: ChannelName, busy: boolean): void {
+    if (busy) this.busyChannels.add(name);
+    else this.busyChannels.delete(name);
+    this.view.busy(name, busy);
+    this.holdSweeps();
+  }
+
+  /** The simulated closed-loop curves wait for the end of a drag and for the plots' requests. */
+  private holdSweeps(): void {
+    this.sweeps?.hold(this.dragging || this.busyChannels.size > 0);
+  }
+
+  /** The simulated closed-loop curves of the controllers shown, for the committed design. */
+  private wantSweeps(design: DesignState): void {
+    this.sweeps?.want(design, this.controllerIds.filter((id) => design.visible[id] ?? true));
   }
 
   private submit<Request, Response>(name: ChannelName, channel: LatestRequestChannel<Request, Response>,

@@ -1,6 +1,7 @@
-// The closed-loop plot: pseudo-sensitivity S∞ (HOSIDF closed-loop harmonics, solid) against the DF prediction
-// (dashed) for a reference or a plant-input disturbance, with a trust check against simulation: the simulated
-// error peaks drawn as markers over the curves and listed in a table with their deviation in dB.
+// The closed-loop plot for a reference or a plant-input disturbance: the simulated error peak of the sampled loop
+// (solid, from the session's sweeps, with the bands where it does not reset twice per period shaded), the HOSIDF
+// pseudo-sensitivity S∞ (dashed) and the DF prediction (dotted); and a trust check against simulation at chosen
+// frequencies: markers over the curves and a table with the deviation in dB.
 
 import uPlot from "uplot";
 import { describeError } from "../api";
@@ -9,11 +10,15 @@ import {
   largestDifference, parseFrequencyList, pseudoSensitivityCurve, worstDeviation,
 } from "../closedloop";
 import type { ControllerStyle } from "../controllers";
-import { formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
+import { displayToFreqHz, formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
 import type { DesignState } from "../state";
-import type { AnalyzeResponse, ClosedLoopCheckResponse, ScenarioTarget } from "../types";
+import type { AnalyzeResponse, ClosedLoopCheckPoint, ClosedLoopCheckResponse, ScenarioTarget } from "../types";
+import type { SweepProgress } from "../session/sweeps";
 import { LineChart, type CurveSpec } from "./charts";
 import { el, setAttr, setHidden, setText, uniqueId } from "./dom";
+import {
+  drawSimulated, faded, renderBandLegend, renderHover, simulatedSeries, type SimulatedSeries,
+} from "./simulated";
 
 /** Suffix of the DF curve's series id: `<controller>~df`. */
 export const DF_SUFFIX = "~df";
@@ -31,6 +36,8 @@ export interface ClosedLoopPanelOptions {
   /** Run the check at `freqHz` for the current design; resolves with the answer and the design's key. */
   runCheck: (freqHz: number[], target: ScenarioTarget, signal: AbortSignal) => Promise<CheckRun>;
   onBusy: (busy: boolean) => void;
+  /** The simulated closed-loop curves (session/sweeps): the points per controller, for the target shown. */
+  simulated: { points(id: string): ClosedLoopCheckPoint[]; setTarget(target: ScenarioTarget): void };
 }
 
 const TITLES: Record<ScenarioTarget, string> = {
@@ -38,17 +45,17 @@ const TITLES: Record<ScenarioTarget, string> = {
   disturbance: "Closed-loop, plant-input disturbance: S∞ (HOSIDF) vs DF |P/(1+L)|",
 };
 
-/** `#rrggbb` with an alpha, for the dashed DF curves. */
-function faded(colour: string, alpha = "99"): string {
-  return /^#[0-9a-f]{6}$/i.test(colour) ? colour + alpha : colour;
-}
-
 export class ClosedLoopPanel {
   readonly container: HTMLElement;
   readonly chart: LineChart;
   private readonly targetSelect: HTMLSelectElement;
   private readonly caption: HTMLElement;
   private readonly gapLine: HTMLElement;
+  private readonly bandLegend: HTMLElement;
+  private readonly hover: HTMLElement;
+  private readonly simulatedStatus: HTMLElement;
+  private simulated: SimulatedSeries[] = [];
+  private hoverFreqHz: number | null = null;
   private readonly freqInput: HTMLInputElement;
   private readonly checkButton: HTMLButtonElement;
   private readonly status: HTMLElement;
@@ -69,13 +76,24 @@ export class ClosedLoopPanel {
       syncKey: "frequency", yClampMin: -150, yClampMax: 60,
       onToggle: (id, show) => options.onToggle(id.endsWith(DF_SUFFIX) ? id.slice(0, -DF_SUFFIX.length) : id, show),
     });
-    this.chart.drawHooks.push((u) => this.drawMarkers(u));
+    this.chart.drawHooks.push((u) => {
+      if (this.design) drawSimulated(u, this.simulated, this.design.units);
+      this.drawMarkers(u);
+    });
+    this.chart.onBuild = (u) => {
+      u.over.addEventListener("mousemove", (event) => {
+        const value = u.posToVal(event.offsetX, "x");
+        this.showHover(this.design && Number.isFinite(value) ? displayToFreqHz(value, this.design.units) : null);
+      });
+      u.over.addEventListener("mouseleave", () => this.showHover(null));
+    };
 
     this.targetSelect = el("select", { class: "small", "aria-label": "closed-loop input", "data-closed-loop-target": "" },
       el("option", { value: "reference" }, "reference r"),
       el("option", { value: "disturbance" }, "disturbance d (plant input)"));
     this.targetSelect.addEventListener("change", () => {
       this.target = this.targetSelect.value as ScenarioTarget;
+      this.options.simulated.setTarget(this.target);
       this.draw();
       this.drawTable();
     });
@@ -84,6 +102,10 @@ export class ClosedLoopPanel {
 
     this.caption = el("p", { class: "chart-caption", "data-closed-loop-assumption": "" });
     this.gapLine = el("p", { class: "chart-caption", "data-closed-loop-gap": "" });
+    this.bandLegend = el("p", { class: "chart-caption reset-bands", "data-reset-bands": "" });
+    this.hover = el("p", { class: "chart-caption closed-loop-hover", "data-closed-loop-hover": "", "aria-live": "off" });
+    this.simulatedStatus = el("span", { class: "hint", role: "status", "data-simulated-status": "" });
+    title.insertBefore(this.simulatedStatus, this.targetSelect);
 
     const inputId = uniqueId("check-freqs");
     this.freqInput = el("input", { type: "text", id: inputId, "data-check-input": "freq_hz", spellcheck: "false",
@@ -98,7 +120,7 @@ export class ClosedLoopPanel {
     this.status = el("span", { class: "hint", role: "status", "data-check-status": "" });
     this.error = el("div", { class: "param-error", role: "alert", "data-error-for": "closed-loop-check", hidden: true });
     this.table = el("table", { class: "data-table check-table", "data-table": "closed-loop-check", hidden: true });
-    this.container.append(this.caption, this.gapLine,
+    this.container.append(this.hover, this.bandLegend, this.caption, this.gapLine,
       el("div", { class: "row-buttons check-controls" },
         el("label", { for: inputId }, "check at (Hz)"), this.freqInput, this.checkButton, this.status),
       this.error, el("div", { class: "table-host" }, this.table));
@@ -154,9 +176,9 @@ export class ClosedLoopPanel {
       const show = design.visible[result.id] ?? true;
       const pseudo = pseudoSensitivityCurve(closed);
       const df = dfErrorCurve(result, target) ?? pseudo.map(() => null);
-      curves.push({ id: result.id, label: style.name, colour: style.colour, values: pseudo, show });
+      curves.push({ id: result.id, label: style.name, colour: style.colour, dash: [6, 3], values: pseudo, show });
       curves.push({ id: result.id + DF_SUFFIX, label: `${style.name} DF`, colour: faded(style.colour),
-        dash: [5, 4], values: df, show, legend: false });
+        dash: [1, 3], values: df, show, legend: false });
       const gap = show && isResetResult(result) ? largestDifference(pseudo, df) : null;
       if (gap && Math.abs(gap.db) >= 0.1) {
         gaps.push(`${style.name} ${gap.db > 0 ? "+" : ""}${formatNumber(gap.db, 3)} dB at ` +
@@ -165,11 +187,50 @@ export class ClosedLoopPanel {
     });
     this.chart.render(x, curves, `frequency (${unitLabel(design.units)})`);
     const assumption = withClosedLoop.map((r) => closedLoopOf(r, target)!.assumption).find(Boolean) ?? "";
-    setText(this.caption, "Solid: S∞, peak of the closed-loop error with its higher harmonics; dashed: the DF " +
-      `prediction |E₁|; markers: a check against simulation (ring predicted, dot simulated).` +
-      (assumption ? ` Assumption: ${assumption}.` : ""));
+    setText(this.caption, "Solid: the simulated error peak (the sampled loop in periodic steady state, 1 Hz–1 kHz, " +
+      "computed after each change); dashed: the HOSIDF prediction S∞, peak of the closed-loop error with its higher " +
+      "harmonics; dotted: the DF prediction |E₁|; markers: a check against simulation (ring predicted, dot " +
+      "simulated)." + (assumption ? ` Assumption: ${assumption}.` : ""));
     setAttr(this.caption, "title", assumption);
     setText(this.gapLine, gaps.length ? `Largest S∞ − DF: ${gaps.join(" · ")}` : "");
+    this.refreshSimulated();
+  }
+
+  /** The session has new simulated points (or another design): redraw the simulated curves over the plot. */
+  simulatedUpdated(): void {
+    if (!this.analysis || !this.design) return;
+    this.refreshSimulated();
+    this.chart.uplot?.redraw(false, false);
+  }
+
+  /** How far the session's sweep of the shown controllers has come. */
+  simulatedProgress(progress: SweepProgress): void {
+    this.chart.card.toggleAttribute("data-simulating", progress.running);
+    setText(this.simulatedStatus, progress.running
+      ? `simulating ${progress.done}/${progress.total} points…`
+      : progress.total > 0 && progress.done < progress.total ? `simulated ${progress.done}/${progress.total} points` : "");
+  }
+
+  private refreshSimulated(): void {
+    const analysis = this.analysis;
+    const design = this.design;
+    if (!analysis || !design) return;
+    this.simulated = analysis.results.flatMap((result, index) => {
+      if (!(design.visible[result.id] ?? true) || !closedLoopOf(result, this.target)) return [];
+      const points = this.options.simulated.points(result.id);
+      if (points.length === 0) return [];
+      const style = this.options.curveStyle(result.id, index);
+      return [simulatedSeries(result.id, style.name, style.colour, points)];
+    });
+    setAttr(this.chart.card, "data-simulated-shown", this.simulated.map((s) => s.id).join(","));
+    setAttr(this.chart.card, "data-simulated-target", this.target);
+    renderBandLegend(this.bandLegend, this.simulated);
+    this.showHover(this.hoverFreqHz);
+  }
+
+  private showHover(freqHz: number | null): void {
+    this.hoverFreqHz = freqHz;
+    if (this.design) renderHover(this.hover, this.simulated, freqHz, this.design.units);
   }
 
   private stale(): boolean {

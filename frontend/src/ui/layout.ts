@@ -108,7 +108,7 @@ export function buildCharts(layout: Layout, onToggle: (id: string, shown: boolea
     magnitude: frequencyChart("bode-magnitude", "Open loop |L| = |DF·P| (drag ω_i, ω_I2, ω_r, ω_b)", "|L| (dB)", 300, [-120, 200]),
     phase: frequencyChart("bode-phase", "Open loop phase ∠L (unwrapped)", "∠L (°)", 260, [-450, 45]),
     harmonic: frequencyChart("harmonic", "Harmonic", "dB", 240, [-200, 200]),
-    sensitivity: frequencyChart("sensitivity", "Sensitivity |1/(1+L)|", "|S| (dB)", 240, [-150, 40]),
+    sensitivity: frequencyChart("sensitivity", "Sensitivity |1/(1+L)|, DF: the first-harmonic approximation", "|S| (dB)", 240, [-150, 40]),
     nyquist: new NyquistChart(layout.frequencyGrid, { key: "nyquist", title: "Nyquist of the DF loop L", heightPx: 280 }),
     step: timeChart("step", "Step response (reference 1 µm)", "y (µm)"),
     sine: timeChart("sine-error", "Error, sine scenario", "e (µm)"),

@@ -1,0 +1,201 @@
+// The simulated closed-loop frequency response (POST /api/closed_loop_check over a grid) of the shown controllers:
+// requested only for a committed design while nothing else is computing (never during a drag), progressively (a
+// coarse grid, then the rest of the full grid, controller by controller), and remembered per design. No DOM.
+
+import type { api } from "../api";
+import { LruCache } from "../memo";
+import type { DesignState } from "../state";
+import type { ClosedLoopCheckPoint, ControllerRequest, ScenarioTarget } from "../types";
+import { closedLoopCheckRequest, controllerRequests, designKey } from "./requests";
+
+/** Points of the simulated curve: log-spaced from 1 Hz to 1 kHz, rounded to 4 significant digits. */
+export const SWEEP_POINTS = 40;
+export const SWEEP_GRID_HZ: readonly number[] = Array.from({ length: SWEEP_POINTS }, (_, i) =>
+  Number((10 ** ((3 * i) / (SWEEP_POINTS - 1))).toPrecision(4)));
+/** The coarse grid simulated first: every 4th point and the last. */
+export const COARSE_GRID_HZ: readonly number[] = SWEEP_GRID_HZ.filter((_, i) => i % 4 === 0 || i === SWEEP_POINTS - 1);
+/** The most frequencies one request carries (the route's limit). */
+export const MAX_SWEEP_FREQS_PER_REQUEST = 12;
+/** Designs × targets remembered, per controller. */
+const CACHE_CONTROLLER_CURVES = 96;
+
+/** One request of a sweep: one controller at some frequencies of the grid. */
+export interface SweepStep {
+  id: string;
+  freqHz: number[];
+}
+
+export interface SweepProgress {
+  /** Points simulated so far and the points of the whole sweep, for the shown controllers. */
+  done: number;
+  total: number;
+  running: boolean;
+}
+
+export interface SweepOutput {
+  /** New simulated points (or another design or target): redraw. */
+  updated(): void;
+  progress(progress: SweepProgress): void;
+  /** Each request sent, for the trace (the bench checks none leaves during a drag). */
+  sent?(step: SweepStep): void;
+}
+
+type Client = Pick<typeof api, "closedLoopCheck">;
+
+/** The key of a controller's simulated curve: the design (as the closed-loop check keys it), target, controller. */
+export const sweepKey = (design: DesignState, target: ScenarioTarget, id: string): string =>
+  `${designKey(design)}|${target}|${id}`;
+
+/**
+ * The requests that complete the curves of `ids`, given the points each has: the coarse grid for every controller
+ * first, then the rest of the grid, controller by controller, at most `maxFreqs` frequencies per request.
+ */
+export function sweepPlan(ids: readonly string[], has: (id: string) => ReadonlySet<number>,
+  maxFreqs = MAX_SWEEP_FREQS_PER_REQUEST): SweepStep[] {
+  const rest = SWEEP_GRID_HZ.filter((f) => !COARSE_GRID_HZ.includes(f));
+  const steps: SweepStep[] = [];
+  for (const stage of [COARSE_GRID_HZ, rest]) {
+    for (const id of ids) {
+      const known = has(id);
+      const missing = stage.filter((f) => !known.has(f));
+      for (let i = 0; i < missing.length; i += maxFreqs) steps.push({ id, freqHz: missing.slice(i, i + maxFreqs) });
+    }
+  }
+  return steps;
+}
+
+/** A band of frequencies where the resets per period differ from the two the HOSIDF assumes. */
+export interface ResetBand {
+  fromHz: number;
+  toHz: number;
+}
+
+/**
+ * The bands of `points` (ascending frequency) where the simulation did not reset twice per period (or was
+ * unstable): each run of such points, extended halfway (geometrically) to its neighbours.
+ */
+export function resetBands(points: readonly ClosedLoopCheckPoint[]): ResetBand[] {
+  const bands: ResetBand[] = [];
+  let start = -1;
+  points.forEach((point, i) => {
+    const broken = !point.resets_as_assumed;
+    if (broken && start < 0) start = i;
+    const last = i === points.length - 1;
+    if (start >= 0 && (!broken || last)) {
+      const end = broken ? i : i - 1;
+      const fromHz = start === 0 ? points[0].freq_hz : Math.sqrt(points[start - 1].freq_hz * points[start].freq_hz);
+      const toHz = end === points.length - 1 ? points[end].freq_hz
+        : Math.sqrt(points[end].freq_hz * points[end + 1].freq_hz);
+      bands.push({ fromHz, toHz });
+      start = -1;
+    }
+  });
+  return bands;
+}
+
+export class ClosedLoopSweeps {
+  private readonly cache = new LruCache<Map<number, ClosedLoopCheckPoint>>(CACHE_CONTROLLER_CURVES);
+  private design: DesignState | null = null;
+  private ids: readonly string[] = [];
+  private target: ScenarioTarget = "reference";
+  private held = true;
+  private abort: AbortController | null = null;
+  /** The sweep running: its design, target and controllers (as one key). */
+  private runningKey = "";
+
+  constructor(private readonly client: Client, private readonly output: SweepOutput) {}
+
+  /** The committed design and the controllers shown: their curves are completed when nothing holds the sweep. */
+  want(design: DesignState, ids: readonly string[]): void {
+    this.design = design;
+    this.ids = ids;
+    this.output.updated();
+    this.restart();
+  }
+
+  /** The closed-loop input the plot shows. */
+  setTarget(target: ScenarioTarget): void {
+    if (target === this.target) return;
+    this.target = target;
+    this.output.updated();
+    this.restart();
+  }
+
+  /** Held (a drag, or other plots computing): nothing new is sent, and a running sweep stops after its request. */
+  hold(held: boolean): void {
+    if (held === this.held) return;
+    this.held = held;
+    if (held) this.stop();
+    else this.restart();
+  }
+
+  /** The simulated points of controller `id` for the wanted design and the target shown, ascending. */
+  points(id: string): ClosedLoopCheckPoint[] {
+    if (!this.design) return [];
+    const known = this.cache.get(sweepKey(this.design, this.target, id));
+    return known ? [...known.values()].sort((a, b) => a.freq_hz - b.freq_hz) : [];
+  }
+
+  get shownTarget(): ScenarioTarget {
+    return this.target;
+  }
+
+  private curve(design: DesignState, target: ScenarioTarget, id: string): Map<number, ClosedLoopCheckPoint> {
+    const key = sweepKey(design, target, id);
+    let known = this.cache.get(key);
+    if (!known) {
+      known = new Map();
+      this.cache.put(key, known);
+    }
+    return known;
+  }
+
+  private stop(): void {
+    this.abort?.abort();
+    this.abort = null;
+    this.runningKey = "";
+  }
+
+  private restart(): void {
+    const design = this.design;
+    if (!design || this.held) return;
+    const key = JSON.stringify([designKey(design), this.target, this.ids]);
+    if (key === this.runningKey) return;
+    this.stop();
+    this.runningKey = key;
+    const abort = new AbortController();
+    this.abort = abort;
+    void this.run(design, this.target, this.ids, abort);
+  }
+
+  private progressOf(design: DesignState, target: ScenarioTarget, ids: readonly string[], running: boolean) {
+    const done = ids.reduce((sum, id) => sum + this.curve(design, target, id).size, 0);
+    this.output.progress({ done, total: ids.length * SWEEP_POINTS, running });
+  }
+
+  private async run(design: DesignState, target: ScenarioTarget, ids: readonly string[], abort: AbortController) {
+    const plan = sweepPlan(ids, (id) => new Set(this.curve(design, target, id).keys()));
+    const requests = new Map<string, ControllerRequest>(controllerRequests(ids, design).map((c) => [c.preset, c]));
+    this.progressOf(design, target, ids, plan.length > 0);
+    for (const step of plan) {
+      if (abort.signal.aborted) return;
+      this.output.sent?.(step);
+      try {
+        const response = await this.client.closedLoopCheck(
+          closedLoopCheckRequest(design, [requests.get(step.id)!], step.freqHz, target), abort.signal);
+        const curve = this.curve(design, target, step.id);
+        for (const point of response.results[0]?.points ?? []) curve.set(point.freq_hz, point);
+      } catch {
+        if (!abort.signal.aborted) this.runningKey = ""; // a failed request: the next commit tries again
+        break;
+      }
+      if (abort.signal.aborted) return;
+      this.output.updated();
+      this.progressOf(design, target, ids, true);
+    }
+    if (this.abort === abort) {
+      this.abort = null;
+      this.progressOf(design, target, ids, false);
+    }
+  }
+}
