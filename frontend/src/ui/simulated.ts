@@ -29,6 +29,17 @@ export function faded(colour: string, alpha = "99"): string {
   return /^#[0-9a-f]{6}$/i.test(colour) ? colour + alpha : colour;
 }
 
+/** The union of `bands`, as disjoint bands in ascending order. */
+export function unionOf(bands: readonly ResetBand[]): ResetBand[] {
+  const out: ResetBand[] = [];
+  for (const band of [...bands].sort((a, b) => a.fromHz - b.fromHz)) {
+    const last = out[out.length - 1];
+    if (last && band.fromHz <= last.toHz) last.toHz = Math.max(last.toHz, band.toHz);
+    else out.push({ ...band });
+  }
+  return out;
+}
+
 /** Shading where any shown controller breaks the two-resets assumption, a strip per controller, then the curves. */
 export function drawSimulated(u: uPlot, series: readonly SimulatedSeries[], units: FrequencyUnit): void {
   const ctx = u.ctx;
@@ -39,12 +50,12 @@ export function drawSimulated(u: uPlot, series: readonly SimulatedSeries[], unit
   ctx.beginPath();
   ctx.rect(left, top, width, height);
   ctx.clip();
-  ctx.fillStyle = "rgba(220, 40, 40, 0.07)";
-  for (const s of series) {
-    for (const band of s.bands) ctx.fillRect(xOf(band.fromHz), top, xOf(band.toHz) - xOf(band.fromHz), height);
+  ctx.fillStyle = "rgba(220, 40, 40, 0.10)";
+  for (const band of unionOf(series.flatMap((s) => s.bands))) {
+    ctx.fillRect(xOf(band.fromHz), top, xOf(band.toHz) - xOf(band.fromHz), height);
   }
   const strip = 4 * ratio;
-  series.forEach((s, row) => {
+  series.filter((s) => s.bands.length > 0).forEach((s, row) => {
     ctx.fillStyle = faded(s.colour, "cc");
     for (const band of s.bands) {
       ctx.fillRect(xOf(band.fromHz), top + height - (row + 1) * (strip + ratio), xOf(band.toHz) - xOf(band.fromHz), strip);

@@ -176,6 +176,12 @@ const TABLE_TARGETS = ["reference", "disturbance"] as const;
 type VibrationMetric = "rms" | "max" | "rms_ratio";
 
 /** The 60 s vibration matrix of the paper's Table 1: simulated (predicted) next to measured, in 100 nm. */
+/** Why a cell's predicted ratio to PID departs more than 3× from the paper's measurement (`flag`), or null. */
+export function cellFlag(cell: TableCell | undefined): string | null {
+  const flag = (cell as (TableCell & { flag?: string | null }) | undefined)?.flag;
+  return typeof flag === "string" && flag !== "" ? flag : null;
+}
+
 export class VibrationTable {
   private readonly table: HTMLTableElement;
   private readonly status: HTMLElement;
@@ -262,9 +268,12 @@ export class VibrationTable {
             Math.abs(c.freq_hz - freqHz) < 1e-9);
           const digits = metric === "max" ? 3 : 4;
           const unstable = cell?.stable === false;
+          const flag = cellFlag(cell);
+          const classes = [unstable ? "warning" : "", flag ? "flagged" : ""].filter(Boolean).join(" ");
           row.append(
             el("td", { "data-source": "predicted", "data-target": target, "data-freq-hz": freqHz,
-              class: unstable ? "warning" : null }, unstable ? "unstable" : formatNumber(this.value(cell, "predicted", metric), digits)),
+              class: classes || null, "data-flag": flag, title: flag ? `departs from the measurement: ${flag}` : null },
+            unstable ? "unstable" : formatNumber(this.value(cell, "predicted", metric), digits)),
             el("td", { "data-source": "measured", "data-target": target, "data-freq-hz": freqHz, class: "measured" },
               formatNumber(this.value(cell, "measured", metric), digits)));
         }
@@ -272,7 +281,9 @@ export class VibrationTable {
       body.append(row);
     });
     this.table.replaceChildren(
-      el("caption", {}, "Vibration matrix, 60 s sinusoids (error in 100 nm): simulation next to the paper's measurement"),
+      el("caption", {}, "Vibration matrix, 60 s sinusoids (error in 100 nm): simulation next to the paper's measurement",
+        this.cells.some((c) => cellFlag(c)) ? el("div", { class: "hint" }, "Marked ⚑: the predicted ratio to PID " +
+          "departs from the measured one by more than 3× (the reason on hover).") : null),
       el("thead", {}, groupRow, freqRow, sourceRow), body);
   }
 }
