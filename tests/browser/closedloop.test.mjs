@@ -5,7 +5,7 @@ import { after, before, describe, test } from "node:test";
 import assert from "node:assert/strict";
 import path from "node:path";
 import {
-  drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR, serverUrl, waitForNewAnalysis,
+  dragSlider, drawnAnalysisRevision, launchBrowser, marginText, newPage, openApp, SCREENSHOT_DIR, serverUrl, waitForNewAnalysis,
   PRESET_IDS, sharedBrowser,
 } from "./helpers.mjs";
 
@@ -27,6 +27,7 @@ describe("closed-loop harmonics and design helper", () => {
         assert.ok(shown.includes(`${id}~df`), `DF curve of ${id}`);
       }
       assert.match(await panel.locator("h3").innerText(), /pseudo-sensitivity S∞ \(HOSIDF\) vs DF sensitivity/);
+      assert.match(await page.locator("[data-chart=sensitivity] h3").innerText(), /first-harmonic approximation/);
       assert.match(await panel.locator("[data-closed-loop-assumption]").innerText(), /Assumption: .*reset/i);
       // it sits right after the DF sensitivity plot
       const order = await page.evaluate(() => [...document.querySelector("[data-chart=sensitivity]").parentElement.children]
@@ -42,6 +43,58 @@ describe("closed-loop harmonics and design helper", () => {
         .split(",").some((id) => id.startsWith("c_hpf")));
       await panel.locator("[data-closed-loop-target]").selectOption("reference");
       await panel.screenshot({ path: path.join(SCREENSHOT_DIR, "pseudo-sensitivity.png") });
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("after a release the simulated curves appear, PI(CI)D's band below 50 Hz is shaded, hover shows resets", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const card = page.locator("[data-chart=pseudo-sensitivity]");
+      // two controllers keep the sweeps short; the others' curves are not asked for
+      for (const id of PRESET_IDS.filter((id) => id !== "picid" && id !== "cglp_pi2d")) {
+        await page.locator(`[data-toggle=${id}]`).uncheck();
+      }
+      const revision = await drawnAnalysisRevision(page);
+      const sentBefore = await page.evaluate(() => window.__resetlabTrace.sweeps.length);
+      await dragSlider(page, "[data-param=k_p] input[type=range]", 0.04);
+      await waitForNewAnalysis(page, revision);
+      const kp = await page.locator("[data-param=k_p] input[type=number]").inputValue();
+      await page.waitForFunction(() => {
+        const chart = document.querySelector("[data-chart=pseudo-sensitivity]");
+        return !chart.hasAttribute("data-simulating") &&
+          chart.dataset.simulatedShown === "picid,cglp_pi2d" && document.querySelectorAll("[data-reset-band]").length > 0;
+      }, null, { timeout: 120_000 });
+      const sweeps = await page.evaluate((from) => window.__resetlabTrace.sweeps.slice(from), sentBefore);
+      assert.ok(sweeps.length > 0, "the release asked for the simulated curves");
+      assert.deepEqual(sweeps.filter((s) => s.dragging), [], "no simulated curve is asked for during a drag");
+      assert.ok(sweeps.every((s) => s.controller === "picid" || s.controller === "cglp_pi2d"), "only the shown ones");
+      assert.equal(await page.locator("[data-param=k_p] input[type=number]").inputValue(), kp);
+      // PI(CI)D resets far more than twice per period below 50 Hz: shaded from 1 Hz to beyond 40 Hz
+      const bands = await page.locator("[data-reset-band][data-controller=picid]").evaluateAll((nodes) =>
+        nodes.map((node) => [Number(node.dataset.fromHz), Number(node.dataset.toHz)]));
+      assert.ok(bands.some(([from, to]) => from <= 1.5 && to >= 40 && to < 200), `PI(CI)D bands ${JSON.stringify(bands)}`);
+      assert.match(await page.locator("[data-reset-bands]").innerText(), /resets ≠ 2 times per period/);
+      // hovering 10 Hz (4 of the axis' 7 decades from 1 mHz) shows PI(CI)D's resets per period there
+      await card.evaluate((node) => node.scrollIntoView({ block: "center" }));
+      const over = await card.locator(".u-over").boundingBox();
+      await page.mouse.move(over.x + over.width * 4 / 7, over.y + over.height / 2);
+      const entry = page.locator("[data-closed-loop-hover] [data-hover-controller=picid]");
+      await entry.waitFor();
+      const freq = Number(await entry.getAttribute("data-freq-hz"));
+      assert.ok(freq > 7 && freq < 14, `hover at ${freq} Hz`);
+      assert.ok(Number(await entry.getAttribute("data-resets-per-period")) > 4);
+      assert.match(await entry.innerText(), /resets\/period, simulated .* dB vs predicted .* dB/);
+      assert.match(await page.locator("[data-closed-loop-hover]").innerText(), /PI\(CI\)D: /);
+      const shot = await page.locator("[data-plot=pseudo_sensitivity]").boundingBox(); // in view, still hovered
+      await page.screenshot({ path: path.join(SCREENSHOT_DIR, "closed-loop-simulated.png"), clip: shot });
+      // the same design again: nothing new is asked for
+      const sent = await page.evaluate(() => window.__resetlabTrace.sweeps.length);
+      await page.locator("[data-toggle=cglp_pi2d]").uncheck();
+      await page.locator("[data-toggle=cglp_pi2d]").check();
+      await page.waitForFunction(() => document.querySelector("[data-chart=pseudo-sensitivity]").dataset.simulatedShown ===
+        "picid,cglp_pi2d");
+      assert.equal(await page.evaluate(() => window.__resetlabTrace.sweeps.length), sent);
       assert.deepEqual(problems, []);
     });
   });

@@ -41,8 +41,8 @@ export interface ClosedLoopPanelOptions {
 }
 
 const TITLES: Record<ScenarioTarget, string> = {
-  reference: "Closed-loop error: simulated, pseudo-sensitivity S∞ (HOSIDF) vs DF sensitivity |1/(1+L)|",
-  disturbance: "Closed-loop error, plant-input disturbance: simulated, S∞ (HOSIDF) vs DF |P/(1+L)|",
+  reference: "Simulated vs pseudo-sensitivity S∞ (HOSIDF) vs DF sensitivity |1/(1+L)|",
+  disturbance: "Plant-input disturbance: simulated vs S∞ (HOSIDF) vs DF |P/(1+L)|",
 };
 
 export class ClosedLoopPanel {
