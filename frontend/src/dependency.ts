@@ -7,7 +7,7 @@
 
 import type { AnalyzeRequest, AnalyzeResponse } from "./types";
 
-type Params = Record<string, number | boolean>;
+type Params = Record<string, number | boolean | string>;
 
 /** The one parameter whose value differs between two requests for the same plant and grid, else null. */
 export function singleChangedParam(before: AnalyzeRequest, after: AnalyzeRequest): string | null {

@@ -39,4 +39,9 @@ export const RESULT_REST: Pick<AnalyzeResult, "harmonic_loops" | "loop_phase_deg
   harmonic_loops: {}, loop_phase_deg: null, sensitivity: { re: [], im: [] }, undefined_points: 0 };
 
 export const METRICS: SimulationMetrics = { rms: 0, max: 0, overshoot_pct: null, rise_time_s: null, settling_time_s: null,
-  resets: 0, resets_in_window: 0, controller_state_peak: 0 };
+  resets: 0, resets_in_window: 0, controller_state_peak: 0, hidden_state_peak: null, hidden_state_ratio: null,
+  hidden_state_drift: false };
+
+/** What a closed-loop check point carries besides its frequency, peaks and resets: a converged steady state. */
+export const CHECK_POINT_REST = { stable: true, predicted_harmonics: {}, simulated_harmonics: {}, converged: true,
+  settled_s: 1, residual: 1e-7, orbit_samples: 100 };

@@ -8,14 +8,14 @@ vi.hoisted(() => { // uPlot asks for the device pixel ratio when it loads
 import { cellFlag, VibrationTable } from "../src/ui/tables";
 import { renderBandLegend, renderHover, simulatedSeries, unionOf } from "../src/ui/simulated";
 import type { ClosedLoopCheckPoint, TableCell } from "../src/types";
-import { PRESETS } from "./fixtures";
+import { CHECK_POINT_REST, PRESETS } from "./fixtures";
 
 const tick = () => new Promise((resolve) => setTimeout(resolve, 0));
 
 function cell(preset: string, target: "reference" | "disturbance", freqHz: number, flag: string | null): TableCell {
   return { preset, target, freq_hz: freqHz, amplitude: 1, predicted_rms: 5, predicted_max: 9, measured_rms: 5,
     measured_max: 9, predicted_rms_ratio: 55, measured_rms_ratio: 1.06, predicted_max_ratio: 1, measured_max_ratio: 1,
-    stable: true, ...{ flag } };
+    stable: true, flag };
 }
 
 describe("the vibration matrix", () => {
@@ -45,13 +45,13 @@ describe("the vibration matrix", () => {
     expect(cellFlag(cell("pid", "reference", 10, null))).toBeNull();
     expect(cellFlag(cell("pid", "reference", 10, ""))).toBeNull();
     expect(cellFlag(undefined)).toBeNull();
-    expect(cellFlag({ ...cell("pid", "reference", 10, null), flag: undefined } as TableCell)).toBeNull();
+    expect(cellFlag({ ...cell("pid", "reference", 10, null), flag: undefined } as unknown as TableCell)).toBeNull();
   });
 });
 
 function point(freqHz: number, resets: number): ClosedLoopCheckPoint {
   return { freq_hz: freqHz, predicted_peak_db: -40, simulated_peak_db: -30, deviation_db: 10, resets_per_period: resets,
-    resets_as_assumed: resets === 2, stable: true, predicted_harmonics: {}, simulated_harmonics: {} };
+    resets_as_assumed: resets === 2, sim_freq_hz: freqHz, ...CHECK_POINT_REST };
 }
 
 describe("the simulated curves' legend and hover", () => {

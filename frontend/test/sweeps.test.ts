@@ -8,7 +8,7 @@ import { DesignStore } from "../src/store";
 import type {
   AnalyzeRequest, AnalyzeResponse, ClosedLoopCheckPoint, ClosedLoopCheckRequest, ClosedLoopCheckResponse,
 } from "../src/types";
-import { NO_MARGINS, PRESETS, RESULT_REST } from "./fixtures";
+import { CHECK_POINT_REST, NO_MARGINS, PRESETS, RESULT_REST } from "./fixtures";
 
 const IDS = PRESETS.controllers.map((c) => c.id);
 const tick = () => new Promise((resolve) => setTimeout(resolve, 0));
@@ -18,7 +18,7 @@ const settle = async () => {
 
 function point(freqHz: number, resets: number): ClosedLoopCheckPoint {
   return { freq_hz: freqHz, predicted_peak_db: -10, simulated_peak_db: -8, deviation_db: 2, resets_per_period: resets,
-    resets_as_assumed: Math.abs(resets - 2) < 0.05, stable: true, predicted_harmonics: {}, simulated_harmonics: {} };
+    resets_as_assumed: Math.abs(resets - 2) < 0.05, sim_freq_hz: freqHz, ...CHECK_POINT_REST };
 }
 
 /** A check server: PI(CI)D resets 10 times per period below 50 Hz, every other controller twice. */

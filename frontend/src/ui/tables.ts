@@ -178,7 +178,7 @@ type VibrationMetric = "rms" | "max" | "rms_ratio";
 /** The 60 s vibration matrix of the paper's Table 1: simulated (predicted) next to measured, in 100 nm. */
 /** Why a cell's predicted ratio to PID departs more than 3× from the paper's measurement (`flag`), or null. */
 export function cellFlag(cell: TableCell | undefined): string | null {
-  const flag = (cell as (TableCell & { flag?: string | null }) | undefined)?.flag;
+  const flag = cell?.flag;
   return typeof flag === "string" && flag !== "" ? flag : null;
 }
 
