@@ -99,6 +99,29 @@ describe("closed-loop harmonics and design helper", () => {
     });
   });
 
+  test("the vibration matrix marks the cells the model gets more than 3× off the measurement, the reason on hover", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      await page.locator("[data-action=run-table]").click();
+      await page.waitForFunction(() => /done in/.test(document.querySelector("[data-table-status]").textContent), null,
+        { timeout: 120_000 });
+      const flagged = page.locator("[data-table=vibration] td[data-source=predicted][data-flag]");
+      assert.ok(await flagged.count() > 0, "some cells are flagged");
+      for (const cell of await flagged.all()) {
+        const flag = await cell.getAttribute("data-flag");
+        assert.match(flag, /measured/);
+        assert.ok((await cell.getAttribute("title")).includes(flag), "the reason is the cell's title");
+        assert.match(await cell.getAttribute("class"), /flagged/);
+      }
+      assert.equal(await page.locator("[data-table=vibration] td.flagged:not([data-flag])").count(), 0);
+      assert.match(await page.locator("[data-table=vibration] caption").innerText(), /more than 3×/);
+      const first = flagged.first();
+      await first.scrollIntoViewIfNeeded();
+      await page.locator("[data-table=vibration]").screenshot({ path: path.join(SCREENSHOT_DIR, "vibration-flags.png") });
+      assert.deepEqual(problems, []);
+    });
+  });
+
   test("check against simulation fills the table; CgLp-PI²D deviates by less than 1 dB", async () => {
     await withPage(async ({ page, problems }) => {
       await openApp(page);
