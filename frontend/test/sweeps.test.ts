@@ -117,6 +117,15 @@ describe("ClosedLoopSweeps", () => {
     expect(s.points("picid")).toHaveLength(40);
   });
 
+  it("a measured FRF plant has no curves and asks nothing", async () => {
+    const { sweeps: s, server } = sweeps();
+    s.hold(false);
+    s.want({ ...design, plant: { kind: "frd", name: "measured", freqHz: [1, 2], re: [1, 1], im: [0, 0] } }, ["picid"]);
+    await settle();
+    expect(server.requests).toHaveLength(0);
+    expect(s.points("picid")).toEqual([]);
+  });
+
   it("the disturbance is another curve", async () => {
     const { sweeps: s, server } = sweeps();
     s.hold(false);

@@ -4,7 +4,7 @@
 
 import type { api } from "../api";
 import { LruCache } from "../memo";
-import type { DesignState } from "../state";
+import { plantSupportsTimeDomain, type DesignState } from "../state";
 import type { ClosedLoopCheckPoint, ControllerRequest, ScenarioTarget } from "../types";
 import { closedLoopCheckRequest, controllerRequests, designKey } from "./requests";
 
@@ -105,10 +105,13 @@ export class ClosedLoopSweeps {
 
   constructor(private readonly client: Client, private readonly output: SweepOutput) {}
 
-  /** The committed design and the controllers shown: their curves are completed when nothing holds the sweep. */
+  /**
+   * The committed design and the controllers shown: their curves are completed when nothing holds the sweep. A
+   * measured FRF plant has no model to simulate: no curves.
+   */
   want(design: DesignState, ids: readonly string[]): void {
     this.design = design;
-    this.ids = ids;
+    this.ids = plantSupportsTimeDomain(design.plant) ? ids : [];
     this.output.updated();
     this.restart();
   }
@@ -131,7 +134,7 @@ export class ClosedLoopSweeps {
 
   /** The simulated points of controller `id` for the wanted design and the target shown, ascending. */
   points(id: string): ClosedLoopCheckPoint[] {
-    if (!this.design) return [];
+    if (!this.design || !this.ids.includes(id)) return [];
     const known = this.cache.get(sweepKey(this.design, this.target, id));
     return known ? [...known.values()].sort((a, b) => a.freq_hz - b.freq_hz) : [];
   }
@@ -163,6 +166,10 @@ export class ClosedLoopSweeps {
     if (key === this.runningKey) return;
     this.stop();
     this.runningKey = key;
+    if (this.ids.length === 0) {
+      this.output.progress({ done: 0, total: 0, running: false });
+      return;
+    }
     const abort = new AbortController();
     this.abort = abort;
     void this.run(design, this.target, this.ids, abort);
