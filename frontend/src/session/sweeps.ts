@@ -14,8 +14,9 @@ export const SWEEP_GRID_HZ: readonly number[] = Array.from({ length: SWEEP_POINT
   Number((10 ** ((3 * i) / (SWEEP_POINTS - 1))).toPrecision(4)));
 /** The coarse grid simulated first: every 4th point and the last. */
 export const COARSE_GRID_HZ: readonly number[] = SWEEP_GRID_HZ.filter((_, i) => i % 4 === 0 || i === SWEEP_POINTS - 1);
-/** The most frequencies one request carries (the route takes up to 200). */
-export const MAX_SWEEP_FREQS_PER_REQUEST = 200;
+/** The most frequencies one request carries (the route takes up to 200): small requests, so that a drag starting
+ * meanwhile waits for little server work (one controller × 15 frequencies ≈ 70 ms). */
+export const MAX_SWEEP_FREQS_PER_REQUEST = 15;
 /** Designs × targets remembered, per controller. */
 const CACHE_CONTROLLER_CURVES = 96;
 

@@ -104,8 +104,7 @@ export class ClosedLoopPanel {
     this.gapLine = el("p", { class: "chart-caption", "data-closed-loop-gap": "" });
     this.bandLegend = el("p", { class: "chart-caption reset-bands", "data-reset-bands": "" });
     this.hover = el("p", { class: "chart-caption closed-loop-hover", "data-closed-loop-hover": "", "aria-live": "off" });
-    this.simulatedStatus = el("span", { class: "hint", role: "status", "data-simulated-status": "" });
-    title.insertBefore(this.simulatedStatus, this.targetSelect);
+    this.simulatedStatus = el("p", { class: "chart-caption", role: "status", "data-simulated-status": "" });
 
     const inputId = uniqueId("check-freqs");
     this.freqInput = el("input", { type: "text", id: inputId, "data-check-input": "freq_hz", spellcheck: "false",
@@ -120,7 +119,7 @@ export class ClosedLoopPanel {
     this.status = el("span", { class: "hint", role: "status", "data-check-status": "" });
     this.error = el("div", { class: "param-error", role: "alert", "data-error-for": "closed-loop-check", hidden: true });
     this.table = el("table", { class: "data-table check-table", "data-table": "closed-loop-check", hidden: true });
-    this.container.append(this.hover, this.bandLegend, this.caption, this.gapLine,
+    this.container.append(this.simulatedStatus, this.hover, this.bandLegend, this.caption, this.gapLine,
       el("div", { class: "row-buttons check-controls" },
         el("label", { for: inputId }, "check at (Hz)"), this.freqInput, this.checkButton, this.status),
       this.error, el("div", { class: "table-host" }, this.table));
