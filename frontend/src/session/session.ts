@@ -193,14 +193,13 @@ export class Session {
     const previous = this.latestAnalysis;
     if (previous && !job.base) this.dependencies.learn(previous.request, previous.fingerprints, job.full, fingerprints);
     this.analysis = response;
-    if (job.body.closed_loop !== false) {
-      this.closedLoopAnalysis = response;
-      if (!this.dragging) this.wantSweeps(this.store.state);
-    }
+    if (job.body.closed_loop !== false) this.closedLoopAnalysis = response;
     this.latestAnalysis = { request: job.full, revision: submission.revision, fingerprints };
     this.view.issues("analyze", []);
     this.view.analysisReady({ ...submission, request: null });
     this.requestTime(submission.revision);
+    // after the time plots' requests, which hold the sweeps until they are answered
+    if (job.body.closed_loop !== false && !this.dragging) this.wantSweeps(this.store.state);
   }
 
   /**
