@@ -356,6 +356,10 @@ async function main() {
     console.log(`  input → frequency plots redrawn: ${fmt(single.frequencyMs)}`);
     console.log(`  input → frequency + step + sine plots: ${fmt(single.allMs)}`);
     if (page.problems.length) console.log(`\nconsole problems: ${page.problems.join("; ")}`);
+    const sweeps = await page.evaluate(() => window.__resetlabTrace.sweeps ?? []);
+    const sweepsInDrags = sweeps.filter((s) => s.dragging).length;
+    console.log(`\nsimulated closed-loop curves: ${sweeps.length} requests, ${sweepsInDrags} sent during a drag  [goal 0]`);
+    if (sweepsInDrags > 0) pass = false;
     const stolen = (100 * (stealAfter.steal - stealBefore.steal)) / (stealAfter.total - stealBefore.total);
     console.log(`\nmachine (before each drag): a fixed CPython loop took ${byDrag(machineMs.alone)}; two at once ` +
       `${byDrag(machineMs.twoAtOnce)}; the hypervisor took ` +
