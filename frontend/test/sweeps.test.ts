@@ -1,6 +1,6 @@
 import { describe, expect, it } from "vitest";
 import {
-  ClosedLoopSweeps, COARSE_GRID_HZ, resetBands, SWEEP_GRID_HZ, sweepPlan, type SweepProgress,
+  ClosedLoopSweeps, COARSE_GRID_HZ, resetBands, SWEEP_GRID_HZ, SWEEP_QUIET_MS, sweepPlan, type SweepProgress,
 } from "../src/session/sweeps";
 import { Session } from "../src/session/session";
 import { defaultDesign, specFromPresets } from "../src/state";
@@ -12,6 +12,7 @@ import { CHECK_POINT_REST, NO_MARGINS, PRESETS, RESULT_REST } from "./fixtures";
 
 const IDS = PRESETS.controllers.map((c) => c.id);
 const tick = () => new Promise((resolve) => setTimeout(resolve, 0));
+const quiet = () => new Promise((resolve) => setTimeout(resolve, SWEEP_QUIET_MS + 50));
 const settle = async () => {
   for (let i = 0; i < 200; i++) await tick();
 };
@@ -66,7 +67,7 @@ describe("ClosedLoopSweeps", () => {
     const server = checkServer();
     const progress: SweepProgress[] = [];
     let updates = 0;
-    const sweeps = new ClosedLoopSweeps(server, { updated: () => updates++, progress: (p) => progress.push(p) });
+    const sweeps = new ClosedLoopSweeps(server, { updated: () => updates++, progress: (p) => progress.push(p) }, 0);
     return { sweeps, server, progress, updates: () => updates };
   }
 
@@ -126,6 +127,21 @@ describe("ClosedLoopSweeps", () => {
     expect(s.points("picid")).toEqual([]);
   });
 
+  it("starts a quiet while after the last hold; a hold within it sends nothing", async () => {
+    const server = checkServer();
+    const s = new ClosedLoopSweeps(server, { updated: () => undefined, progress: () => undefined }, 30);
+    s.want(design, ["picid"]);
+    s.hold(false);
+    await tick();
+    s.hold(true);
+    await new Promise((resolve) => setTimeout(resolve, 50));
+    expect(server.requests).toHaveLength(0);
+    s.hold(false);
+    await new Promise((resolve) => setTimeout(resolve, 50));
+    await settle();
+    expect(s.points("picid")).toHaveLength(40);
+  });
+
   it("the disturbance is another curve", async () => {
     const { sweeps: s, server } = sweeps();
     s.hold(false);
@@ -157,6 +173,8 @@ describe("the session's sweeps", () => {
     store.setVisible("pid", false);
     session.start(store.state, store.revision);
     await settle();
+    await quiet();
+    await settle();
     const shown = new Set(server.requests.map((r) => r.controllers[0].preset));
     expect(shown.has("pid")).toBe(false);
     expect(shown.has("picid")).toBe(true);
@@ -167,6 +185,8 @@ describe("the session's sweeps", () => {
     await settle();
     expect(server.requests.length).toBe(before);
     store.commit();
+    await settle();
+    await quiet();
     await settle();
     expect(server.requests.length).toBeGreaterThan(before);
     expect(server.requests.at(-1)!.controllers[0].params.k_p).toBe(4.5);

@@ -17,6 +17,8 @@ export const COARSE_GRID_HZ: readonly number[] = SWEEP_GRID_HZ.filter((_, i) => 
 /** The most frequencies one request carries (the route takes up to 200): small requests, so that a drag starting
  * meanwhile waits for little server work (one controller × 15 frequencies ≈ 70 ms). */
 export const MAX_SWEEP_FREQS_PER_REQUEST = 15;
+/** A sweep starts this long after the last hold ends (a release that is followed by another grab asks nothing). */
+export const SWEEP_QUIET_MS = 400;
 /** Designs × targets remembered, per controller. */
 const CACHE_CONTROLLER_CURVES = 96;
 
@@ -103,8 +105,10 @@ export class ClosedLoopSweeps {
   private abort: AbortController | null = null;
   /** The sweep running: its design, target and controllers (as one key). */
   private runningKey = "";
+  private quietTimer: ReturnType<typeof setTimeout> | null = null;
 
-  constructor(private readonly client: Client, private readonly output: SweepOutput) {}
+  constructor(private readonly client: Client, private readonly output: SweepOutput,
+    private readonly quietMs = SWEEP_QUIET_MS) {}
 
   /**
    * The committed design and the controllers shown: their curves are completed when nothing holds the sweep. A
@@ -129,8 +133,16 @@ export class ClosedLoopSweeps {
   hold(held: boolean): void {
     if (held === this.held) return;
     this.held = held;
+    if (this.quietTimer !== null) clearTimeout(this.quietTimer);
+    this.quietTimer = null;
     if (held) this.stop();
-    else this.restart();
+    else if (this.quietMs <= 0) this.restart();
+    else {
+      this.quietTimer = setTimeout(() => {
+        this.quietTimer = null;
+        this.restart();
+      }, this.quietMs);
+    }
   }
 
   /** The simulated points of controller `id` for the wanted design and the target shown, ascending. */
@@ -162,7 +174,7 @@ export class ClosedLoopSweeps {
 
   private restart(): void {
     const design = this.design;
-    if (!design || this.held) return;
+    if (!design || this.held || this.quietTimer !== null) return;
     const key = JSON.stringify([designKey(design), this.target, this.ids]);
     if (key === this.runningKey) return;
     this.stop();
