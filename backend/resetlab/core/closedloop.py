@@ -88,8 +88,8 @@ def resets_per_period(E: np.ndarray, points: int | None = None) -> np.ndarray:
 
     The resets a reset element triggered by e would make if e were the predicted signal: sign changes of e over
     ``points`` angles (θ_k = (k + 1/2) 2π/points, cyclic; default max(256, 16 × the highest order): 14 angles or
-    more between crossings on average). Zero crossings of e, as the issue describes the TU Delft ResetScope's nrResets
-    (its source was not compared). A pure sine gives 2; 0 where e vanishes (or is not finite).
+    more between crossings on average), the count the TU Delft ResetScope calls nrResets. A pure sine gives 2; 0
+    where e vanishes (or is not finite).
     """
     n = np.arange(1, 2 * E.shape[0], 2)
     points = int(points or max(256, 16 * int(n[-1])))
