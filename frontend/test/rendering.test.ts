@@ -77,6 +77,14 @@ describe("the simulated curves' legend and hover", () => {
     expect(entry.dataset.freqHz).toBe("10");
     expect(entry.textContent).toMatch(/14 resets\/period, simulated -30 dB vs predicted -40 dB/);
     expect(entry.classList.contains("warning")).toBe(true);
+    expect(entry.dataset.converged).toBe("true");
+    expect(entry.textContent).not.toMatch(/not settled/);
+    const unsettled = simulatedSeries("c_ibhpf", "C(IbHPF)", "#333333",
+      [{ ...point(2, 74), converged: false, settled_s: 3.2 }]);
+    renderHover(host, [unsettled], 2, "hz");
+    const late = host.querySelector<HTMLElement>("[data-hover-controller=c_ibhpf]")!;
+    expect(late.dataset.converged).toBe("false");
+    expect(late.textContent).toMatch(/\(not settled after 3\.2 s\)$/);
     renderHover(host, [picid], null, "hz");
     expect(host.hasAttribute("data-freq-hz")).toBe(false);
   });

@@ -146,9 +146,11 @@ export function renderHover(host: HTMLElement, series: readonly SimulatedSeries[
     swatch.style.background = s.colour;
     return [el("span", { class: point.resets_as_assumed ? "hover-entry" : "hover-entry warning",
       "data-hover-controller": s.id, "data-freq-hz": String(point.freq_hz),
-      "data-resets-per-period": resets === null ? "" : String(resets) },
+      "data-resets-per-period": resets === null ? "" : String(resets), "data-converged": String(point.converged) },
     swatch, `${s.name}: ${resets === null || !Number.isFinite(resets) ? "—" : formatNumber(resets, 3)} resets/period, ` +
-      `simulated ${db(point.simulated_peak_db)} vs predicted ${db(point.predicted_peak_db)}`)];
+      `simulated ${db(point.simulated_peak_db)} vs predicted ${db(point.predicted_peak_db)}` +
+      // a lane stopped at its cap: its peak still carries part of the transient
+      (point.converged ? "" : ` (not settled after ${formatNumber(point.settled_s, 2)} s)`))];
   });
   host.replaceChildren(
     `at ${formatNumber(freqHzToDisplay(freqHz, units), 3)} ${unitLabel(units)} (nearest simulated point): `,
