@@ -8,7 +8,6 @@ resets, step metrics) with the decimated signals and the cumulative PSD of e.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -18,6 +17,7 @@ import numpy as np
 import scipy.signal as sig
 
 from .blocks import ResetStateSpace
+from .cache import LRU
 from .controller import Controller
 from .discrete import DiscreteController, DiscretePlant, discretise_controller, discretise_plant, run_kernel
 from .errors import ResetLabError
@@ -224,18 +224,22 @@ HIDDEN_RATIO = 10.0
 HIDDEN_GROWTH = 2.0
 
 
-@functools.lru_cache(maxsize=256)
-def _unobservable_basis_cached(key: bytes, n: int) -> np.ndarray:
-    flat = np.frombuffer(key, float)
-    return _unobservable_basis(flat[: n * n].reshape(n, n), flat[n * n :].reshape(1, n))
-
-
 def unobservable_basis(A: np.ndarray, C: np.ndarray) -> np.ndarray:
-    """Orthonormal real basis (n × m) of the unobservable subspace of (A, C) (:func:`_unobservable_basis`), cached by
-    content (a simulation asks for it per controller and run)."""
-    A, C = np.asarray(A, float), np.asarray(C, float).reshape(1, -1)
-    n = A.shape[0]
-    return _unobservable_basis_cached(np.concatenate([A.ravel(), C.ravel()]).tobytes(), n).copy()
+    """Orthonormal real basis (n × m) of the unobservable subspace of (A, C) (:func:`_unobservable_basis`)."""
+    return _unobservable_basis(np.asarray(A, float), np.asarray(C, float).reshape(1, -1))
+
+
+# by the system's content: a simulation asks for the basis per controller and run
+_HIDDEN_BASES = LRU(256)
+
+
+def _hidden_basis(sys: ResetStateSpace) -> np.ndarray:
+    V = _HIDDEN_BASES.get(sys.content_key)
+    if V is None:
+        V = unobservable_basis(sys.A, sys.C)
+        V.setflags(write=False)
+        _HIDDEN_BASES.put(sys.content_key, V)
+    return V
 
 
 def _unobservable_basis(A: np.ndarray, C: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
@@ -305,7 +309,7 @@ def _replay_hidden(Ad, Bt, gam, rst, e, V):  # pragma: no cover - compiled
 def hidden_state_metrics(sys: ResetStateSpace, dc: DiscreteController, e: np.ndarray) -> dict[str, float | bool | None]:
     """``hidden_state_peak`` (peak of the unobservable part of x_c, None without one), ``hidden_state_ratio`` (that
     peak over the peak of the part the loop sees) and ``hidden_state_drift`` (see :data:`HIDDEN_RATIO`)."""
-    V = unobservable_basis(np.asarray(sys.A, float), np.asarray(sys.C, float))
+    V = _hidden_basis(sys)
     if V.shape[1] == 0 or e.size < 3:
         return {"hidden_state_peak": None, "hidden_state_ratio": None, "hidden_state_drift": False}
     hid, obs = _replay_hidden(dc.Ad, dc.Bt, dc.gamma, dc.is_reset, np.ascontiguousarray(e, float), V)
