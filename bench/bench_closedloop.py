@@ -3,9 +3,11 @@
 The eight presets × 40 log-spaced frequencies (1 Hz – 1 kHz), unit sine on the reference, on the stage model:
 
 1. the previous check (one simulate() per controller and frequency, settling max(1 s, 30/f) then 20 periods)
-   against the periodic-steady-state check (:func:`resetlab.core.closedloop.check_many`), same process, medians;
-2. the largest deviation of the new error peaks from long runs (12 s at f itself, max |e| over the last 4 s), over
-   the lanes that reached steady state and, separately, over those that did not;
+   against the periodic-steady-state check (:func:`resetlab.core.closedloop.check_many`) with each controller's
+   settling cap and with one 3 s cap for all (``max_settle_s=3``), same process, medians;
+2. the largest deviation of the error peaks from long runs (at f itself: 12 s, max |e| over the last 4 s; 400 s and
+   the last 10 s for a controller whose settling cap exceeds 3 s), over the lanes that reached steady state and,
+   separately, over those that did not, with each controller's caps and with 3 s caps;
 3. the cost of the predictions' resets per period in the full analysis: the eight presets' default analyze
    (1e-3–1e4 Hz, 320 points, n <= 9, margins and closed loops) with ``closedloop.resets_per_period`` and with it
    replaced by a no-op (as before it existed), alternating, medians.
@@ -19,7 +21,7 @@ import time
 
 import numpy as np
 
-from resetlab.core import closedloop, loop
+from resetlab.core import closedloop, loop, steadystate
 from resetlab.core.analysis import analyze
 from resetlab.core.discrete import discretise_controller, discretise_plant, run_kernel
 from resetlab.core.plants import stage_plant
@@ -87,40 +89,43 @@ def main():
     ctls = [preset(p) for p in PRESETS]
     f = np.geomspace(1.0, 1000.0, 40)
     closedloop.check_many(ctls[:1], plant, [100.0])  # JIT / cache load outside the timings
-    new_t, old_t = [], []
+    times: dict[str, list[float]] = {"caps": [], "3 s": [], "old": []}
+    pts = {}
     for _ in range(args.new_runs):
-        t = time.perf_counter()
-        pts = closedloop.check_many(ctls, plant, f)
-        new_t.append(time.perf_counter() - t)
+        for which, settle in (("caps", None), ("3 s", 3.0)):
+            t = time.perf_counter()
+            pts[which] = closedloop.check_many(ctls, plant, f, max_settle_s=settle)
+            times[which].append(time.perf_counter() - t)
     for _ in range(args.old_runs):
         t = time.perf_counter()
         for c in ctls:
             old_check(c, plant, f)
-        old_t.append(time.perf_counter() - t)
-    mo, mn = statistics.median(old_t), statistics.median(new_t)
+        times["old"].append(time.perf_counter() - t)
+    mo, mc, m3 = (statistics.median(times[k]) for k in ("old", "caps", "3 s"))
     print(f"8 controllers x 40 frequencies (1 Hz - 1 kHz), reference, stage model, {FS_HZ:g} Hz")
-    print(f"  previous check (fixed runs)     median {mo:.2f} s over {args.old_runs} runs")
-    print(f"  periodic steady state (batched) median {mn:.2f} s over {args.new_runs} runs   ratio {mo / mn:.1f}x")
-    worst_c, worst_n, n_conv = (0.0, ""), (0.0, ""), 0
-    for c, row in zip(ctls, pts, strict=True):
-        longs = long_peaks(c, plant, f)
-        for p, lp in zip(row, longs, strict=True):
-            d = abs(20 * np.log10(p.simulated_peak / lp))
-            where = f"{c.name} at {p.freq_hz:.3g} Hz"
-            if p.converged:
-                n_conv += 1
-                worst_c = max(worst_c, (d, where))
-            elif c.id != "c_ibhpf":  # its hidden integrator drifts: a 12 s run has not settled either
-                worst_n = max(worst_n, (d, where))
-    print(f"  reached steady state: {n_conv} of {len(ctls) * f.size} lanes")
-    print(f"  largest |peak deviation| vs 12 s runs, converged lanes: {worst_c[0]:.4f} dB ({worst_c[1]})")
-    if n_conv < len(ctls) * f.size:
-        print(f"  largest |peak deviation| vs 12 s runs, not converged (C(IbHPF) aside): {worst_n[0]:.4f} dB")
-        print(f"    ({worst_n[1]})")
-        missing = [
-            f"{c.name} {p.freq_hz:.3g} Hz" for c, row in zip(ctls, pts, strict=True) for p in row if not p.converged
-        ]
-        print("  not converged:", ", ".join(missing))
+    print(f"  previous check (fixed runs)          median {mo:.2f} s over {args.old_runs} runs")
+    print(f"  steady state, each controller's cap  median {mc:.2f} s over {args.new_runs} runs   ratio {mo / mc:.1f}x")
+    print(f"  steady state, 3 s caps               median {m3:.2f} s                 caps / 3 s {mc / m3:.2f}x")
+    systems = [loop.scaled_system(c, plant)[0] for c in ctls]
+    caps = [steadystate.settle_cap_s(s, plant) for s in systems]
+    print("  settling caps: " + ", ".join(f"{c.name} {cap:.0f} s" for c, cap in zip(ctls, caps, strict=True)))
+    longs = [
+        long_peaks(c, plant, f, 400.0, 10.0) if cap > steadystate.MAX_SETTLE_S else long_peaks(c, plant, f)
+        for c, cap in zip(ctls, caps, strict=True)
+    ]
+    for which, rows in pts.items():
+        worst_c, worst_n, n_conv = (0.0, ""), (0.0, ""), 0
+        for c, row, lps in zip(ctls, rows, longs, strict=True):
+            for p, lp in zip(row, lps, strict=True):
+                d = abs(20 * np.log10(p.simulated_peak / lp))
+                where = f"{c.name} at {p.freq_hz:.3g} Hz"
+                if p.converged:
+                    n_conv += 1
+                    worst_c = max(worst_c, (d, where))
+                else:
+                    worst_n = max(worst_n, (d, where))
+        print(f"  {which}: reached steady state in {n_conv} of {len(ctls) * f.size} lanes; largest |peak deviation|")
+        print(f"    vs long runs: converged {worst_c[0]:.4f} dB ({worst_c[1]}), not {worst_n[0]:.4f} dB ({worst_n[1]})")
     before, after = analyze_cost(plant, ctls)
     print("8-preset default analyze with closed loops (320 frequencies, n <= 9, margins)")
     print(f"  without resets_per_period median {before * 1e3:.1f} ms, with {after * 1e3:.1f} ms")

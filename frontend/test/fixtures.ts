@@ -16,6 +16,10 @@ export const PRESETS: PresetsResponse = {
     gamma: { value: 0, unit: "", min: -0.99, max: 0.99, label: "γ" },
     normalize: { value: true, unit: "", min: null, max: null, label: "bandwidth normalisation" },
   },
+  choices: {
+    bandpass_realisation: { value: "filter_first", label: "realisation of the band-pass reset factor",
+      options: { integrator_first: "", filter_first: "", reset_with_filter: "", minimal_linear_branch: "" } },
+  },
   controllers: [
     { id: "pid", name: "PID", structure: {} },
     { id: "pi2d", name: "PI²D", structure: {} },

@@ -1,6 +1,7 @@
 import { describe, expect, it } from "vitest";
 import {
-  ClosedLoopSweeps, COARSE_GRID_HZ, resetBands, SWEEP_GRID_HZ, SWEEP_QUIET_MS, sweepPlan, type SweepProgress,
+  ClosedLoopSweeps, COARSE_GRID_HZ, resetBands, SLOW_MAX_FREQS, SLOW_SETTLE_S, SWEEP_GRID_HZ, SWEEP_QUIET_MS, sweepPlan,
+  type SweepProgress,
 } from "../src/session/sweeps";
 import { Session } from "../src/session/session";
 import { defaultDesign, specFromPresets } from "../src/state";
@@ -22,14 +23,16 @@ function point(freqHz: number, resets: number): ClosedLoopCheckPoint {
     resets_as_assumed: Math.abs(resets - 2) < 0.05, sim_freq_hz: freqHz, ...CHECK_POINT_REST };
 }
 
-/** A check server: PI(CI)D resets 10 times per period below 50 Hz, every other controller twice. */
+/** A check server: PI(CI)D resets 10 times per period below 50 Hz, every other controller twice; C(IbHPF)'s lanes
+ * settle slowly below 12 Hz. */
 function checkServer() {
   const requests: ClosedLoopCheckRequest[] = [];
   const closedLoopCheck = (body: ClosedLoopCheckRequest): Promise<ClosedLoopCheckResponse> => {
     requests.push(body);
     return Promise.resolve({ assumption: "two resets", target: body.target ?? "reference",
       results: body.controllers.map((c) => ({ id: c.preset, name: c.preset,
-        points: body.freq_hz.map((f) => point(f, c.preset === "picid" && f < 50 ? 10 : 2)) })) });
+        points: body.freq_hz.map((f) => ({ ...point(f, c.preset === "picid" && f < 50 ? 10 : 2),
+          settled_s: c.preset === "c_ibhpf" && f < 12 ? SLOW_SETTLE_S + 90 : 1 })) })) });
   };
   return { requests, closedLoopCheck };
 }
@@ -84,6 +87,18 @@ describe("ClosedLoopSweeps", () => {
     expect(s.points("picid").map((p) => p.freq_hz)).toEqual([...SWEEP_GRID_HZ]);
     expect(progress.at(-1)).toEqual({ done: 80, total: 80, running: false });
     expect(resetBands(s.points("picid"))[0].fromHz).toBe(1);
+  });
+
+  it("a controller that settles slowly continues in small requests; the others keep theirs", async () => {
+    const { sweeps: s, server } = sweeps();
+    s.want(design, ["c_ibhpf", "pid"]);
+    s.hold(false);
+    await settle();
+    const sizes = (id: string) => server.requests.filter((r) => r.controllers[0].preset === id).map((r) => r.freq_hz.length);
+    expect(sizes("c_ibhpf")[0]).toBe(COARSE_GRID_HZ.length); // nothing known before its first answer
+    expect(Math.max(...sizes("c_ibhpf").slice(1))).toBe(SLOW_MAX_FREQS);
+    expect(Math.max(...sizes("pid"))).toBeGreaterThan(SLOW_MAX_FREQS);
+    expect(s.points("c_ibhpf").map((p) => p.freq_hz)).toEqual([...SWEEP_GRID_HZ]);
   });
 
   it("remembers each design: coming back to it sends nothing", async () => {

@@ -110,9 +110,34 @@ def test_non_convergence_is_reported_not_hung(stage):
             assert st.stable and not st.converged and st.residual >= 0
             assert st.settled_s * 1e4 <= steadystate.run_samples(fk, 1e4, 0.5)
             assert np.isfinite(st.peak)
-    # C(IbHPF)'s hidden integrator drifts at low frequency: with the default tolerance it is reported, not hidden
-    st = steadystate.sine_steady_state(systems[1:], stage, [1.0])[0][0]
-    assert not st.converged and st.settled_s * 1e4 <= steadystate.run_samples(1.0, 1e4)
+
+
+def test_settle_cap_follows_the_slowest_closed_loop_mode(stage):
+    pid, ibhpf = (loop.scaled_system(preset(i), stage)[0] for i in ("pid", "c_ibhpf"))
+    assert steadystate.settle_cap_s(pid, stage) == steadystate.MAX_SETTLE_S  # its slowest mode: 12 ms
+    # the band-pass factor's modes at -w_b = -2π·0.01 rad/s (hidden in the linear loop, excited by the resets)
+    # (closing the loop moves them by 2e-5 relative)
+    expect = steadystate.SETTLE_TAUS / (2 * np.pi * 0.01)
+    assert steadystate.settle_cap_s(ibhpf, stage) == pytest.approx(expect, rel=1e-4)
+
+
+@pytest.mark.parametrize("f_hz", [1.0, 2.0, 10.0])
+def test_slow_modes_are_settled_against_a_long_run(stage, f_hz):
+    # C(IbHPF)'s lanes run up to its settle cap (~127 s): the peak within 0.1 dB of a 400 s run (at 3 s: 1.2 dB off)
+    c = preset("c_ibhpf")
+    st = steadystate.sine_steady_state([loop.scaled_system(c, stage)[0]], stage, [f_hz])[0][0]
+    long = _long_run_peak(c, stage, "reference", st.sim_freq_hz, duration_s=400.0, last_s=10.0)
+    assert st.settled_s > 10 * steadystate.MAX_SETTLE_S
+    assert abs(20 * np.log10(st.peak / long)) <= 0.1, (f_hz, st.peak, long, st.settled_s)
+
+
+def test_long_phase_budget_stops_every_lane(stage, monkeypatch):
+    monkeypatch.setattr(steadystate, "LONG_BUDGET", 2 * steadystate.LONG_CHUNK * 7**2)  # C(IbHPF): 7 states
+    sys = loop.scaled_system(preset("c_ibhpf"), stage)[0]
+    row = steadystate.sine_steady_state([sys], stage, [1.0, 1.3])[0]
+    for st in row:  # each lane's first long chunk spends the budget: both stop there, not converged
+        assert st.stable and not st.converged
+        assert st.settled_s <= steadystate.MAX_SETTLE_S + 2 * steadystate.LONG_CHUNK / 1e4
 
 
 def test_discrete_period():

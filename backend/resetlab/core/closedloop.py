@@ -163,7 +163,8 @@ class CheckPoint:
 
 
 def check_samples(freq_hz, fs_hz: float = FS_HZ) -> int:
-    """The most samples :func:`check` simulates per controller (each frequency stops at its cap)."""
+    """The most samples :func:`check` simulates per controller in the lanes' first MAX_SETTLE_S (each frequency
+    stops at its cap); past that the lanes of slow controllers share at most ``steadystate.LONG_BUDGET``."""
     return int(sum(steadystate.run_samples(float(f), fs_hz) for f in check_freq(freq_hz)))
 
 
@@ -175,13 +176,17 @@ def check_many(
     target: str = "reference",
     fs_hz: float = FS_HZ,
     threads: int = 2,
+    max_settle_s: float | None = None,
 ) -> list[list[CheckPoint]]:
     """Simulate a unit sine at each frequency until periodic steady state (all controllers × frequencies batched in
     the kernel, :func:`.steadystate.sine_steady_state`); compare the error peak and harmonics (FFT over a whole
-    number of periods) with the prediction; count resets per period. ``[controller][frequency]``."""
+    number of periods) with the prediction; count resets per period. ``[controller][frequency]``. ``max_settle_s``:
+    one settling cap for all lanes instead of each controller's :func:`.steadystate.settle_cap_s`."""
     f = check_freq(freq_hz)
     systems = [scaled_system(c, plant)[0] for c in controllers]
-    sims = steadystate.sine_steady_state(systems, plant, f, target, harmonics, fs_hz, threads=threads)
+    sims = steadystate.sine_steady_state(
+        systems, plant, f, target, harmonics, fs_hz, max_settle_s=max_settle_s, threads=threads
+    )
     out = []
     for sys, sim in zip(systems, sims, strict=True):
         orders = list(range(1, int(harmonics) + 1, 2))

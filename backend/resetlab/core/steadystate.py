@@ -22,9 +22,21 @@ pattern drifts and the orbit is only quasi-periodic. Their test compares E_1 (pr
 DRIFT_WINDOWS consecutive windows of whole discrete periods (≥ DRIFT_WINDOW samples) to DRIFT_TOL, and the windows'
 peaks to DRIFT_TOL / 3; the peak is taken over all of them.
 
-A lane that has not converged after ``max_settle_s`` plus the periods compared stops there and says so
-(``converged`` False, the smallest ``residual``; its numbers come from the longest window compared); a lane whose
-output runs away stops as unstable.
+The settling cap: a lane that has not converged after its controller's cap plus the periods compared stops there
+and says so (``converged`` False, the smallest ``residual``; its numbers come from the longest window compared); a
+lane whose output runs away stops as unstable. The cap (:func:`settle_cap_s`) is SETTLE_TAUS time constants of the
+slowest decaying mode of the closed base-linear loop, within [MAX_SETTLE_S, MAX_SETTLE_LONG_S]: the band-pass family
+(paper eq. 10: ω_b = 2π·0.01 rad/s) carries modes at −ω_b that the linear loop hides (their residues are ~1e-8) but
+its resets excite, so its lanes need about two minutes where the others settle in milliseconds. Past
+MAX_SETTLE_S the lanes run in chunks of LONG_CHUNK samples, and all of them together at most LONG_BUDGET kernel
+operations (a lane-sample costs about (controller states)² + (plant states)² + 16 multiply-adds); then every lane
+still running stops, not converged: a call costs at most its lanes' MAX_SETTLE_S runs plus that.
+
+A mode of time constant τ that changes the error by δ over one window still holds about δ·τ/T_w of it: the
+window tests pass long before such a mode has decayed (C(IbHPF)'s 1 Hz lane passes the drift test at 55 s, its
+peak 0.5 dB above a 470 s run). So a lane of a controller whose cap exceeds MAX_SETTLE_S (τ = cap/SETTLE_TAUS)
+must also pass the lag test: its peak agrees to LAG_TOL with its peak at least LAG_TAUS·τ earlier (a remaining
+decay of δ then holds at most δ·e^{-1/4}/(1 − e^{-1/4}) ≈ 3.5 δ).
 """
 
 from __future__ import annotations
@@ -34,6 +46,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from math import gcd
 
+import control
 import numpy as np
 
 from .blocks import ResetStateSpace
@@ -53,12 +66,19 @@ MIN_PHASES = 200  # distinct sample phases per period (a 1 kHz sine at 10 kHz ha
 MAX_WINDOW = 16_667  # samples; any N0 >= 0.5 / FREQ_RTOL meets FREQ_RTOL
 MAX_ORBIT = 8  # the longest orbit looked for, in discrete periods
 MAX_ORBIT_SAMPLES = 20_000
-MAX_SETTLE_S = 3.0
+MAX_SETTLE_S = 3.0  # the least settling cap
+MAX_SETTLE_LONG_S = 150.0  # the largest
+SETTLE_TAUS = 8.0  # the cap in time constants of the slowest decaying closed-loop mode
+MIN_DECAY_RAD_S = 1e-6  # slower modes (the loop's hidden integrators) never decay: they do not set the cap
 TOL = 1e-6
 CHUNK = 2000  # samples per kernel call
+LONG_CHUNK = 20_000  # samples per kernel call once every lane has run MAX_SETTLE_S
+LONG_BUDGET = 3_000_000_000  # kernel operations past MAX_SETTLE_S per call (about 2.5 s on two cores)
 DRIFT_WINDOW = 5000  # samples: the window of a reset lane run at f itself
 DRIFT_WINDOWS = 3  # compared (E_1 of consecutive ones) and the peak taken over all: the reset pattern beats slowly
 DRIFT_TOL = 1e-3  # relative change of E_1 between consecutive windows, and a third of it in their peaks
+LAG_TAUS = 0.25  # the lag test's lag in time constants of the slowest mode
+LAG_TOL = 1e-3  # relative change of the peak over that lag
 
 
 @dataclass
@@ -99,10 +119,28 @@ def _drift_window(n0: int) -> int:
     return n0 * -(-DRIFT_WINDOW // n0)
 
 
-def run_samples(f_hz: float, fs_hz: float, max_settle_s: float = MAX_SETTLE_S) -> int:
-    """The most samples a lane at f_hz runs: the settling cap plus the longest window compared twice, plus one chunk."""
+def settle_cap_s(system: ResetStateSpace, plant: Plant) -> float:
+    """The settling cap of ``system``'s lanes: SETTLE_TAUS / (the slowest decay rate of the closed base-linear loop
+    with the plant's rational part), within [MAX_SETTLE_S, MAX_SETTLE_LONG_S]."""
+    P, _ = plant.simulation_model()
+    closed = control.feedback(control.series(system.base_linear(), control.ss(P)), 1)
+    decay = -np.real(closed.poles())
+    decay = decay[decay > MIN_DECAY_RAD_S]
+    if not decay.size:
+        return MAX_SETTLE_S
+    return float(np.clip(SETTLE_TAUS / decay.min(), MAX_SETTLE_S, MAX_SETTLE_LONG_S))
+
+
+def _cap_samples(f_hz: float, fs_hz: float, max_settle_s: float) -> int:
+    """The samples after which a lane at f_hz stops: the settling cap plus the longest window compared twice."""
     n0, _ = discrete_period(f_hz, fs_hz)
-    return round(max_settle_s * fs_hz) + max(2 * _orbits(n0) * n0, DRIFT_WINDOWS * _drift_window(n0)) + CHUNK
+    return round(max_settle_s * fs_hz) + max(2 * _orbits(n0) * n0, DRIFT_WINDOWS * _drift_window(n0))
+
+
+def run_samples(f_hz: float, fs_hz: float, max_settle_s: float = MAX_SETTLE_S) -> int:
+    """The most samples a lane at f_hz runs: :func:`_cap_samples` plus the chunk that crosses it."""
+    chunk = LONG_CHUNK if max_settle_s > MAX_SETTLE_S else CHUNK
+    return _cap_samples(f_hz, fs_hz, max_settle_s) + chunk
 
 
 def _resets(w: np.ndarray) -> int:
@@ -119,11 +157,12 @@ def sine_steady_state(
     harmonics: int = 9,
     fs_hz: float = 10_000.0,
     tol: float = TOL,
-    max_settle_s: float = MAX_SETTLE_S,
+    max_settle_s: float | Sequence[float] | None = None,
     threads: int = 2,
 ) -> list[list[SteadyState]]:
     """Periodic steady state of each (already scaled) system at each frequency, for a unit sine on the reference
-    (µm) or the plant-input disturbance (V); ``[controller][frequency]``."""
+    (µm) or the plant-input disturbance (V); ``[controller][frequency]``. ``max_settle_s``: one cap for all, one per
+    system, or None for :func:`settle_cap_s` of each."""
     dp = discretise_plant(plant, fs_hz)
     dcs = [discretise_controller(s, fs_hz) for s in systems]
     full = pad_controllers(dcs)
@@ -134,7 +173,27 @@ def sine_steady_state(
     periods = [discrete_period(float(f), fs_hz) for f in freq_hz]
     n0 = np.array([periods[i][0] for i in lane_f], np.int64)
     p0 = np.array([periods[i][1] for i in lane_f], np.int64)
-    cap = np.array([run_samples(float(freq_hz[i]), fs_hz, max_settle_s) - CHUNK for i in lane_f], np.int64)
+    if max_settle_s is None:
+        caps_s = [settle_cap_s(s, plant) for s in systems]
+    elif np.ndim(max_settle_s) == 0:
+        caps_s = [float(max_settle_s)] * len(systems)  # type: ignore[arg-type]
+    else:
+        caps_s = [float(c) for c in max_settle_s]  # type: ignore[union-attr]
+    cap = np.array(
+        [_cap_samples(float(freq_hz[i]), fs_hz, caps_s[c]) for c, i in zip(lane_c, lane_f, strict=True)],
+        np.int64,
+    )
+    lag = np.array([round(LAG_TAUS * c / SETTLE_TAUS * fs_hz) if c > MAX_SETTLE_S else 0 for c in caps_s])[lane_c]
+    peaks: list[list[tuple[int, float]]] = [[] for _ in range(J)]  # (samples run, peak) at each test
+
+    def lag_passed(j: int, peak: float) -> bool:
+        """Record lane j's peak now; the lag test of a lane with slow modes (always passed by the others)."""
+        if not lag[j]:
+            return True
+        peaks[j].append((int(ran[j]), peak))
+        then = [p for k, p in peaks[j] if k <= ran[j] - lag[j]]
+        return bool(then) and abs(peak - then[-1]) <= LAG_TOL * peak
+
     linear = [not d.is_reset.any() for d in dcs]
     # a reset loop locks onto the snapped frequency's reset-sample pattern (CgLp-PI²D at 203 Hz: 0.13 dB below a
     # long run at f), so reset lanes at a frequency the samples do not repeat exactly run at f itself
@@ -211,9 +270,15 @@ def sine_steady_state(
     # (one table per frequency, shared by the controllers' lanes)
     table = np.concatenate([np.sin(2 * np.pi * ((p * np.arange(n)) % n) / n) for n, p in periods])
     offset = np.concatenate([[0], np.cumsum([n for n, _ in periods])[:-1]])[lane_f]
+    short, long_used = round(MAX_SETTLE_S * fs_hz), 0
+    ops = np.array([d.Ad.shape[0] ** 2 for d in dcs], np.int64)[lane_c] + dp.Phi.shape[0] ** 2 + 16
     while active.size:
         A = active.size
-        k = ran[active][:, None] + np.arange(CHUNK)[None, :]
+        step = LONG_CHUNK if (lag[active] > 0).all() and ran[active].min() >= short else CHUNK
+        long_used += int((np.maximum(0, ran[active] + step - np.maximum(ran[active], short)) * ops[active]).sum())
+        if long_used > LONG_BUDGET:  # this chunk is the last one of every lane
+            cap[active] = np.minimum(cap[active], ran[active] + step)
+        k = ran[active][:, None] + np.arange(step)[None, :]
         s = table[offset[active][:, None] + k % n0[active][:, None]]
         drift = ~snapped[active]
         if drift.any():
@@ -230,10 +295,10 @@ def sine_steady_state(
         keep = []
         for i, jj in enumerate(active):
             j = int(jj)
-            ran[j] += CHUNK
+            ran[j] += step
             N0 = int(n0[j])
-            if not stats[i, 4] or stats[i, 3] < CHUNK:
-                ran[j] -= CHUNK - int(stats[i, 3])
+            if not stats[i, 4] or stats[i, 3] < step:
+                ran[j] -= step - int(stats[i, 3])
                 finish(j, False, False, float("nan"), 1)
                 continue
             if not snapped[j]:
@@ -256,7 +321,7 @@ def sine_steady_state(
                     if scale > 0 and top > 0
                     else 0.0
                 )
-                if residual <= DRIFT_TOL:
+                if lag_passed(j, top) and residual <= DRIFT_TOL:
                     finish_drift(j, True, True, residual)
                 elif ran[j] >= cap[j]:
                     finish_drift(j, True, False, residual)
@@ -265,7 +330,7 @@ def sine_steady_state(
                 continue
             M = _orbits(N0)
             tails[j] = np.concatenate([tails[j], e[i]])[-(2 * M * N0 + 1) :]
-            best, best_m = np.inf, M
+            best, best_m, passed = np.inf, M, False
             for m in range(1, M + 1):
                 n = m * N0
                 if tails[j].size < 2 * n + 1:
@@ -276,9 +341,9 @@ def sine_steady_state(
                 if residual < best:
                     best = residual
                 if residual <= tol:
-                    best_m = m
+                    best_m, passed = m, True
                     break
-            if best <= tol:
+            if lag_passed(j, float(np.abs(tails[j][-N0:]).max())) and passed:
                 finish(j, True, True, best, best_m)
             elif ran[j] >= cap[j]:
                 finish(j, True, False, best, M)

@@ -29,7 +29,8 @@ export interface paths {
         };
         /**
          * Presets
-         * @description The preset parameters (value, unit, range), the eight preset controllers with their block structure, and
+         * @description The preset parameters (value, unit, range), the named-choice parameters (default, options: the band-pass
+         *     family's realisation), the eight preset controllers with their block structure, and
          *     the plants a request may give (the stage model with its coefficients, a transfer function, a measured FRF).
          */
         get: operations["presets_api_presets_get"];
@@ -383,6 +384,26 @@ export interface components {
              * @enum {string}
              */
             solve_for?: "w_r_rad_s" | "gamma";
+        };
+        /**
+         * ChoiceInfo
+         * @description A preset parameter that takes one of named values (given in a controller's or table's `params`).
+         */
+        ChoiceInfo: {
+            /**
+             * Value
+             * @description the default
+             */
+            value: string;
+            /**
+             * Options
+             * @description each value and what it means
+             */
+            options: {
+                [key: string]: string;
+            };
+            /** Label */
+            label: string;
         };
         /**
          * ClosedLoop
@@ -747,6 +768,10 @@ export interface components {
             /** Params */
             params: {
                 [key: string]: components["schemas"]["ParamSpec"];
+            };
+            /** Choices */
+            choices: {
+                [key: string]: components["schemas"]["ChoiceInfo"];
             };
             /** Controllers */
             controllers: components["schemas"]["PresetController"][];

@@ -17,6 +17,11 @@ export const COARSE_GRID_HZ: readonly number[] = SWEEP_GRID_HZ.filter((_, i) => 
 /** The most frequencies one request carries (the route takes up to 200): small requests, so that a drag starting
  * meanwhile waits for little server work (one controller × 15 frequencies ≈ 70 ms). */
 export const MAX_SWEEP_FREQS_PER_REQUEST = 15;
+/** A controller whose lanes settle slowly (a point simulated longer than SLOW_SETTLE_S: the band-pass family's
+ * hidden modes need up to about two minutes of simulated time) continues with at most SLOW_MAX_FREQS frequencies
+ * per request, so that each request stays a fraction of a second of server work. */
+export const SLOW_SETTLE_S = 10;
+export const SLOW_MAX_FREQS = 2;
 /** A sweep starts this long after the last hold ends (a release that is followed by another grab asks nothing). */
 export const SWEEP_QUIET_MS = 400;
 /** Designs × targets remembered, per controller. */
@@ -65,6 +70,16 @@ export function sweepPlan(ids: readonly string[], has: (id: string) => ReadonlyS
     }
   }
   return steps;
+}
+
+/** The steps of `plan` for controller `id` split into requests of at most `maxFreqs` frequencies, in order. */
+export function splitSteps(plan: readonly SweepStep[], id: string, maxFreqs: number): SweepStep[] {
+  return plan.flatMap((step) => {
+    if (step.id !== id || step.freqHz.length <= maxFreqs) return [step];
+    const parts: SweepStep[] = [];
+    for (let i = 0; i < step.freqHz.length; i += maxFreqs) parts.push({ id, freqHz: step.freqHz.slice(i, i + maxFreqs) });
+    return parts;
+  });
 }
 
 /** A band of frequencies where the resets per period differ from the two the HOSIDF assumes. */
@@ -194,17 +209,21 @@ export class ClosedLoopSweeps {
   }
 
   private async run(design: DesignState, target: ScenarioTarget, ids: readonly string[], abort: AbortController) {
-    const plan = sweepPlan(ids, (id) => new Set(this.curve(design, target, id).keys()));
+    let plan = sweepPlan(ids, (id) => new Set(this.curve(design, target, id).keys()));
     const requests = new Map<string, ControllerRequest>(controllerRequests(ids, design).map((c) => [c.preset, c]));
     this.progressOf(design, target, ids, plan.length > 0);
-    for (const step of plan) {
+    while (plan.length) {
+      const step = plan[0];
+      plan = plan.slice(1);
       if (abort.signal.aborted) return;
       this.output.sent?.(step);
       try {
         const response = await this.client.closedLoopCheck(
           closedLoopCheckRequest(design, [requests.get(step.id)!], step.freqHz, target), abort.signal);
         const curve = this.curve(design, target, step.id);
-        for (const point of response.results[0]?.points ?? []) curve.set(point.freq_hz, point);
+        const points = response.results[0]?.points ?? [];
+        for (const point of points) curve.set(point.freq_hz, point);
+        if (points.some((point) => (point.settled_s ?? 0) > SLOW_SETTLE_S)) plan = splitSteps(plan, step.id, SLOW_MAX_FREQS);
       } catch {
         if (!abort.signal.aborted) this.runningKey = ""; // a failed request: the next commit tries again
         break;

@@ -8,7 +8,7 @@ from fastapi import APIRouter
 
 from ... import __version__
 from ...core.plants import stage_plant
-from ...core.presets import PARAMS, PRESETS, structure
+from ...core.presets import CHOICES, PARAMS, PRESETS, structure
 from ..schemas import HealthResponse, PresetsResponse
 from .common import answers
 
@@ -23,7 +23,8 @@ def health() -> dict[str, str]:
 
 @router.get("/api/presets", response_model=None, responses=answers(PresetsResponse))
 def presets() -> dict[str, Any]:
-    """The preset parameters (value, unit, range), the eight preset controllers with their block structure, and
+    """The preset parameters (value, unit, range), the named-choice parameters (default, options: the band-pass
+    family's realisation), the eight preset controllers with their block structure, and
     the plants a request may give (the stage model with its coefficients, a transfer function, a measured FRF)."""
     p = stage_plant()
     return {
@@ -31,6 +32,7 @@ def presets() -> dict[str, Any]:
             k: {"value": v.value, "unit": v.unit, "min": v.min, "max": v.max, "label": v.label}
             for k, v in PARAMS.items()
         },
+        "choices": {k: {"value": c.value, "options": dict(c.options), "label": c.label} for k, c in CHOICES.items()},
         "controllers": [{"id": i, "name": n, "structure": structure(i).to_dict()} for i, n in PRESETS.items()],
         "plants": [
             {

@@ -90,6 +90,14 @@ class ParamSpec(Answer):
     label: str
 
 
+class ChoiceInfo(Answer):
+    """A preset parameter that takes one of named values (given in a controller's or table's `params`)."""
+
+    value: str = Field(description="the default")
+    options: dict[str, str] = Field(description="each value and what it means")
+    label: str
+
+
 class PresetController(Answer):
     """A preset controller (the frontend's ``ControllerSpec``) with its block structure."""
 
@@ -119,6 +127,7 @@ class PlantKindInfo(Answer):
 
 class PresetsResponse(Answer):
     params: dict[str, ParamSpec]
+    choices: dict[str, ChoiceInfo]
     controllers: list[PresetController]
     plants: list[StagePlantInfo | PlantKindInfo]
 
