@@ -1,4 +1,4 @@
-"""The README's Python examples run as written, the docs it links exist, it names every route, it stays within
+"""The README's and docs/python-api.md's Python examples run as written, the docs it links exist, it names every route, it stays within
 its size limit, and the CLI prints the margins table."""
 
 import pathlib
@@ -13,18 +13,18 @@ README = ROOT / "README.md"
 README_MAX_BYTES = 12_000
 
 
-def test_readme_python_examples_run():
-    text = README.read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+@pytest.mark.parametrize("doc", ["README.md", "docs/python-api.md"])
+def test_python_examples_run(doc):
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / doc).read_text(), re.S)
     assert blocks
     for code in blocks:
-        exec(compile(code, "README.md", "exec"), {})
+        exec(compile(code, doc, "exec"), {})
 
 
 def test_readme_size_and_links():
     assert README.stat().st_size <= README_MAX_BYTES
     links = re.findall(r"\]\(([^)#]+?\.md)\)", README.read_text())
-    assert {"docs/architecture.md", "docs/performance.md"} <= set(links)
+    assert {"docs/architecture.md", "docs/performance.md", "docs/python-api.md"} <= set(links)
     for link in links:
         assert (ROOT / link).is_file(), link
 
