@@ -1,5 +1,5 @@
-"""The README's and docs/python-api.md's Python examples run as written, the docs it links exist, it names every route, it stays within
-its size limit, and the CLI prints the margins table."""
+"""The Python examples of the README and docs/python-api.md run as written, the docs the README links exist, it
+names every route, it stays within its size limit, and the CLI prints the margins table."""
 
 import pathlib
 import re

@@ -1,12 +1,13 @@
 """The exported C controller, compiled with gcc, reproduces the simulator's controller output."""
 
+import dataclasses
 import shutil
 import subprocess
 
 import numpy as np
 import pytest
 
-from resetlab.core.export import export_controller
+from resetlab.core.export import comment_text, export_controller
 from resetlab.core.presets import preset
 from resetlab.core.simulate import Scenario, simulate
 
@@ -64,3 +65,28 @@ def test_export_validates_the_name(stage):
 
     with pytest.raises(ResetLabError, match="C identifier"):
         export_controller(preset("pid"), stage, name="9lives")
+
+
+HOSTILE = 'PID */\nint evil(void){return system("id");}\n/*'
+
+
+def test_a_hostile_controller_name_stays_a_comment(tmp_path, stage):
+    pid = preset("pid")
+    c = dataclasses.replace(pid, name=HOSTILE)
+    ex = export_controller(c, stage, name="ctl")
+    assert "evil" in ex.header and "*/\nint evil" not in ex.header  # kept as text, inside the comment
+    (tmp_path / "ctl.h").write_text(ex.header)
+    (tmp_path / "ctl.c").write_text(ex.source)
+    obj = tmp_path / "ctl.o"
+    subprocess.run(
+        ["gcc", "-std=c99", "-Wall", "-Werror", "-pedantic", "-c", "-o", str(obj), str(tmp_path / "ctl.c")], check=True
+    )
+    symbols = subprocess.run(["nm", "-g", "--defined-only", str(obj)], capture_output=True, text=True, check=True)
+    assert sorted(line.split()[-1] for line in symbols.stdout.splitlines()) == ["ctl_init", "ctl_step"]
+    assert ex.json["controller"] == HOSTILE  # JSON escapes it
+
+
+@pytest.mark.parametrize("text", ["a */ b", "a /* b", "a **// b", "x\n*/y", "*//*/"])
+def test_comment_text_cannot_close_or_open_a_comment(text):
+    safe = comment_text(text)
+    assert "*/" not in safe and "/*" not in safe and "\n" not in safe
