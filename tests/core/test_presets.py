@@ -137,3 +137,14 @@ def test_band_pass_realisations_reset_what_they_say():
     with pytest.raises(ResetLabError) as exc:
         preset("c_ibhpf", w_b_rad_s="0.1")
     assert exc.value.field == "params.w_b_rad_s"
+
+
+def test_a_parameter_named_like_an_argument_is_unknown_not_a_type_error():
+    from resetlab.core.errors import ResetLabError
+    from resetlab.core.presets import structure
+
+    for make in (preset, structure):
+        with pytest.raises(ResetLabError, match="unknown parameter 'preset_id'"):
+            make("pid", preset_id=1)
+    with pytest.raises(ResetLabError, match="must be a number"):
+        preset("pid", gamma=True)

@@ -20,6 +20,7 @@ from ..core.errors import ResetLabError
 from ..core.export import Exported, export_controller
 from ..core.loop import scaled_system
 from ..core.plants import Plant, no_time_domain_model
+from ..core.presets import checked_param
 from ..core.simulate import FS_HZ, Scenario, check_sample_budget
 from ..core.simulate import simulate as core_simulate
 from ..core.stability import h_beta
@@ -121,6 +122,15 @@ def model_plant(spec: PlantSpec, why: str) -> Plant:
     return plant
 
 
+def checked_params(params: dict[str, Any] | None) -> dict[str, Any]:
+    """A request's preset parameters checked against the parameter table (names, kinds, ranges) before any call:
+    a name that is not a parameter can never reach a function's own arguments."""
+    try:
+        return {name: checked_param(name, value) for name, value in (params or {}).items()}
+    except ResetLabError as exc:
+        raise domain((), exc) from None
+
+
 class Computations:
     """What the routes compute, one method per route; the app holds one (``app.state``, see :mod:`.deps`).
 
@@ -179,7 +189,7 @@ class Computations:
 
     def table(self, req: TableRequest) -> JSONDict:
         plant = req.plant.to_core()
-        params: dict[str, Any] = req.params or {}
+        params = checked_params(req.params)
         try:
             cells = vibration_table(plant, duration_s=req.duration_s, quantization_um=req.quantization_um, **params)
         except ResetLabError as exc:
@@ -215,7 +225,7 @@ class Computations:
 
     def design_cglp(self, req: CglpDesignRequest) -> JSONDict:
         plant = req.plant.to_core()
-        params: dict[str, Any] = req.params or {}
+        params = checked_params(req.params)
         try:
             d = solve_cglp(req.target_lead_deg, plant, req.solve_for, **params)
         except ResetLabError as exc:

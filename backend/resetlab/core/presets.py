@@ -103,36 +103,33 @@ def defaults() -> dict[str, Any]:
     return {**{k: v.value for k, v in PARAMS.items()}, **{k: c.value for k, c in CHOICES.items()}}
 
 
+def checked_param(name: str, value: Any, ranges: bool = True) -> Any:
+    """``value`` of the preset parameter ``name`` as the table wants it: a choice one of its options,
+    ``normalize`` a boolean, any other a number (not a boolean or a string), within its range when ``ranges``."""
+    where = f"params.{name}"
+    if name in CHOICES:
+        options = CHOICES[name].options
+        if not isinstance(value, str) or value not in options:
+            raise ResetLabError(f"{name} must be one of {', '.join(options)}, got {value!r}", where)
+        return value
+    if name not in PARAMS:
+        raise ResetLabError(f"unknown parameter {name!r}; known: {', '.join([*PARAMS, *CHOICES])}", where)
+    if name == "normalize":
+        if not isinstance(value, bool | np.bool_):
+            raise ResetLabError(f"normalize must be true or false, got {value!r}", where)
+        return bool(value)
+    if isinstance(value, bool | np.bool_ | str) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ResetLabError(f"{name} must be a number, got {value!r}", where)
+    v = float(value)
+    lo, hi = PARAMS[name].range
+    if ranges and (not np.isfinite(v) or v < lo or v > hi):
+        raise ResetLabError(f"{name} = {value!r} is outside [{lo:g}, {hi:g}] {PARAMS[name].unit}".rstrip(), where)
+    return v
+
+
 def resolve_params(**params) -> dict[str, Any]:
-    """Paper defaults overridden by ``params``; names and ranges are checked."""
-    out = defaults()
-    for name, value in params.items():
-        if name in CHOICES:
-            options = CHOICES[name].options
-            if not isinstance(value, str) or value not in options:
-                raise ResetLabError(f"{name} must be one of {', '.join(options)}, got {value!r}", f"params.{name}")
-            out[name] = value
-            continue
-        if name not in PARAMS:
-            known = ", ".join([*PARAMS, *CHOICES])
-            raise ResetLabError(f"unknown parameter {name!r}; known: {known}", f"params.{name}")
-        spec = PARAMS[name]
-        if isinstance(value, str):
-            raise ResetLabError(f"{name} must be a number", f"params.{name}")
-        if name == "normalize":
-            out[name] = bool(value)
-            continue
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise ResetLabError(f"{name} must be a number", f"params.{name}") from None
-        lo, hi = spec.range
-        if not np.isfinite(v) or v < lo or v > hi:
-            raise ResetLabError(
-                f"{name} = {value!r} is outside [{lo:g}, {hi:g}] {spec.unit}".rstrip(), f"params.{name}"
-            )
-        out[name] = v
-    return out
+    """Paper defaults overridden by ``params``; names, kinds and ranges are checked (:func:`checked_param`)."""
+    return defaults() | {name: checked_param(name, value) for name, value in params.items()}
 
 
 def cglp_theta_inf(gamma: float) -> float:
@@ -192,7 +189,7 @@ def band_pass_factor(which: str | None = None, **params) -> Block:
     return _band_pass(resolve_params(**params), which)
 
 
-def structure(preset_id: str, **params) -> Block:
+def structure(preset_id: str, /, **params) -> Block:
     """The block diagram of preset ``preset_id`` with the given parameters (paper defaults otherwise)."""
     p = resolve_params(**params)
     g = p["gamma"]
@@ -228,7 +225,7 @@ def _compiled(preset_id: str, shape: tuple[tuple[str, Any], ...]) -> tuple[Block
     return block, block.compile()
 
 
-def preset(preset_id: str, **params) -> Controller:
+def preset(preset_id: str, /, **params) -> Controller:
     """Preset controller with the paper's defaults; ``params`` override by name (see :data:`PARAMS`)."""
     p = resolve_params(**params)
     block, system = _compiled(preset_id, tuple((k, v) for k, v in p.items() if k not in _GAIN_ONLY))

@@ -76,15 +76,22 @@ def _depth(b: BlockSpec) -> int:
     return 1 + max((_depth(k) for k in kids), default=0)
 
 
+PARAMS_DESCRIPTION = (
+    "preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of "
+    + ", ".join(f"`{k}`" for k in BANDPASS_REALISATIONS)
+    + f" (default `{BANDPASS_REALISATION_DEFAULT}`): the states of the band-pass factor, see the README"
+)
+#: ``params`` of a request for all presets at once (the table, the CgLp design): checked before any call
+PresetParams = Annotated[dict[str, float | bool | str] | None, Field(default=None, description=PARAMS_DESCRIPTION)]
+
+
 class ControllerSpec(Strict):
     """Exactly one of ``preset`` (with ``params``), ``blocks``, ``ss``."""
 
     preset: PresetId | None = None
     params: dict[str, float | bool | str] | None = Field(
         default=None,
-        description="preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of "
-        + ", ".join(f"`{k}`" for k in BANDPASS_REALISATIONS)
-        + f" (default `{BANDPASS_REALISATION_DEFAULT}`): the states of the band-pass factor, see the README",
+        description=PARAMS_DESCRIPTION + " (checked where the controller is built: a refusal's loc names it)",
     )
     blocks: BlockSpec | None = None
     ss: SSSpec | None = None
@@ -239,12 +246,7 @@ class SimulateRequest(Strict):
 
 class TableRequest(Strict):
     plant: PlantSpec = Field(default_factory=PlantSpec)
-    params: dict[str, float | bool | str] | None = Field(
-        default=None,
-        description="preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of "
-        + ", ".join(f"`{k}`" for k in BANDPASS_REALISATIONS)
-        + f" (default `{BANDPASS_REALISATION_DEFAULT}`): the states of the band-pass factor, see the README",
-    )
+    params: PresetParams
     duration_s: Finite = Field(default=60.0, ge=1.0, le=120)
     quantization_um: Finite = Field(default=0.0, ge=0)
 
@@ -264,7 +266,7 @@ class ClosedLoopCheckRequest(Strict):
 
 class CglpDesignRequest(Strict):
     plant: PlantSpec = Field(default_factory=PlantSpec)
-    params: dict[str, float | bool] | None = None
+    params: PresetParams
     target_lead_deg: Finite = Field(ge=-90, le=90)
     solve_for: Literal["w_r_rad_s", "gamma"] = "w_r_rad_s"
 
