@@ -140,9 +140,6 @@ def test_band_pass_realisations_reset_what_they_say():
 
 
 def test_a_parameter_named_like_an_argument_is_unknown_not_a_type_error():
-    from resetlab.core.errors import ResetLabError
-    from resetlab.core.presets import structure
-
     for make in (preset, structure):
         with pytest.raises(ResetLabError, match="unknown parameter 'preset_id'"):
             make("pid", preset_id=1)
