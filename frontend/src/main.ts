@@ -23,6 +23,7 @@ import { DesignHelper } from "./ui/design";
 import { download, el, setHidden, setProp, setText } from "./ui/dom";
 import { Drawing, frequencyCharts, timeChart, type Charts } from "./ui/drawing";
 import { BodeHandles } from "./ui/handles";
+import { BodePanel } from "./ui/margins";
 import { HashSync } from "./ui/hashsync";
 import { IssueBoard } from "./ui/issues";
 import { buildCharts, buildLayout, type Layout } from "./ui/layout";
@@ -85,7 +86,9 @@ class App {
     const onToggle = (id: string, shown: boolean) => {
       if (store.state.visible[id] !== shown) store.setVisible(id, shown);
     };
-    const charts = this.charts = buildCharts(layout, onToggle);
+    const bode = new BodePanel(layout.bodeStrip, controllers);
+    const charts = this.charts = buildCharts(layout, onToggle, bode.focus);
+    bode.attach(charts.magnitude, charts.phase);
     new BodeHandles(charts.magnitude, store, spec);
     for (const chart of Object.values(charts)) trace.overlays[chart.options.key] = chart.overlay.counts;
 
@@ -149,7 +152,7 @@ class App {
       set: (request, signal) => api.setViz(request, signal),
     });
 
-    this.drawing = new Drawing(controllers, { charts, margins, timeMetrics, closedLoop: this.closedLoop });
+    this.drawing = new Drawing(controllers, { charts, margins, timeMetrics, closedLoop: this.closedLoop, bode });
     this.busy = new BusyIndicator(layout.busy, [...frequencyCharts(charts), this.closedLoop.chart],
       (name) => timeChart(charts, name), () => this.session.dragging);
     this.issues = new IssueBoard({ params: this.params, plant: this.plantPanel, scenario: this.scenarioPanel,
@@ -264,7 +267,7 @@ class App {
     if (!analysis) return this.showNotice("Nothing to export yet.");
     const design = this.store.state;
     const ids = this.presets.controllers.map((c) => c.id).filter((id) => design.visible[id]);
-    download("resetlab-curves.csv", frequencyCurvesCsv(analysis, ids, design.harmonicN), "text/csv");
+    download("resetlab-curves.csv", frequencyCurvesCsv(analysis, ids), "text/csv");
   }
 }
 

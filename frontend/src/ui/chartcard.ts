@@ -40,15 +40,17 @@ export abstract class ChartCard {
   readonly overlay: CurveOverlay;
 
   /** `xy`: the series are [x values, y values] (uPlot's mode 2). */
-  constructor(parent: HTMLElement, readonly options: { key: string; title: string; heightPx: number }, xy = false) {
+  constructor(parent: HTMLElement,
+    readonly options: { key: string; title: string; heightPx: number; hint?: string }, xy = false) {
     this.overlay = new CurveOverlay((u) => this.drawOverCurves(u), xy);
     this.host = el("div", { class: "chart-host" });
     this.message = el("div", { class: "chart-message", role: "status", hidden: true });
     const pngButton = el("button", { type: "button", class: "small", "data-export-png": options.key,
       title: `Save the ${options.title} plot as PNG` }, "PNG");
-    pngButton.addEventListener("click", () => this.downloadPng());
+    pngButton.addEventListener("click", () => void this.downloadPng());
     this.card = el("section", { class: "chart-card", "data-chart": options.key, "aria-label": options.title },
-      el("header", { class: "chart-title" }, el("h3", {}, options.title), pngButton),
+      el("header", { class: "chart-title" }, el("h3", {}, options.title),
+        ...(options.hint ? [el("span", { class: "chart-hint" }, options.hint)] : []), pngButton),
       this.host, this.message);
     parent.append(this.card);
     this.resizeObserver = new ResizeObserver(() => this.resize());
@@ -78,34 +80,71 @@ export abstract class ChartCard {
     this.card.toggleAttribute("data-busy", busy);
   }
 
-  /** The plot as a PNG: the uPlot canvas on white with the title and a legend of the shown curves. */
-  toCanvas(): HTMLCanvasElement | null {
-    if (!this.plot) return null;
-    const source = this.plot.ctx.canvas;
-    const ratio = uPlot.pxRatio;
-    const titleHeight = Math.round(28 * ratio);
+  /** The plot for a picture: the screen's canvas by default (a chart may draw it afresh at a higher ratio). */
+  protected async exportPlot(): Promise<HTMLCanvasElement | null> {
+    return this.plot?.ctx.canvas ?? null;
+  }
+
+  /**
+   * The plot as a picture: the plot on white under the chart's title and a legend of the shown curves, each with
+   * a sample of its line (colour, dash pattern); at the plot canvas's resolution (see exportPlot).
+   */
+  async toCanvas(): Promise<HTMLCanvasElement | null> {
+    const plot = this.plot;
+    const source = await this.exportPlot();
+    if (!plot || !source) return null;
+    const ratio = source.width / Math.max(1, plot.width);
+    const entries = this.legendEntries();
+    const measure = document.createElement("canvas").getContext("2d")!;
+    const legendFont = `${Math.round(11 * ratio)}px sans-serif`;
+    measure.font = legendFont;
+    const sampleWidth = 26 * ratio;
+    const rowHeight = 16 * ratio;
+    const margin = 8 * ratio;
+    // lay the legend out in rows across the width
+    const placed: { entry: (typeof entries)[number]; x: number; row: number }[] = [];
+    let x = margin;
+    let row = 0;
+    for (const entry of entries) {
+      const width = sampleWidth + 4 * ratio + measure.measureText(entry.label).width;
+      if (x > margin && x + width > source.width - margin) {
+        row += 1;
+        x = margin;
+      }
+      placed.push({ entry, x, row });
+      x += width + 14 * ratio;
+    }
+    const titleHeight = Math.round(26 * ratio);
+    const legendHeight = entries.length ? Math.round((row + 1) * rowHeight + 4 * ratio) : 0;
     const canvas = document.createElement("canvas");
     canvas.width = source.width;
-    canvas.height = source.height + titleHeight;
+    canvas.height = source.height + titleHeight + legendHeight;
     const ctx = canvas.getContext("2d")!;
     ctx.fillStyle = "#ffffff";
     ctx.fillRect(0, 0, canvas.width, canvas.height);
     ctx.fillStyle = "#111111";
-    ctx.font = `${Math.round(14 * ratio)}px sans-serif`;
-    ctx.fillText(this.options.title, 8 * ratio, 19 * ratio);
-    ctx.drawImage(source, 0, titleHeight);
-    let legendX = canvas.width - 8 * ratio;
-    ctx.font = `${Math.round(11 * ratio)}px sans-serif`;
-    ctx.textAlign = "right";
-    for (const entry of [...this.legendEntries()].reverse()) {
-      ctx.fillStyle = entry.colour;
-      ctx.fillText(entry.label, legendX, 19 * ratio);
-      legendX -= ctx.measureText(entry.label).width + 12 * ratio;
+    ctx.font = `600 ${Math.round(14 * ratio)}px sans-serif`;
+    ctx.textBaseline = "middle";
+    ctx.fillText(this.card.querySelector("h3")?.textContent ?? this.options.title, margin, titleHeight / 2);
+    ctx.font = legendFont;
+    for (const { entry, x: left, row: line } of placed) {
+      const y = titleHeight + line * rowHeight + rowHeight / 2;
+      ctx.strokeStyle = entry.colour;
+      ctx.lineWidth = 1.5 * ratio;
+      ctx.setLineDash((entry.dash ?? []).map((d) => d * ratio));
+      ctx.beginPath();
+      ctx.moveTo(left, y);
+      ctx.lineTo(left + sampleWidth, y);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      ctx.fillStyle = "#111111";
+      ctx.fillText(entry.label, left + sampleWidth + 4 * ratio, y);
     }
+    ctx.drawImage(source, 0, titleHeight + legendHeight);
     return canvas;
   }
 
-  protected abstract legendEntries(): { label: string; colour: string }[];
+  protected abstract legendEntries(): { label: string; colour: string; dash?: number[] }[];
 
   /** The curves the overlay may redraw, in uPlot's series order (after the x series); none by default. */
   protected curveList(): readonly { id: string; show: boolean }[] {
@@ -121,8 +160,9 @@ export abstract class ChartCard {
     if (this.plot && changing) this.overlay.prepare(this.plot, changing);
   }
 
-  downloadPng(): void {
-    this.toCanvas()?.toBlob((blob) => {
+  async downloadPng(): Promise<void> {
+    const canvas = await this.toCanvas();
+    canvas?.toBlob((blob) => {
       if (blob) download(`resetlab-${this.options.key}.png`, blob);
     });
   }

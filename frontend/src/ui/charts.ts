@@ -5,6 +5,7 @@ import uPlot from "uplot";
 import { formatNumber, type Curve } from "../numeric";
 import { axisFont, ChartCard, curveSeries, gridStroke, logTicks, numberTicks } from "./chartcard";
 import { el, setAttr } from "./dom";
+import type { FrequencyFocus } from "./focus";
 import { CurveOverlay, extent, partlyChanged, reusingPaths } from "./overlay";
 
 export interface CurveSpec {
@@ -34,6 +35,12 @@ export interface ChartOptions {
   yClampMax?: number;
   /** Called when the user toggles a series in the legend. */
   onToggle?: (id: string, show: boolean) => void;
+  /** The frequency plots' shared view (x range, solo, ghost); the legend's names then solo a controller. */
+  focus?: FrequencyFocus;
+  /** Horizontal reference lines under the curves (0 dB, −180°). */
+  referenceLines?: { value: number; label: string }[];
+  /** A hint shown in the title bar, not in an exported picture (e.g. what can be dragged). */
+  hint?: string;
 }
 
 export class LineChart extends ChartCard {
@@ -41,8 +48,10 @@ export class LineChart extends ChartCard {
   private curves: CurveSpec[] = [];
   private xLabel = "";
   private x: number[] = [];
-  /** Extra drawing after the series (e.g. the Bode handles' guide lines). */
+  /** Extra drawing after the series on screen (e.g. the Bode handles' guide lines). */
   drawHooks: ((u: uPlot) => void)[] = [];
+  /** Drawn after the series on screen and in an exported picture (margin markers); `ratio`: canvas px per CSS px. */
+  annotationHooks: ((u: uPlot, ratio: number) => void)[] = [];
   /** Called after every (re)build of the uPlot instance. */
   onBuild: ((u: uPlot) => void) | null = null;
 
@@ -51,6 +60,7 @@ export class LineChart extends ChartCard {
 
   constructor(parent: HTMLElement, readonly chartOptions: ChartOptions) {
     super(parent, chartOptions);
+    chartOptions.focus?.register(this);
     const { yClampMin, yClampMax } = chartOptions;
     this.yRange = (_u, dataMin, dataMax) => {
       if (dataMin === null || dataMax === null || !Number.isFinite(dataMin) || !Number.isFinite(dataMax)) {
@@ -67,6 +77,21 @@ export class LineChart extends ChartCard {
 
   get uplot(): uPlot | null {
     return this.plot;
+  }
+
+  get key(): string {
+    return this.chartOptions.key;
+  }
+
+  seriesIds(): string[] {
+    return this.curves.map((curve) => curve.id);
+  }
+
+  /** The shown curves now (what a pinned ghost keeps). */
+  ghostSource(): { x: number[]; curves: { id: string; values: Curve }[] } | null {
+    if (!this.plot || this.x.length === 0) return null;
+    return { x: this.x, curves: this.curves.filter((c) => c.show && c.legend !== false)
+      .map((c) => ({ id: c.id, values: c.values })) };
   }
 
   /**
@@ -99,6 +124,11 @@ export class LineChart extends ChartCard {
       curves.forEach((curve, i) => {
         if (curve.legend === false && legendRows[i + 1]) legendRows[i + 1].hidden = true;
       });
+      const focus = this.chartOptions.focus;
+      if (focus) {
+        focus.applySolo(this);
+        focus.markGhost(this);
+      }
       this.onBuild?.(this.plot);
     }
     setAttr(this.card, "data-series-shown", curves
@@ -159,56 +189,164 @@ export class LineChart extends ChartCard {
 
   protected drawOverCurves(u: uPlot): void {
     this.drawHooks.forEach((hook) => hook(u));
+    this.annotationHooks.forEach((hook) => hook(u, uPlot.pxRatio));
+  }
+
+  /** Under the curves (after the grid): the reference lines and the pinned ghost. */
+  private drawUnderCurves(u: uPlot, ratio: number): void {
+    const lines = this.chartOptions.referenceLines;
+    if (lines) drawReferenceLines(u, lines, ratio);
+    this.chartOptions.focus?.drawGhost(u, this.chartOptions.key, ratio);
+  }
+
+  /**
+   * The plot drawn afresh for a picture at (at least) 2 canvas pixels per CSS pixel: the same data, x range,
+   * curves (colours, dash patterns) and annotations, without the cursor, legend or handles.
+   */
+  protected async exportPlot(): Promise<HTMLCanvasElement | null> {
+    const plot = this.plot;
+    if (!plot) return null;
+    const ratio = Math.max(2, uPlot.pxRatio);
+    if (ratio === uPlot.pxRatio) {
+      return plot.ctx.canvas; // the screen's canvas has that resolution already
+    }
+    const scale = ratio / uPlot.pxRatio;
+    const host = el("div", { "aria-hidden": "true", style: "position: fixed; left: -100000px; top: 0;" });
+    document.body.append(host);
+    try {
+      const drawn = new Promise<void>((resolve) => {
+        const options = this.buildOptions(this.curves, this.xLabel, { scale, resolve, width: plot.width });
+        const copy = new uPlot(options, plot.data, host);
+        const { min, max } = plot.scales.x;
+        if (min !== undefined && max !== undefined) copy.batch(() => copy.setScale("x", { min, max }));
+      });
+      await drawn;
+      const canvas = host.querySelector("canvas");
+      const out = document.createElement("canvas");
+      if (!canvas) return null;
+      out.width = canvas.width;
+      out.height = canvas.height;
+      out.getContext("2d")!.drawImage(canvas, 0, 0);
+      return out;
+    } finally {
+      host.remove();
+    }
+  }
+
+  /** Legend names solo a controller (its colour box still shows/hides it); a double-click resets the zoom. */
+  private bindFocus(u: uPlot): void {
+    const focus = this.chartOptions.focus;
+    if (!focus) return;
+    u.over.addEventListener("dblclick", () => focus.resetZoom());
+    const legend = u.root.querySelector<HTMLElement>(".u-legend");
+    legend?.addEventListener("click", (event) => {
+      const target = event.target as HTMLElement;
+      const row = target.closest<HTMLElement>(".u-series");
+      if (!row || target.closest(".u-marker")) return; // the colour box: uPlot's show/hide
+      const index = [...legend.querySelectorAll(".u-series")].indexOf(row);
+      const curve = this.curves[index - 1];
+      if (!curve) return;
+      event.stopPropagation();
+      focus.toggleSolo(curve.id);
+    }, true);
   }
 
   protected legendEntries() {
     return this.curves.filter((curve) => curve.show && curve.legend !== false)
-      .map((curve) => ({ label: curve.label, colour: curve.colour }));
+      .map((curve) => ({ label: curve.label, colour: curve.colour, dash: curve.dash }));
   }
 
-  private buildOptions(curves: CurveSpec[], xLabel: string): uPlot.Options {
-    const { logX, heightPx, syncKey, spanGaps, yLabel, onToggle } = this.chartOptions;
-    const paths = this.overlay.paths(reusingPaths(uPlot.paths.linear!(), (u, i) => [u.data[0], u.data[i]]));
+  /**
+   * uPlot's options for the curves. `picture`: for an exported picture, everything `scale` times larger in CSS
+   * pixels (so at scale × the screen's resolution), no cursor, legend or interaction; `resolve` after its draw.
+   */
+  private buildOptions(curves: CurveSpec[], xLabel: string,
+    picture?: { scale: number; resolve: () => void; width: number }): uPlot.Options {
+    const { logX, heightPx, syncKey, spanGaps, yLabel, onToggle, focus } = this.chartOptions;
+    const scale = picture?.scale ?? 1;
+    const paths = picture ? uPlot.paths.linear!()
+      : this.overlay.paths(reusingPaths(uPlot.paths.linear!(), (u, i) => [u.data[0], u.data[i]]));
+    const font = scale === 1 ? axisFont : axisFont.replace(/^(\d+)px/, (_m, px) => `${Number(px) * scale}px`);
+    const axis = { font, labelFont: font, grid: { stroke: gridStroke, width: scale },
+      ticks: { stroke: gridStroke, width: scale, size: 10 * scale }, gap: 5 * scale, labelSize: 16 * scale };
+    const hooks: uPlot.Hooks.Arrays = picture ? {
+      drawAxes: [(u) => this.drawUnderCurves(u, uPlot.pxRatio * scale)],
+      draw: [(u) => {
+        this.annotationHooks.forEach((hook) => hook(u, uPlot.pxRatio * scale));
+        picture.resolve();
+      }],
+    } : {
+      drawAxes: [(u) => this.drawUnderCurves(u, uPlot.pxRatio)],
+      draw: [(u) => this.overlay.onDraw(u), (u) => this.drawOverCurves(u)],
+      setScale: [(u, key) => focus?.scaleChanged(u, key)],
+      ready: [(u) => this.bindFocus(u)],
+      setSeries: [
+        (u, seriesIndex, opts) => {
+          if (seriesIndex === null || opts.show === undefined || !onToggle) return;
+          const curve = this.curves[seriesIndex - 1];
+          if (curve) onToggle(curve.id, u.series[seriesIndex].show ?? true);
+        },
+      ],
+    };
     return {
-      width: this.width(),
-      height: heightPx,
+      width: picture ? picture.width * scale : this.width(),
+      height: heightPx * scale,
       pxAlign: 0,
-      legend: { show: true, live: true },
-      cursor: {
+      legend: { show: !picture, live: true },
+      cursor: picture ? { show: false } : {
         sync: syncKey ? { key: syncKey, setSeries: false } : undefined,
         points: { size: 5 },
         drag: { x: true, y: false, setScale: true },
       },
       scales: {
-        x: logX ? { time: false, distr: 3, log: 10 } : { time: false },
+        x: logX ? { time: false, distr: 3, log: 10, range: focus ? (u, min, max) => focus.xRange(u, min, max) : undefined }
+          : { time: false },
         y: { range: this.yRange },
       },
       axes: [
-        { label: xLabel, font: axisFont, labelFont: axisFont, grid: { stroke: gridStroke, width: 1 },
-          ticks: { stroke: gridStroke }, values: logX ? logTicks : numberTicks, size: 36, labelSize: 16 },
-        { label: yLabel, font: axisFont, labelFont: axisFont, grid: { stroke: gridStroke, width: 1 },
-          ticks: { stroke: gridStroke }, values: numberTicks, size: 52, labelSize: 16 },
+        { ...axis, label: xLabel, values: logX ? logTicks : numberTicks, size: 36 * scale },
+        { ...axis, label: yLabel, values: numberTicks, size: 52 * scale },
       ],
       series: [
         { label: xLabel, value: (_u, value) => formatNumber(value, 4) },
         ...curves.map((curve) => ({
           ...curveSeries(curve, paths),
+          width: (curveSeries(curve, paths).width ?? 1) * scale,
+          dash: curve.dash?.map((d) => d * scale),
+          alpha: picture ? 1 : focus?.alphaOf(curve.id) ?? 1,
           spanGaps: spanGaps ?? false,
           value: (_u: uPlot, value: number | null) => formatNumber(value, 4),
         })),
       ],
-      hooks: {
-        draw: [(u) => this.overlay.onDraw(u), (u) => this.drawOverCurves(u)],
-        setSeries: [
-          (u, seriesIndex, opts) => {
-            if (seriesIndex === null || opts.show === undefined || !onToggle) return;
-            const curve = this.curves[seriesIndex - 1];
-            if (curve) onToggle(curve.id, u.series[seriesIndex].show ?? true);
-          },
-        ],
-      },
+      hooks,
     };
   }
+}
+
+/** Horizontal lines at fixed y values with their labels at the right edge, clipped to the plot box. */
+function drawReferenceLines(u: uPlot, lines: { value: number; label: string }[], ratio: number): void {
+  const { min, max } = u.scales.y;
+  if (min === undefined || max === undefined) return;
+  const ctx = u.ctx;
+  const { left, top, width, height } = u.bbox;
+  ctx.save();
+  ctx.strokeStyle = "#6b6b6b";
+  ctx.fillStyle = "#555555";
+  ctx.lineWidth = ratio;
+  ctx.font = `${Math.round(10 * ratio)}px system-ui, sans-serif`;
+  ctx.textAlign = "right";
+  ctx.textBaseline = "bottom";
+  for (const line of lines) {
+    if (line.value < min || line.value > max) continue;
+    const y = Math.round(u.valToPos(line.value, "y", true)) + 0.5;
+    if (y < top || y > top + height) continue;
+    ctx.beginPath();
+    ctx.moveTo(left, y);
+    ctx.lineTo(left + width, y);
+    ctx.stroke();
+    ctx.fillText(line.label, left + width - 4 * ratio, y - 2 * ratio);
+  }
+  ctx.restore();
 }
 
 export interface NyquistCurve {

@@ -2,22 +2,32 @@
 // Nyquist) with the margins and closed-loop panels, and the time plots (step, sine error, cumulative PSD).
 
 import uPlot from "uplot";
-import { isIdenticallyZero, magnitudeDb, phaseDeg, sensitivityDb, unitLabel, unwrapDeg, freqHzToDisplay } from "../numeric";
+import { isIdenticallyZero, magnitudeDb, sensitivityDb, unitLabel, freqHzToDisplay } from "../numeric";
 import { controllerStyle } from "../controllers";
-import { PHASE_ANCHOR_DEG } from "../export";
+import { loopPhaseDeg } from "../loopmetrics";
 import { perObject } from "../memo";
 import type { TimeChannelName } from "../session/requests";
 import { FRF_NO_TIME_MODEL, plantSupportsTimeDomain, USE_A_MODEL, type DesignState, type FrequencyUnit } from "../state";
-import type { AnalyzeResponse, ComplexSeries, PresetController, SimulateResponse, SimulationResult } from "../types";
+import type { AnalyzeResponse, AnalyzeResult, PresetController, SimulateResponse, SimulationResult } from "../types";
 import type { LineChart, NyquistChart } from "./charts";
 import type { CurveSpec } from "./charts";
 import type { ClosedLoopPanel } from "./closedloop";
 import { setText } from "./dom";
+import type { BodePanel } from "./margins";
 import type { MarginsTable, TimeMetricsTable } from "./tables";
 
 // The curves of controllers an answer did not recompute stay the same arrays, so the charts reuse their paths.
 const magnitudeDbOf = perObject(magnitudeDb);
-const unwrappedPhaseDegOf = perObject((loop: ComplexSeries) => unwrapDeg(phaseDeg(loop), PHASE_ANCHOR_DEG));
+/** The loop phase anchored at the first gain crossover in (−360°, 0°] (the server's, when sent), per loop. */
+const anchoredPhases = new WeakMap<object, CurveSpec["values"]>();
+function anchoredPhaseOf(result: AnalyzeResult): CurveSpec["values"] {
+  let phase = anchoredPhases.get(result.loop);
+  if (!phase) {
+    phase = loopPhaseDeg(result);
+    anchoredPhases.set(result.loop, phase);
+  }
+  return phase;
+}
 const sensitivityDbOf = perObject(sensitivityDb);
 
 export interface Charts {
@@ -45,6 +55,8 @@ export interface DrawingTargets {
   margins: MarginsTable;
   timeMetrics: TimeMetricsTable;
   closedLoop: ClosedLoopPanel;
+  /** The margins strip, the Bode markers and the frequency plots' view. */
+  bode: BodePanel;
 }
 
 export class Drawing {
@@ -61,8 +73,9 @@ export class Drawing {
   drawFrequency(analysis: AnalyzeResponse | null, closedLoopAnalysis: AnalyzeResponse | null, design: DesignState):
     void {
     if (!analysis) return;
-    const { charts, margins, closedLoop } = this.targets;
+    const { charts, margins, closedLoop, bode } = this.targets;
     const x = this.frequencyAxis(analysis.freq_hz, design.units);
+    bode.update(analysis, design);
     const xLabel = `frequency (${unitLabel(design.units)})`;
     const curves = (values: (result: AnalyzeResponse["results"][number]) => CurveSpec["values"]) =>
       analysis.results.map((result, index): CurveSpec => {
@@ -71,7 +84,7 @@ export class Drawing {
           values: values(result), show: design.visible[result.id] ?? true };
       });
     charts.magnitude.render(x, curves((r) => magnitudeDbOf(r.loop)), xLabel);
-    charts.phase.render(x, curves((r) => unwrappedPhaseDegOf(r.loop)), xLabel);
+    charts.phase.render(x, curves(anchoredPhaseOf), xLabel);
     charts.sensitivity.render(x, curves((r) => sensitivityDbOf(r.loop)), xLabel);
 
     charts.nyquist.render(analysis.results.map((result, index) => {

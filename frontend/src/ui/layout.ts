@@ -5,6 +5,7 @@ import { HARMONIC_ORDERS, type FrequencyUnit, type HarmonicOrder } from "../stat
 import { LineChart, NyquistChart } from "./charts";
 import type { Charts } from "./drawing";
 import { el } from "./dom";
+import type { FrequencyFocus } from "./focus";
 
 export interface ToolbarActions {
   units(units: FrequencyUnit): void;
@@ -22,6 +23,8 @@ export interface Layout {
   notice: HTMLElement;
   sections: Record<"params" | "design" | "controllers" | "plant" | "scenario" | "export", HTMLElement>;
   frequencyGrid: HTMLElement;
+  /** Above the Bode plots, across the grid: the view's controls and the live margins strip. */
+  bodeStrip: HTMLElement;
   timeGrid: HTMLElement;
   hosts: Record<"margins" | "timeMetrics" | "vibration" | "tune" | "stage", HTMLElement>;
 }
@@ -43,7 +46,8 @@ export function buildLayout(root: HTMLElement, actions: ToolbarActions): Layout 
   const aside = el("aside", { class: "controls", "aria-label": "Controls" }, sections.params, sections.design,
     sections.controllers, sections.plant, sections.scenario, sections.export);
 
-  const frequencyGrid = el("div", { class: "chart-grid" });
+  const bodeStrip = el("div", { class: "bode-strip", "data-panel": "bode-strip" });
+  const frequencyGrid = el("div", { class: "chart-grid" }, bodeStrip);
   const timeGrid = el("div", { class: "chart-grid" });
   const tableHost = () => el("div", { class: "table-host" });
   const hosts = { margins: tableHost(), timeMetrics: tableHost(), vibration: tableHost(), tune: tableHost(),
@@ -55,7 +59,7 @@ export function buildLayout(root: HTMLElement, actions: ToolbarActions): Layout 
     el("h2", {}, "Tune CgLp for the vibration spectrum"), hosts.tune,
     el("h2", {}, "Stage in 3D"), hosts.stage);
   root.replaceChildren(header, el("div", { class: "layout" }, aside, main));
-  return { busy, banner, notice, sections, frequencyGrid, timeGrid, hosts };
+  return { busy, banner, notice, sections, frequencyGrid, bodeStrip, timeGrid, hosts };
 }
 
 function buildToolbar(actions: ToolbarActions): HTMLElement {
@@ -98,17 +102,23 @@ function buildToolbar(actions: ToolbarActions): HTMLElement {
 }
 
 /** The frequency plots (sharing a cursor) and the time plots, in their grids. */
-export function buildCharts(layout: Layout, onToggle: (id: string, shown: boolean) => void): Charts {
-  const frequencyChart = (key: string, title: string, yLabel: string, heightPx = 260, clamp: [number?, number?] = []) =>
+export function buildCharts(layout: Layout, onToggle: (id: string, shown: boolean) => void, focus: FrequencyFocus):
+  Charts {
+  const frequencyChart = (key: string, title: string, yLabel: string, heightPx = 260, clamp: [number?, number?] = [],
+    extra: { hint?: string; referenceLines?: { value: number; label: string }[] } = {}) =>
     new LineChart(layout.frequencyGrid, { key, title, yLabel, logX: true, heightPx, syncKey: "frequency", onToggle,
-      yClampMin: clamp[0], yClampMax: clamp[1] });
+      yClampMin: clamp[0], yClampMax: clamp[1], focus, ...extra });
+  const zeroDb = [{ value: 0, label: "0 dB" }];
   const timeChart = (key: string, title: string, yLabel: string, logX = false) =>
     new LineChart(layout.timeGrid, { key, title, yLabel, logX, heightPx: 240, spanGaps: true, onToggle });
   return {
-    magnitude: frequencyChart("bode-magnitude", "Open loop |L| = |DF·P| (drag ω_i, ω_I2, ω_r, ω_b)", "|L| (dB)", 300, [-120, 200]),
-    phase: frequencyChart("bode-phase", "Open loop phase ∠L (unwrapped)", "∠L (°)", 260, [-450, 45]),
+    magnitude: frequencyChart("bode-magnitude", "Open loop |L| = |DF·P|", "|L| (dB)", 300, [-120, 200],
+      { hint: "drag ω_i, ω_I2, ω_r, ω_b", referenceLines: zeroDb }),
+    phase: frequencyChart("bode-phase", "Open loop phase ∠L, in (−360°, 0°] at the crossover", "∠L (°)", 300, [], {
+      referenceLines: [-180, -540, 180].map((value) => ({ value, label: `${value}°`.replace("-", "−") })) }),
     harmonic: frequencyChart("harmonic", "Harmonic", "dB", 240, [-200, 200]),
-    sensitivity: frequencyChart("sensitivity", "Sensitivity |1/(1+L)|, DF: the first-harmonic approximation", "|S| (dB)", 240, [-150, 40]),
+    sensitivity: frequencyChart("sensitivity", "Sensitivity |1/(1+L)|, DF: the first-harmonic approximation", "|S| (dB)", 240, [-150, 40],
+      { referenceLines: zeroDb }),
     nyquist: new NyquistChart(layout.frequencyGrid, { key: "nyquist", title: "Nyquist of the DF loop L", heightPx: 280 }),
     step: timeChart("step", "Step response (reference 1 µm)", "y (µm)"),
     sine: timeChart("sine-error", "Error, sine scenario", "e (µm)"),
