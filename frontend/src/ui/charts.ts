@@ -278,7 +278,13 @@ export class LineChart extends ChartCard {
     } : {
       drawAxes: [(u) => this.drawUnderCurves(u, uPlot.pxRatio)],
       draw: [(u) => this.overlay.onDraw(u), (u) => this.drawOverCurves(u)],
-      setScale: [(u, key) => focus?.scaleChanged(u, key)],
+      setScale: [(u, key) => {
+        focus?.scaleChanged(u, key);
+        if (key === "x" && logX) { // the x range shown (display units), for the tests
+          setAttr(this.card, "data-x-min", formatNumber(u.scales.x.min, 6));
+          setAttr(this.card, "data-x-max", formatNumber(u.scales.x.max, 6));
+        }
+      }],
       ready: [(u) => this.bindFocus(u)],
       setSeries: [
         (u, seriesIndex, opts) => {
