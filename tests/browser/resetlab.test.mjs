@@ -37,9 +37,15 @@ describe("ResetLab browser session", () => {
         assert.ok(Math.abs(crossoverHz - 150) < 2, `${id} crossover ${crossoverHz} Hz (normalised to ω_c = 150 Hz)`);
       }
       assert.equal(Number(await marginText(page, "pid", "pm")).toFixed(0), "30"); // the paper's PID design
-      for (const handle of ["w_i_rad_s", "w_i2_rad_s", "w_r_rad_s", "w_b_rad_s"]) {
+      // the plots open on 1 Hz – 5 kHz: ω_b (0.01 Hz) lies left of it, its handle shows on the full range
+      for (const handle of ["w_i_rad_s", "w_i2_rad_s", "w_r_rad_s"]) {
         assert.ok(await page.locator(`[data-handle=${handle}]`).isVisible(), `handle ${handle}`);
       }
+      await page.locator("[data-action=full-range]").click();
+      for (const handle of ["w_i_rad_s", "w_i2_rad_s", "w_r_rad_s", "w_b_rad_s"]) {
+        assert.ok(await page.locator(`[data-handle=${handle}]`).isVisible(), `handle ${handle} on the full range`);
+      }
+      await page.locator("[data-action=reset-zoom]").click();
       // overview.png (the whole page) is taken by tools.test.mjs, with a tuning run and the 3D view
       // off-screen cards are not rendered (content-visibility: auto): a viewport as tall as the page shows them all
       const viewport = page.viewportSize();

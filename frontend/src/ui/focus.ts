@@ -119,6 +119,17 @@ export class FrequencyFocus {
     this.onChange?.();
   }
 
+  /** Show the whole frequency grid (a zoom out to everything analysed). */
+  showAll(): void {
+    const x = this.charts.map((chart) => chart.uplot?.data[0] as number[] | undefined)
+      .find((values) => values !== undefined && values.length > 1);
+    if (!x) return;
+    const factor = freqHzToDisplay(1, this.units);
+    this.userHz = [x[0] / factor, x[x.length - 1] / factor];
+    this.applyToAll();
+    this.onChange?.();
+  }
+
   /** Solo `id` (the others dimmed), or un-solo when it is soloed already. */
   toggleSolo(id: string): void {
     this.soloId = this.soloId === id ? null : id;

@@ -50,11 +50,12 @@ export class BodePanel {
     this.rangeText = el("span", { class: "focus-range", "data-focus-range": "" }, "");
     this.resetButton = button("reset-zoom", "reset zoom", "Show the default range around the crossovers again",
       () => this.focus.resetZoom());
+    const allButton = button("full-range", "full range", "Show the whole analysed grid", () => this.focus.showAll());
     this.pinButton = button("pin-ghost", "pin as reference", "Keep the curves shown now as a grey dashed ghost on " +
       "the frequency plots, to compare against while tuning", () => this.focus.pin());
     this.unpinButton = button("unpin-ghost", "unpin", "Remove the reference ghost", () => this.focus.unpin());
     this.ghostText = el("span", { class: "focus-ghost", "data-ghost-status": "" }, "");
-    const bar = el("div", { class: "focus-bar" }, this.rangeText, this.resetButton, this.pinButton, this.unpinButton,
+    const bar = el("div", { class: "focus-bar" }, this.rangeText, this.resetButton, allButton, this.pinButton, this.unpinButton,
       this.ghostText, el("span", { class: "chart-hint", "data-zoom-hint": "" }, ZOOM_HINT));
 
     this.crossoverHeader = el("th", { scope: "row" }, "crossover");
@@ -97,8 +98,10 @@ export class BodePanel {
    * place), the markers' data, the units of the x values and the default range.
    */
   update(analysis: AnalyzeResponse, design: DesignState): void {
+    const unitsChanged = this.units !== design.units;
     this.units = design.units;
     this.focus.units = design.units;
+    if (unitsChanged) this.refreshBar();
     const marked: Marked[] = [];
     analysis.results.forEach((result, index) => {
       const id = result.id ?? "";
