@@ -41,6 +41,8 @@ export interface ChartOptions {
   referenceLines?: { value: number; label: string }[];
   /** A hint shown in the title bar, not in an exported picture (e.g. what can be dragged). */
   hint?: string;
+  /** The y tick steps uPlot may choose from (e.g. multiples of 45° for a phase). */
+  yIncrs?: number[];
 }
 
 export class LineChart extends ChartCard {
@@ -262,7 +264,7 @@ export class LineChart extends ChartCard {
    */
   private buildOptions(curves: CurveSpec[], xLabel: string,
     picture?: { scale: number; resolve: () => void; width: number }): uPlot.Options {
-    const { logX, heightPx, syncKey, spanGaps, yLabel, onToggle, focus } = this.chartOptions;
+    const { logX, heightPx, syncKey, spanGaps, yLabel, onToggle, focus, yIncrs } = this.chartOptions;
     const scale = picture?.scale ?? 1;
     const paths = picture ? uPlot.paths.linear!()
       : this.overlay.paths(reusingPaths(uPlot.paths.linear!(), (u, i) => [u.data[0], u.data[i]]));
@@ -310,8 +312,8 @@ export class LineChart extends ChartCard {
         y: { range: this.yRange },
       },
       axes: [
-        { ...axis, label: xLabel, values: logX ? logTicks : numberTicks, size: 36 * scale },
-        { ...axis, label: yLabel, values: numberTicks, size: 52 * scale },
+        { ...axis, label: xLabel, values: logX ? logTicks : numberTicks, size: 36 * scale, space: 50 * scale },
+        { ...axis, label: yLabel, values: numberTicks, size: 52 * scale, space: 30 * scale, incrs: yIncrs },
       ],
       series: [
         { label: xLabel, value: (_u, value) => formatNumber(value, 4) },

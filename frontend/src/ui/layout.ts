@@ -105,20 +105,21 @@ function buildToolbar(actions: ToolbarActions): HTMLElement {
 export function buildCharts(layout: Layout, onToggle: (id: string, shown: boolean) => void, focus: FrequencyFocus):
   Charts {
   const frequencyChart = (key: string, title: string, yLabel: string, heightPx = 260, clamp: [number?, number?] = [],
-    extra: { hint?: string; referenceLines?: { value: number; label: string }[] } = {}) =>
+    extra: { hint?: string; referenceLines?: { value: number; label: string }[]; yIncrs?: number[] } = {}) =>
     new LineChart(layout.frequencyGrid, { key, title, yLabel, logX: true, heightPx, syncKey: "frequency", onToggle,
       yClampMin: clamp[0], yClampMax: clamp[1], focus, ...extra });
   const zeroDb = [{ value: 0, label: "0 dB" }];
+  const zoomHint = "drag to zoom, double-click to reset";
   const timeChart = (key: string, title: string, yLabel: string, logX = false) =>
     new LineChart(layout.timeGrid, { key, title, yLabel, logX, heightPx: 240, spanGaps: true, onToggle });
   return {
     magnitude: frequencyChart("bode-magnitude", "Open loop |L| = |DF·P|", "|L| (dB)", 300, [-120, 200],
-      { hint: "drag ω_i, ω_I2, ω_r, ω_b", referenceLines: zeroDb }),
+      { hint: "drag the ω_i, ω_I2, ω_r, ω_b handles; drag elsewhere to zoom", referenceLines: zeroDb }),
     phase: frequencyChart("bode-phase", "Open loop phase ∠L, in (−360°, 0°] at the crossover", "∠L (°)", 300, [], {
-      referenceLines: [-180, -540, 180].map((value) => ({ value, label: `${value}°`.replace("-", "−") })) }),
-    harmonic: frequencyChart("harmonic", "Harmonic", "dB", 240, [-200, 200]),
+      hint: zoomHint, yIncrs: [5, 15, 30, 45, 90, 180, 360, 720, 1440], referenceLines: [-180, -540, 180].map((value) => ({ value, label: `${value}°`.replace("-", "−") })) }),
+    harmonic: frequencyChart("harmonic", "Harmonic", "dB", 240, [-200, 200], { hint: zoomHint }),
     sensitivity: frequencyChart("sensitivity", "Sensitivity |1/(1+L)|, DF: the first-harmonic approximation", "|S| (dB)", 240, [-150, 40],
-      { referenceLines: zeroDb }),
+      { hint: zoomHint, referenceLines: zeroDb }),
     nyquist: new NyquistChart(layout.frequencyGrid, { key: "nyquist", title: "Nyquist of the DF loop L", heightPx: 280 }),
     step: timeChart("step", "Step response (reference 1 µm)", "y (µm)"),
     sine: timeChart("sine-error", "Error, sine scenario", "e (µm)"),
