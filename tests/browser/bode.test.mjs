@@ -144,6 +144,15 @@ describe("Bode plots: margins where the eye is, focus, phase, output", () => {
         assert.deepEqual((await page.locator(`[data-chart=${chart}]`).getAttribute("data-ghost")).split(","), PRESET_IDS,
           `${chart}: the ghost stays after k_p moved`);
       }
+      // and while ω_r is dragged (the pointer still down)
+      const { x, y } = await pressSliderThumb(page, "[data-param=w_r_rad_s] input[type=range]");
+      await page.mouse.move(x + 30, y, { steps: 6 });
+      await waitForCurrentAnalysis(page);
+      assert.deepEqual((await card.getAttribute("data-ghost")).split(","), PRESET_IDS, "the ghost stays during a drag");
+      const dragRevision = await drawnAnalysisRevision(page);
+      await page.mouse.up();
+      await waitForNewAnalysis(page, dragRevision);
+      await waitForDrawn(page, ["analyze"]);
       const withGhost = await chartPixels(page, "bode-magnitude");
       await page.locator("[data-chart=bode-magnitude]").screenshot({ path: path.join(SCREENSHOT_DIR, "bode-ghost.png") });
       await page.locator("[data-action=unpin-ghost]").click();

@@ -50,7 +50,7 @@ export abstract class ChartCard {
     pngButton.addEventListener("click", () => void this.downloadPng());
     this.card = el("section", { class: "chart-card", "data-chart": options.key, "aria-label": options.title },
       el("header", { class: "chart-title" }, el("h3", {}, options.title),
-        ...(options.hint ? [el("span", { class: "chart-hint" }, options.hint)] : []), pngButton),
+        ...(options.hint ? [el("span", { class: "chart-hint", title: options.hint }, options.hint)] : []), pngButton),
       this.host, this.message);
     parent.append(this.card);
     this.resizeObserver = new ResizeObserver(() => this.resize());

@@ -109,12 +109,12 @@ export function buildCharts(layout: Layout, onToggle: (id: string, shown: boolea
     new LineChart(layout.frequencyGrid, { key, title, yLabel, logX: true, heightPx, syncKey: "frequency", onToggle,
       yClampMin: clamp[0], yClampMax: clamp[1], focus, ...extra });
   const zeroDb = [{ value: 0, label: "0 dB" }];
-  const zoomHint = "drag to zoom, double-click to reset";
+  const zoomHint = "drag to zoom, double-click resets";
   const timeChart = (key: string, title: string, yLabel: string, logX = false) =>
     new LineChart(layout.timeGrid, { key, title, yLabel, logX, heightPx: 240, spanGaps: true, onToggle });
   return {
     magnitude: frequencyChart("bode-magnitude", "Open loop |L| = |DF·P|", "|L| (dB)", 300, [-120, 200],
-      { hint: "drag the ω_i, ω_I2, ω_r, ω_b handles; drag elsewhere to zoom", referenceLines: zeroDb }),
+      { hint: "drag a handle, or across to zoom", referenceLines: zeroDb }),
     phase: frequencyChart("bode-phase", "Open loop phase ∠L, in (−360°, 0°] at the crossover", "∠L (°)", 300, [], {
       hint: zoomHint, yIncrs: [5, 15, 30, 45, 90, 180, 360, 720, 1440], referenceLines: [-180, -540, 180].map((value) => ({ value, label: `${value}°`.replace("-", "−") })) }),
     harmonic: frequencyChart("harmonic", "Harmonic", "dB", 240, [-200, 200], { hint: zoomHint }),
