@@ -101,7 +101,8 @@ export class FrequencyFocus {
     if (min === undefined || max === undefined || min === null || max === null) return;
     const shown = this.displayRange();
     const x = u.data[0] as number[];
-    if (shown && x.length > 0) {
+    if (!shown) return; // before the first analysis set a default: uPlot's own initial range
+    if (x.length > 0) {
       const low = Math.max(x[0], shown[0]);
       const high = Math.min(x[x.length - 1], shown[1]);
       if ((close(low, min) && close(high, max)) || !(low < high)) return;
