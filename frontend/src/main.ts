@@ -21,7 +21,7 @@ import { ClosedLoopPanel } from "./ui/closedloop";
 import { ExportPanel } from "./ui/codeexport";
 import { DesignHelper } from "./ui/design";
 import { download, el, setHidden, setProp, setText } from "./ui/dom";
-import { Drawing, frequencyCharts, timeChart, type Charts } from "./ui/drawing";
+import { Drawing, frequencyCharts, type Charts } from "./ui/drawing";
 import { BodeHandles } from "./ui/handles";
 import { HashSync } from "./ui/hashsync";
 import { IssueBoard } from "./ui/issues";
@@ -30,6 +30,7 @@ import { ControllerToggles, PlantPanel, ScenarioPanel } from "./ui/panels";
 import { ParamPanel } from "./ui/params";
 import { Stage3dPanel } from "./ui/stage3d";
 import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
+import { timeChart, TimePlots } from "./ui/timeplots";
 import { TunePanel } from "./ui/tune";
 
 class App {
@@ -45,6 +46,7 @@ class App {
   private readonly vibration: VibrationTable;
   private readonly tunePanel: TunePanel;
   private readonly drawing: Drawing;
+  private readonly timePlots: TimePlots;
   private readonly busy: BusyIndicator;
   private readonly issues: IssueBoard<ChannelName>;
   private readonly hash: HashSync;
@@ -149,7 +151,8 @@ class App {
       set: (request, signal) => api.setViz(request, signal),
     });
 
-    this.drawing = new Drawing(controllers, { charts, margins, timeMetrics, closedLoop: this.closedLoop });
+    this.drawing = new Drawing(controllers, { charts, margins, closedLoop: this.closedLoop });
+    this.timePlots = new TimePlots((id, index) => this.drawing.curveStyle(id, index), { charts, timeMetrics });
     this.busy = new BusyIndicator(layout.busy, [...frequencyCharts(charts), this.closedLoop.chart],
       (name) => timeChart(charts, name), () => this.session.dragging);
     this.issues = new IssueBoard({ params: this.params, plant: this.plantPanel, scenario: this.scenarioPanel,
@@ -160,7 +163,7 @@ class App {
         traceDraw("analyze", submission);
       },
       simulationReady: (name, submission) => {
-        timed(`draw ${name}`, () => this.drawing.drawTime(name, this.session.simulations, store.state));
+        timed(`draw ${name}`, () => this.timePlots.drawTime(name, this.session.simulations, store.state));
         traceDraw(name, submission);
       },
       issues: (channel, issues) => this.issues.set(channel, issues),
@@ -187,7 +190,7 @@ class App {
     if (decoded.problems.length) this.showNotice(`Link partly ignored: ${decoded.problems.join("; ")}`);
     this.hash.write(store.state);
     this.session.start(store.state, store.revision);
-    this.drawing.updateTimeMessages(store.state);
+    this.timePlots.updateTimeMessages(store.state);
     this.refreshPanels(store.state);
   }
 
@@ -195,14 +198,14 @@ class App {
     traceChange(change);
     const parts = change.parts;
     this.session.onChange(design, change);
-    if (parts.has("plant")) this.drawing.updateTimeMessages(design);
+    if (parts.has("plant")) this.timePlots.updateTimeMessages(design);
     if (parts.has("params") || parts.has("plant")) {
       this.vibration.markStale();
       this.closedLoop.setDesignKey(designKey(design));
     }
     if (parts.has("visible") || parts.has("units") || parts.has("harmonicN")) {
       this.drawFrequency();
-      for (const name of TIME_CHANNELS) this.drawing.drawTime(name, this.session.simulations, design);
+      for (const name of TIME_CHANNELS) this.timePlots.drawTime(name, this.session.simulations, design);
     }
     if (parts.has("plant")) this.issues.drop((issue) => issueTarget(issue.loc).kind === "plant");
     if (parts.has("scenario")) this.issues.drop((issue) => issueTarget(issue.loc).kind === "scenario");

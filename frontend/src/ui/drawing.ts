@@ -1,19 +1,17 @@
-// Drawing the analysis and the simulations: the frequency plots (Bode magnitude and phase, harmonic, sensitivity,
-// Nyquist) with the margins and closed-loop panels, and the time plots (step, sine error, cumulative PSD).
+// Drawing the analysis: the frequency plots (Bode magnitude and phase, harmonic, sensitivity, Nyquist) with the
+// margins and closed-loop panels. The time plots are drawn by timeplots.ts.
 
-import uPlot from "uplot";
 import { isIdenticallyZero, magnitudeDb, phaseDeg, sensitivityDb, unitLabel, unwrapDeg, freqHzToDisplay } from "../numeric";
 import { controllerStyle } from "../controllers";
 import { PHASE_ANCHOR_DEG } from "../export";
 import { perObject } from "../memo";
-import type { TimeChannelName } from "../session/requests";
-import { FRF_NO_TIME_MODEL, plantSupportsTimeDomain, USE_A_MODEL, type DesignState, type FrequencyUnit } from "../state";
-import type { AnalyzeResponse, ComplexSeries, PresetController, SimulateResponse, SimulationResult } from "../types";
+import type { DesignState, FrequencyUnit } from "../state";
+import type { AnalyzeResponse, ComplexSeries, PresetController } from "../types";
 import type { LineChart, NyquistChart } from "./charts";
 import type { CurveSpec } from "./charts";
 import type { ClosedLoopPanel } from "./closedloop";
 import { setText } from "./dom";
-import type { MarginsTable, TimeMetricsTable } from "./tables";
+import type { MarginsTable } from "./tables";
 
 // The curves of controllers an answer did not recompute stay the same arrays, so the charts reuse their paths.
 const magnitudeDbOf = perObject(magnitudeDb);
@@ -31,11 +29,6 @@ export interface Charts {
   cpsd: LineChart;
 }
 
-/** The chart of time plot `name`. */
-export function timeChart(charts: Charts, name: TimeChannelName): LineChart {
-  return name === "step" ? charts.step : name === "sine" ? charts.sine : charts.cpsd;
-}
-
 /** The charts an analysis redraws. */
 export const frequencyCharts = (charts: Charts) =>
   [charts.magnitude, charts.phase, charts.harmonic, charts.sensitivity, charts.nyquist];
@@ -43,7 +36,6 @@ export const frequencyCharts = (charts: Charts) =>
 export interface DrawingTargets {
   charts: Charts;
   margins: MarginsTable;
-  timeMetrics: TimeMetricsTable;
   closedLoop: ClosedLoopPanel;
 }
 
@@ -114,58 +106,5 @@ export class Drawing {
       ? `Harmonic n = ${n}: |H${n}(ω)·P(j${n}ω)| of the reset controllers`
       : `Harmonic n = ${n}: HOSIDF |H${n}(ω)| of the reset controllers`);
     chart.render(x, harmonicCurves, xLabel);
-  }
-
-  /** The time plots say why they are off for a plant without a time-domain model, and are cleared. */
-  updateTimeMessages(design: DesignState): void {
-    const { charts, timeMetrics } = this.targets;
-    const allowed = plantSupportsTimeDomain(design.plant);
-    const message = allowed ? null : `Time-domain plots are off: ${FRF_NO_TIME_MODEL} to simulate (${USE_A_MODEL}).`;
-    for (const chart of [charts.step, charts.sine, charts.cpsd]) chart.setMessage(message);
-    if (!allowed) {
-      charts.step.clear();
-      charts.sine.clear();
-      charts.cpsd.clear();
-      timeMetrics.render({}, design);
-    }
-  }
-
-  /** Time plot `name` from `simulations[name]`, and the time-domain metrics of all three. */
-  drawTime(name: TimeChannelName, simulations: Partial<Record<TimeChannelName, SimulateResponse>>,
-    design: DesignState): void {
-    const response = simulations[name];
-    if (!response || !plantSupportsTimeDomain(design.plant)) return;
-    const results = response.results;
-    const chart = timeChart(this.targets.charts, name);
-    const styled = (result: SimulationResult, index: number) => {
-      const style = this.curveStyle(result.id, index);
-      return { id: result.id, label: result.stable ? style.name : `${style.name} (unstable)`, colour: style.colour,
-        dash: style.dash, show: design.visible[result.id] ?? true };
-    };
-    // Each controller has its own sample times (min/max decimation); uPlot.join aligns them on one x.
-    const tables = results.map((result): uPlot.AlignedData => {
-      if (name === "noise") {
-        const psd = result.cumulative_psd ?? { freq_hz: [], value: [] };
-        const keep = psd.freq_hz.flatMap((f, i) => (f !== null && f > 0 ? [i] : [])); // log axis: drop DC
-        if (keep.length === 0) return [[1], [null]];
-        return [keep.map((i) => freqHzToDisplay(psd.freq_hz[i]!, design.units)),
-          keep.map((i) => (result.stable ? psd.value[i] : null))];
-      }
-      const timeS = result.t_s as number[]; // sample times are finite
-      if (timeS.length === 0) return [[0], [null]];
-      const signal = (name === "step" ? result.y : result.e) ?? timeS.map(() => null);
-      return [timeS, result.stable ? signal : timeS.map(() => null)];
-    });
-    const joined = uPlot.join(tables);
-    const curves = results.map((result, index): CurveSpec => ({ ...styled(result, index),
-      values: joined[index + 1] as CurveSpec["values"] }));
-    const xLabel = name === "noise" ? `frequency (${unitLabel(design.units)})` : "time (s)";
-    if (name === "sine") {
-      chart.card.querySelector("h3")!.textContent =
-        `Error e, ${design.scenario.sineFreqHz} Hz sine ${design.scenario.target} (${design.scenario.target === "reference" ? "µm" : "V"} amplitude ${design.scenario.sineAmplitude})`;
-    }
-    chart.render(joined[0] as number[], curves, xLabel);
-    this.targets.timeMetrics.render({ step: simulations.step?.results, sine: simulations.sine?.results,
-      noise: simulations.noise?.results }, design);
   }
 }
