@@ -3,8 +3,8 @@
 import pytest
 from pydantic import ValidationError
 
-from resetlab.api.errors import FieldError, domain, error_detail, field_loc
-from resetlab.api.schemas import AnalyzeRequest
+from resetlab.api.errors import FieldError, bounds_ctx, domain, error_detail, field_loc
+from resetlab.api.schemas import AnalyzeRequest, SimulateRequest
 from resetlab.core.errors import InvalidFrequencyError, ResetLabError
 
 
@@ -24,4 +24,29 @@ def test_every_refusal_has_the_same_detail_shape():
     with pytest.raises(ValidationError) as invalid:
         AnalyzeRequest.model_validate({"controllers": [], "freq_hz": [1]})
     (issue,) = error_detail(invalid.value)
-    assert issue["loc"] == ["body", "controllers"] and set(issue) == {"loc", "msg", "type"}
+    assert issue["loc"] == ["body", "controllers"] and set(issue) == {"loc", "msg", "type", "ctx"}
+    assert issue["ctx"]["min_length"] == 1
+
+
+def test_a_bound_refusal_carries_the_bound_and_nothing_unserialisable():
+    with pytest.raises(ValidationError) as invalid:
+        SimulateRequest.model_validate(
+            {"controllers": [{"preset": "pid"}], "scenario": {"kind": "sine", "freq_hz": 6e5}, "fs_hz": 50.0}
+        )
+    by_loc = {tuple(issue["loc"]): issue for issue in error_detail(invalid.value)}
+    assert by_loc[("body", "scenario", "freq_hz")]["ctx"] == {"le": 500000.0}
+    assert by_loc[("body", "scenario", "freq_hz")]["type"] == "less_than_equal"
+    assert by_loc[("body", "fs_hz")]["ctx"] == {"ge": 100.0}
+    assert bounds_ctx({"error": ValueError("x"), "le": float("inf"), "flag": True, "pattern": "^a$"}) == {
+        "pattern": "^a$"
+    }
+
+
+def test_the_422_of_a_route_names_the_bound(client):
+    r = client.post(
+        "/api/simulate",
+        json={"controllers": [{"preset": "pid"}], "scenario": {"kind": "sine", "freq_hz": 6e5}},
+    )
+    assert r.status_code == 422
+    (issue,) = r.json()["detail"]
+    assert issue["loc"] == ["body", "scenario", "freq_hz"] and issue["ctx"] == {"le": 500000.0}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from fastapi import Request
@@ -44,10 +45,31 @@ def error_detail(exc: Exception) -> list[dict[str, Any]]:
     # pydantic's errors (RequestValidationError's locs start with "body"), made JSON-safe: inputs may hold
     # non-finite numbers or bytes
     prefix = [] if isinstance(exc, RequestValidationError) else ["body"]
-    return [
-        {"loc": prefix + list(e.get("loc", ())), "msg": e.get("msg", ""), "type": e.get("type", "")}
-        for e in exc.errors()
-    ]
+    out: list[dict[str, Any]] = []
+    for e in exc.errors():
+        item: dict[str, Any] = {
+            "loc": prefix + list(e.get("loc", ())),
+            "msg": e.get("msg", ""),
+            "type": e.get("type", ""),
+        }
+        ctx = bounds_ctx(e.get("ctx"))
+        if ctx:
+            item["ctx"] = ctx
+        out.append(item)
+    return out
+
+
+def bounds_ctx(ctx: Any) -> dict[str, float | int | str]:
+    """The JSON-safe part of a pydantic error's ``ctx``: finite numbers and strings (bounds such as ``le``, ``gt``)."""
+    if not isinstance(ctx, dict):
+        return {}
+    safe: dict[str, float | int | str] = {}
+    for key, value in ctx.items():
+        if isinstance(value, bool):
+            continue
+        if isinstance(value, str) or (isinstance(value, int | float) and math.isfinite(value)):
+            safe[str(key)] = value
+    return safe
 
 
 def refusal(status: int, loc: list[str | int], msg: str, kind: str) -> JSONResponse:

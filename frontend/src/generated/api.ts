@@ -1169,6 +1169,13 @@ export interface components {
             msg: string;
             /** Type */
             type: string;
+            /**
+             * Ctx
+             * @description the violated bounds of a validation error (e.g. le, gt), when it has any
+             */
+            ctx?: {
+                [key: string]: number | string;
+            };
         };
         /** VizRequest */
         VizRequest: {

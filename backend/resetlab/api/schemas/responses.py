@@ -59,6 +59,9 @@ class ValidationIssue(Answer):
     loc: Loc
     msg: str
     type: str
+    ctx: dict[str, float | int | str] | None = Field(
+        default=None, description="the violated bounds of a validation error (e.g. le, gt), when it has any"
+    )
 
 
 class ErrorResponse(Answer):
