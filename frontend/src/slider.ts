@@ -111,14 +111,11 @@ export function wheelPositions(deltaY: number, deltaX: number, shift: boolean): 
 }
 
 /**
- * The value a drag gives at slider position `position`: from an anchor (where the pointer was when the drag or the
- * current Shift state began) moving by the positions since, FINE_FACTOR times slower with Shift.
+ * The value a drag gives at slider position `position`: from an anchor (where the thumb was when the drag or the
+ * current Shift state began) by the positions moved since, FINE_FACTOR times slower with Shift.
  */
 export function dragValue(spec: ParamSpec, window: SliderWindow, anchor: { position: number; value: number },
   position: number, fine: boolean): number {
   const moved = position - anchor.position;
-  if (!fine && Math.abs(anchor.value - valueAt(window, anchor.position)) <= 1e-9 * Math.abs(anchor.value)) {
-    return sliderRounded(valueAt(window, position));
-  }
   return nudge(spec, window, anchor.value, fine ? moved / FINE_FACTOR : moved);
 }

@@ -1,6 +1,8 @@
 // Draggable handles on the Bode magnitude plot (like MATLAB's Control System Designer): each sits at a corner
 // frequency on the loop magnitude of the controller it shapes and moves that parameter when dragged
-// horizontally. Keyboard: focus a handle, ←/→ move it by 1/100 decade (Shift: 1/10 decade).
+// horizontally. Keyboard: focus a handle, ←/→ move it by 1/100 decade (Shift: 1/10 decade). A handle whose
+// frequency lies off the plot stays at the plot's edge (marked data-at-edge), where it can be grabbed; dragged past
+// the edge it stays there, with the parameter at the edge's frequency.
 
 import uPlot from "uplot";
 import { controllerStyle } from "../controllers";
@@ -8,7 +10,8 @@ import { displayToFreqHz, formatNumber, freqHzToDisplay, unitLabel } from "../nu
 import type { DesignSpec, DesignState } from "../state";
 import type { DesignStore } from "../store";
 import type { LineChart } from "./charts";
-import { el, setAttr, setHidden } from "./dom";
+import { el, setAttr } from "./dom";
+import "./controls.css";
 import { hideSyncedCursor } from "./uplot-private";
 
 export interface HandleSpec {
@@ -129,13 +132,15 @@ export class BodeHandles {
       const wRadS = design.params[spec.param];
       if (typeof wRadS !== "number") continue;
       const xValue = freqHzToDisplay(wRadS / RAD_PER_HZ, design.units);
-      const xPx = u.valToPos(xValue, "x");
+      const exactPx = u.valToPos(xValue, "x");
+      const inside = exactPx >= 0 && exactPx <= widthPx;
+      const xPx = Math.min(Math.max(exactPx, 0), widthPx);
+      const edgeValue = inside ? xValue : u.posToVal(xPx, "x");
       const owner = spec.controllers.find((id) => design.visible[id]);
-      const magnitudeDb = owner ? this.chart.valueAt(owner, xValue) : null;
-      const inside = xPx >= 0 && xPx <= widthPx;
+      const magnitudeDb = owner ? this.chart.valueAt(owner, edgeValue) : null;
       const yPx = magnitudeDb === null ? 14 : Math.min(Math.max(u.valToPos(magnitudeDb, "y"), 8), heightPx - 8);
-      setHidden(knob, !inside);
-      setHidden(line, !inside);
+      if (inside) knob.removeAttribute("data-at-edge");
+      else setAttr(knob, "data-at-edge", exactPx < 0 ? "left" : "right");
       // transforms, not left/top: moving a handle then needs no layout
       knob.style.transform = `translate(${xPx}px, ${yPx}px) translate(-50%, -50%)`;
       line.style.transform = `translateX(${xPx}px)`;
@@ -145,7 +150,8 @@ export class BodeHandles {
       const shown = `${formatNumber(xValue, 4)} ${unitLabel(design.units)}`;
       setAttr(knob, "aria-valuenow", String(wRadS));
       setAttr(knob, "aria-valuetext", `${spec.label} = ${shown}`);
-      setAttr(knob, "title", `${spec.label} = ${shown} (${spec.param}); drag horizontally`);
+      setAttr(knob, "title", `${spec.label} = ${shown} (${spec.param}); ` +
+        (inside ? "drag horizontally" : "off the plot: pinned at its edge, drag it back in"));
     }
   }
 }
