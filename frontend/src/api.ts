@@ -1,6 +1,7 @@
 // Thin client of the ResetLab REST API (same origin, under /api). Every call takes an AbortSignal so the
 // schedulers in scheduler.ts can cancel requests whose answer is no longer wanted.
 
+import { scenarioFieldOf, type ScenarioField } from "./scenariofields";
 import type {
   AnalyzeRequest,
   AnalyzeResponse,
@@ -39,21 +40,25 @@ export class ApiError extends Error {
   }
 }
 
-/** Where an API validation issue belongs in the UI. */
+/** Where an API validation issue belongs in the UI (a scenario issue: its field, or null for the panel). */
 export type IssueTarget =
   | { kind: "param"; name: string }
   | { kind: "plant" }
-  | { kind: "scenario" }
+  | { kind: "scenario"; field: ScenarioField | null }
   | { kind: "general" };
 
-/** Map a FastAPI `loc` (e.g. ["body","controllers",7,"params","w_r_rad_s"]) to the control that caused it. */
-export function issueTarget(loc: readonly (string | number)[]): IssueTarget {
+/**
+ * Map a FastAPI `loc` (e.g. ["body","controllers",7,"params","w_r_rad_s"]) to the control that caused it; `source`,
+ * the time plot whose request it was (step, sine, noise), tells which duration a scenario's duration_s is.
+ */
+export function issueTarget(loc: readonly (string | number)[], source?: string): IssueTarget {
   const paramsAt = loc.indexOf("params");
   if (paramsAt >= 0 && typeof loc[paramsAt + 1] === "string") {
     return { kind: "param", name: loc[paramsAt + 1] as string };
   }
   if (loc.includes("plant")) return { kind: "plant" };
-  if (loc.includes("scenario")) return { kind: "scenario" };
+  const field = scenarioFieldOf(loc, source);
+  if (loc.includes("scenario") || field !== null) return { kind: "scenario", field };
   return { kind: "general" };
 }
 
@@ -77,6 +82,7 @@ function issuesOf(status: number, body: unknown, bodyText: string): ValidationIs
         loc: Array.isArray(entry.loc) ? entry.loc : [],
         msg: typeof entry.msg === "string" ? entry.msg : JSON.stringify(item),
         type: typeof entry.type === "string" ? entry.type : undefined,
+        ...(entry.ctx && typeof entry.ctx === "object" ? { ctx: entry.ctx } : {}),
       };
     });
   }

@@ -1,5 +1,6 @@
 // The URL hash holds the whole design, readable and shareable:
 //   #v=1&w_c_rad_s=942&k_p=3.49&…&normalize=1&show=pid,pi2d,…&units=hz&n=3&target=reference&sine_hz=10…
+//   &quant=0&quant_um=0.1&mnoise=0&mnoise_um=0.01&sine_y=steady
 //   &plant=stage | plant=tf&num=…&den=…&delay_s=… | plant=frd&frd_hz=…&frd_re=…&frd_im=…
 // Numbers are written with String(), which round-trips doubles exactly.
 
@@ -44,6 +45,11 @@ export function encodeDesign(design: DesignState): string {
   query.set("noise_band_hz", numberList(scenario.noiseBandHz));
   query.set("noise_s", String(scenario.noiseDurationS));
   query.set("step_s", String(scenario.stepDurationS));
+  query.set("quant", scenario.quantization ? "1" : "0");
+  query.set("quant_um", String(scenario.quantizationUm));
+  query.set("mnoise", scenario.measurementNoise ? "1" : "0");
+  query.set("mnoise_um", String(scenario.measurementNoiseUm));
+  query.set("sine_y", scenario.sineYRange);
   const plant = design.plant;
   query.set("plant", plant.kind);
   if (plant.kind === "tf") {
@@ -106,11 +112,18 @@ export function decodeDesign(
   const scenarioNumbers: [string, string][] = [
     ["sine_hz", "sineFreqHz"], ["sine_amp", "sineAmplitude"], ["sine_s", "sineDurationS"],
     ["noise_rms", "noiseRms"], ["noise_s", "noiseDurationS"], ["step_s", "stepDurationS"],
+    ["quant_um", "quantizationUm"], ["mnoise_um", "measurementNoiseUm"],
   ];
   for (const [key, field] of scenarioNumbers) {
     const raw = query.get(key);
     if (raw !== null) scenario[field] = parseNumber(raw);
   }
+  for (const [key, field] of [["quant", "quantization"], ["mnoise", "measurementNoise"]] as const) {
+    const raw = query.get(key);
+    if (raw !== null) scenario[field] = parseBoolean(raw);
+  }
+  const sineY = query.get("sine_y");
+  if (sineY !== null) scenario.sineYRange = sineY;
   const band = parseNumberList(query.get("noise_band_hz"));
   if (band !== undefined) scenario.noiseBandHz = band;
   candidate.scenario = scenario;

@@ -26,8 +26,9 @@ import { BodeHandles } from "./ui/handles";
 import { HashSync } from "./ui/hashsync";
 import { IssueBoard } from "./ui/issues";
 import { buildCharts, buildLayout, type Layout } from "./ui/layout";
-import { ControllerToggles, PlantPanel, ScenarioPanel } from "./ui/panels";
+import { ControllerToggles, PlantPanel } from "./ui/panels";
 import { ParamPanel } from "./ui/params";
+import { ScenarioPanel } from "./ui/scenario";
 import { Stage3dPanel } from "./ui/stage3d";
 import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
 import { timeChart, TimePlots } from "./ui/timeplots";
@@ -156,7 +157,7 @@ class App {
     this.busy = new BusyIndicator(layout.busy, [...frequencyCharts(charts), this.closedLoop.chart],
       (name) => timeChart(charts, name), () => this.session.dragging);
     this.issues = new IssueBoard({ params: this.params, plant: this.plantPanel, scenario: this.scenarioPanel,
-      banner: layout.banner });
+      banner: layout.banner }, spec, () => store.state);
     this.session = new Session(ids, store, api, {
       analysisReady: (submission) => {
         timed("draw frequency", () => this.drawFrequency());
@@ -191,6 +192,7 @@ class App {
     this.hash.write(store.state);
     this.session.start(store.state, store.revision);
     this.timePlots.updateTimeMessages(store.state);
+    this.timePlots.updateCaptions(store.state);
     this.refreshPanels(store.state);
   }
 
@@ -209,6 +211,7 @@ class App {
     }
     if (parts.has("plant")) this.issues.drop((issue) => issueTarget(issue.loc).kind === "plant");
     if (parts.has("scenario")) this.issues.drop((issue) => issueTarget(issue.loc).kind === "scenario");
+    if (parts.has("units")) this.issues.show(); // the messages name frequencies in the display unit
     this.refreshPanels(design);
     if (!change.live) {
       this.hash.write(design);

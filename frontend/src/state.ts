@@ -24,7 +24,17 @@ export interface ScenarioState {
   noiseBandHz: [number, number];
   noiseDurationS: number;
   stepDurationS: number;
+  /** Encoder quantisation of the measured position (on/off), and its resolution in µm. */
+  quantization: boolean;
+  quantizationUm: number;
+  /** Measurement noise added to the measured position (on/off), and its RMS in µm (white at the sample rate). */
+  measurementNoise: boolean;
+  measurementNoiseUm: number;
+  /** The sine plot's y-range: the steady state (the last periods) or the whole run (start-up included). */
+  sineYRange: SineYRange;
 }
+
+export type SineYRange = "steady" | "full";
 
 export interface DesignState {
   params: Record<string, ParamValue>;
@@ -45,6 +55,9 @@ export function specFromPresets(presets: PresetsResponse): DesignSpec {
   return { params: presets.params, controllerIds: presets.controllers.map((c) => c.id) };
 }
 
+/** The paper's setup: a Mercury M2000 linear encoder with 100 nm resolution (also the unit of its Table 1). */
+export const PAPER_ENCODER_UM = 0.1;
+
 export const DEFAULT_SCENARIO: Readonly<ScenarioState> = {
   target: "reference",
   sineFreqHz: 10,
@@ -54,6 +67,11 @@ export const DEFAULT_SCENARIO: Readonly<ScenarioState> = {
   noiseBandHz: [0.5, 30],
   noiseDurationS: 10,
   stepDurationS: 0.1,
+  quantization: false,
+  quantizationUm: PAPER_ENCODER_UM,
+  measurementNoise: false,
+  measurementNoiseUm: 0.01,
+  sineYRange: "steady",
 };
 
 export function defaultDesign(spec: DesignSpec): DesignState {
@@ -162,11 +180,20 @@ function sanitizeScenario(candidate: unknown, base: ScenarioState, problems: str
     else problems.push(`scenario.target must be reference or disturbance`);
   }
   const positiveKeys = ["sineFreqHz", "sineAmplitude", "sineDurationS", "noiseRms", "noiseDurationS",
-    "stepDurationS"] as const;
+    "stepDurationS", "quantizationUm", "measurementNoiseUm"] as const;
   for (const key of positiveKeys) {
     if (given[key] === undefined) continue;
     if (isPositive(given[key])) scenario[key] = given[key];
     else problems.push(`scenario.${key} must be a positive number`);
+  }
+  for (const key of ["quantization", "measurementNoise"] as const) {
+    if (given[key] === undefined) continue;
+    if (typeof given[key] === "boolean") scenario[key] = given[key];
+    else problems.push(`scenario.${key} must be true or false`);
+  }
+  if (given.sineYRange !== undefined) {
+    if (given.sineYRange === "steady" || given.sineYRange === "full") scenario.sineYRange = given.sineYRange;
+    else problems.push("scenario.sineYRange must be steady or full");
   }
   if (given.noiseBandHz !== undefined) {
     const band = given.noiseBandHz;

@@ -85,7 +85,11 @@ describe("API errors", () => {
   it("map FastAPI locations to the control that caused them", () => {
     expect(issueTarget(["body", "controllers", 7, "params", "w_r_rad_s"])).toEqual({ kind: "param", name: "w_r_rad_s" });
     expect(issueTarget(["body", "plant", "den"])).toEqual({ kind: "plant" });
-    expect(issueTarget(["body", "scenario", "freq_hz"])).toEqual({ kind: "scenario" });
+    expect(issueTarget(["body", "scenario", "freq_hz"])).toEqual({ kind: "scenario", field: "sineFreqHz" });
+    expect(issueTarget(["body", "scenario", "duration_s"], "noise")).toEqual({ kind: "scenario", field: "noiseDurationS" });
+    expect(issueTarget(["body", "scenario", "band_hz", 1])).toEqual({ kind: "scenario", field: "bandHighHz" });
+    expect(issueTarget(["body", "quantization_um"])).toEqual({ kind: "scenario", field: "quantizationUm" });
+    expect(issueTarget(["body", "scenario"])).toEqual({ kind: "scenario", field: null });
     expect(issueTarget(["body", "grid"])).toEqual({ kind: "general" });
   });
 

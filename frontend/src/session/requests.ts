@@ -69,18 +69,41 @@ export function scenarioRequest(name: TimeChannelName, design: DesignState, live
 /** The point budget of a time plot's simulation. */
 export const maxTimePoints = (live: boolean): number => (live ? LIVE_MAX_TIME_POINTS : MAX_TIME_POINTS);
 
+/** The measurement chain of the time plots: encoder quantisation and measurement noise, each off (0) or on. */
+export interface MeasurementRequest {
+  quantization_um: number;
+  noise_rms_um: number;
+  noise_seed: number;
+}
+
+/** The seed of the measurement noise: the same noise on every redraw, so that a change of the design shows. */
+export const MEASUREMENT_NOISE_SEED = 1;
+
+export function measurementRequest(design: DesignState): MeasurementRequest {
+  const scenario = design.scenario;
+  return {
+    quantization_um: scenario.quantization ? scenario.quantizationUm : 0,
+    noise_rms_um: scenario.measurementNoise ? scenario.measurementNoiseUm : 0,
+    noise_seed: MEASUREMENT_NOISE_SEED,
+  };
+}
+
 export function simulateRequest(analyzed: AnalyzeRequest, controllers: ControllerRequest[], name: TimeChannelName,
-  scenario: ScenarioRequest, live: boolean): SimulateRequest {
+  scenario: ScenarioRequest, live: boolean, measurement: MeasurementRequest = NO_MEASUREMENT_EFFECTS):
+  SimulateRequest {
   return {
     plant: analyzed.plant,
     controllers,
     scenario,
     fs_hz: SAMPLE_RATE_HZ,
-    quantization_um: 0,
+    ...measurement,
     max_points: maxTimePoints(live),
     signals: PLOT_SIGNALS[name],
   };
 }
+
+/** An ideal measurement: no quantisation, no noise. */
+export const NO_MEASUREMENT_EFFECTS: Readonly<MeasurementRequest> = { quantization_um: 0, noise_rms_um: 0, noise_seed: 0 };
 
 export function stabilityRequest(ids: readonly string[], design: DesignState): StabilityRequest {
   return { plant: plantRequest(design.plant), controllers: controllerRequests(ids, design),

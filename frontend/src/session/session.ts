@@ -12,8 +12,8 @@ import type {
   AnalyzeRequest, AnalyzeResponse, Margins, SimulateRequest, SimulateResponse, SimulationResult, ValidationIssue,
 } from "../types";
 import {
-  analyzeRequest, maxTimePoints, PLOT_SIGNALS, SAMPLE_RATE_HZ, scenarioRequest, simulateRequest, TIME_CHANNELS,
-  type TimeChannelName,
+  analyzeRequest, maxTimePoints, measurementRequest, PLOT_SIGNALS, SAMPLE_RATE_HZ, scenarioRequest, simulateRequest,
+  TIME_CHANNELS, type TimeChannelName,
 } from "./requests";
 import { StabilityTests, type StabilityOutput } from "./stability";
 import { ClosedLoopSweeps, type SweepOutput } from "./sweeps";
@@ -262,12 +262,13 @@ export class Session {
   /** The simulation time plot `name` needs for the analysed design (short horizons when `live`). */
   private timeJob(name: TimeChannelName, analysis: AnalysedDesign, design: DesignState, live: boolean): TimeJob {
     const scenario = scenarioRequest(name, design, live);
-    const context = JSON.stringify([analysis.request.plant, scenario, SAMPLE_RATE_HZ, maxTimePoints(live),
+    const measurement = measurementRequest(design);
+    const context = JSON.stringify([analysis.request.plant, scenario, measurement, SAMPLE_RATE_HZ, maxTimePoints(live),
       PLOT_SIGNALS[name]]);
     const keys = analysis.fingerprints.map((fingerprint) => `${fingerprint}|${hashString(context)}`);
     const missingAt = keys.flatMap((key, i) => (this.simulationCache.has(key) ? [] : [i]));
     const body = simulateRequest(analysis.request, missingAt.map((i) => analysis.request.controllers[i]), name,
-      scenario, live);
+      scenario, live, measurement);
     return { body, keys, missing: missingAt.map((i) => keys[i]) };
   }
 

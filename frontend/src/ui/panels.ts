@@ -1,9 +1,9 @@
-// Left-panel sections besides the parameters: controller visibility, plant, vibration scenario.
+// Left-panel sections besides the parameters: controller visibility and plant (the scenario: scenario.ts).
 
 import { controllerStyle } from "../controllers";
 import { parseFrfCsv, type FrfLayout } from "../frf";
 import { formatNumber } from "../numeric";
-import { FRF_NO_TIME_MODEL, type DesignState, type PlantState, type ScenarioState } from "../state";
+import { FRF_NO_TIME_MODEL, type DesignState, type PlantState } from "../state";
 import type { DesignStore } from "../store";
 import type { PresetController } from "../types";
 import { el, uniqueId, setProp, setText, setHidden } from "./dom";
@@ -216,86 +216,6 @@ export class PlantPanel {
     } else if (plant.kind === "frd" && plant !== this.loadedFrf) {
       this.loadedFrf = plant;
       setText(this.fileStatus, `${plant.name}: ${plant.freqHz.length} points`);
-    }
-  }
-}
-
-type ScenarioNumberKey = Exclude<keyof ScenarioState, "target" | "noiseBandHz">;
-
-/** The vibration scenario: target, sine frequency and amplitude, noise level and band, durations. */
-export class ScenarioPanel {
-  private readonly target: HTMLSelectElement;
-  private readonly inputs = new Map<ScenarioNumberKey | "bandLowHz" | "bandHighHz", HTMLInputElement>();
-  private readonly error: InlineError;
-
-  constructor(parent: HTMLElement, private readonly store: DesignStore) {
-    const targetId = uniqueId("scenario-target");
-    this.target = el("select", { id: targetId, "data-scenario": "target" },
-      el("option", { value: "reference" }, "reference (position locking), µm"),
-      el("option", { value: "disturbance" }, "disturbance at plant input, V"));
-    this.target.addEventListener("change", () => this.apply());
-    const grid = el("div", { class: "scenario-grid" }, el("label", { for: targetId }, "vibration enters as"), this.target);
-    const fields: [ScenarioNumberKey | "bandLowHz" | "bandHighHz", string][] = [
-      ["sineFreqHz", "sine frequency (Hz)"],
-      ["sineAmplitude", "sine amplitude"],
-      ["sineDurationS", "sine duration (s)"],
-      ["noiseRms", "noise rms"],
-      ["bandLowHz", "noise band low (Hz)"],
-      ["bandHighHz", "noise band high (Hz)"],
-      ["noiseDurationS", "noise duration (s)"],
-      ["stepDurationS", "step duration (s)"],
-    ];
-    for (const [key, text] of fields) {
-      const id = uniqueId(`scenario-${key}`);
-      const input = el("input", { type: "number", id, step: "any", min: 0, "data-scenario": key });
-      input.addEventListener("change", () => this.apply());
-      grid.append(el("label", { for: id }, text), input);
-      this.inputs.set(key, input);
-    }
-    this.error = new InlineError("scenario");
-    parent.append(grid, this.error.element);
-    this.refresh(store.state);
-  }
-
-  private apply(): void {
-    const read = (key: ScenarioNumberKey | "bandLowHz" | "bandHighHz") => Number(this.inputs.get(key)!.value);
-    const scenario: ScenarioState = {
-      target: this.target.value === "disturbance" ? "disturbance" : "reference",
-      sineFreqHz: read("sineFreqHz"),
-      sineAmplitude: read("sineAmplitude"),
-      sineDurationS: read("sineDurationS"),
-      noiseRms: read("noiseRms"),
-      noiseBandHz: [read("bandLowHz"), read("bandHighHz")],
-      noiseDurationS: read("noiseDurationS"),
-      stepDurationS: read("stepDurationS"),
-    };
-    const positive = Object.entries(scenario).filter(([key]) => key !== "target" && key !== "noiseBandHz");
-    const bad = positive.find(([, value]) => !(Number.isFinite(value) && (value as number) > 0));
-    if (bad) return this.setLocalError(`${bad[0]} must be a positive number`);
-    const [low, high] = scenario.noiseBandHz;
-    if (!(low > 0 && high > low)) return this.setLocalError("noise band needs 0 < low < high");
-    this.setLocalError(null);
-    this.store.update({ scenario });
-  }
-
-  private setLocalError(message: string | null): void {
-    this.error.setLocal(message);
-  }
-
-  setServerError(message: string | null): void {
-    this.error.setServer(message);
-  }
-
-  refresh(design: DesignState): void {
-    const scenario = design.scenario;
-    setProp(this.target, "value", scenario.target);
-    const values: Record<string, number> = {
-      ...scenario,
-      bandLowHz: scenario.noiseBandHz[0],
-      bandHighHz: scenario.noiseBandHz[1],
-    } as unknown as Record<string, number>;
-    for (const [key, input] of this.inputs) {
-      if (document.activeElement !== input) setProp(input, "value", String(values[key]));
     }
   }
 }
