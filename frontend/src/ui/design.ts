@@ -2,13 +2,16 @@
 // of the CgLp element at ω_c, show the achieved lead and the resulting phase margin, and apply the value to
 // the design (store → URL hash → replot).
 
-import { describeError } from "../api";
+import { ApiError, describeError, issueTarget } from "../api";
+import { boundsProblem, formatPlain, issueWords, type FieldWords } from "../messages";
 import { sameParamsExcept, solvedValue } from "../closedloop";
 import { formatNumber, radSToDisplay, unitLabel } from "../numeric";
 import type { DesignSpec, DesignState, ParamValue } from "../state";
 import type { DesignStore } from "../store";
 import type { DesignCglpResponse, DesignSolveFor } from "../types";
 import { el, uniqueId, setProp, setText, setHidden } from "./dom";
+import { paramIssueText } from "./issues";
+import "./controls.css";
 
 export interface DesignSolve {
   response: DesignCglpResponse;
@@ -21,6 +24,10 @@ export interface DesignSolve {
 export type DesignSolver = (
   targetLeadDeg: number, solveFor: DesignSolveFor, signal: AbortSignal,
 ) => Promise<DesignSolve>;
+
+/** The target lead as the helper names and writes it; the API's bounds on it (DesignCglpRequest: ±90°). */
+const LEAD_WORDS: FieldWords = { label: "target lead at ω_c", format: (value) => formatPlain(value, "°") };
+const LEAD_BOUND_DEG = 90;
 
 const SOLVE_CHOICES: [DesignSolveFor, string][] = [["w_r_rad_s", "solve for ω_r"], ["gamma", "solve for γ"]];
 
@@ -87,6 +94,7 @@ export class DesignHelper {
     setHidden(this.error, message === null);
     setText(this.error, message ?? "");
     this.leadInput.setAttribute("aria-invalid", String(message !== null));
+    this.leadInput.classList.toggle("field-invalid", message !== null);
     if (message !== null) this.leadInput.setAttribute("aria-describedby", this.error.id);
     else this.leadInput.removeAttribute("aria-describedby");
   }
@@ -95,7 +103,12 @@ export class DesignHelper {
     const text = this.leadInput.value.trim();
     const target = Number(text);
     if (text === "" || this.leadInput.validity.badInput || !Number.isFinite(target)) {
-      this.setError("enter the target phase lead in degrees");
+      this.setError(`${LEAD_WORDS.label}: enter the phase lead in degrees`);
+      return;
+    }
+    const outside = boundsProblem(LEAD_WORDS, target, -LEAD_BOUND_DEG, LEAD_BOUND_DEG);
+    if (outside) {
+      this.setError(outside);
       return;
     }
     this.setError(null);
@@ -111,7 +124,7 @@ export class DesignHelper {
       const aborted = error instanceof DOMException && error.name === "AbortError";
       if (!aborted) {
         this.solved = null;
-        this.setError(describeError(error));
+        this.setError(this.errorText(error));
         this.refresh(this.store.state);
       }
     } finally {
@@ -119,6 +132,18 @@ export class DesignHelper {
       setText(this.solveButton, "solve");
       this.solveButton.removeAttribute("data-busy");
     }
+  }
+
+  /** A refusal in the helper's words: the target lead or a parameter by its label and unit, else the API's text. */
+  private errorText(error: unknown): string {
+    if (!(error instanceof ApiError) || error.issues.length === 0) return describeError(error);
+    const design = this.store.state;
+    return [...new Set(error.issues.map((issue) => {
+      if (issue.loc.includes("target_lead_deg")) return issueWords(issue, LEAD_WORDS, "target_lead_deg");
+      const target = issueTarget(issue.loc);
+      if (target.kind === "param") return paramIssueText(target.name, issue, { spec: this.spec, design });
+      return describeError(new ApiError(error.status, [issue]));
+    }))].join("; ");
   }
 
   private apply(): void {

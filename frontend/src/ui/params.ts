@@ -14,6 +14,7 @@ import { isAngularFrequency, type DesignState, type DesignSpec } from "../state"
 import type { DesignStore } from "../store";
 import type { ParamSpec } from "../types";
 import { el, uniqueId, setText, setHidden, setAttr } from "./dom";
+import "./controls.css";
 
 interface ParamRow {
   name: string;
@@ -217,6 +218,7 @@ export class ParamPanel {
     setText(entry.error, message ?? "");
     entry.row.toggleAttribute("data-invalid", message !== null);
     if (entry.number) setAttr(entry.number, "aria-invalid", String(message !== null));
+    entry.number?.classList.toggle("field-invalid", message !== null);
     if (message !== null) entry.number?.setAttribute("aria-describedby", entry.error.id || this.errorId(entry));
   }
 
