@@ -76,6 +76,11 @@ describe("controls", () => {
       // refused before it was sent: the design did not change
       assert.equal(await page.evaluate(() => document.body.dataset.revision), revision);
       assert.equal(await hashWr(page), 1317);
+      // in rad/s the same refusal names rad/s
+      await page.locator("label[for=units-rad_s]").click();
+      await page.waitForFunction((selector) => document.querySelector(selector).textContent.endsWith("rad/s"),
+        "[data-param=w_r_rad_s] [data-error-for=w_r_rad_s]");
+      assert.equal(await error.innerText(), "ω_r must be ≤ 1e+6 rad/s");
 
       // a scenario field: its own message, under it, with its label and unit
       const sine = page.locator("input[data-scenario=sineFreqHz]");
@@ -120,6 +125,24 @@ describe("controls", () => {
         start);
       const fine = (await hashWr(page)) / start;
       assert.ok(Math.abs(Math.log10(fine) - 0.001) < 2e-4, `Shift+→ moved ×${fine}`);
+
+      // the wheel: a notch up two steps (1/50 decade), with Shift a fifth of a step; one committed change a burst
+      const box = await page.locator(SLIDER).boundingBox();
+      await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+      const beforeWheel = await hashWr(page);
+      await page.mouse.wheel(0, -100);
+      await page.waitForFunction((value) => Number(new URLSearchParams(location.hash.slice(1)).get("w_r_rad_s")) !== value,
+        beforeWheel);
+      const notch = (await hashWr(page)) / beforeWheel;
+      assert.ok(Math.abs(Math.log10(notch) - 0.02) < 2e-4, `a wheel notch moved ×${notch}`);
+      const beforeFine = await hashWr(page);
+      await page.keyboard.down("Shift");
+      await page.mouse.wheel(0, -100);
+      await page.keyboard.up("Shift");
+      await page.waitForFunction((value) => Number(new URLSearchParams(location.hash.slice(1)).get("w_r_rad_s")) !== value,
+        beforeFine);
+      const fineNotch = (await hashWr(page)) / beforeFine;
+      assert.ok(Math.abs(Math.log10(fineNotch) - 0.002) < 2e-4, `a Shift-wheel notch moved ×${fineNotch}`);
       assert.deepEqual(problems, []);
     });
   });

@@ -317,10 +317,16 @@ describe("ResetLab browser session", () => {
       // keyboard: the handle is focusable and arrow keys move it
       await handle.focus();
       const revisionKey = await drawnAnalysisRevision(page);
-      await page.keyboard.press("Shift+ArrowLeft");
+      await page.keyboard.press("PageDown");
       await waitForNewAnalysis(page, revisionKey);
       const wrKey = Number(await page.evaluate(() => new URLSearchParams(location.hash.slice(1)).get("w_r_rad_s")));
-      assert.ok(Math.abs(wrKey / wrAfter - Math.pow(10, -0.1)) < 1e-3, `Shift+← is −0.1 decade: ${wrAfter} → ${wrKey}`);
+      assert.ok(Math.abs(wrKey / wrAfter - Math.pow(10, -0.1)) < 1e-3, `PageDown is −0.1 decade: ${wrAfter} → ${wrKey}`);
+      // Shift: a fine step, 1/1000 decade
+      const revisionFine = await drawnAnalysisRevision(page);
+      await page.keyboard.press("Shift+ArrowLeft");
+      await waitForNewAnalysis(page, revisionFine);
+      const wrFine = Number(await page.evaluate(() => new URLSearchParams(location.hash.slice(1)).get("w_r_rad_s")));
+      assert.ok(Math.abs(wrFine / wrKey - Math.pow(10, -0.001)) < 1e-5, `Shift+← is −0.001 decade: ${wrKey} → ${wrFine}`);
       await page.locator("[data-chart=bode-magnitude]").screenshot({ path: path.join(SCREENSHOT_DIR, "bode-handles.png") });
       assert.deepEqual(problems, []);
     });

@@ -1,12 +1,14 @@
 // Draggable handles on the Bode magnitude plot (like MATLAB's Control System Designer): each sits at a corner
 // frequency on the loop magnitude of the controller it shapes and moves that parameter when dragged
-// horizontally. Keyboard: focus a handle, ←/→ move it by 1/100 decade (Shift: 1/10 decade). A handle whose
+// horizontally (Shift held: ten times slower, from where Shift was pressed). Keyboard: focus a handle, ←/→ move it by
+// 1/100 decade, PageUp/PageDown by 1/10 decade, Shift a tenth of either (as the sliders do). A handle whose
 // frequency lies off the plot stays at the plot's edge (marked data-at-edge), where it can be grabbed; dragged past
 // the edge it stays there, with the parameter at the edge's frequency.
 
 import uPlot from "uplot";
 import { controllerStyle } from "../controllers";
 import { displayToFreqHz, formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
+import { FINE_FACTOR, keyPositions, POSITIONS_PER_DECADE } from "../slider";
 import type { DesignSpec, DesignState } from "../state";
 import type { DesignStore } from "../store";
 import type { LineChart } from "./charts";
@@ -41,6 +43,8 @@ export class BodeHandles {
   private plot: uPlot | null = null;
   private dragging: HandleElement | null = null;
   private overRect: DOMRect | null = null;
+  /** While Shift is held in a drag: where the pointer and the value were when it was pressed. */
+  private fineAnchor: { xPx: number; wRadS: number } | null = null;
 
   constructor(
     private readonly chart: LineChart,
@@ -92,12 +96,21 @@ export class BodeHandles {
       if (this.dragging?.spec !== handle || !this.plot || !this.overRect) return;
       const rect = this.overRect;
       const xPx = Math.min(Math.max(event.clientX - rect.left, 0), rect.width);
-      const displayValue = this.plot.posToVal(xPx, "x");
-      this.setFrequency(handle, displayToFreqHz(displayValue, this.store.state.units) * RAD_PER_HZ, true);
+      const units = this.store.state.units;
+      const wAt = (px: number) => displayToFreqHz(this.plot!.posToVal(px, "x"), units) * RAD_PER_HZ;
+      if (!event.shiftKey) {
+        this.fineAnchor = null;
+        this.setFrequency(handle, wAt(xPx), true); // under the pointer (at the edge: the edge's frequency)
+        return;
+      }
+      this.fineAnchor ??= { xPx, wRadS: this.store.state.params[handle.param] as number };
+      const anchor = this.fineAnchor;
+      this.setFrequency(handle, anchor.wRadS * Math.pow(wAt(xPx) / wAt(anchor.xPx), 1 / FINE_FACTOR), true);
     });
     const release = (event: PointerEvent) => {
       if (this.dragging?.spec !== handle) return;
       this.dragging = null;
+      this.fineAnchor = null;
       knob.classList.remove("dragging");
       if (knob.hasPointerCapture(event.pointerId)) knob.releasePointerCapture(event.pointerId);
       this.store.commit();
@@ -105,9 +118,10 @@ export class BodeHandles {
     knob.addEventListener("pointerup", release);
     knob.addEventListener("pointercancel", release);
     knob.addEventListener("keydown", (event) => {
-      if (event.key !== "ArrowLeft" && event.key !== "ArrowRight") return;
+      const positions = keyPositions(event.key, event.shiftKey);
+      if (positions === null) return;
       event.preventDefault();
-      const decades = (event.shiftKey ? 0.1 : 0.01) * (event.key === "ArrowRight" ? 1 : -1);
+      const decades = positions / POSITIONS_PER_DECADE;
       const current = this.store.state.params[handle.param] as number;
       this.setFrequency(handle, current * Math.pow(10, decades), false);
     });

@@ -43,6 +43,9 @@ export class ParamPanel {
   private readonly rows = new Map<string, ParamRow>();
   private readonly localErrors = new Map<string, string>();
   private readonly serverErrors = new Map<string, string>();
+  /** Values the panel refused (API units), to word their messages again in another display unit. */
+  private readonly refused = new Map<string, number>();
+  private units: DesignState["units"] | null = null;
   private drag: SliderDrag | null = null;
   private wheelTimer: ReturnType<typeof setTimeout> | null = null;
 
@@ -186,10 +189,12 @@ export class ParamPanel {
     const problem = paramValueProblem(entry.name, entry.spec, value, units);
     if (problem) {
       this.localErrors.set(entry.name, problem);
+      this.refused.set(entry.name, value);
       this.showError(entry.name);
       return;
     }
     this.localErrors.delete(entry.name);
+    this.refused.delete(entry.name);
     this.showError(entry.name);
     if (value === this.store.state.params[entry.name]) {
       this.refresh(this.store.state);
@@ -229,6 +234,16 @@ export class ParamPanel {
 
   /** Show the design's values (after any change: drag, handle, hash, file, defaults, unit toggle). */
   refresh(design: DesignState): void {
+    if (design.units !== this.units) {
+      this.units = design.units;
+      for (const [name, value] of this.refused) {
+        const entry = this.rows.get(name);
+        const problem = entry && this.localErrors.has(name) ? paramValueProblem(name, entry.spec, value, design.units) : null;
+        if (problem) this.localErrors.set(name, problem);
+        else this.refused.delete(name);
+        this.showError(name);
+      }
+    }
     for (const entry of this.rows.values()) {
       const value = design.params[entry.name];
       if (entry.checkbox) {
@@ -263,6 +278,7 @@ export class ParamPanel {
   clearLocalErrors(): void {
     const names = [...this.localErrors.keys()];
     this.localErrors.clear();
+    this.refused.clear();
     for (const name of names) this.showError(name);
   }
 
