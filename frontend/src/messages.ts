@@ -15,10 +15,12 @@ export interface FieldWords {
 
 const SI_PREFIXES: [number, string][] = [[1e9, "G"], [1e6, "M"], [1e3, "k"], [1, ""], [1e-3, "m"], [1e-6, "µ"]];
 
-/** `value` with an SI prefix on `unit` (1.592e5 Hz → "159.2 kHz"), 4 significant digits. */
+/** `value` with an SI prefix on `unit` (1.592e5 Hz → "159.2 kHz"; none from 0.01 to 1000), 4 significant digits. */
 export function withPrefix(value: number, unit: string): string {
-  if (value === 0 || !Number.isFinite(value)) return `${formatNumber(value, 4)} ${unit}`;
   const magnitude = Math.abs(value);
+  if (value === 0 || !Number.isFinite(value) || (magnitude >= 0.01 && magnitude < 1000 * (1 - 5e-5))) {
+    return `${formatNumber(value, 4)} ${unit}`;
+  }
   const [scale, prefix] = SI_PREFIXES.find(([s]) => magnitude >= s * (1 - 5e-5)) ?? SI_PREFIXES[SI_PREFIXES.length - 1];
   return `${formatNumber(value / scale, 4)} ${prefix}${unit}`;
 }

@@ -1,7 +1,7 @@
 // The scenario panel's numeric fields: what each is called and in which unit it is shown, and which part of a
 // simulate request (an API error's `loc`) each becomes. No DOM.
 
-import { formatPlain, type FieldWords } from "./messages";
+import { formatPlain, withPrefix, type FieldWords } from "./messages";
 import type { ScenarioState } from "./state";
 
 export type ScenarioField =
@@ -42,7 +42,10 @@ export const scenarioFieldSpec = (key: ScenarioField): ScenarioFieldSpec =>
 /** How the UI names and writes scenario field `key` (values in the design's unit, e.g. µm for nm fields). */
 export function scenarioWords(key: ScenarioField, scenario: Pick<ScenarioState, "target">): FieldWords {
   const field = scenarioFieldSpec(key);
-  return { label: field.label, format: (value) => formatPlain(value * field.scale, field.unit(scenario)) };
+  const unit = field.unit(scenario);
+  // frequencies with a prefix (500 kHz), as the parameters' messages write them
+  return { label: field.label, format: (value) => (unit === "Hz" ? withPrefix(value, "Hz")
+    : formatPlain(value * field.scale, unit)) };
 }
 
 /**

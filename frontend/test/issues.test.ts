@@ -55,7 +55,7 @@ describe("routeIssues", () => {
       { loc: ["body", "noise_rms_um"], msg: "Input should be greater than or equal to 0", type: "greater_than_equal",
         ctx: { ge: 0 } }]],
     ], context());
-    expect(routed.scenarioFields.get("sineFreqHz")).toBe("sine frequency must be ≤ 500000 Hz");
+    expect(routed.scenarioFields.get("sineFreqHz")).toBe("sine frequency must be ≤ 500 kHz");
     expect(routed.scenarioFields.get("noiseDurationS")).toBe("noise duration must be ≤ 3600 s");
     expect(routed.scenarioFields.get("measurementNoiseUm")).toBe("measurement noise RMS must be ≥ 0 nm");
     expect(routed.general).toBeNull();
@@ -67,6 +67,8 @@ describe("messages", () => {
     expect(withPrefix(159154.94, "Hz")).toBe("159.2 kHz");
     expect(withPrefix(0.00159155, "Hz")).toBe("1.592 mHz");
     expect(withPrefix(1000, "Hz")).toBe("1 kHz");
+    expect(withPrefix(0.5, "Hz")).toBe("0.5 Hz");
+    expect(withPrefix(2.5e6, "Hz")).toBe("2.5 MHz");
     expect(formatFrequency(2 * Math.PI * 209, "hz")).toBe("209 Hz");
     expect(formatFrequency(1317, "rad_s")).toBe("1317 rad/s");
   });

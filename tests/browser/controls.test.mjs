@@ -5,7 +5,8 @@
 
 import { describe, test } from "node:test";
 import assert from "node:assert/strict";
-import { openApp, pressSliderThumb, sharedBrowser, waitForDrawn } from "./helpers.mjs";
+import path from "node:path";
+import { openApp, pressSliderThumb, SCREENSHOT_DIR, sharedBrowser, waitForDrawn } from "./helpers.mjs";
 
 const { withPage } = sharedBrowser();
 const SLIDER = "[data-param=w_r_rad_s] input[type=range]";
@@ -89,9 +90,10 @@ describe("controls", () => {
       await sine.blur();
       const sineError = page.locator("[data-error-for=sineFreqHz]");
       await sineError.waitFor({ state: "visible" });
-      assert.equal(await sineError.innerText(), "sine frequency must be ≤ 500000 Hz");
+      assert.equal(await sineError.innerText(), "sine frequency must be ≤ 500 kHz");
       assert.equal(await sine.getAttribute("aria-invalid"), "true");
       assert.equal(await page.locator("[data-error-for=scenario]").isVisible(), false);
+      await page.locator("section", { has: sine }).screenshot({ path: path.join(SCREENSHOT_DIR, "scenario-field-error.png") });
       // corrected: the marks go
       await sine.fill("20");
       await sine.press("Enter");
@@ -208,6 +210,7 @@ describe("controls", () => {
       assert.ok(after.every((body) => body.quantization_um === 0.1), JSON.stringify(after.map((b) => b.quantization_um)));
       assert.match(await page.locator("[data-time-caption=step]").innerText(), /^encoder 100 nm, noise off$/);
       assert.match(await page.evaluate(() => location.hash), /quant=1&quant_um=0.1/);
+      await page.locator("[data-chart=sine-error]").screenshot({ path: path.join(SCREENSHOT_DIR, "sine-quantised.png") });
       assert.deepEqual(problems, []);
     });
   });
