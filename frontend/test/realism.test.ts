@@ -2,7 +2,7 @@ import { describe, expect, it } from "vitest";
 import { decodeDesign, encodeDesign } from "../src/hash";
 import { measurementRequest, scenarioRequest, simulateRequest, analyzeRequest } from "../src/session/requests";
 import { defaultDesign, PAPER_ENCODER_UM, sanitizeDesign, specFromPresets, type DesignState } from "../src/state";
-import { measurementCaption, steadyRange } from "../src/steadystate";
+import { measurementCaption, steadyRange } from "../src/timeview";
 import { PRESETS } from "./fixtures";
 
 const spec = specFromPresets(PRESETS);

@@ -6,7 +6,7 @@ import uPlot from "uplot";
 import type { ControllerStyle } from "../controllers";
 import { formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
 import { targetUnit } from "../scenariofields";
-import { measurementCaption, STEADY_PERIODS, steadyRange } from "../steadystate";
+import { measurementCaption, STEADY_PERIODS, steadyRange } from "../timeview";
 import type { TimeChannelName } from "../session/requests";
 import { FRF_NO_TIME_MODEL, plantSupportsTimeDomain, USE_A_MODEL, type DesignState } from "../state";
 import type { SimulateResponse, SimulationResult } from "../types";
