@@ -94,6 +94,15 @@ describe("controls", () => {
       assert.equal(await sine.getAttribute("aria-invalid"), "true");
       assert.equal(await page.locator("[data-error-for=scenario]").isVisible(), false);
       await page.locator("section", { has: sine }).screenshot({ path: path.join(SCREENSHOT_DIR, "scenario-field-error.png") });
+      // the design helper's target lead: the API's ±90° in degrees, on its field
+      const lead = page.locator("[data-design=target_lead_deg]");
+      await lead.fill("95");
+      await page.locator("[data-action=design-solve]").click();
+      const leadError = page.locator("[data-error-for=design]");
+      await leadError.waitFor({ state: "visible" });
+      assert.equal(await leadError.innerText(), "target lead at ω_c must be ≤ 90°");
+      assert.equal(await lead.getAttribute("aria-invalid"), "true");
+      assert.ok(await lead.evaluate((input) => input.classList.contains("field-invalid")));
       // corrected: the marks go
       await sine.fill("20");
       await sine.press("Enter");
