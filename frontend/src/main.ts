@@ -74,6 +74,7 @@ class App {
       load: async (file) => {
         const { design, problems } = designFromFile(await file.text(), defaults, spec);
         this.params.clearLocalErrors();
+        this.scenarioPanel.clearLocalErrors();
         store.update(design);
         this.showNotice(problems.length ? `Loaded ${file.name} with problems: ${problems.join("; ")}` : `Loaded ${file.name}`);
       },
@@ -185,6 +186,7 @@ class App {
     store.onGrab((param) => timed("grab", () => this.prepareDrag(param)));
     this.hash.listen(({ design, problems }) => {
       this.params.clearLocalErrors();
+      this.scenarioPanel.clearLocalErrors();
       store.update(design);
       if (problems.length) this.showNotice(`Link partly ignored: ${problems.join("; ")}`);
     });

@@ -108,6 +108,19 @@ describe("controls", () => {
       await sine.press("Enter");
       await sineError.waitFor({ state: "hidden" });
       assert.equal(await sine.getAttribute("aria-invalid"), "false");
+      await page.waitForFunction(() => location.hash.includes("sine_hz=20&"));
+
+      // refused again, then Ctrl+Z (outside the field): the design of the entry before comes back, and the field
+      // shows its value instead of the refused text
+      await sine.fill("-1");
+      await sine.press("Enter");
+      await sineError.waitFor({ state: "visible" });
+      assert.equal(await sineError.innerText(), "sine frequency must be > 0 Hz");
+      await page.locator("h2").first().click();
+      await page.keyboard.press("Control+z");
+      await page.waitForFunction(() => location.hash.includes("sine_hz=10&"));
+      await sineError.waitFor({ state: "hidden" });
+      assert.equal(await sine.inputValue(), "10");
       assert.deepEqual(problems, []);
     });
   });

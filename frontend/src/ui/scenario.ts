@@ -143,6 +143,14 @@ export class ScenarioPanel {
     this.store.update({ scenario });
   }
 
+  /** Forget the panel's refusals (the design was replaced: a link, Back/Forward, a file, the defaults). */
+  clearLocalErrors(): void {
+    if (this.local.size === 0) return;
+    this.local = new Map();
+    this.show();
+    this.refresh(this.store.state);
+  }
+
   /** The API's refusals of scenario fields (by field) and of the scenario as a whole. */
   setServerErrors(fields: Map<ScenarioField, string>, general: string | null): void {
     this.server = new Map(fields);
