@@ -140,6 +140,12 @@ describe("controls", () => {
       const { value, max } = await page.locator(SLIDER).evaluate((s) => ({ value: Number(s.value), max: Number(s.max) }));
       assert.equal(max, 200);
       assert.ok(Math.abs(value - 100) <= 1, `thumb at ${value} of ${max}`);
+      // its title says what it spans: a tenth to ten times the value, in Hz
+      const spanHz = (await hashWr(page)) / (2 * Math.PI);
+      const [low, high] = (await page.locator(SLIDER).getAttribute("title")).split(" (")[0].split(" … ");
+      const hz = (text) => Number(text.split(" ")[0]) * (text.endsWith("kHz") ? 1e3 : 1);
+      assert.ok(Math.abs(hz(low) / (spanHz / 10) - 1) < 1e-3 && Math.abs(hz(high) / (spanHz * 10) - 1) < 1e-3,
+        `slider spans ${low} … ${high} around ${spanHz} Hz`);
 
       // Shift+arrow: a fine step (1/1000 decade); arrow: 1/100 decade
       const start = await hashWr(page);

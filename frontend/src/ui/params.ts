@@ -4,7 +4,7 @@
 //   data-param=NAME> <span class=unit> <div class="param-error" role=alert> </div>
 // Values shown are in the display unit (Hz or rad/s); the store always holds rad/s.
 
-import { paramLabel, paramValueProblem } from "../messages";
+import { paramLabel, paramValueProblem, paramWords } from "../messages";
 import { displayToRadS, formatNumber, radSToDisplay, unitLabel } from "../numeric";
 import {
   dragValue, inWindow, keyPositions, nudge, positionOf, sliderRounded, sliderWindow, valueAt, wheelPositions,
@@ -27,6 +27,8 @@ interface ParamRow {
   error: HTMLElement;
   /** The values the slider spans now (re-centred on the value when a drag ends or the value leaves it). */
   window: SliderWindow;
+  /** The span and units its title was written for. */
+  spanKey?: string;
 }
 
 /** A drag of a slider: where the pointer was when it (or the current Shift state) began, and whether Shift is held. */
@@ -256,6 +258,13 @@ export class ParamPanel {
       // a value from elsewhere (typed, a handle, a link, the helper) outside the span: the span moves to it
       if (!dragged && !inWindow(entry.window, value)) entry.window = sliderWindow(entry.spec, value);
       if (slider.max !== String(entry.window.steps)) slider.max = String(entry.window.steps);
+      const spanKey = `${entry.window.low}|${entry.window.high}|${design.units}`;
+      if (entry.spanKey !== spanKey) { // what the slider spans, in its title (not rebuilt per drag step)
+        entry.spanKey = spanKey;
+        const words = paramWords(entry.name, entry.spec, design.units);
+        slider.title = `${words.format(entry.window.low)} … ${words.format(entry.window.high)}` +
+          " (re-centred on release; Shift: fine; wheel: steps)";
+      }
       // during a drag the thumb stays under the pointer (with Shift, the value moves slower than the thumb)
       const position = Math.round(positionOf(entry.window, value));
       if (!dragged && Number(slider.value) !== position) slider.value = String(position);
