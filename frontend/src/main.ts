@@ -21,16 +21,18 @@ import { ClosedLoopPanel } from "./ui/closedloop";
 import { ExportPanel } from "./ui/codeexport";
 import { DesignHelper } from "./ui/design";
 import { download, el, setHidden, setProp, setText } from "./ui/dom";
-import { Drawing, frequencyCharts, timeChart, type Charts } from "./ui/drawing";
+import { Drawing, frequencyCharts, type Charts } from "./ui/drawing";
 import { BodeHandles } from "./ui/handles";
 import { BodePanel } from "./ui/margins";
 import { HashSync } from "./ui/hashsync";
 import { IssueBoard } from "./ui/issues";
 import { buildCharts, buildLayout, type Layout } from "./ui/layout";
-import { ControllerToggles, PlantPanel, ScenarioPanel } from "./ui/panels";
+import { ControllerToggles, PlantPanel } from "./ui/panels";
 import { ParamPanel } from "./ui/params";
+import { ScenarioPanel } from "./ui/scenario";
 import { Stage3dPanel } from "./ui/stage3d";
 import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
+import { timeChart, TimePlots } from "./ui/timeplots";
 import { TunePanel } from "./ui/tune";
 
 class App {
@@ -46,6 +48,7 @@ class App {
   private readonly vibration: VibrationTable;
   private readonly tunePanel: TunePanel;
   private readonly drawing: Drawing;
+  private readonly timePlots: TimePlots;
   private readonly busy: BusyIndicator;
   private readonly issues: IssueBoard<ChannelName>;
   private readonly hash: HashSync;
@@ -72,6 +75,7 @@ class App {
       load: async (file) => {
         const { design, problems } = designFromFile(await file.text(), defaults, spec);
         this.params.clearLocalErrors();
+        this.scenarioPanel.clearLocalErrors();
         store.update(design);
         this.showNotice(problems.length ? `Loaded ${file.name} with problems: ${problems.join("; ")}` : `Loaded ${file.name}`);
       },
@@ -152,18 +156,19 @@ class App {
       set: (request, signal) => api.setViz(request, signal),
     });
 
-    this.drawing = new Drawing(controllers, { charts, margins, timeMetrics, closedLoop: this.closedLoop, bode });
+    this.drawing = new Drawing(controllers, { charts, margins, closedLoop: this.closedLoop, bode });
+    this.timePlots = new TimePlots((id, index) => this.drawing.curveStyle(id, index), { charts, timeMetrics });
     this.busy = new BusyIndicator(layout.busy, [...frequencyCharts(charts), this.closedLoop.chart],
       (name) => timeChart(charts, name), () => this.session.dragging);
     this.issues = new IssueBoard({ params: this.params, plant: this.plantPanel, scenario: this.scenarioPanel,
-      banner: layout.banner });
+      banner: layout.banner }, spec, () => store.state);
     this.session = new Session(ids, store, api, {
       analysisReady: (submission) => {
         timed("draw frequency", () => this.drawFrequency());
         traceDraw("analyze", submission);
       },
       simulationReady: (name, submission) => {
-        timed(`draw ${name}`, () => this.drawing.drawTime(name, this.session.simulations, store.state));
+        timed(`draw ${name}`, () => this.timePlots.drawTime(name, this.session.simulations, store.state));
         traceDraw(name, submission);
       },
       issues: (channel, issues) => this.issues.set(channel, issues),
@@ -184,13 +189,15 @@ class App {
     store.onGrab((param) => timed("grab", () => this.prepareDrag(param)));
     this.hash.listen(({ design, problems }) => {
       this.params.clearLocalErrors();
+      this.scenarioPanel.clearLocalErrors();
       store.update(design);
       if (problems.length) this.showNotice(`Link partly ignored: ${problems.join("; ")}`);
     });
     if (decoded.problems.length) this.showNotice(`Link partly ignored: ${decoded.problems.join("; ")}`);
     this.hash.write(store.state);
     this.session.start(store.state, store.revision);
-    this.drawing.updateTimeMessages(store.state);
+    this.timePlots.updateTimeMessages(store.state);
+    this.timePlots.updateCaptions(store.state);
     this.refreshPanels(store.state);
   }
 
@@ -198,17 +205,18 @@ class App {
     traceChange(change);
     const parts = change.parts;
     this.session.onChange(design, change);
-    if (parts.has("plant")) this.drawing.updateTimeMessages(design);
+    if (parts.has("plant")) this.timePlots.updateTimeMessages(design);
     if (parts.has("params") || parts.has("plant")) {
       this.vibration.markStale();
       this.closedLoop.setDesignKey(designKey(design));
     }
     if (parts.has("visible") || parts.has("units") || parts.has("harmonicN")) {
       this.drawFrequency();
-      for (const name of TIME_CHANNELS) this.drawing.drawTime(name, this.session.simulations, design);
+      for (const name of TIME_CHANNELS) this.timePlots.drawTime(name, this.session.simulations, design);
     }
     if (parts.has("plant")) this.issues.drop((issue) => issueTarget(issue.loc).kind === "plant");
     if (parts.has("scenario")) this.issues.drop((issue) => issueTarget(issue.loc).kind === "scenario");
+    if (parts.has("units")) this.issues.show(); // the messages name frequencies in the display unit
     this.refreshPanels(design);
     if (!change.live) {
       this.hash.write(design);

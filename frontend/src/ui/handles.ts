@@ -1,14 +1,19 @@
 // Draggable handles on the Bode magnitude plot (like MATLAB's Control System Designer): each sits at a corner
 // frequency on the loop magnitude of the controller it shapes and moves that parameter when dragged
-// horizontally. Keyboard: focus a handle, ←/→ move it by 1/100 decade (Shift: 1/10 decade).
+// horizontally (Shift held: ten times slower, from where Shift was pressed). Keyboard: focus a handle, ←/→ move it by
+// 1/100 decade, PageUp/PageDown by 1/10 decade, Shift a tenth of either (as the sliders do). A handle whose
+// frequency lies off the plot stays at the plot's edge (marked data-at-edge), where it can be grabbed; dragged past
+// the edge it stays there, with the parameter at the edge's frequency.
 
 import uPlot from "uplot";
 import { controllerStyle } from "../controllers";
 import { displayToFreqHz, formatNumber, freqHzToDisplay, unitLabel } from "../numeric";
+import { FINE_FACTOR, keyPositions, POSITIONS_PER_DECADE } from "../slider";
 import type { DesignSpec, DesignState } from "../state";
 import type { DesignStore } from "../store";
 import type { LineChart } from "./charts";
-import { el, setAttr, setHidden } from "./dom";
+import { el, setAttr } from "./dom";
+import "./controls.css";
 import { hideSyncedCursor } from "./uplot-private";
 
 export interface HandleSpec {
@@ -38,6 +43,8 @@ export class BodeHandles {
   private plot: uPlot | null = null;
   private dragging: HandleElement | null = null;
   private overRect: DOMRect | null = null;
+  /** While Shift is held in a drag: where the pointer and the value were when it was pressed. */
+  private fineAnchor: { xPx: number; wRadS: number } | null = null;
 
   constructor(
     private readonly chart: LineChart,
@@ -89,12 +96,21 @@ export class BodeHandles {
       if (this.dragging?.spec !== handle || !this.plot || !this.overRect) return;
       const rect = this.overRect;
       const xPx = Math.min(Math.max(event.clientX - rect.left, 0), rect.width);
-      const displayValue = this.plot.posToVal(xPx, "x");
-      this.setFrequency(handle, displayToFreqHz(displayValue, this.store.state.units) * RAD_PER_HZ, true);
+      const units = this.store.state.units;
+      const wAt = (px: number) => displayToFreqHz(this.plot!.posToVal(px, "x"), units) * RAD_PER_HZ;
+      if (!event.shiftKey) {
+        this.fineAnchor = null;
+        this.setFrequency(handle, wAt(xPx), true); // under the pointer (at the edge: the edge's frequency)
+        return;
+      }
+      this.fineAnchor ??= { xPx, wRadS: this.store.state.params[handle.param] as number };
+      const anchor = this.fineAnchor;
+      this.setFrequency(handle, anchor.wRadS * Math.pow(wAt(xPx) / wAt(anchor.xPx), 1 / FINE_FACTOR), true);
     });
     const release = (event: PointerEvent) => {
       if (this.dragging?.spec !== handle) return;
       this.dragging = null;
+      this.fineAnchor = null;
       knob.classList.remove("dragging");
       if (knob.hasPointerCapture(event.pointerId)) knob.releasePointerCapture(event.pointerId);
       this.store.commit();
@@ -102,9 +118,10 @@ export class BodeHandles {
     knob.addEventListener("pointerup", release);
     knob.addEventListener("pointercancel", release);
     knob.addEventListener("keydown", (event) => {
-      if (event.key !== "ArrowLeft" && event.key !== "ArrowRight") return;
+      const positions = keyPositions(event.key, event.shiftKey);
+      if (positions === null) return;
       event.preventDefault();
-      const decades = (event.shiftKey ? 0.1 : 0.01) * (event.key === "ArrowRight" ? 1 : -1);
+      const decades = positions / POSITIONS_PER_DECADE;
       const current = this.store.state.params[handle.param] as number;
       this.setFrequency(handle, current * Math.pow(10, decades), false);
     });
@@ -129,13 +146,15 @@ export class BodeHandles {
       const wRadS = design.params[spec.param];
       if (typeof wRadS !== "number") continue;
       const xValue = freqHzToDisplay(wRadS / RAD_PER_HZ, design.units);
-      const xPx = u.valToPos(xValue, "x");
+      const exactPx = u.valToPos(xValue, "x");
+      const inside = exactPx >= 0 && exactPx <= widthPx;
+      const xPx = Math.min(Math.max(exactPx, 0), widthPx);
+      const edgeValue = inside ? xValue : u.posToVal(xPx, "x");
       const owner = spec.controllers.find((id) => design.visible[id]);
-      const magnitudeDb = owner ? this.chart.valueAt(owner, xValue) : null;
-      const inside = xPx >= 0 && xPx <= widthPx;
+      const magnitudeDb = owner ? this.chart.valueAt(owner, edgeValue) : null;
       const yPx = magnitudeDb === null ? 14 : Math.min(Math.max(u.valToPos(magnitudeDb, "y"), 8), heightPx - 8);
-      setHidden(knob, !inside);
-      setHidden(line, !inside);
+      if (inside) knob.removeAttribute("data-at-edge");
+      else setAttr(knob, "data-at-edge", exactPx < 0 ? "left" : "right");
       // transforms, not left/top: moving a handle then needs no layout
       knob.style.transform = `translate(${xPx}px, ${yPx}px) translate(-50%, -50%)`;
       line.style.transform = `translateX(${xPx}px)`;
@@ -145,7 +164,8 @@ export class BodeHandles {
       const shown = `${formatNumber(xValue, 4)} ${unitLabel(design.units)}`;
       setAttr(knob, "aria-valuenow", String(wRadS));
       setAttr(knob, "aria-valuetext", `${spec.label} = ${shown}`);
-      setAttr(knob, "title", `${spec.label} = ${shown} (${spec.param}); drag horizontally`);
+      setAttr(knob, "title", `${spec.label} = ${shown} (${spec.param}); ` +
+        (inside ? "drag horizontally" : "off the plot: pinned at its edge, drag it back in"));
     }
   }
 }
