@@ -372,7 +372,10 @@ export interface components {
         /** CglpDesignRequest */
         CglpDesignRequest: {
             plant?: components["schemas"]["PlantSpec"];
-            /** Params */
+            /**
+             * Params
+             * @description preset parameters by name
+             */
             params?: {
                 [key: string]: number | boolean;
             } | null;
@@ -545,7 +548,7 @@ export interface components {
             preset?: ("pid" | "pi2d" | "picid" | "c_iblpf" | "c_ibhpf" | "c_lpf" | "c_hpf" | "cglp_pi2d") | null;
             /**
              * Params
-             * @description preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of `integrator_first`, `filter_first`, `reset_with_filter`, `minimal_linear_branch` (default `filter_first`): the states of the band-pass factor, see the README
+             * @description preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of `integrator_first`, `filter_first`, `reset_with_filter`, `minimal_linear_branch` (default `filter_first`): the states of the band-pass factor, see the README (checked where the controller is built: a refusal's loc names it)
              */
             params?: {
                 [key: string]: number | boolean | string;

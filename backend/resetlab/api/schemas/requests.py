@@ -266,7 +266,7 @@ class ClosedLoopCheckRequest(Strict):
 
 class CglpDesignRequest(Strict):
     plant: PlantSpec = Field(default_factory=PlantSpec)
-    params: PresetParams
+    params: dict[str, float | bool] | None = Field(default=None, description="preset parameters by name")
     target_lead_deg: Finite = Field(ge=-90, le=90)
     solve_for: Literal["w_r_rad_s", "gamma"] = "w_r_rad_s"
 
