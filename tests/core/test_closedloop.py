@@ -19,6 +19,24 @@ def test_peak_of_a_single_harmonic_is_its_magnitude():
     assert closedloop.peak_of_harmonics(E)[0] == pytest.approx(np.abs(np.sin(t) + np.sin(3 * t) / 3).max(), rel=1e-8)
 
 
+def test_peak_of_harmonics_against_a_dense_evaluation():
+    # random predictions with strong harmonics (several local maxima per period) against 2^17 angles
+    rng = np.random.default_rng(3)
+    E = (rng.normal(size=(5, 400)) + 1j * rng.normal(size=(5, 400))) / np.arange(1, 10, 2)[:, None] ** 0.5
+    E[1:, :50] = 0  # linear: |E_1|
+    t = np.linspace(0, 2 * np.pi, 2**17, endpoint=False)
+    n = np.arange(1, 10, 2)[:, None]
+    dense = np.array([np.abs(np.imag(E[:, k : k + 1] * np.exp(1j * n * t)).sum(axis=0)).max() for k in range(400)])
+    peak = closedloop.peak_of_harmonics(E)
+    assert np.all(peak >= dense * (1 - 1e-12))  # never below a sampled value
+    # the dense grid misses the top by up to (π/2^17)² · n² / 2 ~ 1e-8 of it (n = 9): the peak is at or above it
+    np.testing.assert_allclose(peak, dense, rtol=5e-8)
+    np.testing.assert_array_equal(peak[:50], np.abs(E[0, :50]))
+    p2, r2 = closedloop.peak_and_resets(E)
+    np.testing.assert_array_equal(p2, peak)
+    np.testing.assert_array_equal(r2, closedloop.resets_per_period(E))
+
+
 def test_linear_loop_pseudo_sensitivity_is_the_sensitivity(stage):
     f = np.array([1.0, 10.0, 150.0, 400.0])
     cl = closedloop.closed_loop(preset("pi2d"), stage, f)

@@ -23,6 +23,7 @@ References
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -57,51 +58,87 @@ class ClosedLoop:
             return 20 * np.log10(self.pseudo_sensitivity)
 
 
-def peak_of_harmonics(E: np.ndarray, points: int = 256) -> np.ndarray:
-    """max over theta of |sum_n Im(E_n e^{j n theta})|; E has shape (orders, F) for n = 1, 3, 5, ...
+def _angles(E: np.ndarray, points: int | None) -> np.ndarray:
+    """θ_k = (k + 1/2) 2π/points, k < points (default max(256, 16 × the highest order))."""
+    points = int(points or max(256, 16 * (2 * E.shape[0] - 1)))
+    return (np.arange(points) + 0.5) * (2 * np.pi / points)
 
-    Sampled on ``points`` angles, then refined on a fine grid (1/64 of a step) around each maximum; e^{jn theta}
-    from powers of e^{j theta} (relative error ~1e-9).
+
+@functools.lru_cache(maxsize=32)
+def _sin_cos(orders: int, points: int) -> tuple[np.ndarray, np.ndarray]:
+    """sin nθ_k and cos nθ_k, (orders, points), for n = 1, 3, 5, ... and the angles of :func:`_angles`."""
+    theta = (np.arange(points) + 0.5) * (2 * np.pi / points)
+    nt = np.arange(1, 2 * orders, 2)[:, None] * theta[None, :]
+    return np.sin(nt), np.cos(nt)
+
+
+def _error_at(E: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """e(θ_k) = sum_n Im(E_n e^{jnθ_k}) = sum_n (Re E_n sin nθ_k + Im E_n cos nθ_k) at the angles of :func:`_angles`
+    (``theta``): two real products (F, orders) @ (orders, points). E: (orders, F), n = 1, 3, 5, ..."""
+    sin, cos = _sin_cos(E.shape[0], theta.size)
+    return E.real.T @ sin + E.imag.T @ cos
+
+
+def _with_harmonics(E: np.ndarray) -> np.ndarray:
+    """The frequencies (columns of E) whose prediction has harmonics (none for a linear controller)."""
+    return np.flatnonzero(np.any(E[1:] != 0, axis=0))
+
+
+def peak_and_resets(E: np.ndarray, points: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`peak_of_harmonics` and :func:`resets_per_period` from one sampling of e(θ)."""
+    E = np.nan_to_num(E)
+    rows = _with_harmonics(E)
+    theta = _angles(E, points)
+    e = _error_at(E[:, rows], theta) if rows.size else None
+    return peak_of_harmonics(E, points, sampled=e), resets_per_period(E, points, sampled=e)
+
+
+def peak_of_harmonics(
+    E: np.ndarray, points: int | None = None, newton: int = 4, sampled: np.ndarray | None = None
+) -> np.ndarray:
+    """max over θ of |e(θ)|, e(θ) = sum_n Im(E_n e^{jnθ}); E has shape (orders, F) for n = 1, 3, 5, ...
+
+    |E_1| where there are no harmonics; else the largest |e| of the sampled angles (:func:`_angles`), refined by
+    ``newton`` Newton steps on e'(θ) = 0 (e' = Re sum n E_n e^{jnθ}, e'' = -Im sum n² E_n e^{jnθ}), each step within
+    one sample spacing, keeping the sampled value where a step would lower it. ``sampled``: e at those angles for
+    the frequencies with harmonics, when already computed.
     """
-    orders = E.shape[0]
-    step = 2 * np.pi / points
+    E = np.nan_to_num(E)
+    out = np.abs(E[0])
+    rows = _with_harmonics(E)
+    if not rows.size:
+        return out
+    theta = _angles(E, points)
+    Er = E[:, rows]
+    e = _error_at(Er, theta) if sampled is None else sampled
+    best = np.abs(e).argmax(axis=1)
+    peak = np.abs(e[np.arange(rows.size), best])
+    th = theta[best]
+    n = np.arange(1, 2 * E.shape[0], 2)[:, None]
+    spacing = theta[1] - theta[0]
+    for _ in range(newton):
+        z = Er * np.exp(1j * n * th[None, :])
+        d1, d2 = (n * z).sum(axis=0).real, -(n * n * z).sum(axis=0).imag
+        with np.errstate(divide="ignore", invalid="ignore"):
+            th = th - np.clip(np.where(d2 != 0, d1 / d2, 0.0), -spacing, spacing)
+    refined = np.abs((Er * np.exp(1j * n * th[None, :])).sum(axis=0).imag)
+    out[rows] = np.maximum(peak, refined)
+    return out
 
-    def signal(theta):  # theta (F, K) -> |s| (F, K), with e^{jn theta} = z (z^2)^((n-1)/2)
-        z = np.exp(1j * theta)
-        z2 = z * z
-        zn = z.copy()
-        acc = E[0][:, None] * zn
-        for k in range(1, orders):
-            zn *= z2
-            acc += E[k][:, None] * zn
-        return np.abs(acc.imag)
 
-    n = np.arange(1, 2 * orders, 2)
-    basis = np.exp(1j * n[:, None] * (np.arange(points) * step)[None, :])  # (orders, points), shared by all F
-    i = np.abs((E.T @ basis).imag).argmax(axis=1)
-    fine = (i * step)[:, None] + np.linspace(-step, step, 129)[None, :]
-    return signal(fine).max(axis=1)
-
-
-def resets_per_period(E: np.ndarray, points: int | None = None) -> np.ndarray:
+def resets_per_period(E: np.ndarray, points: int | None = None, sampled: np.ndarray | None = None) -> np.ndarray:
     """Zero crossings per period of e(θ) = sum_n Im(E_n e^{jnθ}); E has shape (orders, F) for n = 1, 3, 5, ...
 
     The resets a reset element triggered by e would make if e were the predicted signal: sign changes of e over
-    ``points`` angles (θ_k = (k + 1/2) 2π/points, cyclic; default max(256, 16 × the highest order): 14 angles or
-    more between crossings on average), the count the TU Delft ResetScope calls nrResets. A pure sine gives 2; 0
-    where e vanishes (or is not finite).
+    the angles of :func:`_angles` (cyclic; by default 14 angles or more between crossings on average), the count
+    the TU Delft ResetScope calls nrResets. A pure sine gives 2; 0 where e vanishes (or is not finite). ``sampled``:
+    e at those angles for the frequencies with harmonics, when already computed.
     """
-    n = np.arange(1, 2 * E.shape[0], 2)
-    points = int(points or max(256, 16 * int(n[-1])))
     E = np.nan_to_num(E)
     out = np.where(E[0] != 0, 2.0, 0.0)  # a pure sine: 2; nothing: 0
-    rows = np.flatnonzero(np.any(E[1:] != 0, axis=0))  # those with harmonics (none for a linear controller)
+    rows = _with_harmonics(E)
     if rows.size:
-        # Im(E_n e^{jnθ}) = Re E_n sin nθ + Im E_n cos nθ: two real products, (F, orders) @ (orders, points)
-        nt = n[:, None] * ((np.arange(points) + 0.5) * (2 * np.pi / points))[None, :]
-        Er = E[:, rows].T
-        e = Er.real @ np.sin(nt) + Er.imag @ np.cos(nt)
-        neg = np.signbit(e)
+        neg = np.signbit(_error_at(E[:, rows], _angles(E, points)) if sampled is None else sampled)
         crossings = np.count_nonzero(neg[:, 1:] != neg[:, :-1], axis=1) + (neg[:, 0] != neg[:, -1])
         out[rows] = crossings
     return out
@@ -141,7 +178,7 @@ def from_hosidf(
             S_bl = 1.0 / (1.0 + C_bl[i - 1] * Pn)  # base-linear sensitivity at nw
             out[n] = -H[i] * Pn * S_bl * np.abs(e1) * np.exp(1j * n * np.angle(e1))  # E_n ([Saikumar2021])
     E = np.vstack([e1] + [out[n] for n in orders if n > 1])
-    return ClosedLoop(f, target, e1, out, peak_of_harmonics(E), resets_per_period(E))
+    return ClosedLoop(f, target, e1, out, *peak_and_resets(E))
 
 
 @dataclass

@@ -1,0 +1,88 @@
+"""Benchmark of the full analysis (a script, not a test).
+
+The eight presets × 1000 log-spaced frequencies (0.1 Hz – 10 kHz), harmonics ≤ 9, margins and both closed loops,
+a distinct design each run (ω_i moved by 0.01 rad/s: nothing from a cache), on the stage model:
+
+1. the server time of ``POST /api/analyze`` (its Server-Timing header, in-process client), median;
+2. the closed loops' peak of the predicted error over a period: the previous method (256 angles, then 129 around
+   the best; copied into the bench) against :func:`resetlab.core.closedloop.peak_and_resets` on the same
+   harmonics, taking turns, medians.
+
+Run: .venv/bin/python bench/bench_analyze.py [--runs 15]
+"""
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from fastapi.testclient import TestClient
+
+from resetlab.api import create_app
+from resetlab.core import closedloop
+from resetlab.core.plants import stage_plant
+from resetlab.core.presets import PRESETS, preset
+
+
+def previous_peak(E, points=256):  # the previous method, copied to keep the comparison
+    orders = E.shape[0]
+    step = 2 * np.pi / points
+    n = np.arange(1, 2 * orders, 2)
+    basis = np.exp(1j * n[:, None] * (np.arange(points) * step)[None, :])
+    i = np.abs((E.T @ basis).imag).argmax(axis=1)
+    theta = (i * step)[:, None] + np.linspace(-step, step, 129)[None, :]
+    z = np.exp(1j * theta)
+    z2, zn = z * z, z.copy()
+    acc = E[0][:, None] * zn
+    for k in range(1, orders):
+        zn *= z2
+        acc += E[k][:, None] * zn
+    return np.abs(acc.imag).max(axis=1), closedloop.resets_per_period(E)
+
+
+def body(k):
+    return {
+        "controllers": [{"preset": p, "params": {"w_i_rad_s": 94.28 + 0.01 * k}} for p in PRESETS],
+        "grid": {"f_min_hz": 0.1, "f_max_hz": 10_000.0, "points": 1000},
+        "harmonics": 9,
+        "closed_loop": True,
+    }
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=15)
+    args = ap.parse_args()
+    client = TestClient(create_app(static_dir=None))
+    client.post("/api/analyze", json=body(0))
+    server_ms, size_mb = [], 0.0
+    for k in range(1, args.runs + 1):
+        r = client.post("/api/analyze", json=body(k))
+        server_ms.append(float(r.headers["server-timing"].split("dur=")[1]))
+        size_mb = len(r.content) / 1e6
+    print("8 presets x 1000 frequencies, harmonics <= 9, margins, both closed loops, distinct designs")
+    print(f"  POST /api/analyze server time median {statistics.median(server_ms):.1f} ms ({size_mb:.1f} MB of JSON)")
+
+    plant, f = stage_plant(), np.logspace(-1, 4, 1000)
+    Es = []
+    for p in PRESETS:
+        for target in ("reference", "disturbance"):
+            cl = closedloop.closed_loop(preset(p), plant, f, 9, target)
+            Es.append(np.vstack([cl.e1] + [cl.harmonics[n] for n in sorted(cl.harmonics)]))
+    ts = {"previous": [], "now": []}
+    worst = 0.0
+    for i in range(2 * args.runs):
+        which = "now" if i % 2 else "previous"
+        t = time.perf_counter()
+        out = [closedloop.peak_and_resets(E) if which == "now" else previous_peak(E) for E in Es]
+        ts[which].append(time.perf_counter() - t)
+        if which == "now":
+            old = [previous_peak(E)[0] for E in Es]
+            worst = max(worst, max(float(np.max(np.abs(a[0] / b - 1))) for a, b in zip(out, old, strict=True)))
+    mp, mn = statistics.median(ts["previous"]) * 1e3, statistics.median(ts["now"]) * 1e3
+    print(f"  peak + resets of the 16 closed loops: previous {mp:.1f} ms, now {mn:.1f} ms, ratio {mp / mn:.1f}x")
+    print(f"  largest relative difference of the peaks: {worst:.1e}")
+
+
+if __name__ == "__main__":
+    main()
