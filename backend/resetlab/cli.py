@@ -6,12 +6,14 @@ import argparse
 import sys
 
 from . import __version__
-from .core.loop import margins
-from .core.plants import stage_plant
-from .core.presets import BANDPASS_REALISATION_DEFAULT, BANDPASS_REALISATIONS, all_presets
+from .core.params import BANDPASS_REALISATION_DEFAULT, BANDPASS_REALISATIONS
 
 
 def margins_table() -> str:
+    from .core.loop import margins
+    from .core.plants import stage_plant
+    from .core.presets import all_presets
+
     plant = stage_plant()
     K, tau = plant.num[0], plant.delay_s
     lines = [
