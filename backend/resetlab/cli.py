@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 
 from . import __version__
 from .core.params import BANDPASS_REALISATION_DEFAULT, BANDPASS_REALISATIONS
@@ -32,6 +33,18 @@ def margins_table() -> str:
         gm_s = f"{gm.gain_margin_db:.2f} at {gm.freq_hz:.1f}" if gm else "—"
         lines.append(f"| {c.name} | {xo} | {pm} | {gm_s} | {m.peak_sensitivity_db:.2f} | {m.gain_scale:.4f} |")
     return "\n".join(lines)
+
+
+def _warm_up() -> None:
+    """While the server already answers: load what the first requests need and the app's import left out
+    (python-control with scipy.signal, cvxpy), then freeze it too (see gc.freeze in ``serve``)."""
+    import gc
+
+    import control  # noqa: F401
+    import cvxpy  # noqa: F401
+    import scipy.signal  # noqa: F401
+
+    gc.freeze()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -79,6 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         # what is loaded by now lives as long as the server: frozen, full collections do not walk it (a pause
         # in the middle of a drag otherwise; bench/bench_gc.py measures it)
         gc.freeze()
+        threading.Thread(target=_warm_up, name="resetlab-warm-up", daemon=True).start()
         try:
             uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws_per_message_deflate=False)
         finally:

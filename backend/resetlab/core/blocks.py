@@ -15,13 +15,14 @@ import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
-import control
 import numpy as np
-import scipy.signal
 
 from .errors import InvalidSystemError
+
+if TYPE_CHECKING:  # python-control (with scipy.signal and matplotlib) loads where first used: a fast start
+    import control
 
 Reset = float | None
 
@@ -128,6 +129,8 @@ class ResetStateSpace:
 
     def base_linear(self) -> control.StateSpace:
         """The same controller with no reset (its base-linear system)."""
+        import control
+
         return control.ss(self.A, self.B, self.C, self.D)
 
     def to_dict(self) -> dict[str, Any]:
@@ -240,6 +243,8 @@ def _realise_tf(num: tuple[float, ...], den: tuple[float, ...]):
     if len(den) == 1 or not any(num):  # a static gain (or zero): no states, as python-control makes it
         A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[-1] / den[0]]])
     else:
+        import scipy.signal
+
         A, B, C, D = scipy.signal.tf2ss(np.asarray(num, float), np.asarray(den, float))
     n = A.shape[0]
     mats = (
@@ -279,6 +284,8 @@ class LTIBlock(Block):
 
     @cached_property
     def sys(self) -> control.TransferFunction | control.StateSpace:
+        import control
+
         nd = self._num_den()
         if nd is not None:
             return control.tf(list(nd[0]), list(nd[1]))

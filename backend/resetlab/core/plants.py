@@ -5,11 +5,14 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from .errors import InvalidSystemError, PlantError
+
+if TYPE_CHECKING:  # python-control loads where first used (see blocks.py)
+    import control
 
 # Fitted mass-spring-damper of the TU Delft flexure stage (DESIGN.md): m x'' + c x' + k x
 STAGE_MASS = 83.57
@@ -76,6 +79,8 @@ class TransferFunctionPlant(Plant):
 
     @cached_property
     def tf(self) -> control.TransferFunction:
+        import control
+
         return control.tf(list(self.num), list(self.den))
 
     @cached_property

@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
-import scipy.signal as sig
 
 from .blocks import ResetStateSpace
 from .cache import LRU
@@ -122,6 +121,8 @@ class Scenario:
             return np.full(n, float(self.amplitude))
         if self.kind == "sine":
             return self.amplitude * np.sin(2 * np.pi * self.freq_hz * t)
+        import scipy.signal as sig  # where first used (see blocks.py)
+
         lo, hi = self.band_hz
         if hi >= fs_hz / 2:
             raise ResetLabError(f"band_hz upper edge must be below fs/2 = {fs_hz / 2:g} Hz", "scenario.band_hz")
@@ -174,6 +175,8 @@ def cumulative_psd(e: np.ndarray, fs_hz: float) -> dict[str, np.ndarray]:
     """Cumulative PSD of e (Welch, Hann, 50 % overlap, mean removed): its final value is the variance."""
     if e.size < 16:
         return {"freq_hz": np.zeros(0), "value": np.zeros(0)}
+    import scipy.signal as sig
+
     nper = int(min(e.size, max(256, 2 ** int(np.floor(np.log2(fs_hz * 4))))))  # ~4 s segments
     f, p = sig.welch(e, fs=fs_hz, nperseg=nper)
     df = f[1] - f[0]

@@ -25,8 +25,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import control
-import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
@@ -49,6 +47,8 @@ class Certificate:
 
 
 def _closed_loop(sys, plant: Plant, pade_order: int):
+    import control  # python-control and cvxpy load where first used (see blocks.py)
+
     tf_rat, delay = plant.simulation_model()
     P = control.ss(tf_rat)
     if delay > 0:
@@ -71,6 +71,8 @@ def _closed_loop(sys, plant: Plant, pade_order: int):
 
 def h_beta(controller: Controller, plant: Plant, pade_order: int = 3, eps: float = 1e-7) -> Certificate:
     """The H_beta certificate of the loop (controller normalised on ``plant`` when it asks to be)."""
+    import cvxpy as cp
+
     plant.simulation_model()  # a measured FRF has no state space: PlantError
     sys, _ = scaled_system(controller, plant)
     A, Cp, _, n_nr, n_rho, gam = _closed_loop(sys, plant, pade_order)

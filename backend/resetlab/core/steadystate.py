@@ -46,7 +46,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from math import gcd
 
-import control
 import numpy as np
 
 from .blocks import ResetStateSpace
@@ -122,6 +121,8 @@ def _drift_window(n0: int) -> int:
 def settle_cap_s(system: ResetStateSpace, plant: Plant) -> float:
     """The settling cap of ``system``'s lanes: SETTLE_TAUS / (the slowest decay rate of the closed base-linear loop
     with the plant's rational part), within [MAX_SETTLE_S, MAX_SETTLE_LONG_S]."""
+    import control  # where first used (see blocks.py)
+
     P, _ = plant.simulation_model()
     closed = control.feedback(control.series(system.base_linear(), control.ss(P)), 1)
     decay = -np.real(closed.poles())
