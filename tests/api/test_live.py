@@ -1,11 +1,13 @@
 """/api/live: the analyze and simulate routes over one WebSocket (what the browser uses while dragging)."""
 
 import json
+import re
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
 import pytest
+from fastapi.testclient import TestClient
 
 from resetlab.api import deps, live
 from resetlab.api.compute import Computations
@@ -172,6 +174,9 @@ def test_requests_computing_at_once_are_limited(client, held_simulations):
         assert sorted(json.loads(ws.receive_text())["id"] for _ in range(2)) == [0, 1]
 
 
+LOG_ID = r"internal error \(log id ([0-9a-f]{12})\)"
+
+
 class BrokenAnalyses(Computations):
     def analyze(self, req):
         raise RuntimeError("boom")
@@ -180,8 +185,22 @@ class BrokenAnalyses(Computations):
 def test_a_failure_is_answered_with_500(client):
     with overridden(client, deps.computations, BrokenAnalyses()), client.websocket_connect("/api/live") as ws:
         reply = ask(ws, 9, "analyze", ANALYZE)
-        assert reply["status"] == 500 and "boom" in reply["detail"][0]["msg"]
+        # a log id, never the exception's text
+        assert reply["status"] == 500 and re.fullmatch(LOG_ID, reply["detail"][0]["msg"])
+        assert "boom" not in json.dumps(reply)
         assert ask(ws, 10, "simulate", SIMULATE)["status"] == 200
+
+
+def test_an_http_failure_is_a_500_with_a_log_id(client, caplog):
+    fresh = TestClient(client.app, raise_server_exceptions=False)
+    with overridden(client, deps.computations, BrokenAnalyses()):
+        r = fresh.post("/api/analyze", json=ANALYZE | {"harmonics": 7})  # not an answer the cache holds
+    assert r.status_code == 500 and "boom" not in r.text
+    (issue,) = r.json()["detail"]
+    match = re.fullmatch(LOG_ID, issue["msg"])
+    assert match is not None
+    log_id = match.group(1)
+    assert any(log_id in rec.getMessage() and rec.exc_info for rec in caplog.records)  # the log has the exception
 
 
 def test_a_client_leaving_mid_request_harms_nobody(client, held_simulations):

@@ -13,7 +13,7 @@ from ..core.errors import ResetLabError
 from . import live
 from .compute import Computations
 from .deps import Settings, StageView
-from .errors import FieldError, refused
+from .errors import FieldError, crashed, refused
 from .jobs import TuneJobs
 from .middleware import BodyLimit, ResponseCache, ServerTiming
 from .routes import ROUTERS
@@ -38,6 +38,7 @@ def create_app(
 
     for exc in (FieldError, ResetLabError, RequestValidationError):
         app.add_exception_handler(exc, refused)
+    app.add_exception_handler(Exception, crashed)
     for router in ROUTERS:
         app.include_router(router)
     app.include_router(live.router)

@@ -1,8 +1,11 @@
-"""Refusals: where in a request (``loc``) and why (``msg``), as the ``detail`` list of a 4xx body."""
+"""Refusals: where in a request (``loc``) and why (``msg``), as the ``detail`` list of a 4xx body; a failure
+(a bug) as a 500 whose detail names a log id, never the exception."""
 
 from __future__ import annotations
 
+import logging
 import math
+import secrets
 from typing import Any
 
 from fastapi import Request
@@ -13,6 +16,7 @@ from pydantic import ValidationError
 from ..core.errors import ResetLabError
 
 Loc = tuple[str | int, ...]
+_log = logging.getLogger("resetlab")
 
 
 class FieldError(Exception):
@@ -80,3 +84,15 @@ def refusal(status: int, loc: list[str | int], msg: str, kind: str) -> JSONRespo
 async def refused(_: Request, exc: Exception) -> JSONResponse:
     """The exception handler of :class:`FieldError`, :class:`ResetLabError` and pydantic's errors: a 422."""
     return JSONResponse({"detail": error_detail(exc)}, status_code=422)
+
+
+def internal_error(where: str, exc: BaseException) -> list[dict[str, Any]]:
+    """Log ``exc`` (a bug) under a new id; the ``detail`` of its 500 names the id, never the exception's text."""
+    log_id = secrets.token_hex(6)
+    _log.error("%s failed (log id %s)", where, log_id, exc_info=exc)
+    return [{"loc": [], "msg": f"internal error (log id {log_id})", "type": "internal"}]
+
+
+async def crashed(request: Request, exc: Exception) -> JSONResponse:
+    """The handler of any other exception: a 500 that names its log id."""
+    return JSONResponse({"detail": internal_error(f"{request.method} {request.url.path}", exc)}, status_code=500)

@@ -10,7 +10,6 @@ instead of several (headers, body, promises), each of which waits behind a frame
 from __future__ import annotations
 
 import asyncio
-import logging
 import time
 from collections.abc import Callable, Coroutine
 from typing import Any
@@ -23,12 +22,11 @@ from starlette.concurrency import run_in_threadpool
 from ..core.errors import ResetLabError
 from .compute import Computations
 from .deps import ComputationsDep, SettingsDep
-from .errors import FieldError, error_detail
+from .errors import FieldError, error_detail, internal_error
 from .middleware import MAX_BODY_BYTES
 from .schemas import AnalyzeRequest, SimulateRequest
 from .serialize import JSONDict, dumps
 
-_log = logging.getLogger(__name__)
 router = APIRouter(tags=["live"])
 
 Route = tuple[type[BaseModel], Callable[[Any], JSONDict]]
@@ -115,9 +113,8 @@ class LiveSocket:
         except (ValidationError, FieldError, ResetLabError) as exc:
             await self.send({"id": msg_id, "status": 422, "detail": error_detail(exc)})
             return
-        except Exception as exc:  # a bug: answer it (as HTTP's 500 would), never leave the request hanging
-            _log.exception("/api/live request %d failed", msg_id)
-            detail = [{"loc": [], "msg": f"internal error: {exc!r}", "type": "internal"}]
+        except Exception as exc:  # a bug: answer it (as HTTP's 500 does), never leave the request hanging
+            detail = internal_error(f"/api/live request {msg_id}", exc)
             await self.send({"id": msg_id, "status": 500, "detail": detail})
             return
         ms = (time.perf_counter() - started) * 1e3
