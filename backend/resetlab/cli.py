@@ -56,6 +56,13 @@ def main(argv: list[str] | None = None) -> int:
     sp.add_argument("--port", type=int, default=8000)
     sp.add_argument("--viser-port", type=int, default=8080, help="port of the 3D stage view (viser)")
     sp.add_argument("--no-viser", action="store_true", help="do not start the 3D stage view")
+    sp.add_argument(
+        "--allow-origin",
+        action="append",
+        default=[],
+        metavar="URL",
+        help="a web origin (http://host:port) besides the server's own whose pages may use /api/live (repeatable)",
+    )
     tp = sub.add_parser("table", help="the paper's Table 1 side by side with the simulated vibration matrix")
     tp.add_argument("--csv", action="store_true", help="CSV instead of markdown")
     tp.add_argument("--quantization-um", type=float, default=0.0, help="encoder step (the paper's is 0.1 µm)")
@@ -75,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
 
         import uvicorn
 
-        from .api import create_app
+        from .api import create_app, live
 
         shown = "localhost" if args.host in ("127.0.0.1", "0.0.0.0") else args.host
         view = None
@@ -88,13 +95,13 @@ def main(argv: list[str] | None = None) -> int:
             + (f"; 3D stage view on http://{shown}:{args.viser_port}/" if view else ""),
             flush=True,
         )
-        app = create_app(stage_view=view)
+        app = create_app(stage_view=view, allowed_origins=tuple(args.allow_origin))
         # what is loaded by now lives as long as the server: frozen, full collections do not walk it (a pause
         # in the middle of a drag otherwise; bench/bench_gc.py measures it)
         gc.freeze()
         threading.Thread(target=_warm_up, name="resetlab-warm-up", daemon=True).start()
         try:
-            uvicorn.run(app, host=args.host, port=args.port, log_level="warning", ws_per_message_deflate=False)
+            uvicorn.run(app, host=args.host, port=args.port, log_level="warning", **live.UVICORN_OPTIONS)
         finally:
             if view is not None:
                 view.stop()

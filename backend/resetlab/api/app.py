@@ -22,16 +22,19 @@ STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
 
 
 def create_app(
-    static_dir: Path | None = STATIC_DIR, stage_view: StageView | None = None, tune_seconds: float = 300.0
+    static_dir: Path | None = STATIC_DIR,
+    stage_view: StageView | None = None,
+    tune_seconds: float = 300.0,
+    allowed_origins: tuple[str, ...] = (),
 ) -> FastAPI:
     """The app; ``stage_view`` is the running :class:`resetlab.viz.StageView` (3D view), if any; tuning jobs
-    stop after ``tune_seconds``."""
+    stop after ``tune_seconds``; pages of ``allowed_origins`` may use /api/live besides the server's own."""
     app = FastAPI(
         title="ResetLab",
         version=__version__,
         description="Describing functions, harmonics, margins and simulation of reset control loops.",
     )
-    app.state.settings = settings = Settings(tune_seconds=tune_seconds)
+    app.state.settings = settings = Settings(tune_seconds=tune_seconds, allowed_origins=allowed_origins)
     app.state.computations = Computations()
     app.state.jobs = TuneJobs(settings.tune_seconds)
     app.state.stage_view = stage_view

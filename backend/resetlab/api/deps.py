@@ -33,6 +33,8 @@ class Settings:
     """tuning jobs stop after this long"""
     live_max_pending: int = 8
     """requests of one /api/live socket computing at once; more are refused with 429"""
+    allowed_origins: tuple[str, ...] = ()
+    """web origins (``http://host:port``) besides the server's own whose pages may open /api/live"""
 
 
 async def settings(conn: HTTPConnection) -> Settings:

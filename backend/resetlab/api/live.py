@@ -5,14 +5,23 @@ A text message ``{"id": 7, "path": "analyze", "body": {...}}`` (``body`` as for 
 (the route's validation, caches, results and errors). Answers go out as they finish, so a simulation does not
 hold up the analysis after it. Without HTTP's per-request work a browser handles an answer as one task
 instead of several (headers, body, promises), each of which waits behind a frame while the user drags.
+
+Bounds: a message over 2 MB is refused by the WebSocket server itself (``UVICORN_OPTIONS``'s ``ws_max_size``:
+the connection closes with 1009 before the frame is read whole); at most ``max_pending`` requests compute at once
+(429 beyond); a client that does not read its answers (one not taken within SEND_TIMEOUT_S, or more than
+MAX_QUEUED_BYTES waiting) is closed with 1008 and its requests cancelled. A page of another origin than the
+server's own (or an allowed one, ``Settings.allowed_origins``) cannot open the socket: a browser sends its
+``Origin``, and the handshake is refused (403); clients without an ``Origin`` (not a browser) are served.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import time
 from collections.abc import Callable, Coroutine
 from typing import Any
+from urllib.parse import urlsplit
 
 import orjson
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
@@ -31,6 +40,15 @@ router = APIRouter(tags=["live"])
 
 Route = tuple[type[BaseModel], Callable[[Any], JSONDict]]
 
+#: the options ``resetlab serve`` runs uvicorn with: the socket's message limit enforced by the server itself
+UVICORN_OPTIONS: dict[str, Any] = {"ws_max_size": MAX_BODY_BYTES, "ws_per_message_deflate": False}
+SEND_TIMEOUT_S = 10.0
+MAX_QUEUED_BYTES = 64 * 1024 * 1024
+
+
+class _NotReading(Exception):
+    """The client does not take its answers."""
+
 
 class _Refused(Exception):
     def __init__(self, status: int, loc: list[str], msg: str, msg_id: int | None = None):
@@ -47,6 +65,7 @@ class LiveSocket:
 
     def __init__(self, ws: WebSocket, computations: Computations, max_pending: int = 8):
         self.ws, self.lock, self.max_pending = ws, asyncio.Lock(), max_pending
+        self.queued_bytes = 0
         self.tasks: set[asyncio.Future[None]] = set()
         self.routes: dict[str, Route] = {
             "analyze": (AnalyzeRequest, computations.analyze),
@@ -123,14 +142,46 @@ class LiveSocket:
 
     async def send(self, reply: dict[str, Any] | bytes) -> None:
         text = (reply if isinstance(reply, bytes) else dumps(reply)).decode()
+        self.queued_bytes += len(text)
         try:
+            if self.queued_bytes > MAX_QUEUED_BYTES:
+                raise _NotReading
             async with self.lock:
-                await self.ws.send_text(text)
+                try:
+                    await asyncio.wait_for(self.ws.send_text(text), SEND_TIMEOUT_S)
+                except TimeoutError:
+                    raise _NotReading from None
+        except _NotReading:
+            await self.close_not_reading()
         except (WebSocketDisconnect, RuntimeError, OSError):
             pass  # the browser went away; nothing to answer
+        finally:
+            self.queued_bytes -= len(text)
+
+    async def close_not_reading(self) -> None:
+        """Close the socket of a client that does not read its answers (1008) and cancel its requests."""
+        for task in self.tasks:
+            if task is not asyncio.current_task():
+                task.cancel()
+        with contextlib.suppress(WebSocketDisconnect, RuntimeError, OSError):
+            await self.ws.close(code=1008, reason="answers are not read")
+
+
+def origin_allowed(origin: str | None, host: str | None, allowed: tuple[str, ...] = ()) -> bool:
+    """A handshake's ``Origin`` is the server's own (its host:port is the ``Host`` the page connected to), one of
+    ``allowed``, or absent (not a browser)."""
+    if origin is None:
+        return True
+    if origin.rstrip("/") in {a.rstrip("/") for a in allowed}:
+        return True
+    parts = urlsplit(origin)
+    return parts.scheme in ("http", "https") and host is not None and parts.netloc.lower() == host.lower()
 
 
 @router.websocket("/api/live")
 async def live(ws: WebSocket, computations: ComputationsDep, settings: SettingsDep) -> None:
     """The analyze and simulate routes over one WebSocket (see the module's docstring for the protocol)."""
+    if not origin_allowed(ws.headers.get("origin"), ws.headers.get("host"), settings.allowed_origins):
+        await ws.close(code=1008, reason="a page of another origin")  # before accept: the handshake gets 403
+        return
     await LiveSocket(ws, computations, settings.live_max_pending).serve()
