@@ -30,7 +30,7 @@ import { ControllerToggles, PlantPanel, ScenarioPanel } from "./ui/panels";
 import { ParamPanel } from "./ui/params";
 import { Stage3dPanel } from "./ui/stage3d";
 import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
-import { TunePanel } from "./ui/tune";
+import { cancelTuneJob, TunePanel } from "./ui/tune";
 
 class App {
   private readonly store: DesignStore;
@@ -130,6 +130,7 @@ class App {
       plantKey: () => plantKey(store.state),
       start: (request, signal) => api.tune(request, signal),
       poll: (jobId, signal) => api.tuneStatus(jobId, signal),
+      cancel: (jobId) => cancelTuneJob(jobId),
       onBusy: (busy) => this.busy.task("tune", busy),
     });
     new ExportPanel(sections.export, controllers, {

@@ -4,13 +4,16 @@
 
 import { radSToDisplay } from "./numeric";
 import type { FrequencyUnit, ParamValue } from "./state";
-import type { TunePoint } from "./types";
+import type { TunePoint, TuneStatus } from "./types";
 
 export type TuneField = "pm_floor_deg" | "rms" | "duration_s" | "seed" | "maxiter" | "popsize";
 
 export interface TuneFieldSpec {
   name: TuneField;
+  /** What the form calls it, without the unit. */
   label: string;
+  /** Its unit as the form shows it ("" when it has none). */
+  unit: string;
   value: number;
   /** Inclusive bounds unless `exclusive` says otherwise. */
   min: number;
@@ -23,31 +26,70 @@ export interface TuneFieldSpec {
 }
 
 export const TUNE_FIELDS: readonly TuneFieldSpec[] = [
-  { name: "pm_floor_deg", label: "PM floor (°)", value: 25, min: -180, max: 90, exclusiveMin: true, exclusiveMax: true,
-    step: "any", title: "designs whose DF phase margin is below this are infeasible" },
-  { name: "rms", label: "disturbance rms (V)", value: 0.01, min: 0, max: 1000, exclusiveMin: true, step: "any",
+  { name: "pm_floor_deg", label: "PM floor", unit: "°", value: 25, min: 0, max: 90, exclusiveMin: true,
+    exclusiveMax: true, step: "any", title: "designs whose DF phase margin is below this are infeasible" },
+  { name: "rms", label: "disturbance rms", unit: "V", value: 0.01, min: 0, max: 1000, exclusiveMin: true, step: "any",
     title: "rms of the band-limited noise at the plant input" },
-  { name: "duration_s", label: "duration (s)", value: 10, min: 1, max: 30, step: "any",
+  { name: "duration_s", label: "duration", unit: "s", value: 10, min: 1, max: 30, step: "any",
     title: "simulated time per candidate design" },
-  { name: "seed", label: "seed", value: 0, min: 0, max: 4294967295, integer: true, step: "1",
+  { name: "seed", label: "seed", unit: "", value: 0, min: 0, max: 4294967295, integer: true, step: "1",
     title: "seed of the noise record and the optimiser" },
-  { name: "maxiter", label: "maxiter", value: 8, min: 1, max: 20, integer: true, step: "1",
+  { name: "maxiter", label: "maxiter", unit: "", value: 8, min: 1, max: 20, integer: true, step: "1",
     title: "differential-evolution generations" },
-  { name: "popsize", label: "popsize", value: 6, min: 3, max: 15, integer: true, step: "1",
+  { name: "popsize", label: "popsize", unit: "", value: 6, min: 3, max: 15, integer: true, step: "1",
     title: "population size factor of differential evolution" },
 ];
 
-/** The problem with a field's text, or its value. */
+/** The field's label with its unit, as the form shows it: "PM floor (°)". */
+export const fieldLabel = (spec: TuneFieldSpec): string => (spec.unit ? `${spec.label} (${spec.unit})` : spec.label);
+
+const withUnit = (spec: TuneFieldSpec, value: number): string =>
+  spec.unit === "°" ? `${value}°` : spec.unit ? `${value} ${spec.unit}` : String(value);
+
+/** The field's allowed values in words: "greater than 0° and less than 90°", "a whole number from 1 to 20". */
+export function fieldRange(spec: TuneFieldSpec): string {
+  const low = `${spec.exclusiveMin ? "greater than" : "at least"} ${withUnit(spec, spec.min)}`;
+  const high = `${spec.exclusiveMax ? "less than" : "at most"} ${withUnit(spec, spec.max)}`;
+  if (spec.integer) return `a whole number from ${withUnit(spec, spec.min)} to ${withUnit(spec, spec.max)}`;
+  if (!spec.exclusiveMin && !spec.exclusiveMax) return `from ${withUnit(spec, spec.min)} to ${withUnit(spec, spec.max)}`;
+  return `${low} and ${high}`;
+}
+
+/** The problem with a field's text in the form's words (label, units, the allowed range), or its value. */
 export function parseTuneField(spec: TuneFieldSpec, text: string): { value: number } | { error: string } {
   const trimmed = text.trim();
   const value = Number(trimmed);
-  if (trimmed === "" || !Number.isFinite(value)) return { error: `${spec.label}: enter a number` };
-  if (spec.integer && !Number.isInteger(value)) return { error: `${spec.label}: enter a whole number` };
+  if (trimmed === "" || !Number.isFinite(value)) return { error: `${spec.label}: enter a number, ${fieldRange(spec)}` };
+  if (spec.integer && !Number.isInteger(value)) return { error: `${spec.label} must be ${fieldRange(spec)}, not ${value}` };
   const belowMin = spec.exclusiveMin ? value <= spec.min : value < spec.min;
   const aboveMax = spec.exclusiveMax ? value >= spec.max : value > spec.max;
-  if (belowMin) return { error: `${spec.label} must be ${spec.exclusiveMin ? ">" : "≥"} ${spec.min}` };
-  if (aboveMax) return { error: `${spec.label} must be ${spec.exclusiveMax ? "<" : "≤"} ${spec.max}` };
+  if (belowMin || aboveMax) return { error: `${spec.label} must be ${fieldRange(spec)}, not ${withUnit(spec, value)}` };
   return { value };
+}
+
+/**
+ * A server's refusal of a tuner field (`msg` from a 422, e.g. "Input should be greater than 0") in the form's
+ * words: a bound the server names becomes the field's range; anything else keeps the server's text after the label.
+ */
+export function tuneIssueText(spec: TuneFieldSpec, msg: string): string {
+  if (/greater than|less than|should be .*(integer|number)/i.test(msg)) return `${spec.label} must be ${fieldRange(spec)}`;
+  return `${spec.label}: ${msg}`;
+}
+
+/** A finished (or cancelled) job's state in one line for the status next to the button. */
+export function tuneSummary(status: TuneStatus, seconds: string): string {
+  const designs = `${status.trajectory.length} designs`;
+  const how: Record<NonNullable<TuneStatus["stop_reason"]>, string | null> = {
+    converged: "converged", iteration_limit: "iteration limit reached", cancelled: null,
+    time_limit: "time limit reached",
+  };
+  const outcome: Record<NonNullable<TuneStatus["outcome"]>, string> = {
+    improved: "a better design found", feasible_found: "a feasible design found (the baseline is not)",
+    baseline_kept: "the baseline is kept", none_feasible: "no design meets the PM floor",
+  };
+  const parts = [status.stop_reason ? how[status.stop_reason] : null, status.outcome ? outcome[status.outcome] : null];
+  const verb = status.status === "cancelled" ? "cancelled after" : "done in";
+  return `${verb} ${seconds} s: ${designs}` + (parts.some(Boolean) ? `; ${parts.filter(Boolean).join(", ")}` : "");
 }
 
 export interface ScatterData {

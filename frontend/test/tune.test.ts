@@ -1,6 +1,9 @@
 import { describe, expect, it } from "vitest";
-import { parseTuneField, sameParamsExceptTuned, scatterData, TUNE_FIELDS, tunedValues } from "../src/tune";
-import type { TunePoint } from "../src/types";
+import {
+  fieldLabel, fieldRange, parseTuneField, sameParamsExceptTuned, scatterData, TUNE_FIELDS, tunedValues, tuneIssueText,
+  tuneSummary,
+} from "../src/tune";
+import type { TunePoint, TuneStatus } from "../src/types";
 
 const field = (name: string) => TUNE_FIELDS.find((f) => f.name === name)!;
 const point = (w: number, gamma: number, feasible: boolean): TunePoint =>
@@ -22,6 +25,46 @@ describe("tuning form", () => {
     expect(parseTuneField(field("pm_floor_deg"), "90")).toHaveProperty("error");
     expect(parseTuneField(field("duration_s"), "")).toHaveProperty("error");
     expect(parseTuneField(field("duration_s"), "abc")).toHaveProperty("error");
+  });
+});
+
+describe("the tuner's words", () => {
+  it("labels fields with their units and states their ranges", () => {
+    expect(TUNE_FIELDS.map(fieldLabel)).toEqual(
+      ["PM floor (°)", "disturbance rms (V)", "duration (s)", "seed", "maxiter", "popsize"]);
+    expect(fieldRange(field("pm_floor_deg"))).toBe("greater than 0° and less than 90°");
+    expect(fieldRange(field("duration_s"))).toBe("from 1 s to 30 s");
+    expect(fieldRange(field("rms"))).toBe("greater than 0 V and at most 1000 V");
+    expect(fieldRange(field("maxiter"))).toBe("a whole number from 1 to 20");
+  });
+
+  it("refuses a PM floor outside (0°, 90°) naming the label, the unit and the value", () => {
+    expect(parseTuneField(field("pm_floor_deg"), "-5"))
+      .toEqual({ error: "PM floor must be greater than 0° and less than 90°, not -5°" });
+    expect(parseTuneField(field("pm_floor_deg"), "0")).toHaveProperty("error");
+    expect(parseTuneField(field("pm_floor_deg"), "0.5")).toEqual({ value: 0.5 });
+    expect(parseTuneField(field("duration_s"), "40")).toEqual({ error: "duration must be from 1 s to 30 s, not 40 s" });
+    expect(parseTuneField(field("maxiter"), "2.5")).toEqual({ error: "maxiter must be a whole number from 1 to 20, not 2.5" });
+  });
+
+  it("puts the server's 422 for a field in the form's words", () => {
+    expect(tuneIssueText(field("pm_floor_deg"), "Input should be greater than 0"))
+      .toBe("PM floor must be greater than 0° and less than 90°");
+    expect(tuneIssueText(field("seed"), "Input should be a valid integer")).toBe("seed must be a whole number from 0 to 4294967295");
+    expect(tuneIssueText(field("rms"), "tuning simulates the loop")).toBe("disturbance rms: tuning simulates the loop");
+  });
+
+  it("sums a stopped job up by how it stopped and what it found", () => {
+    const status = (over: Partial<TuneStatus>): TuneStatus => ({
+      status: "done", progress: 1, trajectory: [point(600, 0.1, true), point(700, 0.2, false)], best: null,
+      baseline: null, params: null, message: "", reasons: [], outcome: null, stop_reason: null,
+      active_constraints: [], baseline_pm_shortfall_deg: null, error: null, ...over,
+    });
+    expect(tuneSummary(status({ outcome: "feasible_found", stop_reason: "iteration_limit" }), "4"))
+      .toBe("done in 4 s: 2 designs; iteration limit reached, a feasible design found (the baseline is not)");
+    expect(tuneSummary(status({ status: "cancelled", outcome: "baseline_kept", stop_reason: "cancelled" }), "2"))
+      .toBe("cancelled after 2 s: 2 designs; the baseline is kept");
+    expect(tuneSummary(status({}), "1")).toBe("done in 1 s: 2 designs");
   });
 });
 

@@ -1,4 +1,5 @@
-"""Background tuning jobs: bounded in number, each in its own thread, polled by id."""
+"""Background tuning jobs: bounded in number, each in its own thread, polled by id, cancelled by id (the job stops
+at its next evaluation and keeps its best design so far); a job past its time limit stops the same way."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from collections import OrderedDict
 from typing import Any
 
 from ..core.errors import ResetLabError
-from ..core.tuning import Trial, tune_cglp
+from ..core.tuning import StopReason, Trial, tune_cglp
 from .compute import model_plant
 from .errors import field_loc
 from .schemas import TuneRequest
@@ -23,11 +24,15 @@ class TuneJobs:
     """The tuning jobs of an app; a job's state is a :class:`.schemas.TuneStatus` dict."""
 
     MAX_RUNNING, KEEP = 2, 16
+    CANCEL_WAIT_S = 5.0
+    """How long a cancel waits for the job's thread to stop (it stops at its next evaluation, well within this)."""
 
     def __init__(self, max_seconds: float = 300.0):
         self.max_seconds = max_seconds
         self.lock = threading.Lock()
         self.jobs: OrderedDict[str, dict[str, Any]] = OrderedDict()
+        self.cancels: dict[str, threading.Event] = {}
+        self.threads: dict[str, threading.Thread] = {}
 
     def start(self, req: TuneRequest) -> str:
         """Start tuning in a thread: the job's id; :class:`Busy` if ``MAX_RUNNING`` jobs are running."""
@@ -44,23 +49,32 @@ class TuneJobs:
                 "baseline": None,
                 "params": None,
                 "message": "",
+                "reasons": [],
+                "outcome": None,
+                "stop_reason": None,
+                "active_constraints": [],
+                "baseline_pm_shortfall_deg": None,
                 "error": None,
             }
+            self.cancels[job_id] = cancel = threading.Event()
             while len(self.jobs) > self.KEEP:
                 oldest = next(iter(self.jobs))
                 if self.jobs[oldest]["status"] == "running":
                     break
                 self.jobs.pop(oldest)
+                self.cancels.pop(oldest, None)
+                self.threads.pop(oldest, None)
 
         deadline = time.monotonic() + self.max_seconds
 
         def progress(frac: float, trajectory: list[Trial]) -> None:
             job["progress"] = frac
             job["trajectory"] = [vars(t) for t in trajectory]
-            if time.monotonic() > deadline:
-                raise ResetLabError(
-                    f"tuning stopped after {self.max_seconds} s (lower maxiter, popsize or duration_s)", "maxiter"
-                )
+
+        def should_stop() -> StopReason | None:
+            if cancel.is_set():
+                return "cancelled"
+            return "time_limit" if time.monotonic() > deadline else None
 
         def run() -> None:
             try:
@@ -75,22 +89,44 @@ class TuneJobs:
                     req.maxiter,
                     req.popsize,
                     progress=progress,
+                    should_stop=should_stop,
                 )
                 job.update(
                     best=vars(r.best) if r.best else None,
                     baseline=vars(r.baseline) if r.baseline else None,
                     params=r.params,
                     message=r.message,
+                    reasons=r.reasons,
+                    outcome=r.outcome,
+                    stop_reason=r.stop_reason,
+                    active_constraints=r.active_constraints,
+                    baseline_pm_shortfall_deg=r.baseline_pm_shortfall_deg,
                     trajectory=[vars(t) for t in r.trajectory],
                 )
-                job["status"] = "done"
+                job["status"] = "cancelled" if r.stop_reason == "cancelled" else "done"
             except ResetLabError as exc:
                 job.update(status="error", error={"loc": ["body", *field_loc(exc)], "msg": str(exc)})
             except Exception as exc:
                 job.update(status="error", error={"loc": ["body"], "msg": f"tuning failed: {exc}"})
 
-        threading.Thread(target=run, daemon=True, name=f"tune-{job_id}").start()
+        thread = threading.Thread(target=run, daemon=True, name=f"tune-{job_id}")
+        with self.lock:
+            self.threads[job_id] = thread
+        thread.start()
         return job_id
+
+    def cancel(self, job_id: str) -> dict[str, Any] | None:
+        """Stop a running job at its next evaluation and wait (at most ``CANCEL_WAIT_S``) for it: its state then,
+        None if there is no such job. A job that has finished is left as it is."""
+        with self.lock:
+            if job_id not in self.jobs:
+                return None
+            cancel, thread = self.cancels.get(job_id), self.threads.get(job_id)
+        if cancel is not None:
+            cancel.set()
+        if thread is not None:
+            thread.join(self.CANCEL_WAIT_S)
+        return self.get(job_id)
 
     def get(self, job_id: str) -> dict[str, Any] | None:
         """A snapshot of the job's state, None if there is no such job (or it was dropped)."""

@@ -245,7 +245,12 @@ export interface paths {
         get: operations["tune_status_api_tune__job_id__get"];
         put?: never;
         post?: never;
-        delete?: never;
+        /**
+         * Tune Cancel
+         * @description Cancel a tuning job: it stops at its next evaluation (status "cancelled", the best design so far kept); the
+         *     answer is its state once stopped. A job that has finished is left as it is.
+         */
+        delete: operations["tune_cancel_api_tune__job_id__delete"];
         options?: never;
         head?: never;
         patch?: never;
@@ -1087,6 +1092,7 @@ export interface components {
             } | null;
             /**
              * Pm Floor Deg
+             * @description phase-margin floor (°), in (0°, 90°)
              * @default 25
              */
             pm_floor_deg?: number;
@@ -1137,13 +1143,19 @@ export interface components {
              */
             poll: string;
         };
-        /** TuneStatus */
+        /**
+         * TuneStatus
+         * @description A tuning job's state. Once it has stopped (done or cancelled), ``best`` is the feasible design with the least
+         *     rms (the baseline itself when no tried design beats it), ``params`` the design to use, and ``reasons`` say in
+         *     words why: the baseline's feasibility, the outcome, the constraints active at the best, why the search stopped
+         *     (``message`` is the same sentences in one string).
+         */
         TuneStatus: {
             /**
              * Status
              * @enum {string}
              */
-            status: "running" | "done" | "error";
+            status: "running" | "done" | "cancelled" | "error";
             /** Progress */
             progress: number;
             /** Trajectory */
@@ -1156,6 +1168,25 @@ export interface components {
             } | null;
             /** Message */
             message: string;
+            /** Reasons */
+            reasons: string[];
+            /**
+             * Outcome
+             * @description improved: better than a feasible baseline; feasible_found: the baseline is infeasible and a feasible design was found; baseline_kept: no tried design beats the feasible baseline; none_feasible: no tried design meets the floor (params are the baseline's). Null while running.
+             */
+            outcome: ("improved" | "feasible_found" | "baseline_kept" | "none_feasible") | null;
+            /** Stop Reason */
+            stop_reason: ("converged" | "iteration_limit" | "cancelled" | "time_limit") | null;
+            /**
+             * Active Constraints
+             * @description the constraints holding the best design: the PM floor (PM within 1° of it), the search bounds
+             */
+            active_constraints: ("pm_floor" | "w_r_lower" | "w_r_upper" | "gamma_lower" | "gamma_upper")[];
+            /**
+             * Baseline Pm Shortfall Deg
+             * @description how far the baseline's PM lies below the floor (°); null when it meets it or has no crossover
+             */
+            baseline_pm_shortfall_deg: number | null;
             error: components["schemas"]["JobError"] | null;
         };
         /**
@@ -1708,6 +1739,46 @@ export interface operations {
         };
     };
     tune_status_api_tune__job_id__get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                job_id: string;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["TuneStatus"];
+                };
+            };
+            /** @description no such resource */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description refused: where in the request (`loc`) and why (`msg`) */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    tune_cancel_api_tune__job_id__delete: {
         parameters: {
             query?: never;
             header?: never;

@@ -1,18 +1,21 @@
 // "Tune CgLp for the vibration spectrum": POST /api/tune starts a background job on the server, polled every
-// 500 ms at GET /api/tune/{id}; the tried designs (ω_r, γ) are drawn as a scatter while it runs, the best
-// feasible design is compared with the current one (baseline), and "apply best" writes ω_r and γ into the design.
+// 500 ms at GET /api/tune/{id} and cancelled with DELETE /api/tune/{id}; the tried designs (ω_r, γ) are drawn as a
+// scatter while it runs, the best feasible design is compared with the current one (baseline), the server's
+// reasons say why the best is what it is, and "apply best" writes ω_r and γ into the design.
 
 import uPlot from "uplot";
-import { ApiError, describeError } from "../api";
+import { ApiError, describeError, parseErrorBody } from "../api";
 import { formatNumber, radSToDisplay, unitLabel } from "../numeric";
 import type { DesignSpec, DesignState, ParamValue } from "../state";
 import type { DesignStore } from "../store";
 import {
-  parseTuneField, sameParamsExceptTuned, scatterData, TUNE_FIELDS, tunedValues, type ScatterData, type TuneField,
+  fieldLabel, parseTuneField, sameParamsExceptTuned, scatterData, TUNE_FIELDS, tunedValues, tuneIssueText, tuneSummary,
+  type ScatterData, type TuneField,
 } from "../tune";
 import type { TunePoint, TuneRequest, TuneStarted, TuneStatus } from "../types";
 import { ChartCard } from "./chartcard";
 import { el, uniqueId, setProp, setText, setHidden } from "./dom";
+import "./tools.css";
 
 export const TUNE_POLL_MS = 500;
 
@@ -24,7 +27,17 @@ export interface TuneContext {
   plantKey(): string;
   start(request: TuneRequest, signal: AbortSignal): Promise<TuneStarted>;
   poll(jobId: string, signal: AbortSignal): Promise<TuneStatus>;
+  /** Stop the job on the server; resolves with its state once stopped. */
+  cancel(jobId: string): Promise<TuneStatus>;
   onBusy(busy: boolean): void;
+}
+
+/** DELETE /api/tune/{id}: the server stops the job at its next evaluation and answers with its state. */
+export async function cancelTuneJob(jobId: string): Promise<TuneStatus> {
+  const response = await fetch(`api/tune/${encodeURIComponent(jobId)}`, { method: "DELETE" });
+  const text = await response.text();
+  if (!response.ok) throw new ApiError(response.status, parseErrorBody(response.status, text));
+  return JSON.parse(text) as TuneStatus;
 }
 
 interface TuneRun {
@@ -135,12 +148,15 @@ export class TunePanel {
   private readonly status: HTMLElement;
   private readonly error: HTMLElement;
   private readonly message: HTMLElement;
+  private readonly reasons: HTMLElement;
   private readonly scatter: TuneScatter;
   private readonly results: HTMLTableElement;
   private readonly cells: Record<"best" | "baseline", Record<keyof TunePoint, HTMLElement>>;
   private readonly wrHeader: HTMLElement;
   private run: TuneRun | null = null;
   private abort: AbortController | null = null;
+  private jobId: string | null = null;
+  private cancelling: Promise<TuneStatus> | null = null;
   private design: DesignState;
 
   constructor(
@@ -163,7 +179,7 @@ export class TunePanel {
       this.inputs.set(field.name, input);
       this.fieldErrors.set(field.name, error);
       fields.append(el("div", { class: "tune-field", "data-tune-field": field.name },
-        el("label", { for: id, title: field.title }, field.label), input, error));
+        el("label", { for: id, title: field.title }, fieldLabel(field)), input, error));
     }
     this.startButton = el("button", { type: "button", "data-action": "tune-start" }, "start tuning");
     this.startButton.addEventListener("click", () => (this.abort ? this.stop() : void this.start()));
@@ -174,6 +190,7 @@ export class TunePanel {
     this.status = el("span", { class: "hint", role: "status", "data-tune-status": "" }, "not run yet");
     this.error = el("div", { class: "param-error", role: "alert", "data-error-for": "tune", hidden: true });
     this.message = el("div", { class: "hint", "data-tune-message": "" });
+    this.reasons = el("ul", { class: "tune-reasons", "data-tune-reasons": "", hidden: true });
 
     const resultCell = (kind: "best" | "baseline", key: keyof TunePoint) =>
       el("td", kind === "best" ? { "data-tune-result": key } : { "data-tune-baseline": key }, "—");
@@ -203,7 +220,7 @@ export class TunePanel {
       this.error,
       el("div", { class: "tune-output" }, chartHost,
         el("div", { class: "tune-side" }, this.results, el("div", { class: "row-buttons" }, this.applyButton),
-          this.message)));
+          this.message, this.reasons)));
     parent.append(this.container);
     this.scatter = new TuneScatter(chartHost, (point) => this.showHover(point));
     this.scatter.setMessage("start tuning to see the tried designs");
@@ -227,7 +244,7 @@ export class TunePanel {
       const general: string[] = [];
       for (const issue of error.issues) {
         const field = TUNE_FIELDS.find((f) => issue.loc.includes(f.name));
-        if (field) this.setFieldError(field.name, issue.msg);
+        if (field) this.setFieldError(field.name, tuneIssueText(field, issue.msg));
         else general.push(issue.loc.filter((p) => p !== "body").length
           ? `${issue.loc.filter((p) => p !== "body").join(".")}: ${issue.msg}` : issue.msg);
       }
@@ -265,17 +282,21 @@ export class TunePanel {
     this.run = { params: { ...request.params }, plantKey: this.context.plantKey(), status: null };
     this.container.setAttribute("data-busy", "");
     this.container.removeAttribute("data-done");
-    setText(this.startButton, "stop watching");
-    this.startButton.title = "Stop polling (the server finishes the job in the background)";
+    setText(this.startButton, "cancel");
+    this.startButton.title = "Stop the job on the server (at its next design) and keep the best so far";
     this.progress.value = 0;
     setText(this.status, "starting…");
     this.scatter.clear();
     this.scatter.setMessage("waiting for the first designs…");
+    this.showReasons([]);
+    this.jobId = null;
+    this.cancelling = null;
     this.refresh(this.store.state);
     this.context.onBusy(true);
     const started = performance.now();
     try {
       const job = await this.context.start(request, abort.signal);
+      this.jobId = job.job_id;
       for (;;) {
         const status = await this.context.poll(job.job_id, abort.signal);
         this.run.status = status;
@@ -287,10 +308,8 @@ export class TunePanel {
           setText(this.status, `failed after ${seconds} s`);
           break;
         }
-        if (status.status === "done") {
-          this.status.textContent = `done in ${seconds} s: ${status.trajectory.length} designs` +
-            (status.message ? ` (${status.message})` : "");
-          this.container.setAttribute("data-done", "");
+        if (status.status === "done" || status.status === "cancelled") {
+          this.finished(status, seconds);
           break;
         }
         this.status.textContent = `running… ${Math.round(status.progress * 100)} %, ` +
@@ -299,13 +318,25 @@ export class TunePanel {
       }
     } catch (error) {
       const aborted = error instanceof DOMException && error.name === "AbortError";
-      if (aborted) setText(this.status, "stopped watching (the server finishes the job)");
+      if (aborted && this.cancelling) {
+        try {
+          const status = await this.cancelling;
+          this.run.status = status;
+          this.draw();
+          this.finished(status, ((performance.now() - started) / 1000).toFixed(0));
+        } catch (cancelError) {
+          this.showIssue(cancelError);
+          setText(this.status, "cancel failed");
+        }
+      } else if (aborted) setText(this.status, "cancelled before the job started");
       else {
         this.showIssue(error);
         setText(this.status, "failed");
       }
     } finally {
       this.abort = null;
+      this.jobId = null;
+      this.cancelling = null;
       setText(this.startButton, "start tuning");
       this.startButton.title = "";
       this.container.removeAttribute("data-busy");
@@ -314,8 +345,27 @@ export class TunePanel {
     }
   }
 
+  /** Cancel: the server stops the job and answers with its best so far; polling stops at once. */
   private stop(): void {
+    if (this.jobId && !this.cancelling) {
+      this.cancelling = this.context.cancel(this.jobId);
+      setText(this.status, "cancelling…");
+    }
     this.abort?.abort();
+  }
+
+  /** A stopped job: the summary by the button, the server's reasons under the table. */
+  private finished(status: TuneStatus, seconds: string): void {
+    if (this.run) this.run.status = status;
+    this.progress.value = status.status === "done" ? 1 : this.progress.value;
+    setText(this.status, tuneSummary(status, seconds));
+    this.container.setAttribute("data-done", status.status);
+    this.showReasons(status.reasons);
+  }
+
+  private showReasons(reasons: readonly string[]): void {
+    this.reasons.replaceChildren(...reasons.map((reason) => el("li", {}, reason)));
+    setHidden(this.reasons, reasons.length === 0);
   }
 
   private draw(): void {
@@ -360,11 +410,12 @@ export class TunePanel {
     this.design = design;
     if (unitsChanged) this.draw();
     const run = this.run;
-    const best = run?.status?.status === "done" ? run.status.best : null;
+    const stopped = run?.status?.status === "done" || run?.status?.status === "cancelled";
+    const best = stopped && run?.status?.outcome !== "baseline_kept" ? run?.status?.best ?? null : null;
     if (!run || !best) {
       setProp(this.applyButton, "disabled", true);
-      setText(this.message, run?.status?.status === "done" ? "no feasible design found: lower the PM floor or " +
-        "raise maxiter / popsize" : "");
+      setText(this.message, stopped && run?.status?.outcome === "baseline_kept" ? "nothing to apply: the baseline is kept"
+        : stopped ? "nothing to apply: no tried design meets the PM floor" : "");
       return;
     }
     const fits = sameParamsExceptTuned(run.params, design.params) && run.plantKey === this.context.plantKey();

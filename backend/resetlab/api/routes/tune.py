@@ -1,4 +1,5 @@
-"""Tuning jobs: CgLp-PI²D's w_r and gamma for the least noise RMS above a phase-margin floor, in the background."""
+"""Tuning jobs: CgLp-PI²D's w_r and gamma for the least noise RMS above a phase-margin floor, in the background;
+polled and cancelled by id."""
 
 from __future__ import annotations
 
@@ -30,6 +31,16 @@ def tune(req: TuneRequest, jobs: JobsDep) -> Response:
 def tune_status(job_id: str, jobs: JobsDep) -> Response:
     """A tuning job's progress, the trials so far and, once done, the best one and its parameters."""
     job = jobs.get(job_id)
+    if job is None:
+        return refusal(404, ["path", "job_id"], "no such tuning job", "not_found")
+    return json_response(job)
+
+
+@router.delete("/api/tune/{job_id}", responses=answers(TuneStatus, 404, 422))
+def tune_cancel(job_id: str, jobs: JobsDep) -> Response:
+    """Cancel a tuning job: it stops at its next evaluation (status "cancelled", the best design so far kept); the
+    answer is its state once stopped. A job that has finished is left as it is."""
+    job = jobs.cancel(job_id)
     if job is None:
         return refusal(404, ["path", "job_id"], "no such tuning job", "not_found")
     return json_response(job)

@@ -278,7 +278,7 @@ class StabilityRequest(Strict):
 class TuneRequest(Strict):
     plant: PlantSpec = Field(default_factory=PlantSpec)
     params: dict[str, float | bool] | None = None
-    pm_floor_deg: Finite = Field(default=25.0, gt=-180, lt=90)
+    pm_floor_deg: Finite = Field(default=25.0, gt=0, lt=90, description="phase-margin floor (°), in (0°, 90°)")
     rms: Finite = Field(default=0.01, gt=0, le=1e3)
     band_hz: tuple[Finite, Finite] = (0.5, 30.0)
     duration_s: Finite = Field(default=10.0, ge=1.0, le=30.0)

@@ -361,13 +361,31 @@ class JobError(Answer):
 
 
 class TuneStatus(Answer):
-    status: Literal["running", "done", "error"]
+    """A tuning job's state. Once it has stopped (done or cancelled), ``best`` is the feasible design with the least
+    rms (the baseline itself when no tried design beats it), ``params`` the design to use, and ``reasons`` say in
+    words why: the baseline's feasibility, the outcome, the constraints active at the best, why the search stopped
+    (``message`` is the same sentences in one string)."""
+
+    status: Literal["running", "done", "cancelled", "error"]
     progress: float
     trajectory: list[TunePoint]
     best: TunePoint | None
     baseline: TunePoint | None
     params: dict[str, float | bool | str] | None
     message: str
+    reasons: list[str]
+    outcome: Literal["improved", "feasible_found", "baseline_kept", "none_feasible"] | None = Field(
+        description="improved: better than a feasible baseline; feasible_found: the baseline is infeasible and a "
+        "feasible design was found; baseline_kept: no tried design beats the feasible baseline; none_feasible: no "
+        "tried design meets the floor (params are the baseline's). Null while running."
+    )
+    stop_reason: Literal["converged", "iteration_limit", "cancelled", "time_limit"] | None
+    active_constraints: list[Literal["pm_floor", "w_r_lower", "w_r_upper", "gamma_lower", "gamma_upper"]] = Field(
+        description="the constraints holding the best design: the PM floor (PM within 1° of it), the search bounds"
+    )
+    baseline_pm_shortfall_deg: Num = Field(
+        description="how far the baseline's PM lies below the floor (°); null when it meets it or has no crossover"
+    )
     error: JobError | None
 
 
