@@ -7,6 +7,7 @@ import { api, ApiError, issueTarget, live, unreachable } from "./api";
 import { frequencyCurvesCsv } from "./export";
 import {
   designCglpRequest, designKey, exportRequest, plantKey, tableRequest, TIME_CHANNELS, trustCheckRequest, tuneRequest,
+  vizRequest,
 } from "./session/requests";
 import { Session, type ChannelName } from "./session/session";
 import {
@@ -148,6 +149,12 @@ class App {
     new Stage3dPanel(hosts.stage, controllers, {
       get: (signal) => api.viz(signal),
       set: (request, signal) => api.setViz(request, signal),
+      request: (ids, scenario) => vizRequest(store.state, ids, scenario),
+      unavailable: () => plantSupportsTimeDomain(store.state.plant) ? null
+        : `the 3D view simulates the loop: ${FRF_NO_TIME_MODEL}`,
+      onDesign: (listener) => store.subscribe((_design, change) => {
+        if (!change.live && (change.parts.has("params") || change.parts.has("plant") || change.parts.size === 0)) listener();
+      }),
     });
 
     this.drawing = new Drawing(controllers, { charts, margins, timeMetrics, closedLoop: this.closedLoop });

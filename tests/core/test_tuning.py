@@ -48,7 +48,9 @@ def test_a_feasible_baseline_no_design_beats_is_kept(stage):
     assert r.baseline is not None and r.baseline.feasible and r.baseline_pm_shortfall_deg is None
     assert r.outcome == "baseline_kept" and r.best is r.baseline
     assert r.params["w_r_rad_s"] == r.baseline.w_r_rad_s and r.params["gamma"] == 0.0
-    assert all(t.rms is None or t.rms >= r.baseline.rms for t in r.trajectory if t.feasible)
+    baseline_rms = r.baseline.rms
+    assert baseline_rms is not None
+    assert all(t.rms is None or t.rms >= baseline_rms for t in r.trajectory if t.feasible)
     assert r.active_constraints == ["gamma_lower"]
     assert "the baseline is kept" in r.reasons[0] and "γ's lower search bound" in r.reasons[1]
 

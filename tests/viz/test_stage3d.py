@@ -6,6 +6,7 @@ import urllib.request
 from contextlib import contextmanager
 
 import msgspec
+import numpy as np
 import pytest
 import viser
 from fastapi.testclient import TestClient
@@ -99,7 +100,7 @@ def test_animation_advances_and_follows_the_scenario(view):
         time.sleep(0.3)
         assert tuple(view.moving["a"].position) != tuple(x_before)  # the controlled mass moves
     view.set_design(("pi2d", "picid"), "step 1 µm (reference)")
-    assert view.time_s < 0.05 and view.labels["b"].text == "PI(CI)D" and view.gui_b.value == "picid"
+    assert view.time_s < 0.05 and view.labels["b"].text == "PI(CI)D (paper defaults)" and view.gui_b.value == "picid"
 
 
 def test_api_drives_the_view(view):
@@ -110,3 +111,55 @@ def test_api_drives_the_view(view):
     assert r.status_code == 200 and r.json()["controllers"] == ["pid", "c_lpf"]
     assert client.post("/api/viz", json={"scenario": "ramp"}).status_code == 422
     assert TestClient(create_app(static_dir=None)).get("/api/viz").json()["port"] is None
+
+
+def test_the_view_animates_the_design_it_is_sent(view):
+    """The animated trajectory is the design's: another ω_r moves CgLp-PI²D differently, PI²D (no ω_r) the same,
+    and each equals /api/simulate of the same design, plant and scenario."""
+    client = TestClient(create_app(static_dir=None, stage_view=view))
+    plant = {"kind": "tf", "num": [1.0e4], "den": [1.0, 10.0, 0.0], "delay_s": 0.0005}
+    design = {"k_p": 3.0, "w_r_rad_s": 900.0, "gamma": 0.2, "normalize": True}
+    body = {"controllers": ["pi2d", "cglp_pi2d"], "scenario": "step 1 µm (reference)", "plant": plant}
+    state = client.post("/api/viz", json=body | {"params": design}).json()
+    assert state["params"] == design and state["names"] == ["PI²D", "CgLp-PI²D"]
+    assert state["plant"] == "the design's transfer-function plant"
+    assert view.labels["b"].text.startswith("CgLp-PI²D (design on screen)")
+    t_a, y_a = (a.copy() for a in view.traces["a"])
+    t_b, y_b = (a.copy() for a in view.traces["b"])
+    simulated = client.post(
+        "/api/simulate",
+        json={
+            "plant": plant,
+            "controllers": [{"preset": c, "params": design} for c in body["controllers"]],
+            "scenario": {"kind": "step", "target": "reference", "amplitude": 1.0, "duration_s": 0.1},
+            "max_points": 200_000,
+            "signals": ["y"],
+        },
+    ).json()["results"]
+    for (t, y), result in zip(((t_a, y_a), (t_b, y_b)), simulated, strict=True):
+        assert np.allclose(t, result["t_s"], rtol=0, atol=1e-12) and np.allclose(y, result["y"], rtol=1e-12, atol=0)
+    state = client.post("/api/viz", json=body | {"params": design | {"w_r_rad_s": 3000.0}}).json()
+    assert state["params"]["w_r_rad_s"] == 3000.0
+    assert np.array_equal(view.traces["a"][1], y_a)  # PI²D has no ω_r
+    assert np.abs(view.traces["b"][1] - y_b).max() > 0.01  # µm: CgLp-PI²D's step changes with ω_r
+    # the GUI's own selectors keep the design: only the controller changes
+    view.gui_a.value = "pid"
+    assert _until(lambda: view.controllers == ("pid", "cglp_pi2d"))
+    assert view.params is not None and view.params["w_r_rad_s"] == 3000.0
+    # without params: the paper's defaults on the stage, and it says so
+    state = client.post("/api/viz", json={"controllers": ["pi2d", "cglp_pi2d"]}).json()
+    assert "params" not in state and state["plant"] == "the stage model"
+    assert view.labels["a"].text == "PI²D (paper defaults)"
+
+
+def test_refused_view_requests_name_their_field(view):
+    client = TestClient(create_app(static_dir=None, stage_view=view))
+    frd = {"kind": "frd", "freq_hz": [1.0, 10.0], "re": [1.0, 0.5], "im": [0.0, -0.5]}
+    for body, loc in (
+        ({"plant": frd}, ["body", "plant"]),
+        ({"params": {"w_r_rad_s": 1e9}}, ["body", "params", "w_r_rad_s"]),
+        ({"params": {"k_q": 1.0}}, ["body", "params", "k_q"]),
+        ({"params": {f"p{i}": 1.0 for i in range(33)}}, ["body", "params"]),
+    ):
+        r = client.post("/api/viz", json=body)
+        assert r.status_code == 422 and r.json()["detail"][0]["loc"] == loc, (body, r.json())

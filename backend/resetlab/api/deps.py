@@ -12,6 +12,7 @@ from typing import Annotated, Protocol
 from fastapi import Depends
 from starlette.requests import HTTPConnection
 
+from ..core.plants import Plant
 from .compute import Computations
 from .jobs import TuneJobs
 
@@ -23,8 +24,18 @@ class StageView(Protocol):
     controllers: tuple[str, ...]
     scenario: str
     node_names: list[str]
+    names: tuple[str, ...]
+    params: dict[str, float | bool | str] | None
+    plant_text: str
 
-    def set_design(self, controllers: tuple[str, str], scenario: str) -> None: ...
+    def set_design(
+        self,
+        controllers: tuple[str, str],
+        scenario: str,
+        params: dict[str, float | bool | str] | None = None,
+        plant: Plant | None = None,
+        plant_kind: str = "stage",
+    ) -> None: ...
 
 
 @dataclass(frozen=True)

@@ -2,9 +2,11 @@
 
 The 'Spyder' stage of the paper (its setup figure): a central mass (2) linked by leaf flexures to three masses
 (3), each driven by a voice-coil actuator (1A, 1B, 1C) and read by a linear encoder (4). The loop controls the
-mass at actuator 1A (SISO). Two stages stand side by side, one per chosen controller; the controlled mass moves
+mass at actuator 1A (SISO). Two stages stand side by side, one per chosen controller, each with the design's
+parameters (those on the app's screen, else the paper's defaults) on the design's plant; the controlled mass moves
 along its actuator axis by the simulated output y(t), magnified (the scale is shown), with play / pause / speed.
-The animation runs only while a browser shows the view.
+Each stage's title names its controller and whether it is the design or the paper's defaults. The animation runs
+only while a browser shows the view.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ ARMS = ("1A", "1B", "1C")
 SIDES = {"a": -0.45, "b": 0.45}  # x offsets of the two stages (m)
 R_ARM = 0.15  # radius of the outer masses (m)
 IDLE_POLL_S = 0.2  # without a viewer connected, how often the animation looks for one
+PLANT_TEXT = {"stage": "the stage model", "tf": "the design's transfer-function plant"}
 
 
 def _quat_mul(a, b):
@@ -58,6 +61,9 @@ class StageView:
         fps: float = 30.0,
     ):
         self.plant = plant or stage_plant()
+        self.plant_kind, self.plant_text = "stage", PLANT_TEXT["stage"]
+        self.params: dict | None = None
+        self.names: tuple[str, ...] = ()
         self.server = viser.ViserServer(host=host, port=port, label="ResetLab stage", verbose=False)
         self.port = port
         self.fps = fps
@@ -68,7 +74,7 @@ class StageView:
         self.node_names: list[str] = []
         self._build_scene()
         self._build_gui(controllers, scenario)
-        self.set_design(controllers, scenario)
+        self.set_design(controllers, scenario, None, self.plant)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._animate, daemon=True, name="stage3d")
         self._thread.start()
@@ -159,26 +165,41 @@ class StageView:
                 getattr(self, "controllers", None),
                 getattr(self, "scenario", None),
             ):
-                self.set_design(*design)
+                self.set_design(*design, self.params, self.plant, self.plant_kind)
 
         for h in (self.gui_a, self.gui_b, self.gui_scn):
             h.on_update(changed)
 
     # -- data -------------------------------------------------------------------------------------
-    def set_design(self, controllers: tuple[str, str], scenario: str):
-        """Simulate the two controllers on the scenario; the animation restarts at t = 0."""
+    def set_design(
+        self,
+        controllers: tuple[str, str],
+        scenario: str,
+        params: dict | None = None,
+        plant: Plant | None = None,
+        plant_kind: str = "stage",
+    ):
+        """Simulate the two controllers with ``params`` (None: the paper's defaults) on ``plant`` (None: the stage
+        model) for the scenario; the animation restarts at t = 0. A refused parameter raises ResetLabError."""
         if scenario not in SCENARIOS:
             raise ValueError(f"scenario must be one of {', '.join(SCENARIOS)}")
         sc = SCENARIOS[scenario]
-        results = simulate([preset(controllers[0]), preset(controllers[1])], self.plant, sc, max_points=None)
+        plant = plant or stage_plant()
+        built = [preset(c, **(params or {})) for c in controllers]
+        results = simulate(built, plant, sc, max_points=None)
+        origin = "paper defaults" if params is None else "design on screen"
         with self.lock:
             self.controllers, self.scenario = tuple(controllers), scenario
+            self.params = None if params is None else dict(params)
+            self.plant, self.plant_kind = plant, plant_kind
+            self.plant_text = PLANT_TEXT.get(plant_kind, plant_kind)
+            self.names = tuple(r.name for r in results)
             # y is among simulate's default signals, never None here
             self.traces = {side: (r.t_s, cast(np.ndarray, r.y)) for side, r in zip(SIDES, results, strict=True)}
             self.time_s = 0.0
             self.revision = getattr(self, "revision", 0) + 1
             for side, r in zip(SIDES, results, strict=True):
-                self.labels[side].text = f"{r.name}{'' if r.stable else ' (unstable)'}"
+                self.labels[side].text = f"{r.name} ({origin}){'' if r.stable else ', unstable'}"
         # mirror a change made through the API in the GUI (its callbacks see no difference and do nothing)
         self._syncing = True
         try:

@@ -271,7 +271,8 @@ export interface paths {
         put?: never;
         /**
          * Viz Set
-         * @description Show two preset controllers side by side on a scenario of the view; a 422 when it is not running.
+         * @description Show two preset controllers with the design's parameters on its plant, side by side, on a scenario of the
+         *     view; a 422 when it is not running, for a measured FRF (no time-domain model) or a refused parameter.
          */
         post: operations["viz_set_api_viz_post"];
         delete?: never;
@@ -1201,7 +1202,10 @@ export interface components {
             /** Type */
             type: string;
         };
-        /** VizRequest */
+        /**
+         * VizRequest
+         * @description What the 3D view animates: two presets with the design's parameters on its plant, on one of its scenarios.
+         */
         VizRequest: {
             /**
              * Controllers
@@ -1219,6 +1223,15 @@ export interface components {
              * @default step 1 µm (reference)
              */
             scenario?: string;
+            /** @description a model (stage or tf): the view simulates it */
+            plant?: components["schemas"]["PlantSpec"];
+            /**
+             * Params
+             * @description preset parameters by name, as for a controller's `params`; null: the paper's defaults
+             */
+            params?: {
+                [key: string]: number | boolean | string;
+            } | null;
         };
         /** VizState */
         VizState: {
@@ -1238,6 +1251,23 @@ export interface components {
              * @description scene nodes; absent when the view is not running
              */
             nodes?: number;
+            /**
+             * Names
+             * @description the two controllers' display names, left and right
+             */
+            names?: string[];
+            /**
+             * Params
+             * @description the parameters the view animates; absent: the paper's defaults
+             */
+            params?: {
+                [key: string]: number | boolean | string;
+            };
+            /**
+             * Plant
+             * @description the plant the view simulates, in words
+             */
+            plant?: string;
         };
     };
     responses: never;

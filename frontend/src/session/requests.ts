@@ -4,6 +4,7 @@ import { FRF_NO_TIME_MODEL, plantRequest, plantSupportsTimeDomain, USE_A_MODEL, 
 import type {
   AnalyzeRequest, AnalyzeResponse, ClosedLoopCheckRequest, ControllerRequest, DesignCglpRequest, DesignSolveFor, ExportRequest,
   ScenarioRequest, ScenarioTarget, SimulateRequest, SimulationSignal, StabilityRequest, TableRequest, TuneRequest,
+  VizRequest,
 } from "../types";
 import type { TuneField } from "../tune";
 import { CHECK_HARMONICS, isResetResult } from "../closedloop";
@@ -125,4 +126,9 @@ export function tuneRequest(design: DesignState, form: Record<TuneField, number>
 export function exportRequest(design: DesignState, id: string, fsHz: number, name: string): ExportRequest {
   return { plant: plantRequest(design.plant), controller: { preset: id, params: { ...design.params } },
     fs_hz: fsHz, name };
+}
+
+/** What the 3D view animates: two presets with the design's parameters on its plant, on one of its scenarios. */
+export function vizRequest(design: DesignState, controllers: [string, string], scenario: string): VizRequest {
+  return { controllers, scenario, plant: plantRequest(design.plant), params: { ...design.params } };
 }

@@ -10,11 +10,13 @@ class FakeView:
 
     def __init__(self):
         self.controllers, self.scenario = ("pi2d", "cglp_pi2d"), "step 1 µm (reference)"
+        self.names, self.params, self.plant_text = ("PI²D", "CgLp-PI²D"), None, "the stage model"
+        self.plant_kind = "stage"
 
-    def set_design(self, controllers, scenario):
+    def set_design(self, controllers, scenario, params=None, plant=None, plant_kind="stage"):
         if scenario.startswith("ramp"):
             raise ValueError("scenario must be one of ...")
-        self.controllers, self.scenario = tuple(controllers), scenario
+        self.controllers, self.scenario, self.params, self.plant_kind = tuple(controllers), scenario, params, plant_kind
 
 
 @pytest.fixture
@@ -38,3 +40,12 @@ def test_the_view_is_driven(client, view, assert_refused):
     assert r.status_code == 200 and r.json()["controllers"] == ["pid", "c_lpf"] and view.controllers == ("pid", "c_lpf")
     assert_refused(client.post("/api/viz", json={"scenario": "ramp"}), ["body", "scenario"], "one of")
     assert_refused(client.post("/api/viz", json={"controllers": ["pid", "lqr"]}), ["body", "controllers", 1])
+
+
+def test_the_view_is_sent_the_design(client, view, assert_refused):
+    plant = {"kind": "tf", "num": [1.0e4], "den": [1.0, 10.0, 0.0], "delay_s": 0.0005}
+    r = client.post("/api/viz", json={"params": {"w_r_rad_s": 900.0}, "plant": plant})
+    assert r.status_code == 200 and r.json()["params"] == {"w_r_rad_s": 900.0}
+    assert view.params == {"w_r_rad_s": 900.0} and view.plant_kind == "tf"
+    frd = {"kind": "frd", "freq_hz": [1.0, 10.0], "re": [1.0, 0.5], "im": [0.0, -0.5]}
+    assert_refused(client.post("/api/viz", json={"plant": frd}), ["body", "plant"], "time-domain")

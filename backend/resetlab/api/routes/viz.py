@@ -1,4 +1,5 @@
-"""The 3D stage view (viser): where it listens, and the two controllers and the scenario it animates."""
+"""The 3D stage view (viser): where it listens, and what it animates: two controllers of the design (its parameters
+and plant) on a scenario."""
 
 from __future__ import annotations
 
@@ -7,8 +8,10 @@ from typing import Any
 from fastapi import APIRouter
 from fastapi.responses import Response
 
+from ...core.errors import ResetLabError
+from ..compute import model_plant
 from ..deps import StageView, StageViewDep
-from ..errors import FieldError
+from ..errors import FieldError, domain
 from ..schemas import VizRequest, VizState
 from ..serialize import json_response
 from .common import BODY_REFUSALS, answers
@@ -27,6 +30,9 @@ def _state(view: StageView | None) -> dict[str, Any]:
         "controllers": list(view.controllers),
         "scenario": view.scenario,
         "nodes": len(view.node_names),
+        "names": list(view.names),
+        **({"params": view.params} if view.params is not None else {}),
+        "plant": view.plant_text,
     }
 
 
@@ -38,11 +44,15 @@ def viz_state(view: StageViewDep) -> Response:
 
 @router.post("/api/viz", responses=answers(VizState, *BODY_REFUSALS))
 def viz_set(req: VizRequest, view: StageViewDep) -> Response:
-    """Show two preset controllers side by side on a scenario of the view; a 422 when it is not running."""
+    """Show two preset controllers with the design's parameters on its plant, side by side, on a scenario of the
+    view; a 422 when it is not running, for a measured FRF (no time-domain model) or a refused parameter."""
     if view is None:
         raise FieldError(("body",), "the 3D view is not running (start the server without --no-viser)")
+    plant = model_plant(req.plant, "the 3D view simulates the loop")
     try:
-        view.set_design(req.controllers, req.scenario)
+        view.set_design(req.controllers, req.scenario, req.params, plant, req.plant.kind)
+    except ResetLabError as exc:
+        raise domain(() if (exc.field or "").startswith("params") else ("params",), exc) from None
     except ValueError as exc:
         raise FieldError(("body", "scenario"), str(exc)) from None
     return json_response(_state(view))

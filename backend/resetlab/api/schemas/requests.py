@@ -295,5 +295,13 @@ class ExportRequest(Strict):
 
 
 class VizRequest(Strict):
+    """What the 3D view animates: two presets with the design's parameters on its plant, on one of its scenarios."""
+
     controllers: tuple[PresetId, PresetId] = ("pi2d", "cglp_pi2d")
     scenario: str = Field(default="step 1 µm (reference)", max_length=80)
+    plant: PlantSpec = Field(default_factory=PlantSpec, description="a model (stage or tf): the view simulates it")
+    params: dict[str, float | bool | str] | None = Field(
+        default=None,
+        max_length=32,
+        description="preset parameters by name, as for a controller's `params`; null: the paper's defaults",
+    )

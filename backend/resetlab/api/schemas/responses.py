@@ -395,3 +395,8 @@ class VizState(Answer):
     controllers: list[str] | None
     scenario: str | None
     nodes: int | None = Field(default=None, description="scene nodes; absent when the view is not running")
+    names: list[str] | None = Field(default=None, description="the two controllers' display names, left and right")
+    params: dict[str, float | bool | str] | None = Field(
+        default=None, description="the parameters the view animates; absent: the paper's defaults"
+    )
+    plant: str | None = Field(default=None, description="the plant the view simulates, in words")
