@@ -50,6 +50,9 @@ async function main() {
       await openApp(page);
       await runTrustCheck(page);
       await visitWholePage(page);
+      // a full-page capture does not bring off-screen cards on screen: content-visibility would leave them blank
+      await page.addStyleTag({ content: "* { content-visibility: visible !important; }" });
+      await page.waitForTimeout(500);
       const file = path.join(outDir, `${label}-${width}x${height}.png`);
       await page.screenshot({ path: file, fullPage: true });
       shrink(file);
