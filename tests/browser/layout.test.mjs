@@ -84,6 +84,29 @@ describe("layout at three window sizes", () => {
     });
   }
 
+  test("at 1280×720 a finished tuning run (plot, hover caption, reasons) stays inside its cards", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      await page.locator("[data-tune-input=maxiter]").fill("1");
+      await page.locator("[data-tune-input=popsize]").fill("3");
+      await page.locator("[data-tune-input=duration_s]").fill("2");
+      await page.locator("[data-action=tune-start]").click();
+      await page.waitForSelector("[data-panel=tune][data-done]", { timeout: 120_000 });
+      const over = page.locator("[data-chart=tune-scatter] .u-over");
+      await over.scrollIntoViewIfNeeded();
+      const box = await over.boundingBox();
+      await page.mouse.move(box.x + box.width * 0.4, box.y + box.height / 2);
+      await page.waitForFunction(() => /rms .* µm, PM/.test(document.querySelector("[data-tune-hover]").textContent));
+      assert.ok((await page.locator("[data-tune-reasons] li").count()) >= 2);
+      assert.deepEqual(await page.evaluate(overflowsInPage, CARDS), []);
+      // the caption sits inside the card with room below it
+      const caption = await page.locator("[data-tune-hover]").boundingBox();
+      const card = await page.locator("[data-chart=tune-scatter]").boundingBox();
+      assert.ok(caption.y + caption.height <= card.y + card.height - 2, `caption ${JSON.stringify(caption)} card ${JSON.stringify(card)}`);
+      assert.deepEqual(problems, []);
+    }, { width: 1280, height: 720 });
+  });
+
   test("no table overflows its card at 1440×900 after a trust check", async () => {
     await withPage(async ({ page }) => {
       await openApp(page);

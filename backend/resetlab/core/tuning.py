@@ -269,7 +269,8 @@ def _explain(
     reasons.append(
         {
             "converged": f"The search converged after {tried} designs.",
-            "iteration_limit": f"The search stopped at the iteration limit ({maxiter} generations of "
+            "iteration_limit": f"The search stopped at the iteration limit ({maxiter} generation"
+            f"{'' if maxiter == 1 else 's'} of "
             f"{popsize} × 2 designs, {tried} designs tried): raise maxiter or popsize to search further.",
             "cancelled": f"Cancelled after {tried} designs: the best so far is kept.",
             "time_limit": f"Stopped at the time limit after {tried} designs: the best so far is kept "

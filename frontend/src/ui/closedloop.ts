@@ -69,9 +69,14 @@ export class ClosedLoopPanel {
   private abort: AbortController | null = null;
 
   constructor(parent: HTMLElement, private readonly options: ClosedLoopPanelOptions) {
+    // a full row of the chart grid: the plot with its read-outs on the left, the notes, check and table beside it
+    // (under it when the row is too narrow for both)
     this.container = el("div", { class: "closed-loop", "data-plot": "pseudo_sensitivity" });
+    const plotColumn = el("div", { class: "closed-loop-plot" });
+    const sideColumn = el("div", { class: "closed-loop-side" });
+    this.container.append(plotColumn, sideColumn);
     parent.append(this.container);
-    this.chart = new LineChart(this.container, {
+    this.chart = new LineChart(plotColumn, {
       key: "pseudo-sensitivity", title: TITLES.reference, yLabel: "error peak (dB)", logX: true, heightPx: 260,
       syncKey: "frequency", yClampMin: -150, yClampMax: 60,
       onToggle: (id, show) => options.onToggle(id.endsWith(DF_SUFFIX) ? id.slice(0, -DF_SUFFIX.length) : id, show),
@@ -119,7 +124,8 @@ export class ClosedLoopPanel {
     this.status = el("span", { class: "hint", role: "status", "data-check-status": "" });
     this.error = el("div", { class: "param-error", role: "alert", "data-error-for": "closed-loop-check", hidden: true });
     this.table = el("table", { class: "data-table check-table", "data-table": "closed-loop-check", hidden: true });
-    this.container.append(this.simulatedStatus, this.hover, this.bandLegend, this.caption, this.gapLine,
+    plotColumn.append(this.simulatedStatus, this.hover, this.bandLegend);
+    sideColumn.append(this.caption, this.gapLine,
       el("div", { class: "row-buttons check-controls" },
         el("label", { for: inputId }, "check at (Hz)"), this.freqInput, this.checkButton, this.status),
       this.error, el("div", { class: "table-host" }, this.table));

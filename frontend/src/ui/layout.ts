@@ -46,10 +46,11 @@ export function buildLayout(root: HTMLElement, actions: ToolbarActions): Layout 
   const frequencyGrid = el("div", { class: "chart-grid" });
   const timeGrid = el("div", { class: "chart-grid" });
   const tableHost = () => el("div", { class: "table-host" });
-  const hosts = { margins: tableHost(), timeMetrics: tableHost(), vibration: tableHost(), tune: tableHost(),
-    stage: el("div", {}) };
+  // the margins table is a full row of the frequency grid, right under the Bode plots (see buildCharts)
+  const hosts = { margins: el("div", { class: "table-host grid-row", "data-host": "margins" }), timeMetrics: tableHost(),
+    vibration: tableHost(), tune: tableHost(), stage: el("div", {}) };
   const main = el("main", { class: "plots" }, banner, notice,
-    el("h2", {}, "Frequency domain (describing function)"), frequencyGrid, hosts.margins,
+    el("h2", {}, "Frequency domain (describing function)"), frequencyGrid,
     el("h2", {}, "Time domain (closed-loop simulation at 10 kHz)"), timeGrid, hosts.timeMetrics,
     el("h2", {}, "Vibration matrix (paper Table 1)"), hosts.vibration,
     el("h2", {}, "Tune CgLp for the vibration spectrum"), hosts.tune,
@@ -104,9 +105,13 @@ export function buildCharts(layout: Layout, onToggle: (id: string, shown: boolea
       yClampMin: clamp[0], yClampMax: clamp[1] });
   const timeChart = (key: string, title: string, yLabel: string, logX = false) =>
     new LineChart(layout.timeGrid, { key, title, yLabel, logX, heightPx: 240, spanGaps: true, onToggle });
+  const magnitude = frequencyChart("bode-magnitude", "Open loop |L| = |DF·P| (drag ω_i, ω_I2, ω_r, ω_b)", "|L| (dB)", 300,
+    [-120, 200]);
+  const phase = frequencyChart("bode-phase", "Open loop phase ∠L (unwrapped)", "∠L (°)", 260, [-450, 45]);
+  layout.frequencyGrid.append(layout.hosts.margins); // the margins right under the Bode plots, a full row
   return {
-    magnitude: frequencyChart("bode-magnitude", "Open loop |L| = |DF·P| (drag ω_i, ω_I2, ω_r, ω_b)", "|L| (dB)", 300, [-120, 200]),
-    phase: frequencyChart("bode-phase", "Open loop phase ∠L (unwrapped)", "∠L (°)", 260, [-450, 45]),
+    magnitude,
+    phase,
     harmonic: frequencyChart("harmonic", "Harmonic", "dB", 240, [-200, 200]),
     sensitivity: frequencyChart("sensitivity", "Sensitivity |1/(1+L)|, DF: the first-harmonic approximation", "|S| (dB)", 240, [-150, 40]),
     nyquist: new NyquistChart(layout.frequencyGrid, { key: "nyquist", title: "Nyquist of the DF loop L", heightPx: 280 }),
