@@ -188,6 +188,93 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
     });
   });
 
+  test("the tuner says why its best is what it is; cancel stops the job on the server and keeps the best so far", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      // a PM floor outside (0°, 90°) is refused at its field, in the form's words, with no request
+      const posts = [];
+      page.on("request", (request) => request.url().endsWith("/api/tune") && request.method() === "POST" &&
+        posts.push(request));
+      await page.locator("[data-tune-input=pm_floor_deg]").fill("-5");
+      await page.locator("[data-action=tune-start]").click();
+      const fieldError = page.locator("[data-error-for=tune-pm_floor_deg]");
+      await fieldError.waitFor({ state: "visible" });
+      assert.equal(await fieldError.innerText(), "PM floor must be greater than 0° and less than 90°, not -5°");
+      assert.equal(await page.locator("[data-tune-input=pm_floor_deg]").getAttribute("aria-invalid"), "true");
+      assert.match(await page.locator("[data-tune-field=pm_floor_deg] label").innerText(), /^PM floor \(°\)$/);
+      assert.equal(posts.length, 0);
+
+      // a long run, cancelled once a few designs are in
+      await page.locator("[data-tune-input=pm_floor_deg]").fill("25");
+      await page.locator("[data-tune-input=maxiter]").fill("20");
+      await page.locator("[data-tune-input=popsize]").fill("15");
+      await page.locator("[data-tune-input=duration_s]").fill("2");
+      const started = page.waitForResponse((r) => r.url().endsWith("/api/tune") && r.request().method() === "POST");
+      await page.locator("[data-action=tune-start]").click();
+      const jobId = (await (await started).json()).job_id;
+      const button = page.locator("[data-action=tune-start]");
+      assert.equal(await button.innerText(), "cancel");
+      await page.waitForFunction(() => Number(document.querySelector("[data-chart=tune-scatter]").dataset.points) >= 3,
+        null, { timeout: 60_000 });
+      const cancelled = page.waitForResponse((r) => r.url().endsWith(`/api/tune/${jobId}`) && r.request().method() === "DELETE");
+      await button.click();
+      assert.equal((await cancelled).status(), 200);
+      await page.waitForSelector("[data-panel=tune][data-done=cancelled]", { timeout: 10_000 });
+      assert.match(await page.locator("[data-tune-status]").innerText(), /^cancelled after \d+ s: \d+ designs/);
+      const reasons = await page.locator("[data-tune-reasons] li").allInnerTexts();
+      assert.match(reasons[0], /^The baseline \(the current design\) is infeasible: its PM is 20\.6°, 4\.39° below the 25° floor\.$/);
+      assert.match(reasons.at(-1), /^Cancelled after \d+ designs: the best so far is kept\.$/);
+      assert.equal(await button.innerText(), "start tuning");
+      // on the server the job has stopped: cancelled, and no more designs are tried
+      const status = await (await fetch(new URL(`api/tune/${jobId}`, serverUrl()))).json();
+      assert.equal(status.status, "cancelled");
+      await page.waitForTimeout(500);
+      const later = await (await fetch(new URL(`api/tune/${jobId}`, serverUrl()))).json();
+      assert.equal(later.trajectory.length, status.trajectory.length);
+      assert.ok(status.trajectory.length < 20 * 15 * 2);
+      // the best so far can be applied
+      if (status.outcome === "feasible_found") assert.ok(await page.locator("[data-action=tune-apply]").isEnabled());
+      assert.deepEqual(problems, []);
+    });
+  });
+
+  test("the 3D view animates the design on screen and says which controllers it shows", async () => {
+    await withPage(async ({ page, problems }) => {
+      await openApp(page);
+      const initial = await getViz();
+      if (initial.port === null) return; // (the embed test checks the message)
+      const panel = page.locator("[data-panel=stage3d]");
+      try {
+        await panel.scrollIntoViewIfNeeded();
+        await page.waitForSelector("[data-panel=stage3d][data-viz-design=current]", { timeout: 30_000 });
+        const shown = await getViz();
+        const wr = Number(await page.locator("[data-param=w_r_rad_s] input[type=number]").inputValue());
+        assert.ok(Math.abs(shown.params.w_r_rad_s / (2 * Math.PI) - wr) < 0.01, `view ω_r ${shown.params.w_r_rad_s}`);
+        assert.equal(shown.plant, "the stage model");
+        const caption = page.locator("[data-viz-caption]");
+        assert.match(await caption.innerText(),
+          new RegExp(`^Left: ${shown.names[0]}, right: ${shown.names[1]}, with the design on screen \\(its parameters\\) on the stage model`));
+        // a committed change of ω_r is sent to the view (while in view), once
+        const posted = [];
+        page.on("request", (r) => r.url().endsWith("/api/viz") && r.method() === "POST" &&
+          posted.push(r.postDataJSON()));
+        const input = page.locator("[data-param=w_r_rad_s] input[type=number]");
+        await input.fill("300");
+        await input.press("Enter");
+        await page.waitForFunction(() => document.querySelector("[data-panel=stage3d]").dataset.vizDesign === "current" &&
+          !document.querySelector("[data-panel=stage3d]").hasAttribute("data-busy"), null, { timeout: 30_000 });
+        const after = await getViz();
+        assert.ok(Math.abs(after.params.w_r_rad_s - 2 * Math.PI * 300) < 1e-6, `view ω_r ${after.params.w_r_rad_s}`);
+        assert.equal(posted.length, 1, JSON.stringify(posted));
+        assert.equal(posted[0].params.w_r_rad_s, after.params.w_r_rad_s);
+        assert.deepEqual(problems.filter((p) => !/WebGL|GPU/i.test(p)), []);
+      } finally {
+        await fetch(new URL("api/viz", serverUrl()), { method: "POST", headers: { "Content-Type": "application/json" },
+          body: JSON.stringify({ controllers: initial.controllers, scenario: initial.scenario }) });
+      }
+    });
+  });
+
   test("export: .json has fs_hz 10000 for CgLp-PI²D; .h and .c download together", async () => {
     await withPage(async ({ page, problems }) => {
       await openApp(page);
@@ -232,6 +319,7 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
       const iframe = panel.locator("iframe");
       await iframe.waitFor({ timeout: 10_000 });
       assert.equal(await iframe.getAttribute("src"), `http://127.0.0.1:${initial.port}/`);
+      await page.waitForSelector("[data-panel=stage3d][data-viz-design=current]", { timeout: 30_000 });
       const frame = await (await iframe.elementHandle()).contentFrame();
       await frame.waitForFunction(() => document.title.length > 0 || document.querySelector("canvas") !== null,
         null, { timeout: 30_000 });
