@@ -1,4 +1,4 @@
-"""Tuning jobs: at most MAX_RUNNING at once, stopped at their deadline with the error on `maxiter`."""
+"""Tuning jobs: at most MAX_RUNNING at once, stopped at their deadline or on cancel with the best design so far."""
 
 import time
 
@@ -20,10 +20,23 @@ def _finished(jobs, job_id, timeout_s=60.0):
     raise AssertionError(f"job {job_id} still running")
 
 
-def test_a_job_past_its_deadline_stops_with_an_error():
+def test_a_job_past_its_deadline_stops_with_the_best_so_far():
+    """Past the deadline only the baseline is evaluated: the answer is it (infeasible at 25°), and the time limit."""
     jobs = TuneJobs(max_seconds=0.0)
     job = _finished(jobs, jobs.start(QUICK))
-    assert job["status"] == "error" and job["error"]["loc"] == ["body", "maxiter"] and "stopped" in job["error"]["msg"]
+    assert job["status"] == "done" and job["stop_reason"] == "time_limit" and job["error"] is None
+    assert len(job["trajectory"]) == 1 and job["outcome"] == "none_feasible" and job["best"] is None
+    assert job["params"]["w_r_rad_s"] == job["baseline"]["w_r_rad_s"]
+    assert job["reasons"][-1].startswith("Stopped at the time limit after 1 design:")
+
+
+def test_cancel_stops_a_running_job_and_leaves_a_finished_one():
+    jobs = TuneJobs()
+    job_id = jobs.start(TuneRequest(maxiter=20, popsize=15, duration_s=1.0))
+    job = jobs.cancel(job_id)
+    assert job is not None and job["status"] == "cancelled" and job["stop_reason"] == "cancelled"
+    assert not jobs.threads[job_id].is_alive()
+    assert jobs.cancel(job_id) == job and jobs.cancel("nope") is None
 
 
 def test_running_jobs_are_bounded_and_polled_as_snapshots():

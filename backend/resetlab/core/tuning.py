@@ -106,13 +106,14 @@ def tune_cglp(
     budget = (maxiter + 1) * popsize * 2 + 1
     checking = False
 
-    def evaluate(x) -> Trial:
+    def evaluate(x, w_r_rad_s: float | None = None) -> Trial:
+        """The trial at x = (log10 w_r, gamma); ``w_r_rad_s`` the exact w_r when x[0] is its logarithm."""
         key = (float(x[0]), float(x[1]))
         if key in memo:
             return memo[key]
         if checking and should_stop is not None and (why := should_stop()) is not None:
             raise _Stopped(why)
-        p = dict(base, w_r_rad_s=10 ** key[0], gamma=key[1])
+        p = dict(base, w_r_rad_s=w_r_rad_s if w_r_rad_s is not None else 10 ** key[0], gamma=key[1])
         c = preset("cglp_pi2d", **p)
         pm = margins(c, plant).phase_margin_deg
         r = simulate([c], plant, scenario, max_points=10)[0]
@@ -137,7 +138,7 @@ def tune_cglp(
         t = evaluate(x)
         return t.phase_margin_deg if t.phase_margin_deg is not None else -180.0
 
-    baseline = evaluate(np.array([np.log10(base["w_r_rad_s"]), base["gamma"]]))
+    baseline = evaluate(np.array([np.log10(base["w_r_rad_s"]), base["gamma"]]), base["w_r_rad_s"])
     checking = True
     stop_reason: StopReason
     try:
@@ -266,14 +267,15 @@ def _explain(
             if active
             else "No constraint is active at the best: it lies inside the search bounds with PM above the floor."
         )
+    designs = f"{tried} design{'' if tried == 1 else 's'}"
     reasons.append(
         {
             "converged": f"The search converged after {tried} designs.",
             "iteration_limit": f"The search stopped at the iteration limit ({maxiter} generation"
             f"{'' if maxiter == 1 else 's'} of "
             f"{popsize} × 2 designs, {tried} designs tried): raise maxiter or popsize to search further.",
-            "cancelled": f"Cancelled after {tried} designs: the best so far is kept.",
-            "time_limit": f"Stopped at the time limit after {tried} designs: the best so far is kept "
+            "cancelled": f"Cancelled after {designs}: the best so far is kept.",
+            "time_limit": f"Stopped at the time limit after {designs}: the best so far is kept "
             "(lower maxiter, popsize or duration to finish).",
         }[stop_reason]
     )
