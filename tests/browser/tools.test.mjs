@@ -177,8 +177,13 @@ describe("ResetLab tools: stability, tuning, export, 3D view", () => {
       const wrAfter = await wrInput.inputValue();
       assert.notEqual(wrAfter, wrBefore);
       assert.ok(Math.abs(Number(wrAfter) - bestWr) / bestWr < 1e-3, `ω_r ${wrAfter} vs best ${bestWr}`);
+      // (content-visibility: a table off screen has no rendered text)
+      await page.locator("[data-table=margins]").scrollIntoViewIfNeeded();
+      await page.waitForFunction(() => document.querySelector("[data-table=margins] [data-controller=cglp_pi2d] " +
+        "[data-metric=pm]")?.innerText.trim() !== "");
       const pmAfter = await marginText(page, "cglp_pi2d", "pm");
       assert.notEqual(pmAfter, pmBefore);
+      await page.locator("[data-panel=tune]").scrollIntoViewIfNeeded();
       const bestPm = Number(await page.locator("[data-tune-result=phase_margin_deg]").innerText());
       assert.ok(Math.abs(Number(pmAfter) - bestPm) < 0.5, `PM ${pmAfter} vs tuned ${bestPm}`);
       assert.ok(await apply.isDisabled(), "apply is disabled once applied");
