@@ -153,6 +153,7 @@ export class TunePanel {
   private readonly results: HTMLTableElement;
   private readonly cells: Record<"best" | "baseline", Record<keyof TunePoint, HTMLElement>>;
   private readonly wrHeader: HTMLElement;
+  private readonly bestHeader = el("th", { scope: "col", "data-tune-best-header": "" }, "best");
   private run: TuneRun | null = null;
   private abort: AbortController | null = null;
   private jobId: string | null = null;
@@ -202,7 +203,7 @@ export class TunePanel {
     const row = (header: HTMLElement, key: keyof TunePoint) => el("tr", {}, header, this.cells.best[key], this.cells.baseline[key]);
     this.results = el("table", { class: "data-table tune-results", "data-table": "tune" },
       el("caption", {}, "Best feasible design vs the current one"),
-      el("thead", {}, el("tr", {}, el("th", { scope: "col" }, ""), el("th", { scope: "col" }, "best"),
+      el("thead", {}, el("tr", {}, el("th", { scope: "col" }, ""), this.bestHeader,
         el("th", { scope: "col", title: "the design the tuning started from" }, "baseline"))),
       el("tbody", {},
         row(this.wrHeader, "w_r_rad_s"), row(el("th", { scope: "row" }, "γ"), "gamma"),
@@ -386,6 +387,7 @@ export class TunePanel {
       cells.feasible.classList.toggle("warning", point !== null && !point.feasible);
     }
     setText(this.wrHeader, `ω_r (${unitLabel(units)})`);
+    setText(this.bestHeader, status.outcome === "baseline_kept" ? "best (the baseline, kept)" : "best");
   }
 
   private showHover(point: TunePoint | null): void {
