@@ -296,8 +296,10 @@ export class TunePanel {
     this.context.onBusy(true);
     const started = performance.now();
     try {
-      const job = await this.context.start(request, abort.signal);
+      // the start is not aborted by a cancel: the job is then cancelled on the server as soon as its id is known
+      const job = await this.context.start(request, new AbortController().signal);
       this.jobId = job.job_id;
+      if (abort.signal.aborted) this.stop();
       for (;;) {
         const status = await this.context.poll(job.job_id, abort.signal);
         this.run.status = status;
@@ -329,7 +331,7 @@ export class TunePanel {
           this.showIssue(cancelError);
           setText(this.status, "cancel failed");
         }
-      } else if (aborted) setText(this.status, "cancelled before the job started");
+      } else if (aborted) setText(this.status, "cancelled");
       else {
         this.showIssue(error);
         setText(this.status, "failed");
@@ -348,10 +350,8 @@ export class TunePanel {
 
   /** Cancel: the server stops the job and answers with its best so far; polling stops at once. */
   private stop(): void {
-    if (this.jobId && !this.cancelling) {
-      this.cancelling = this.context.cancel(this.jobId);
-      setText(this.status, "cancelling…");
-    }
+    if (this.jobId && !this.cancelling) this.cancelling = this.context.cancel(this.jobId);
+    setText(this.status, "cancelling…");
     this.abort?.abort();
   }
 
