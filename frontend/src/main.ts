@@ -22,15 +22,18 @@ import { ClosedLoopPanel } from "./ui/closedloop";
 import { ExportPanel } from "./ui/codeexport";
 import { DesignHelper } from "./ui/design";
 import { download, el, setHidden, setProp, setText } from "./ui/dom";
-import { Drawing, frequencyCharts, timeChart, type Charts } from "./ui/drawing";
+import { Drawing, frequencyCharts, type Charts } from "./ui/drawing";
 import { BodeHandles } from "./ui/handles";
+import { BodePanel } from "./ui/margins";
 import { HashSync } from "./ui/hashsync";
 import { IssueBoard } from "./ui/issues";
 import { buildCharts, buildLayout, type Layout } from "./ui/layout";
-import { ControllerToggles, PlantPanel, ScenarioPanel } from "./ui/panels";
+import { ControllerToggles, PlantPanel } from "./ui/panels";
 import { ParamPanel } from "./ui/params";
+import { ScenarioPanel } from "./ui/scenario";
 import { Stage3dPanel } from "./ui/stage3d";
 import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
+import { timeChart, TimePlots } from "./ui/timeplots";
 import { cancelTuneJob, TunePanel } from "./ui/tune";
 
 class App {
@@ -46,6 +49,7 @@ class App {
   private readonly vibration: VibrationTable;
   private readonly tunePanel: TunePanel;
   private readonly drawing: Drawing;
+  private readonly timePlots: TimePlots;
   private readonly busy: BusyIndicator;
   private readonly issues: IssueBoard<ChannelName>;
   private readonly hash: HashSync;
@@ -72,6 +76,7 @@ class App {
       load: async (file) => {
         const { design, problems } = designFromFile(await file.text(), defaults, spec);
         this.params.clearLocalErrors();
+        this.scenarioPanel.clearLocalErrors();
         store.update(design);
         this.showNotice(problems.length ? `Loaded ${file.name} with problems: ${problems.join("; ")}` : `Loaded ${file.name}`);
       },
@@ -86,7 +91,9 @@ class App {
     const onToggle = (id: string, shown: boolean) => {
       if (store.state.visible[id] !== shown) store.setVisible(id, shown);
     };
-    const charts = this.charts = buildCharts(layout, onToggle);
+    const bode = new BodePanel(layout.bodeStrip, controllers);
+    const charts = this.charts = buildCharts(layout, onToggle, bode.focus);
+    bode.attach(charts.magnitude, charts.phase);
     new BodeHandles(charts.magnitude, store, spec);
     for (const chart of Object.values(charts)) trace.overlays[chart.options.key] = chart.overlay.counts;
 
@@ -157,18 +164,19 @@ class App {
       }),
     });
 
-    this.drawing = new Drawing(controllers, { charts, margins, timeMetrics, closedLoop: this.closedLoop });
+    this.drawing = new Drawing(controllers, { charts, margins, closedLoop: this.closedLoop, bode });
+    this.timePlots = new TimePlots((id, index) => this.drawing.curveStyle(id, index), { charts, timeMetrics });
     this.busy = new BusyIndicator(layout.busy, [...frequencyCharts(charts), this.closedLoop.chart],
       (name) => timeChart(charts, name), () => this.session.dragging);
     this.issues = new IssueBoard({ params: this.params, plant: this.plantPanel, scenario: this.scenarioPanel,
-      banner: layout.banner });
+      banner: layout.banner }, spec, () => store.state);
     this.session = new Session(ids, store, api, {
       analysisReady: (submission) => {
         timed("draw frequency", () => this.drawFrequency());
         traceDraw("analyze", submission);
       },
       simulationReady: (name, submission) => {
-        timed(`draw ${name}`, () => this.drawing.drawTime(name, this.session.simulations, store.state));
+        timed(`draw ${name}`, () => this.timePlots.drawTime(name, this.session.simulations, store.state));
         traceDraw(name, submission);
       },
       issues: (channel, issues) => this.issues.set(channel, issues),
@@ -189,13 +197,15 @@ class App {
     store.onGrab((param) => timed("grab", () => this.prepareDrag(param)));
     this.hash.listen(({ design, problems }) => {
       this.params.clearLocalErrors();
+      this.scenarioPanel.clearLocalErrors();
       store.update(design);
       if (problems.length) this.showNotice(`Link partly ignored: ${problems.join("; ")}`);
     });
     if (decoded.problems.length) this.showNotice(`Link partly ignored: ${decoded.problems.join("; ")}`);
     this.hash.write(store.state);
     this.session.start(store.state, store.revision);
-    this.drawing.updateTimeMessages(store.state);
+    this.timePlots.updateTimeMessages(store.state);
+    this.timePlots.updateCaptions(store.state);
     this.refreshPanels(store.state);
   }
 
@@ -203,17 +213,18 @@ class App {
     traceChange(change);
     const parts = change.parts;
     this.session.onChange(design, change);
-    if (parts.has("plant")) this.drawing.updateTimeMessages(design);
+    if (parts.has("plant")) this.timePlots.updateTimeMessages(design);
     if (parts.has("params") || parts.has("plant")) {
       this.vibration.markStale();
       this.closedLoop.setDesignKey(designKey(design));
     }
     if (parts.has("visible") || parts.has("units") || parts.has("harmonicN")) {
       this.drawFrequency();
-      for (const name of TIME_CHANNELS) this.drawing.drawTime(name, this.session.simulations, design);
+      for (const name of TIME_CHANNELS) this.timePlots.drawTime(name, this.session.simulations, design);
     }
     if (parts.has("plant")) this.issues.drop((issue) => issueTarget(issue.loc).kind === "plant");
     if (parts.has("scenario")) this.issues.drop((issue) => issueTarget(issue.loc).kind === "scenario");
+    if (parts.has("units")) this.issues.show(); // the messages name frequencies in the display unit
     this.refreshPanels(design);
     if (!change.live) {
       this.hash.write(design);
@@ -272,7 +283,7 @@ class App {
     if (!analysis) return this.showNotice("Nothing to export yet.");
     const design = this.store.state;
     const ids = this.presets.controllers.map((c) => c.id).filter((id) => design.visible[id]);
-    download("resetlab-curves.csv", frequencyCurvesCsv(analysis, ids, design.harmonicN), "text/csv");
+    download("resetlab-curves.csv", frequencyCurvesCsv(analysis, ids), "text/csv");
   }
 }
 

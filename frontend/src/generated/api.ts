@@ -29,7 +29,8 @@ export interface paths {
         };
         /**
          * Presets
-         * @description The preset parameters (value, unit, range), the eight preset controllers with their block structure, and
+         * @description The preset parameters (value, unit, range), the named-choice parameters (default, options: the band-pass
+         *     family's realisation), the eight preset controllers with their block structure, and
          *     the plants a request may give (the stage model with its coefficients, a transfer function, a measured FRF).
          */
         get: operations["presets_api_presets_get"];
@@ -377,7 +378,10 @@ export interface components {
         /** CglpDesignRequest */
         CglpDesignRequest: {
             plant?: components["schemas"]["PlantSpec"];
-            /** Params */
+            /**
+             * Params
+             * @description preset parameters by name
+             */
             params?: {
                 [key: string]: number | boolean;
             } | null;
@@ -389,6 +393,26 @@ export interface components {
              * @enum {string}
              */
             solve_for?: "w_r_rad_s" | "gamma";
+        };
+        /**
+         * ChoiceInfo
+         * @description A preset parameter that takes one of named values (given in a controller's or table's `params`).
+         */
+        ChoiceInfo: {
+            /**
+             * Value
+             * @description the default
+             */
+            value: string;
+            /**
+             * Options
+             * @description each value and what it means
+             */
+            options: {
+                [key: string]: string;
+            };
+            /** Label */
+            label: string;
         };
         /**
          * ClosedLoop
@@ -530,7 +554,7 @@ export interface components {
             preset?: ("pid" | "pi2d" | "picid" | "c_iblpf" | "c_ibhpf" | "c_lpf" | "c_hpf" | "cglp_pi2d") | null;
             /**
              * Params
-             * @description preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of `integrator_first`, `filter_first`, `reset_with_filter`, `minimal_linear_branch` (default `filter_first`): the states of the band-pass factor, see the README
+             * @description preset parameters by name (numbers, `normalize` a boolean); `bandpass_realisation` takes one of `integrator_first`, `filter_first`, `reset_with_filter`, `minimal_linear_branch` (default `filter_first`): the states of the band-pass factor, see the README (checked where the controller is built: a refusal's loc names it)
              */
             params?: {
                 [key: string]: number | boolean | string;
@@ -753,6 +777,10 @@ export interface components {
             /** Params */
             params: {
                 [key: string]: components["schemas"]["ParamSpec"];
+            };
+            /** Choices */
+            choices: {
+                [key: string]: components["schemas"]["ChoiceInfo"];
             };
             /** Controllers */
             controllers: components["schemas"]["PresetController"][];
@@ -1201,6 +1229,13 @@ export interface components {
             msg: string;
             /** Type */
             type: string;
+            /**
+             * Ctx
+             * @description the violated bounds of a validation error (e.g. le, gt), when it has any
+             */
+            ctx?: {
+                [key: string]: number | string;
+            };
         };
         /**
          * VizRequest

@@ -59,6 +59,9 @@ class ValidationIssue(Answer):
     loc: Loc
     msg: str
     type: str
+    ctx: dict[str, float | int | str] | None = Field(
+        default=None, description="the violated bounds of a validation error (e.g. le, gt), when it has any"
+    )
 
 
 class ErrorResponse(Answer):
@@ -87,6 +90,14 @@ class ParamSpec(Answer):
     unit: str
     min: float | None
     max: float | None
+    label: str
+
+
+class ChoiceInfo(Answer):
+    """A preset parameter that takes one of named values (given in a controller's or table's `params`)."""
+
+    value: str = Field(description="the default")
+    options: dict[str, str] = Field(description="each value and what it means")
     label: str
 
 
@@ -119,6 +130,7 @@ class PlantKindInfo(Answer):
 
 class PresetsResponse(Answer):
     params: dict[str, ParamSpec]
+    choices: dict[str, ChoiceInfo]
     controllers: list[PresetController]
     plants: list[StagePlantInfo | PlantKindInfo]
 
