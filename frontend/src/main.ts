@@ -7,6 +7,7 @@ import { api, ApiError, issueTarget, live, unreachable } from "./api";
 import { frequencyCurvesCsv } from "./export";
 import {
   designCglpRequest, designKey, exportRequest, plantKey, tableRequest, TIME_CHANNELS, trustCheckRequest, tuneRequest,
+  vizRequest,
 } from "./session/requests";
 import { Session, type ChannelName } from "./session/session";
 import {
@@ -33,7 +34,7 @@ import { ScenarioPanel } from "./ui/scenario";
 import { Stage3dPanel } from "./ui/stage3d";
 import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
 import { timeChart, TimePlots } from "./ui/timeplots";
-import { TunePanel } from "./ui/tune";
+import { cancelTuneJob, TunePanel } from "./ui/tune";
 
 class App {
   private readonly store: DesignStore;
@@ -137,6 +138,7 @@ class App {
       plantKey: () => plantKey(store.state),
       start: (request, signal) => api.tune(request, signal),
       poll: (jobId, signal) => api.tuneStatus(jobId, signal),
+      cancel: (jobId) => cancelTuneJob(jobId),
       onBusy: (busy) => this.busy.task("tune", busy),
     });
     new ExportPanel(sections.export, controllers, {
@@ -154,6 +156,12 @@ class App {
     new Stage3dPanel(hosts.stage, controllers, {
       get: (signal) => api.viz(signal),
       set: (request, signal) => api.setViz(request, signal),
+      request: (ids, scenario) => vizRequest(store.state, ids, scenario),
+      unavailable: () => plantSupportsTimeDomain(store.state.plant) ? null
+        : `the 3D view simulates the loop: ${FRF_NO_TIME_MODEL}`,
+      onDesign: (listener) => store.subscribe((_design, change) => {
+        if (!change.live && (change.parts.has("params") || change.parts.has("plant") || change.parts.size === 0)) listener();
+      }),
     });
 
     this.drawing = new Drawing(controllers, { charts, margins, closedLoop: this.closedLoop, bode });

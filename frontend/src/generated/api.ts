@@ -246,7 +246,12 @@ export interface paths {
         get: operations["tune_status_api_tune__job_id__get"];
         put?: never;
         post?: never;
-        delete?: never;
+        /**
+         * Tune Cancel
+         * @description Cancel a tuning job: it stops at its next evaluation (status "cancelled", the best design so far kept); the
+         *     answer is its state once stopped. A job that has finished is left as it is.
+         */
+        delete: operations["tune_cancel_api_tune__job_id__delete"];
         options?: never;
         head?: never;
         patch?: never;
@@ -267,7 +272,8 @@ export interface paths {
         put?: never;
         /**
          * Viz Set
-         * @description Show two preset controllers side by side on a scenario of the view; a 422 when it is not running.
+         * @description Show two preset controllers with the design's parameters on its plant, side by side, on a scenario of the
+         *     view; a 422 when it is not running, for a measured FRF (no time-domain model) or a refused parameter.
          */
         post: operations["viz_set_api_viz_post"];
         delete?: never;
@@ -1115,6 +1121,7 @@ export interface components {
             } | null;
             /**
              * Pm Floor Deg
+             * @description phase-margin floor (°), in (0°, 90°)
              * @default 25
              */
             pm_floor_deg?: number;
@@ -1165,13 +1172,19 @@ export interface components {
              */
             poll: string;
         };
-        /** TuneStatus */
+        /**
+         * TuneStatus
+         * @description A tuning job's state. Once it has stopped (done or cancelled), ``best`` is the feasible design with the least
+         *     rms (the baseline itself when no tried design beats it), ``params`` the design to use, and ``reasons`` say in
+         *     words why: the baseline's feasibility, the outcome, the constraints active at the best, why the search stopped
+         *     (``message`` is the same sentences in one string).
+         */
         TuneStatus: {
             /**
              * Status
              * @enum {string}
              */
-            status: "running" | "done" | "error";
+            status: "running" | "done" | "cancelled" | "error";
             /** Progress */
             progress: number;
             /** Trajectory */
@@ -1184,6 +1197,25 @@ export interface components {
             } | null;
             /** Message */
             message: string;
+            /** Reasons */
+            reasons: string[];
+            /**
+             * Outcome
+             * @description improved: better than a feasible baseline; feasible_found: the baseline is infeasible and a feasible design was found; baseline_kept: no tried design beats the feasible baseline; none_feasible: no tried design meets the floor (params are the baseline's). Null while running.
+             */
+            outcome: ("improved" | "feasible_found" | "baseline_kept" | "none_feasible") | null;
+            /** Stop Reason */
+            stop_reason: ("converged" | "iteration_limit" | "cancelled" | "time_limit") | null;
+            /**
+             * Active Constraints
+             * @description the constraints holding the best design: the PM floor (PM within 1° of it), the search bounds
+             */
+            active_constraints: ("pm_floor" | "w_r_lower" | "w_r_upper" | "gamma_lower" | "gamma_upper")[];
+            /**
+             * Baseline Pm Shortfall Deg
+             * @description how far the baseline's PM lies below the floor (°); null when it meets it or has no crossover
+             */
+            baseline_pm_shortfall_deg: number | null;
             error: components["schemas"]["JobError"] | null;
         };
         /**
@@ -1205,7 +1237,10 @@ export interface components {
                 [key: string]: number | string;
             };
         };
-        /** VizRequest */
+        /**
+         * VizRequest
+         * @description What the 3D view animates: two presets with the design's parameters on its plant, on one of its scenarios.
+         */
         VizRequest: {
             /**
              * Controllers
@@ -1223,6 +1258,15 @@ export interface components {
              * @default step 1 µm (reference)
              */
             scenario?: string;
+            /** @description a model (stage or tf): the view simulates it */
+            plant?: components["schemas"]["PlantSpec"];
+            /**
+             * Params
+             * @description preset parameters by name, as for a controller's `params`; null: the paper's defaults
+             */
+            params?: {
+                [key: string]: number | boolean | string;
+            } | null;
         };
         /** VizState */
         VizState: {
@@ -1242,6 +1286,23 @@ export interface components {
              * @description scene nodes; absent when the view is not running
              */
             nodes?: number;
+            /**
+             * Names
+             * @description the two controllers' display names, left and right
+             */
+            names?: string[];
+            /**
+             * Params
+             * @description the parameters the view animates; absent: the paper's defaults
+             */
+            params?: {
+                [key: string]: number | boolean | string;
+            };
+            /**
+             * Plant
+             * @description the plant the view simulates, in words
+             */
+            plant?: string;
         };
     };
     responses: never;
@@ -1743,6 +1804,46 @@ export interface operations {
         };
     };
     tune_status_api_tune__job_id__get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                job_id: string;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["TuneStatus"];
+                };
+            };
+            /** @description no such resource */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description refused: where in the request (`loc`) and why (`msg`) */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    tune_cancel_api_tune__job_id__delete: {
         parameters: {
             query?: never;
             header?: never;

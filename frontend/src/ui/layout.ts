@@ -50,10 +50,11 @@ export function buildLayout(root: HTMLElement, actions: ToolbarActions): Layout 
   const frequencyGrid = el("div", { class: "chart-grid" }, bodeStrip);
   const timeGrid = el("div", { class: "chart-grid" });
   const tableHost = () => el("div", { class: "table-host" });
-  const hosts = { margins: tableHost(), timeMetrics: tableHost(), vibration: tableHost(), tune: tableHost(),
-    stage: el("div", {}) };
+  // the margins table is a full row of the frequency grid, right under the Bode plots (see buildCharts)
+  const hosts = { margins: el("div", { class: "table-host grid-row", "data-host": "margins" }), timeMetrics: tableHost(),
+    vibration: tableHost(), tune: tableHost(), stage: el("div", {}) };
   const main = el("main", { class: "plots" }, banner, notice,
-    el("h2", {}, "Frequency domain (describing function)"), frequencyGrid, hosts.margins,
+    el("h2", {}, "Frequency domain (describing function)"), frequencyGrid,
     el("h2", {}, "Time domain (closed-loop simulation at 10 kHz)"), timeGrid, hosts.timeMetrics,
     el("h2", {}, "Vibration matrix (paper Table 1)"), hosts.vibration,
     el("h2", {}, "Tune CgLp for the vibration spectrum"), hosts.tune,
@@ -112,11 +113,14 @@ export function buildCharts(layout: Layout, onToggle: (id: string, shown: boolea
   const zoomHint = "drag to zoom, double-click resets";
   const timeChart = (key: string, title: string, yLabel: string, logX = false) =>
     new LineChart(layout.timeGrid, { key, title, yLabel, logX, heightPx: 240, spanGaps: true, onToggle });
+  const magnitude = frequencyChart("bode-magnitude", "Open loop |L| = |DF·P|", "|L| (dB)", 300, [-120, 200],
+    { hint: "drag a handle, or across to zoom", referenceLines: zeroDb });
+  const phase = frequencyChart("bode-phase", "Open loop phase ∠L, in (−360°, 0°] at the crossover", "∠L (°)", 300, [], {
+    hint: zoomHint, yIncrs: [5, 15, 30, 45, 90, 180, 360, 720, 1440], referenceLines: [-180, -540, 180].map((value) => ({ value, label: `${value}°`.replace("-", "−") })) });
+  layout.frequencyGrid.append(layout.hosts.margins); // the margins right under the Bode plots, a full row
   return {
-    magnitude: frequencyChart("bode-magnitude", "Open loop |L| = |DF·P|", "|L| (dB)", 300, [-120, 200],
-      { hint: "drag a handle, or across to zoom", referenceLines: zeroDb }),
-    phase: frequencyChart("bode-phase", "Open loop phase ∠L, in (−360°, 0°] at the crossover", "∠L (°)", 300, [], {
-      hint: zoomHint, yIncrs: [5, 15, 30, 45, 90, 180, 360, 720, 1440], referenceLines: [-180, -540, 180].map((value) => ({ value, label: `${value}°`.replace("-", "−") })) }),
+    magnitude,
+    phase,
     harmonic: frequencyChart("harmonic", "Harmonic", "dB", 240, [-200, 200], { hint: zoomHint }),
     sensitivity: frequencyChart("sensitivity", "Sensitivity |1/(1+L)|, DF: the first-harmonic approximation", "|S| (dB)", 240, [-150, 40],
       { hint: zoomHint, referenceLines: zeroDb }),

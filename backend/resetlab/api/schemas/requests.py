@@ -280,7 +280,7 @@ class StabilityRequest(Strict):
 class TuneRequest(Strict):
     plant: PlantSpec = Field(default_factory=PlantSpec)
     params: dict[str, float | bool] | None = None
-    pm_floor_deg: Finite = Field(default=25.0, gt=-180, lt=90)
+    pm_floor_deg: Finite = Field(default=25.0, gt=0, lt=90, description="phase-margin floor (°), in (0°, 90°)")
     rms: Finite = Field(default=0.01, gt=0, le=1e3)
     band_hz: tuple[Finite, Finite] = (0.5, 30.0)
     duration_s: Finite = Field(default=10.0, ge=1.0, le=30.0)
@@ -297,5 +297,13 @@ class ExportRequest(Strict):
 
 
 class VizRequest(Strict):
+    """What the 3D view animates: two presets with the design's parameters on its plant, on one of its scenarios."""
+
     controllers: tuple[PresetId, PresetId] = ("pi2d", "cglp_pi2d")
     scenario: str = Field(default="step 1 µm (reference)", max_length=80)
+    plant: PlantSpec = Field(default_factory=PlantSpec, description="a model (stage or tf): the view simulates it")
+    params: dict[str, float | bool | str] | None = Field(
+        default=None,
+        max_length=32,
+        description="preset parameters by name, as for a controller's `params`; null: the paper's defaults",
+    )
