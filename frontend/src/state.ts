@@ -67,7 +67,7 @@ export const DEFAULT_SCENARIO: Readonly<ScenarioState> = {
   noiseBandHz: [0.5, 30],
   noiseDurationS: 10,
   stepDurationS: 0.1,
-  quantization: false,
+  quantization: true, // the paper's setup: its encoder (PAPER_ENCODER_UM)
   quantizationUm: PAPER_ENCODER_UM,
   measurementNoise: false,
   measurementNoiseUm: 0.01,

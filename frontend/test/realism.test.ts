@@ -11,11 +11,14 @@ const withScenario = (patch: Partial<DesignState["scenario"]>): DesignState =>
   ({ ...defaults, scenario: { ...defaults.scenario, ...patch } });
 
 describe("measurement chain of the time plots", () => {
-  it("is ideal by default, with the paper's 100 nm encoder ready to switch on", () => {
+  it("is the paper's setup by default: its 100 nm encoder on, no added noise", () => {
     expect(PAPER_ENCODER_UM).toBe(0.1);
     expect(defaults.scenario.quantizationUm).toBe(0.1);
-    expect(measurementRequest(defaults)).toEqual({ quantization_um: 0, noise_rms_um: 0, noise_seed: 1 });
-    expect(measurementCaption(defaults.scenario)).toBe("encoder quantisation off, noise off");
+    expect(measurementRequest(defaults)).toEqual({ quantization_um: 0.1, noise_rms_um: 0, noise_seed: 1 });
+    expect(measurementCaption(defaults.scenario)).toBe("encoder 100 nm, noise off");
+    const ideal = withScenario({ quantization: false });
+    expect(measurementRequest(ideal)).toEqual({ quantization_um: 0, noise_rms_um: 0, noise_seed: 1 });
+    expect(measurementCaption(ideal.scenario)).toBe("encoder quantisation off, noise off");
   });
 
   it("switched on, goes into the simulate request and the caption", () => {
@@ -35,7 +38,7 @@ describe("measurement chain of the time plots", () => {
     expect(problems).toEqual([]);
     expect(decoded.scenario).toEqual(design.scenario);
     const old = decodeDesign("#v=1&sine_hz=20", defaults, spec).design; // a link from before the switches
-    expect(old.scenario.quantization).toBe(false);
+    expect(old.scenario.quantization).toBe(true); // the defaults
     expect(old.scenario.sineYRange).toBe("steady");
   });
 

@@ -211,7 +211,7 @@ describe("controls", () => {
     });
   });
 
-  test("switching encoder quantisation on changes the simulate request and the time plots' caption", async () => {
+  test("encoder quantisation (on by default, the paper's setup) switched off changes the simulate request and the time plots' caption", async () => {
     await withPage(async ({ page, problems }) => {
       const bodies = [];
       page.on("request", (request) => {
@@ -223,22 +223,22 @@ describe("controls", () => {
       }));
       await openApp(page);
       const caption = page.locator("[data-time-caption=sine]");
-      assert.match(await caption.innerText(), /^encoder quantisation off, noise off; y-range: steady state/);
-      assert.ok(bodies.length > 0 && bodies.every((body) => body.quantization_um === 0 && body.noise_rms_um === 0));
+      assert.match(await caption.innerText(), /^encoder 100 nm, noise off; y-range: steady state/);
+      assert.ok(bodies.length > 0 && bodies.every((body) => body.quantization_um === 0.1 && body.noise_rms_um === 0));
       const range = (await page.locator("[data-chart=sine-error]").getAttribute("data-y-range")).split(",").map(Number);
       assert.ok(range.length === 2 && range[0] < 0 && range[1] > 0, `steady-state range ${range}`);
 
+      await page.locator("[data-chart=sine-error]").screenshot({ path: path.join(SCREENSHOT_DIR, "sine-quantised.png") });
       const sent = bodies.length;
-      await page.locator("input[data-scenario=quantization]").check();
+      await page.locator("input[data-scenario=quantization]").uncheck();
       await page.waitForFunction(() => document.querySelector("[data-time-caption=sine]").textContent
-        .startsWith("encoder 100 nm, noise off"));
+        .startsWith("encoder quantisation off, noise off"));
       await waitForDrawn(page, ["step", "sine", "noise"]);
       const after = bodies.slice(sent);
       assert.ok(after.length >= 3, `${after.length} simulations after the switch`);
-      assert.ok(after.every((body) => body.quantization_um === 0.1), JSON.stringify(after.map((b) => b.quantization_um)));
-      assert.match(await page.locator("[data-time-caption=step]").innerText(), /^encoder 100 nm, noise off$/);
-      assert.match(await page.evaluate(() => location.hash), /quant=1&quant_um=0.1/);
-      await page.locator("[data-chart=sine-error]").screenshot({ path: path.join(SCREENSHOT_DIR, "sine-quantised.png") });
+      assert.ok(after.every((body) => body.quantization_um === 0), JSON.stringify(after.map((b) => b.quantization_um)));
+      assert.match(await page.locator("[data-time-caption=step]").innerText(), /^encoder quantisation off, noise off$/);
+      assert.match(await page.evaluate(() => location.hash), /quant=0&quant_um=0.1/);
       assert.deepEqual(problems, []);
     });
   });
