@@ -15,7 +15,8 @@ export const CHECK_HARMONICS = 9;
 /** The most frequencies one check may ask for (each is a simulation of every controller). */
 export const MAX_CHECK_FREQS = 12;
 
-/** Parse an editable list like "5, 20 50;150" (Hz): positive finite numbers, at most MAX_CHECK_FREQS. */
+/** Parse an editable list like "5, 20 50;150" (Hz): positive finite numbers, at most MAX_CHECK_FREQS; ascending
+ * without repeats, as the route takes them. */
 export function parseFrequencyList(text: string): { values: number[] } | { error: string } {
   const items = text.split(/[\s,;]+/).filter((item) => item !== "");
   if (items.length === 0) return { error: "enter at least one frequency (Hz)" };
@@ -26,7 +27,7 @@ export function parseFrequencyList(text: string): { values: number[] } | { error
     if (!values.includes(value)) values.push(value);
   }
   if (values.length > MAX_CHECK_FREQS) return { error: `at most ${MAX_CHECK_FREQS} frequencies per check` };
-  return { values };
+  return { values: values.sort((a, b) => a - b) };
 }
 
 export const formatFrequencyList = (values: readonly number[]): string => values.join(", ");

@@ -29,6 +29,7 @@ describe("frequency list of the check", () => {
   it("accepts commas, spaces and semicolons and drops repeats", () => {
     expect(parseFrequencyList("150, 300")).toEqual({ values: [150, 300] });
     expect(parseFrequencyList(" 5 20;50,,150 150 ")).toEqual({ values: [5, 20, 50, 150] });
+    expect(parseFrequencyList("300 5 150 5")).toEqual({ values: [5, 150, 300] }); // as the route takes them
   });
 
   it("refuses empty lists, non-numbers, non-positive values and too many frequencies", () => {

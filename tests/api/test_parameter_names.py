@@ -64,3 +64,28 @@ def test_a_hostile_controller_name_is_exported_as_comment_text(client):
     header = r.json()["files"]["ctl.h"]
     first_comment = header[: header.index("*/")]
     assert "int evil" in first_comment  # the name stays inside the file's first comment
+
+
+@pytest.mark.parametrize("path", ["/api/analyze", "/api/closed_loop_check"])
+@pytest.mark.parametrize("freq_hz", [[150.0, 5.0], [5.0, 5.0, 20.0]])
+def test_frequencies_are_sorted_and_unique_or_refused(client, path, freq_hz):
+    loc, msg = _loc_and_msg(client.post(path, json={"controllers": [{"preset": "pid"}], "freq_hz": freq_hz}))
+    assert loc == ["body", "freq_hz"] and "strictly increasing" in msg
+
+
+@pytest.mark.parametrize(
+    ("body", "loc"),
+    [
+        ({"freq_hz": ["10"]}, ["body", "freq_hz", 0]),
+        ({"freq_hz": [True]}, ["body", "freq_hz", 0]),
+        ({"freq_hz": [10.0], "harmonics": "9"}, ["body", "harmonics"]),
+        ({"freq_hz": [10.0], "margins": "yes"}, ["body", "margins"]),
+        (
+            {"freq_hz": [10.0], "controllers": [{"preset": "pid", "normalize": "maybe"}]},
+            ["body", "controllers", 0, "normalize"],
+        ),
+    ],
+)
+def test_numbers_and_booleans_are_not_coerced(client, body, loc):
+    got, _ = _loc_and_msg(client.post("/api/analyze", json={"controllers": [{"preset": "pid"}]} | body))
+    assert got == loc

@@ -4,9 +4,9 @@ import numpy as np
 
 
 def test_closed_loop_check_route(client):
-    r = client.post("/api/closed_loop_check", json={"controllers": [{"preset": "picid"}], "freq_hz": [150.0, 5.0]})
+    r = client.post("/api/closed_loop_check", json={"controllers": [{"preset": "picid"}], "freq_hz": [5.0, 150.0]})
     assert r.status_code == 200
-    p150, p5 = r.json()["results"][0]["points"]
+    p5, p150 = r.json()["results"][0]["points"]
     assert abs(p150["deviation_db"]) < 1 and p150["resets_as_assumed"] is True
     assert p5["resets_as_assumed"] is False and p5["resets_per_period"] > 2.5
     frd = {"kind": "frd", "freq_hz": [1, 2], "re": [1, 1], "im": [0, 0]}

@@ -6,10 +6,11 @@ errors, re-raised as :class:`FieldError` with the path of the offending field.
 
 from __future__ import annotations
 
+import itertools
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
 from ...core import blocks as core_blocks
 from ...core.controller import Controller
@@ -25,12 +26,23 @@ MAX_STATES = 40
 MAX_BLOCK_DEPTH = 12
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
+StrictFinite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
 PresetId = Literal["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"]
 Gamma = Annotated[float, Field(gt=-1.0, le=1.0, allow_inf_nan=False, description="reset value (0 = full reset)")]
 
 
+def _increasing(freq_hz: list[float] | None) -> list[float] | None:
+    """A frequency list is sorted and has no repeats (each point of an answer is one frequency)."""
+    if freq_hz is not None and any(b <= a for a, b in itertools.pairwise(freq_hz)):
+        raise ValueError("freq_hz must be strictly increasing (sorted, no repeats)")
+    return freq_hz
+
+
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    """No unknown fields, no non-finite numbers, no coercion: a number is a JSON number (not a string or a
+    boolean), a boolean a JSON boolean, an integer a JSON integer."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
 
 class TFSpec(Strict):
@@ -194,9 +206,11 @@ def _odd_harmonics(n: int) -> int:
 class AnalyzeRequest(Strict):
     plant: PlantSpec = Field(default_factory=PlantSpec)
     controllers: list[ControllerSpec] = Field(min_length=1, max_length=MAX_CONTROLLERS)
-    freq_hz: list[Annotated[float, Field(gt=0, allow_inf_nan=False)]] | None = Field(
-        default=None, min_length=1, max_length=MAX_FREQS
-    )
+    freq_hz: Annotated[
+        list[Annotated[float, Field(gt=0, allow_inf_nan=False)]] | None,
+        Field(default=None, min_length=1, max_length=MAX_FREQS),
+        AfterValidator(_increasing),
+    ]
     grid: GridSpec | None = None
     harmonics: int = Field(default=9, ge=1, le=99, description="highest odd harmonic order")
     closed_loop: bool = Field(default=True, description="include closed_loop / closed_loop_disturbance")
@@ -222,7 +236,7 @@ class ScenarioSpec(Strict):
     freq_hz: Finite = Field(default=10.0, gt=0, le=5e5)
     amplitude: Finite = Field(default=1.0, ge=-1e9, le=1e9)
     rms: Finite = Field(default=1.0, ge=0, le=1e9)
-    band_hz: tuple[Finite, Finite] = (0.5, 30.0)
+    band_hz: Annotated[tuple[StrictFinite, StrictFinite], Field(strict=False)] = (0.5, 30.0)
     duration_s: Finite | None = Field(default=None, gt=0, le=3600)
     seed: int = Field(default=0, ge=0, le=2**32 - 1)
 
@@ -254,7 +268,11 @@ class TableRequest(Strict):
 class ClosedLoopCheckRequest(Strict):
     plant: PlantSpec = Field(default_factory=PlantSpec)
     controllers: list[ControllerSpec] = Field(min_length=1, max_length=MAX_CONTROLLERS)
-    freq_hz: list[Annotated[float, Field(ge=0.1, le=2000.0, allow_inf_nan=False)]] = Field(min_length=1, max_length=200)
+    freq_hz: Annotated[
+        list[Annotated[float, Field(ge=0.1, le=2000.0, allow_inf_nan=False)]],
+        Field(min_length=1, max_length=200),
+        AfterValidator(_increasing),
+    ]
     harmonics: int = Field(default=9, ge=1, le=99)
     target: Literal["reference", "disturbance"] = "reference"
 
@@ -282,7 +300,7 @@ class TuneRequest(Strict):
     params: dict[str, float | bool] | None = None
     pm_floor_deg: Finite = Field(default=25.0, gt=0, lt=90, description="phase-margin floor (°), in (0°, 90°)")
     rms: Finite = Field(default=0.01, gt=0, le=1e3)
-    band_hz: tuple[Finite, Finite] = (0.5, 30.0)
+    band_hz: Annotated[tuple[StrictFinite, StrictFinite], Field(strict=False)] = (0.5, 30.0)
     duration_s: Finite = Field(default=10.0, ge=1.0, le=30.0)
     seed: int = Field(default=0, ge=0, le=2**32 - 1)
     maxiter: int = Field(default=8, ge=1, le=20)
@@ -299,7 +317,7 @@ class ExportRequest(Strict):
 class VizRequest(Strict):
     """What the 3D view animates: two presets with the design's parameters on its plant, on one of its scenarios."""
 
-    controllers: tuple[PresetId, PresetId] = ("pi2d", "cglp_pi2d")
+    controllers: Annotated[tuple[PresetId, PresetId], Field(strict=False)] = ("pi2d", "cglp_pi2d")
     scenario: str = Field(default="step 1 µm (reference)", max_length=80)
     plant: PlantSpec = Field(default_factory=PlantSpec, description="a model (stage or tf): the view simulates it")
     params: dict[str, float | bool | str] | None = Field(
