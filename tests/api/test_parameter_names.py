@@ -89,3 +89,10 @@ def test_frequencies_are_sorted_and_unique_or_refused(client, path, freq_hz):
 def test_numbers_and_booleans_are_not_coerced(client, body, loc):
     got, _ = _loc_and_msg(client.post("/api/analyze", json={"controllers": [{"preset": "pid"}]} | body))
     assert got == loc
+
+
+def test_a_block_diagram_is_limited_in_total_states_like_ss(client):
+    leaf = {"tf": {"num": [1], "den": [1, 1]}}
+    body = {"controllers": [{"blocks": {"series": [{"series": [leaf] * 24}] * 16, "reset": 0}}], "freq_hz": [1.0]}
+    loc, msg = _loc_and_msg(client.post("/api/analyze", json=body))  # 384 states: refused before compiling
+    assert loc == ["body", "controllers", 0, "blocks"] and "384 states, more than 40" in msg

@@ -75,12 +75,23 @@ class BlockSpec(Strict):
             raise ValueError("a block is exactly one of tf, series, parallel, ss")
         if _depth(self) > MAX_BLOCK_DEPTH:
             raise ValueError(f"blocks nest deeper than {MAX_BLOCK_DEPTH} levels")
+        if (n := _states(self)) > MAX_STATES:
+            raise ValueError(f"the block diagram has {n} states, more than {MAX_STATES} (as for ss)")
         return self
 
     def to_core(self) -> core_blocks.Block:
         if self.ss is not None:
             return core_blocks.ss_block(self.ss.A, self.ss.B, self.ss.C, self.ss.D, reset=self.reset, label=self.label)
         return core_blocks.from_dict(self.model_dump(exclude_none=True) | {"reset": self.reset})
+
+
+def _states(b: BlockSpec) -> int:
+    """The states the block diagram compiles to: a transfer function's order, a state space's size, summed."""
+    if b.tf is not None:
+        return max(len(b.tf.num), len(b.tf.den)) - 1
+    if b.ss is not None:
+        return len(b.ss.A)
+    return sum(_states(k) for k in (b.series or []) + (b.parallel or []))
 
 
 def _depth(b: BlockSpec) -> int:
