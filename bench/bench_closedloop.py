@@ -7,10 +7,7 @@ The eight presets × 40 log-spaced frequencies (1 Hz – 1 kHz), unit sine on th
    settling cap and with one 3 s cap for all (``max_settle_s=3``), same process, medians;
 2. the largest deviation of the error peaks from long runs (at f itself: 12 s, max |e| over the last 4 s; 400 s and
    the last 10 s for a controller whose settling cap exceeds 3 s), over the lanes that reached steady state and,
-   separately, over those that did not, with each controller's caps and with 3 s caps;
-3. the cost of the predictions' resets per period in the full analysis: the eight presets' default analyze
-   (1e-3–1e4 Hz, 320 points, n <= 9, margins and closed loops) with ``closedloop.resets_per_period`` and with it
-   replaced by a no-op (as before it existed), alternating, medians.
+   separately, over those that did not, with each controller's caps and with 3 s caps.
 
 Run: .venv/bin/python bench/bench_closedloop.py [--old-runs 3] [--new-runs 5]
 """
@@ -22,7 +19,6 @@ import time
 import numpy as np
 
 from resetlab.core import closedloop, loop, steadystate
-from resetlab.core.analysis import analyze
 from resetlab.core.discrete import discretise_controller, discretise_plant, run_kernel
 from resetlab.core.plants import stage_plant
 from resetlab.core.presets import PRESETS, preset
@@ -56,28 +52,6 @@ def long_peaks(controller, plant, freq_hz, duration_s=12.0, last_s=4.0):
     ref, dist, noise, limit = _scenario_arrays(scs, FS_HZ, 0.0, 0)
     e, _, _, _ = run_kernel([dc] * len(scs), dp, np.arange(len(scs)), ref, dist, noise, 0.0, limit, 0, True, threads=2)
     return np.abs(e[:, -round(last_s * FS_HZ) :]).max(axis=1)
-
-
-def analyze_cost(plant, ctls, runs=15):
-    f = np.logspace(-3, 4, 320)
-    real = closedloop.resets_per_period
-
-    def noop(E, points=None):
-        return np.zeros(E.shape[1])
-
-    for c in ctls:
-        analyze(c, plant, f, 9, True, True)
-    ts = {"without": [], "with": []}
-    for i in range(2 * runs):
-        ff = f * (1 + 1e-9 * (i + 1))  # a new grid each run: no grid-response cache answers it
-        which = "with" if i % 2 else "without"
-        closedloop.resets_per_period = real if which == "with" else noop
-        t = time.perf_counter()
-        for c in ctls:
-            analyze(c, plant, ff, 9, True, True)
-        ts[which].append(time.perf_counter() - t)
-    closedloop.resets_per_period = real
-    return statistics.median(ts["without"]), statistics.median(ts["with"])
 
 
 def main():
@@ -126,9 +100,6 @@ def main():
                     worst_n = max(worst_n, (d, where))
         print(f"  {which}: reached steady state in {n_conv} of {len(ctls) * f.size} lanes; largest |peak deviation|")
         print(f"    vs long runs: converged {worst_c[0]:.4f} dB ({worst_c[1]}), not {worst_n[0]:.4f} dB ({worst_n[1]})")
-    before, after = analyze_cost(plant, ctls)
-    print("8-preset default analyze with closed loops (320 frequencies, n <= 9, margins)")
-    print(f"  without resets_per_period median {before * 1e3:.1f} ms, with {after * 1e3:.1f} ms")
 
 
 if __name__ == "__main__":
