@@ -53,6 +53,7 @@ bench: frontend bench-ui
 	.venv/bin/python bench/bench_describing.py
 	.venv/bin/python bench/bench_simulate.py
 	.venv/bin/python bench/bench_closedloop.py
+	.venv/bin/python bench/bench_analyze.py
 	.venv/bin/python bench/bench_gc.py
 	.venv/bin/python bench/load.py
 
