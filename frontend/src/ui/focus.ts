@@ -6,6 +6,18 @@ import uPlot from "uplot";
 import { freqHzToDisplay, type Curve } from "../numeric";
 import type { FrequencyUnit } from "../state";
 
+/** Run `draw` on the chart's canvas clipped to its plotting area (state saved and restored around it). */
+export function withPlotClip(u: uPlot, draw: (ctx: CanvasRenderingContext2D) => void): void {
+  const ctx = u.ctx;
+  const { left, top, width, height } = u.bbox;
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(left, top, width, height);
+  ctx.clip();
+  draw(ctx);
+  ctx.restore();
+}
+
 /** What a frequency chart hands the focus: its key, its plot, its x (display units) and its curves. */
 export interface FocusedChart {
   readonly key: string;
@@ -194,32 +206,27 @@ export class FrequencyFocus {
   drawGhost(u: uPlot, key: string, ratio: number): void {
     const ghost = this.ghosts?.get(key);
     if (!ghost) return;
-    const ctx = u.ctx;
-    const { left, top, width, height } = u.bbox;
-    ctx.save();
-    ctx.beginPath();
-    ctx.rect(left, top, width, height);
-    ctx.clip();
-    ctx.strokeStyle = GHOST_STROKE;
-    ctx.lineWidth = ratio;
-    ctx.setLineDash(GHOST_DASH_PX.map((d) => d * ratio));
-    const xs = ghost.freqHz.map((f) => u.valToPos(freqHzToDisplay(f, this.units), "x", true));
-    for (const curve of ghost.curves) {
-      ctx.beginPath();
-      let penDown = false;
-      curve.values.forEach((value, i) => {
-        if (value === null) {
-          penDown = false;
-          return;
-        }
-        const y = u.valToPos(value, "y", true);
-        if (penDown) ctx.lineTo(xs[i], y);
-        else ctx.moveTo(xs[i], y);
-        penDown = true;
-      });
-      ctx.stroke();
-    }
-    ctx.restore();
+    withPlotClip(u, (ctx) => {
+      ctx.strokeStyle = GHOST_STROKE;
+      ctx.lineWidth = ratio;
+      ctx.setLineDash(GHOST_DASH_PX.map((d) => d * ratio));
+      const xs = ghost.freqHz.map((f) => u.valToPos(freqHzToDisplay(f, this.units), "x", true));
+      for (const curve of ghost.curves) {
+        ctx.beginPath();
+        let penDown = false;
+        curve.values.forEach((value, i) => {
+          if (value === null) {
+            penDown = false;
+            return;
+          }
+          const y = u.valToPos(value, "y", true);
+          if (penDown) ctx.lineTo(xs[i], y);
+          else ctx.moveTo(xs[i], y);
+          penDown = true;
+        });
+        ctx.stroke();
+      }
+    });
   }
 
   /** Mark a chart's card with the ghost it draws. */

@@ -14,7 +14,7 @@ import type { DesignState } from "../state";
 import type { AnalyzeResponse, PresetController } from "../types";
 import type { LineChart } from "./charts";
 import { el, setAttr, setHidden, setText } from "./dom";
-import { FrequencyFocus } from "./focus";
+import { FrequencyFocus, withPlotClip } from "./focus";
 
 /** One controller's markers: its colour and its margins as drawn. */
 interface Marked {
@@ -201,16 +201,6 @@ interface Label {
   colour: string;
 }
 
-function withPlotClip(u: uPlot, draw: (ctx: CanvasRenderingContext2D) => void): void {
-  const ctx = u.ctx;
-  const { left, top, width, height } = u.bbox;
-  ctx.save();
-  ctx.beginPath();
-  ctx.rect(left, top, width, height);
-  ctx.clip();
-  draw(ctx);
-  ctx.restore();
-}
 
 function segment(ctx: CanvasRenderingContext2D, x: number, y0: number, y1: number, colour: string, ratio: number): void {
   ctx.strokeStyle = colour;
