@@ -96,3 +96,17 @@ def test_a_block_diagram_is_limited_in_total_states_like_ss(client):
     body = {"controllers": [{"blocks": {"series": [{"series": [leaf] * 24}] * 16, "reset": 0}}], "freq_hz": [1.0]}
     loc, msg = _loc_and_msg(client.post("/api/analyze", json=body))  # 384 states: refused before compiling
     assert loc == ["body", "controllers", 0, "blocks"] and "384 states, more than 40" in msg
+
+
+@pytest.mark.parametrize(
+    ("body", "loc"),
+    [
+        ({"params": {"w_r_rad_s": -5.0}}, ["body", "params", "w_r_rad_s"]),
+        ({"params": {"preset_id": 1.0}}, ["body", "params", "preset_id"]),
+        ({"plant": {"kind": "frd", "freq_hz": [1, 2], "re": [1, 1], "im": [0, 0]}}, ["body", "plant"]),
+    ],
+)
+def test_bad_tune_requests_are_refused_before_a_job_starts(client, body, loc):
+    r = client.post("/api/tune", json=body)
+    got, _ = _loc_and_msg(r)
+    assert got == loc

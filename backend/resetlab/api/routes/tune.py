@@ -6,6 +6,7 @@ from __future__ import annotations
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse, Response
 
+from ..compute import checked_params, model_plant
 from ..deps import JobsDep
 from ..errors import refusal
 from ..jobs import Busy, TuneJobs
@@ -18,7 +19,10 @@ router = APIRouter(tags=["tune"])
 
 @router.post("/api/tune", status_code=202, responses=answers(TuneStarted, *BODY_REFUSALS, 429, status=202))
 def tune(req: TuneRequest, jobs: JobsDep) -> Response:
-    """Start a tuning job; poll it at ``poll``. A 429 while too many jobs are running."""
+    """Start a tuning job; poll it at ``poll``. Its parameters and plant are checked first (a 422, not a job that
+    fails later); a 429 while too many jobs are running."""
+    checked_params(req.params)
+    model_plant(req.plant, "tuning simulates the loop")
     try:
         job_id = jobs.start(req)
     except Busy:
