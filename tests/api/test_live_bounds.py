@@ -2,8 +2,11 @@
 by the WebSocket server, a client that does not read closed with 1008, and pages of another origin refused."""
 
 import asyncio
+import base64
 import json
+import os
 import socket
+import struct
 import threading
 import time
 from collections.abc import Iterator
@@ -37,14 +40,28 @@ def server_url() -> Iterator[str]:
 
 
 def test_a_message_over_the_limit_is_refused_by_the_server_itself(server_url):
-    async def run():
-        async with websockets.connect(server_url, max_size=None) as ws:
-            await ws.send("x" * (live.MAX_BODY_BYTES + 1))
-            with pytest.raises(websockets.ConnectionClosed) as closed:
-                await asyncio.wait_for(ws.recv(), 10)
-            return closed.value.rcvd.code if closed.value.rcvd else None
-
-    assert asyncio.run(run()) == 1009  # message too big: the frame is not read whole
+    # a raw client: the handshake, then only the header of a text frame declaring one byte over the limit. The
+    # server answers with a close frame 1009 (message too big) without waiting for the payload.
+    host, port = server_url.removeprefix("ws://").split("/")[0].split(":")
+    key = base64.b64encode(os.urandom(16)).decode()
+    with socket.create_connection((host, int(port)), timeout=10) as sock:
+        sock.sendall(
+            f"GET /api/live HTTP/1.1\r\nHost: {host}:{port}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+            f"Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n\r\n".encode()
+        )
+        response = b""
+        while b"\r\n\r\n" not in response:
+            response += sock.recv(4096)
+        head, _, rest = response.partition(b"\r\n\r\n")
+        assert head.startswith(b"HTTP/1.1 101"), head
+        sock.sendall(bytes([0x81, 0x80 | 127]) + struct.pack(">Q", live.MAX_BODY_BYTES + 1) + os.urandom(4))
+        frame = rest
+        while len(frame) < 4:
+            chunk = sock.recv(4096)
+            assert chunk, "the server closed without a close frame"
+            frame += chunk
+    assert frame[0] == 0x88  # a close frame
+    assert struct.unpack(">H", frame[2:4])[0] == 1009
 
 
 def test_a_client_that_does_not_read_is_closed(server_url, monkeypatch):
