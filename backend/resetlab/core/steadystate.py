@@ -176,10 +176,8 @@ def sine_steady_state(
     p0 = np.array([periods[i][1] for i in lane_f], np.int64)
     if max_settle_s is None:
         caps_s = [settle_cap_s(s, plant) for s in systems]
-    elif np.ndim(max_settle_s) == 0:
-        caps_s = [float(max_settle_s)] * len(systems)  # type: ignore[arg-type]
     else:
-        caps_s = [float(c) for c in max_settle_s]  # type: ignore[union-attr]
+        caps_s = np.broadcast_to(np.asarray(max_settle_s, float), (len(systems),)).tolist()
     cap = np.array(
         [_cap_samples(float(freq_hz[i]), fs_hz, caps_s[c]) for c, i in zip(lane_c, lane_f, strict=True)],
         np.int64,
