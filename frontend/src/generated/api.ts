@@ -223,7 +223,8 @@ export interface paths {
         put?: never;
         /**
          * Tune
-         * @description Start a tuning job; poll it at ``poll``. A 429 while too many jobs are running.
+         * @description Start a tuning job; poll it at ``poll``. Its parameters and plant are checked first (a 422, not a job that
+         *     fails later); a 429 while too many jobs are running.
          */
         post: operations["tune_api_tune_post"];
         delete?: never;
