@@ -40,14 +40,16 @@ def test_cancel_stops_a_running_job_and_leaves_a_finished_one():
 
 
 def test_running_jobs_are_bounded_and_polled_as_snapshots():
-    jobs = TuneJobs(max_seconds=0.0)  # each stops at its first progress report
-    started = [jobs.start(QUICK) for _ in range(TuneJobs.MAX_RUNNING)]
+    jobs = TuneJobs()
+    long = TuneRequest(maxiter=20, popsize=15, duration_s=1.0)  # runs for minutes unless cancelled
+    started = [jobs.start(long) for _ in range(TuneJobs.MAX_RUNNING)]
     with pytest.raises(Busy):
         jobs.start(QUICK)
     snapshot = jobs.get(started[0])
     assert snapshot is not None and snapshot is not jobs.jobs[started[0]]
     for job_id in started:
-        _finished(jobs, job_id)
+        cancelled = jobs.cancel(job_id)
+        assert cancelled is not None and cancelled["status"] == "cancelled"
     assert jobs.get("nope") is None
     _finished(jobs, jobs.start(QUICK))  # room again
 
