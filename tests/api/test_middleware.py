@@ -47,3 +47,20 @@ def test_identical_analyses_are_answered_from_memory(new_client):
             == 422
         )
     assert counted.calls == 2 + 2
+
+
+def test_the_caches_share_one_byte_budget():
+    from resetlab.api import compute
+    from resetlab.api.middleware import ResponseCache
+    from resetlab.core import describing, simulate
+    from resetlab.core.cache import CACHE_BYTES
+
+    caches = [
+        ResponseCache(None).cache,  # type: ignore[arg-type]
+        compute._ANALYSES,
+        compute._CONTROLLERS,
+        describing._DECOMPOSITIONS_BY_CONTENT,
+        describing._RESPONSES_BY_CONTENT,
+        simulate._HIDDEN_BASES,
+    ]
+    assert sum(c.max_bytes for c in caches) == CACHE_BYTES

@@ -5,7 +5,9 @@ import gc
 import threading
 import weakref
 
-from resetlab.core.cache import LRU, PerObject
+import numpy as np
+
+from resetlab.core.cache import CACHE_BYTES, LRU, PerObject, approx_bytes
 
 
 def test_lru_evicts_the_least_recently_used():
@@ -96,3 +98,24 @@ def test_per_object_race_shares_the_first_value_stored():
     for t in threads:
         t.join()
     assert len(got) == 2 and got[0] is got[1] is memo.get(a)
+
+
+def test_lru_is_bounded_by_bytes_too():
+    c = LRU(100, share=2000 / CACHE_BYTES)  # 2000 bytes
+    one = approx_bytes(np.zeros(100))  # 800 bytes of data and the array's header
+    assert 800 < one < 1000
+    for k in range(5):
+        c.put(k, np.zeros(100))
+    assert list(c.data) == [3, 4] and c.bytes == 2 * one  # the oldest went first, within 2000 bytes
+    c.put(4, np.zeros(10))  # replacing a value re-weighs it
+    assert c.bytes == one + approx_bytes(np.zeros(10))
+    c.put("big", np.zeros(1000))  # larger than the whole share: not kept, nothing evicted for it
+    assert c.get("big") is None and list(c.data) == [3, 4]
+    c.clear()
+    assert c.bytes == 0 and not c.data
+
+
+def test_approx_bytes_counts_parts_once():
+    a = np.zeros(1000)
+    assert approx_bytes([a, a]) < approx_bytes([a, np.zeros(1000)])  # a shared array counted once
+    assert approx_bytes({"x": a, "y": b"z" * 1000}) > 9000

@@ -64,7 +64,7 @@ def controller(spec: ControllerSpec, index: int) -> Controller:
 
 # Analyses are pure functions of (compiled controller, normalisation, plant, grid, harmonics): while a user drags
 # one parameter, the controllers it does not enter are served from here.
-_ANALYSES = LRU(512)
+_ANALYSES = LRU(512, share=3 / 8)
 
 
 def _analysis_key(c: Controller, plant_key: str, f: np.ndarray, harmonics: int, *flags: bool) -> tuple[Any, ...]:

@@ -77,7 +77,7 @@ class ResponseCache:
     """
 
     def __init__(self, app: ASGIApp, paths: Iterable[str] = ("/api/analyze",), size: int = 64):
-        self.app, self.paths, self.cache = app, set(paths), LRU(size)
+        self.app, self.paths, self.cache = app, set(paths), LRU(size, share=3 / 8)
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http" or scope["method"] != "POST" or scope["path"] not in self.paths:

@@ -1,8 +1,8 @@
 """The two caches of ResetLab: by content (:class:`LRU`) and by object (:class:`PerObject`).
 
 - :class:`LRU` maps a hashable key (e.g. a system's :attr:`~resetlab.core.blocks.ResetStateSpace.content_key`) to a
-  value, keeping the ``size`` most recently used: two equal systems compiled apart share what is stored under their
-  content, and the oldest entries go first.
+  value, keeping the most recently used within ``size`` entries and its share of :data:`CACHE_BYTES`: two equal
+  systems compiled apart share what is stored under their content, and the oldest entries go first.
 - :class:`PerObject` keeps a value derived from one live object (keyed by identity, :class:`weakref.WeakKeyDictionary`)
   and drops it with the object: what is derived from an immutable system is computed once per system.
 
@@ -11,23 +11,55 @@ Both are thread-safe: the API evaluates requests on worker threads.
 
 from __future__ import annotations
 
+import sys
 import threading
 import weakref
 from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from typing import Any, Generic, TypeVar
 
+import numpy as np
+
 K = TypeVar("K")
 V = TypeVar("V")
 
+#: The memory all of the server's caches may hold together; each :class:`LRU` takes a share of it (``share``): the
+#: response cache of identical POSTs and the analyses 3/8 each, the compiled controllers, the decompositions and
+#: grid responses of the describing functions and the simulations' hidden-state bases 1/16 each.
+CACHE_BYTES = 512 * 1024 * 1024
+
+
+def approx_bytes(value: Any, _seen: set[int] | None = None) -> int:
+    """The memory ``value`` holds, roughly: arrays by ``nbytes``, bytes by length, containers, dataclasses and
+    objects by their parts (each object counted once), anything else by ``sys.getsizeof``."""
+    seen = _seen if _seen is not None else set()
+    if id(value) in seen:
+        return 0
+    seen.add(id(value))
+    if isinstance(value, np.ndarray):
+        return value.nbytes + 112
+    if isinstance(value, bytes | bytearray | str):
+        return sys.getsizeof(value)
+    if isinstance(value, dict):
+        return sys.getsizeof(value) + sum(approx_bytes(k, seen) + approx_bytes(v, seen) for k, v in value.items())
+    if isinstance(value, list | tuple | set | frozenset):
+        return sys.getsizeof(value) + sum(approx_bytes(v, seen) for v in value)
+    parts = getattr(value, "__dict__", None)
+    if parts is not None:
+        return sys.getsizeof(value) + approx_bytes(parts, seen)
+    return sys.getsizeof(value)
+
 
 class LRU:
-    """A map of at most ``size`` entries; :meth:`get` and :meth:`put` make an entry the most recent, and a
-    :meth:`put` beyond ``size`` evicts the least recently used."""
+    """A map of at most ``size`` entries holding at most ``share`` × :data:`CACHE_BYTES` (:func:`approx_bytes` of
+    the values); :meth:`get` and :meth:`put` make an entry the most recent, and a :meth:`put` beyond either bound
+    evicts the least recently used (a value larger than the whole share is not kept)."""
 
-    def __init__(self, size: int):
-        self.size = size
+    def __init__(self, size: int, share: float = 1 / 16):
+        self.size, self.max_bytes = size, int(share * CACHE_BYTES)
         self.data: OrderedDict[Hashable, Any] = OrderedDict()
+        self.weights: dict[Hashable, int] = {}
+        self.bytes = 0
         self.lock = threading.Lock()
 
     def get(self, key: Hashable) -> Any:
@@ -39,15 +71,26 @@ class LRU:
         return None
 
     def put(self, key: Hashable, value: Any) -> None:
+        weight = approx_bytes(value)
         with self.lock:
-            self.data[key] = value
-            self.data.move_to_end(key)
-            while len(self.data) > self.size:
-                self.data.popitem(last=False)
+            self._drop(key)
+            if weight > self.max_bytes:
+                return
+            self.data[key], self.weights[key] = value, weight
+            self.bytes += weight
+            while len(self.data) > self.size or self.bytes > self.max_bytes:
+                self._drop(next(iter(self.data)))
+
+    def _drop(self, key: Hashable) -> None:
+        if key in self.data:
+            del self.data[key]
+            self.bytes -= self.weights.pop(key)
 
     def clear(self) -> None:
         with self.lock:
             self.data.clear()
+            self.weights.clear()
+            self.bytes = 0
 
 
 class PerObject(Generic[K, V]):
