@@ -26,6 +26,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -58,90 +59,90 @@ class ClosedLoop:
             return 20 * np.log10(self.pseudo_sensitivity)
 
 
-def _angles(E: np.ndarray, points: int | None) -> np.ndarray:
-    """θ_k = (k + 1/2) 2π/points, k < points (default max(256, 16 × the highest order))."""
-    points = int(points or max(256, 16 * (2 * E.shape[0] - 1)))
+def _angles(points: int) -> np.ndarray:
+    """θ_k = (k + 1/2) 2π/points, k < points."""
     return (np.arange(points) + 0.5) * (2 * np.pi / points)
 
 
 @functools.lru_cache(maxsize=32)
 def _sin_cos(orders: int, points: int) -> tuple[np.ndarray, np.ndarray]:
     """sin nθ_k and cos nθ_k, (orders, points), for n = 1, 3, 5, ... and the angles of :func:`_angles`."""
-    theta = (np.arange(points) + 0.5) * (2 * np.pi / points)
-    nt = np.arange(1, 2 * orders, 2)[:, None] * theta[None, :]
+    nt = np.arange(1, 2 * orders, 2)[:, None] * _angles(points)[None, :]
     return np.sin(nt), np.cos(nt)
 
 
-def _error_at(E: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """e(θ_k) = sum_n Im(E_n e^{jnθ_k}) = sum_n (Re E_n sin nθ_k + Im E_n cos nθ_k) at the angles of :func:`_angles`
-    (``theta``): two real products (F, orders) @ (orders, points). E: (orders, F), n = 1, 3, 5, ..."""
-    sin, cos = _sin_cos(E.shape[0], theta.size)
-    return E.real.T @ sin + E.imag.T @ cos
+class _Sampled(NamedTuple):
+    """The predicted error e(θ) = sum_n Im(E_n e^{jnθ}) sampled once for the peak and the reset count."""
+
+    E: np.ndarray  # (orders, F), non-finite values as 0
+    rows: np.ndarray  # the frequencies whose prediction has harmonics (none for a linear controller)
+    theta: np.ndarray  # the angles of :func:`_angles`
+    e: np.ndarray  # e(θ_k) at those frequencies, (rows, points)
 
 
-def _with_harmonics(E: np.ndarray) -> np.ndarray:
-    """The frequencies (columns of E) whose prediction has harmonics (none for a linear controller)."""
-    return np.flatnonzero(np.any(E[1:] != 0, axis=0))
-
-
-def peak_and_resets(E: np.ndarray, points: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`peak_of_harmonics` and :func:`resets_per_period` from one sampling of e(θ)."""
+def _sample(E: np.ndarray, points: int | None) -> _Sampled:
+    """e at ``points`` angles (default max(256, 16 × the highest order)) for the frequencies with harmonics:
+    sum_n (Re E_n sin nθ_k + Im E_n cos nθ_k), two real products (F, orders) @ (orders, points)."""
     E = np.nan_to_num(E)
-    rows = _with_harmonics(E)
-    theta = _angles(E, points)
-    e = _error_at(E[:, rows], theta) if rows.size else None
-    return peak_of_harmonics(E, points, sampled=e), resets_per_period(E, points, sampled=e)
-
-
-def peak_of_harmonics(
-    E: np.ndarray, points: int | None = None, newton: int = 4, sampled: np.ndarray | None = None
-) -> np.ndarray:
-    """max over θ of |e(θ)|, e(θ) = sum_n Im(E_n e^{jnθ}); E has shape (orders, F) for n = 1, 3, 5, ...
-
-    |E_1| where there are no harmonics; else the largest |e| of the sampled angles (:func:`_angles`), refined by
-    ``newton`` Newton steps on e'(θ) = 0 (e' = Re sum n E_n e^{jnθ}, e'' = -Im sum n² E_n e^{jnθ}), each step within
-    one sample spacing, keeping the sampled value where a step would lower it. ``sampled``: e at those angles for
-    the frequencies with harmonics, when already computed.
-    """
-    E = np.nan_to_num(E)
-    out = np.abs(E[0])
-    rows = _with_harmonics(E)
-    if not rows.size:
-        return out
-    theta = _angles(E, points)
+    points = int(points or max(256, 16 * (2 * E.shape[0] - 1)))
+    rows = np.flatnonzero(np.any(E[1:] != 0, axis=0))
+    sin, cos = _sin_cos(E.shape[0], points)
     Er = E[:, rows]
-    e = _error_at(Er, theta) if sampled is None else sampled
-    best = np.abs(e).argmax(axis=1)
-    peak = np.abs(e[np.arange(rows.size), best])
-    th = theta[best]
-    n = np.arange(1, 2 * E.shape[0], 2)[:, None]
-    spacing = theta[1] - theta[0]
+    return _Sampled(E, rows, _angles(points), Er.real.T @ sin + Er.imag.T @ cos)
+
+
+def _peak(s: _Sampled, newton: int) -> np.ndarray:
+    out = np.abs(s.E[0])
+    if not s.rows.size:
+        return out
+    Er = s.E[:, s.rows]
+    best = np.abs(s.e).argmax(axis=1)
+    peak = np.abs(s.e[np.arange(s.rows.size), best])
+    th = s.theta[best]
+    n = np.arange(1, 2 * s.E.shape[0], 2)[:, None]
+    spacing = s.theta[1] - s.theta[0]
     for _ in range(newton):
         z = Er * np.exp(1j * n * th[None, :])
         d1, d2 = (n * z).sum(axis=0).real, -(n * n * z).sum(axis=0).imag
         with np.errstate(divide="ignore", invalid="ignore"):
             th = th - np.clip(np.where(d2 != 0, d1 / d2, 0.0), -spacing, spacing)
     refined = np.abs((Er * np.exp(1j * n * th[None, :])).sum(axis=0).imag)
-    out[rows] = np.maximum(peak, refined)
+    out[s.rows] = np.maximum(peak, refined)
     return out
 
 
-def resets_per_period(E: np.ndarray, points: int | None = None, sampled: np.ndarray | None = None) -> np.ndarray:
+def _resets(s: _Sampled) -> np.ndarray:
+    out = np.where(s.E[0] != 0, 2.0, 0.0)  # a pure sine: 2; nothing: 0
+    if s.rows.size:
+        neg = np.signbit(s.e)
+        out[s.rows] = np.count_nonzero(neg[:, 1:] != neg[:, :-1], axis=1) + (neg[:, 0] != neg[:, -1])
+    return out
+
+
+def peak_of_harmonics(E: np.ndarray, points: int | None = None, newton: int = 4) -> np.ndarray:
+    """max over θ of |e(θ)|, e(θ) = sum_n Im(E_n e^{jnθ}); E has shape (orders, F) for n = 1, 3, 5, ...
+
+    |E_1| where there are no harmonics; else the largest |e| of the sampled angles (:func:`_sample`), refined by
+    ``newton`` Newton steps on e'(θ) = 0 (e' = Re sum n E_n e^{jnθ}, e'' = -Im sum n² E_n e^{jnθ}), each step within
+    one sample spacing, keeping the sampled value where a step would lower it.
+    """
+    return _peak(_sample(E, points), newton)
+
+
+def resets_per_period(E: np.ndarray, points: int | None = None) -> np.ndarray:
     """Zero crossings per period of e(θ) = sum_n Im(E_n e^{jnθ}); E has shape (orders, F) for n = 1, 3, 5, ...
 
     The resets a reset element triggered by e would make if e were the predicted signal: sign changes of e over
-    the angles of :func:`_angles` (cyclic; by default 14 angles or more between crossings on average), the count
-    the TU Delft ResetScope calls nrResets. A pure sine gives 2; 0 where e vanishes (or is not finite). ``sampled``:
-    e at those angles for the frequencies with harmonics, when already computed.
+    the angles of :func:`_sample` (cyclic; by default 14 angles or more between crossings on average), the count
+    the TU Delft ResetScope calls nrResets. A pure sine gives 2; 0 where e vanishes (or is not finite).
     """
-    E = np.nan_to_num(E)
-    out = np.where(E[0] != 0, 2.0, 0.0)  # a pure sine: 2; nothing: 0
-    rows = _with_harmonics(E)
-    if rows.size:
-        neg = np.signbit(_error_at(E[:, rows], _angles(E, points)) if sampled is None else sampled)
-        crossings = np.count_nonzero(neg[:, 1:] != neg[:, :-1], axis=1) + (neg[:, 0] != neg[:, -1])
-        out[rows] = crossings
-    return out
+    return _resets(_sample(E, points))
+
+
+def peak_and_resets(E: np.ndarray, points: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`peak_of_harmonics` and :func:`resets_per_period` from one sampling of e(θ)."""
+    s = _sample(E, points)
+    return _peak(s, 4), _resets(s)
 
 
 def closed_loop(

@@ -104,7 +104,7 @@ PARAMS_DESCRIPTION = (
     + ", ".join(f"`{k}`" for k in BANDPASS_REALISATIONS)
     + f" (default `{BANDPASS_REALISATION_DEFAULT}`): the states of the band-pass factor, see the README"
 )
-#: ``params`` of a request for all presets at once (the table, the CgLp design): checked before any call
+#: ``params`` of a request for all presets at once (the table): checked before any call
 PresetParams = Annotated[dict[str, float | bool | str] | None, Field(default=None, description=PARAMS_DESCRIPTION)]
 
 
