@@ -141,21 +141,22 @@ def test_settle_cap_follows_the_slowest_closed_loop_mode(stage):
 
 @pytest.mark.parametrize("f_hz", [1.0, 2.0, 10.0])
 def test_slow_modes_are_settled_against_a_long_run(stage, f_hz):
-    # C(IbHPF)'s lanes run up to its settle cap (~127 s): the peak within 0.1 dB of a 400 s run (at 3 s: 1.2 dB off)
+    # C(IbHPF)'s slow modes take ~100 s to decay (at 3 s the peak is 1.2 dB off); the extrapolated orbit within
+    # 0.1 dB of a 400 s run, reached in far less simulated time
     c = preset("c_ibhpf")
     st = steadystate.sine_steady_state([loop.scaled_system(c, stage)[0]], stage, [f_hz])[0][0]
     long = _long_run_peak(c, stage, "reference", st.sim_freq_hz, duration_s=400.0, last_s=10.0)
-    assert st.settled_s > 10 * steadystate.MAX_SETTLE_S
+    assert st.converged and st.settled_s < 40.0
     assert abs(20 * np.log10(st.peak / long)) <= 0.1, (f_hz, st.peak, long, st.settled_s)
 
 
 def test_long_phase_budget_stops_every_lane(stage, monkeypatch):
-    monkeypatch.setattr(steadystate, "LONG_BUDGET", 2 * steadystate.LONG_CHUNK * 7**2)  # C(IbHPF): 7 states
+    monkeypatch.setattr(steadystate, "LONG_BUDGET", 2 * 10_000 * 7**2)  # C(IbHPF): 7 states; 1 Hz steps 10⁴
     sys = loop.scaled_system(preset("c_ibhpf"), stage)[0]
     row = steadystate.sine_steady_state([sys], stage, [1.0, 1.3])[0]
-    for st in row:  # each lane's first long chunk spends the budget: both stop there, not converged
+    for st in row:  # each lane's first long step spends the budget: both stop soon after (its cap: 127 s)
         assert st.stable and not st.converged
-        assert st.settled_s <= steadystate.MAX_SETTLE_S + 2 * steadystate.LONG_CHUNK / 1e4
+        assert st.settled_s <= steadystate.MAX_SETTLE_S + 10.0
 
 
 def test_discrete_period():

@@ -27,16 +27,26 @@ and says so (``converged`` False, the smallest ``residual``; its numbers come fr
 lane whose output runs away stops as unstable. The cap (:func:`settle_cap_s`) is SETTLE_TAUS time constants of the
 slowest decaying mode of the closed base-linear loop, within [MAX_SETTLE_S, MAX_SETTLE_LONG_S]: the band-pass family
 (paper eq. 10: ω_b = 2π·0.01 rad/s) carries modes at −ω_b that the linear loop hides (their residues are ~1e-8) but
-its resets excite, so its lanes need about two minutes where the others settle in milliseconds. Past
-MAX_SETTLE_S the lanes run in chunks of LONG_CHUNK samples, and all of them together at most LONG_BUDGET kernel
-operations (a lane-sample costs about (controller states)² + (plant states)² + 16 multiply-adds); then every lane
-still running stops, not converged: a call costs at most its lanes' MAX_SETTLE_S runs plus that.
+its resets excite (C(IbHPF) at 1 Hz: a mode of period ~3 s and time constant ~30 s that no linear analysis shows).
+Past MAX_SETTLE_S all lanes together run at most LONG_BUDGET kernel operations (a lane-sample costs about
+(controller states)² + (plant states)² + 16 multiply-adds); then every lane still running stops, not converged: a
+call costs at most its lanes' MAX_SETTLE_S runs plus that.
 
 A mode of time constant τ that changes the error by δ over one window still holds about δ·τ/T_w of it: the
 window tests pass long before such a mode has decayed (C(IbHPF)'s 1 Hz lane passes the drift test at 55 s, its
 peak 0.5 dB above a 470 s run). So a lane of a controller whose cap exceeds MAX_SETTLE_S (τ = cap/SETTLE_TAUS)
 must also pass the lag test: its peak agrees to LAG_TOL with its peak at least LAG_TAUS·τ earlier (a remaining
-decay of δ then holds at most δ·e^{-1/4}/(1 − e^{-1/4}) ≈ 3.5 δ).
+decay of δ then holds at most δ·e^{-1/4}/(1 − e^{-1/4}) ≈ 3.5 δ), or find its orbit by extrapolation:
+
+Such a lane first runs at a frequency whose period is a whole number n of samples (fs/n, the nearest), so that
+its loop state after each step of whole periods (≥ RRE_WINDOW samples) is one map applied again: affine while the
+samples at which e changes sign stay the same. From RRE_STATES consecutive states, reduced rank extrapolation
+(:func:`_extrapolate`) gives the map's fixed point; where it lies no farther than RRE_MAX_JUMP the lane jumps
+there, and once the extrapolation changes the step's error peak and RMS by at most RRE_TOL the orbit is found:
+C(IbHPF) at 1 Hz in 16 s instead of about 100. A reset lane at a frequency the samples do not repeat then goes on
+at f itself with the input's phase continued (a linear lane is there already), and takes the window tests there;
+one that jumped also takes the lag test again at f, where the drifting reset pattern moves its slow modes a little
+(C(IbHPF) at 14 Hz: 0.07 dB).
 """
 
 from __future__ import annotations
@@ -71,13 +81,18 @@ SETTLE_TAUS = 8.0  # the cap in time constants of the slowest decaying closed-lo
 MIN_DECAY_RAD_S = 1e-6  # slower modes (the loop's hidden integrators) never decay: they do not set the cap
 TOL = 1e-6
 CHUNK = 2000  # samples per kernel call
-LONG_CHUNK = 20_000  # samples per kernel call once every lane has run MAX_SETTLE_S
 LONG_BUDGET = 3_000_000_000  # kernel operations past MAX_SETTLE_S per call (about 2.5 s on two cores)
 DRIFT_WINDOW = 5000  # samples: the window of a reset lane run at f itself
 DRIFT_WINDOWS = 3  # compared (E_1 of consecutive ones) and the peak taken over all: the reset pattern beats slowly
 DRIFT_TOL = 1e-3  # relative change of E_1 between consecutive windows, and a third of it in their peaks
 LAG_TAUS = 0.25  # the lag test's lag in time constants of the slowest mode
 LAG_TOL = 1e-3  # relative change of the peak over that lag
+RRE_STATES = 5  # loop states, one window apart, that a lane of a slow controller extrapolates its orbit from
+RRE_START_S = 0.5  # they are taken from then on
+RRE_WINDOW = 2500  # samples, at least, between them (whole periods)
+RRE_MAX_JUMP = 1.0  # the largest jump (relative to each state's range) taken: farther, the map is not affine there
+RRE_MAX_JUMPS = 8
+RRE_TOL = LAG_TOL / 3  # the largest change of the window's peak and RMS the extrapolation may still predict
 
 
 @dataclass
@@ -139,15 +154,44 @@ def _cap_samples(f_hz: float, fs_hz: float, max_settle_s: float) -> int:
 
 
 def run_samples(f_hz: float, fs_hz: float, max_settle_s: float = MAX_SETTLE_S) -> int:
-    """The most samples a lane at f_hz runs: :func:`_cap_samples` plus the chunk that crosses it."""
-    chunk = LONG_CHUNK if max_settle_s > MAX_SETTLE_S else CHUNK
-    return _cap_samples(f_hz, fs_hz, max_settle_s) + chunk
+    """The most samples a lane at f_hz runs: :func:`_cap_samples` plus the step that crosses it."""
+    n0, _ = discrete_period(f_hz, fs_hz)
+    step = CHUNK if max_settle_s <= MAX_SETTLE_S else max(CHUNK, _drift_window(n0), RRE_WINDOW + round(fs_hz / f_hz))
+    return _cap_samples(f_hz, fs_hz, max_settle_s) + step
 
 
 def _resets(w: np.ndarray) -> int:
     """Sign changes as the kernel counts them (e_k e_{k-1} < 0, or e_k = 0 after a nonzero e_{k-1}); w[0] precedes."""
     a, b = w[1:], w[:-1]
     return int(np.count_nonzero((a * b < 0) | ((a == 0) & (b != 0))))
+
+
+def _state(carry: LoopState, j: int, n: int) -> np.ndarray:
+    """Lane j's loop state as one vector: the controller's n states, the plant's, the last error, the held outputs."""
+    return np.concatenate([carry.xc[j, :n], carry.xp[j], carry.e_prev[j : j + 1], carry.u_tail[j]])
+
+
+def _set_state(carry: LoopState, j: int, n: int, x: np.ndarray) -> None:
+    n_p = carry.xp.shape[1]
+    carry.xc[j, :n], carry.xp[j], carry.e_prev[j] = x[:n], x[n : n + n_p], x[n + n_p]
+    carry.u_tail[j] = x[n + n_p + 1 :]
+
+
+def _extrapolate(X: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """The fixed point of the window map that the states X[0], …, X[q+1] (one window apart) converge to, by
+    reduced rank extrapolation (A. Sidi, Vector Extrapolation Methods with Applications, SIAM 2017):
+    s = Σ γ_k X[k] with γ minimising ‖Σ γ_k ΔX[k]‖, Σ γ_k = 1, k ≤ q (exact when the map is affine with at most q
+    slowly decaying modes, each state weighed by its range over X); the largest |s − X[q+1]| relative to each
+    state's range; and the largest relative change the same extrapolation predicts in the windows' measures Y
+    (rows as X: the error's peak and RMS over the window that ended at each state)."""
+    scale = np.abs(X).max(axis=0)
+    scale = np.maximum(scale, 1e-9 * scale.max() + 1e-300)
+    U = (np.diff(X, axis=0) / scale).T  # D × (q+1)
+    g = np.linalg.lstsq(U[:, :-1] - U[:, -1:], -U[:, -1], rcond=1e-12)[0]
+    gamma = np.append(g, 1.0 - g.sum())
+    s = gamma @ X[:-1]
+    y = gamma @ Y[1:]  # the measure of window k+1 belongs to state k's orbit point
+    return s, float(np.abs((s - X[-1]) / scale).max()), float(np.abs(y / Y[-1] - 1).max())
 
 
 def sine_steady_state(
@@ -238,8 +282,8 @@ def sine_steady_state(
         if ns == [1]:  # the convergence test: e^{-jωmT} over the window, once per lane, times e^{-jωk0T}
             if j not in bases:
                 bases[j] = np.exp(-2j * np.pi * ((fw[j] * np.arange(W)) % 1.0))
-            return [2j * np.mean(w * bases[j]) * np.exp(-2j * np.pi * ((fw[j] * k0) % 1.0))]
-        z = np.exp(-2j * np.pi * ((fw[j] * (k0 + np.arange(W))) % 1.0))
+            return [2j * np.mean(w * bases[j]) * np.exp(-2j * np.pi * ((fw[j] * k0 + phase[j]) % 1.0))]
+        z = np.exp(-2j * np.pi * ((fw[j] * (k0 + np.arange(W)) + phase[j]) % 1.0))
         z2, zn, out = z * z, z.copy(), []
         for n in range(1, max(ns) + 1, 2):  # e^{-jnθ} = z (z^2)^((n-1)/2)
             if n in ns:
@@ -267,87 +311,155 @@ def sine_steady_state(
 
     # one discrete period of each lane's sine, sin(2π P0 m / N0), m < N0, read at k mod N0
     # (one table per frequency, shared by the controllers' lanes)
-    table = np.concatenate([np.sin(2 * np.pi * ((p * np.arange(n)) % n) / n) for n, p in periods])
-    offset = np.concatenate([[0], np.cumsum([n for n, _ in periods])[:-1]])[lane_f]
+    sines = [np.sin(2 * np.pi * ((p * np.arange(n)) % n) / n) for n, p in periods]
     short, long_used = round(MAX_SETTLE_S * fs_hz), 0
     ops = np.array([d.Ad.shape[0] ** 2 for d in dcs], np.int64)[lane_c] + dp.Phi.shape[0] ** 2 + 16
-    while active.size:
-        A = active.size
-        step = LONG_CHUNK if (lag[active] > 0).all() and ran[active].min() >= short else CHUNK
-        long_used += int((np.maximum(0, ran[active] + step - np.maximum(ran[active], short)) * ops[active]).sum())
-        if long_used > LONG_BUDGET:  # this chunk is the last one of every lane
-            cap[active] = np.minimum(cap[active], ran[active] + step)
-        k = ran[active][:, None] + np.arange(step)[None, :]
-        s = table[offset[active][:, None] + k % n0[active][:, None]]
-        drift = ~snapped[active]
-        if drift.any():
-            s[drift] = np.sin(2 * np.pi * ((fw[active][drift][:, None] * k[drift]) % 1.0))
+    n_c = np.array([d.Ad.shape[0] for d in dcs], np.int64)[lane_c]
+    accel = lag > 0  # lanes of slow controllers step by whole windows and jump to the extrapolated orbit
+    # which run at the snapped frequency until their orbit is found (the extrapolation needs a map that repeats),
+    # and then, if theirs is a reset lane at f itself, go on at f with the input's phase continued
+    pre_drift = accel & ~snapped
+    snapped = snapped | pre_drift
+    phase = np.zeros(J)  # cycles added to the input sin(2π f k T) of a lane at f itself
+    orbit = np.zeros(J, bool)  # found at the snapped frequency
+    # their snapped frequency is fs / n for the nearest whole n samples per period, and their steps a few periods
+    pre_n = np.maximum(1, np.rint(fs_hz / np.array([float(freq_hz[i]) for i in lane_f]))).astype(np.int64)
+    stride = win.copy()
+    stride[pre_drift] = pre_n[pre_drift] * -(-RRE_WINDOW // pre_n[pre_drift])
+    pre_sines = {int(n): np.sin(2 * np.pi * np.arange(n) / n) for n in set(pre_n[pre_drift].tolist())}
+    snaps: list[list[tuple[np.ndarray, float, float]]] = [[] for _ in range(J)]  # (state, peak, RMS)
+    jumps = np.zeros(J, np.int64)
+    rre_start = round(RRE_START_S * fs_hz)
+
+    def advance(lanes: np.ndarray, step: int):
+        """Run ``lanes`` ``step`` samples on from their carried state: (e, stats)."""
+        nonlocal long_used
+        long_used += int((np.maximum(0, ran[lanes] + step - np.maximum(ran[lanes], short)) * ops[lanes]).sum())
+        if long_used > LONG_BUDGET:  # this chunk is the last one of these lanes
+            cap[lanes] = np.minimum(cap[lanes], ran[lanes] + step)
+        s = np.empty((lanes.size, step))
+        steps = np.arange(step)
+        for row, j in zip(s, lanes, strict=True):
+            if pre_drift[j]:
+                np.take(pre_sines[int(pre_n[j])], steps + ran[j] % pre_n[j], out=row, mode="wrap")
+            elif snapped[j]:  # one discrete period of the lane's sine, sin(2π P0 m / N0), read at k mod N0
+                np.take(sines[lane_f[j]], steps + ran[j] % n0[j], out=row, mode="wrap")
+            else:  # sin(2π (f k T + phase)) at f itself
+                np.sin(2 * np.pi * (((fw[j] * ran[j] + phase[j]) % 1.0) + fw[j] * steps), out=row)
         zeros = np.zeros_like(s)
         ref, dist = (s, zeros) if target == "reference" else (zeros, s)
-        signals = Signals(np.arange(A, dtype=np.int64), ref, dist, zeros, np.full(A, 1e6))
-        bank = ControllerBank(*(a[lane_c[active]] for a in full))
-        state = carry.rows(active)  # fancy indexing: a copy, written back below
-        state = LoopState(*(np.ascontiguousarray(a) for a in state))
+        signals = Signals(np.arange(lanes.size, dtype=np.int64), ref, dist, zeros, np.full(lanes.size, 1e6))
+        bank = ControllerBank(*(a[lane_c[lanes]] for a in full))
+        state = LoopState(*(np.ascontiguousarray(a) for a in carry.rows(lanes)))  # a copy, written back below
         e, _, _, stats, state = run_bank(bank, dp, signals, 0.0, 0, True, carry=state, threads=threads)
         for a, arr in zip(carry, state, strict=True):
-            a[active] = arr
-        keep = []
-        for i, jj in enumerate(active):
-            j = int(jj)
-            ran[j] += step
-            N0 = int(n0[j])
-            if not stats[i, 4] or stats[i, 3] < step:
-                ran[j] -= step - int(stats[i, 3])
-                finish(j, False, False, float("nan"), 1)
-                continue
-            if not snapped[j]:
-                W = int(win[j])
-                tails[j] = np.concatenate([tails[j], e[i]])[-(DRIFT_WINDOWS * W + 1) :]
-                if tails[j].size < DRIFT_WINDOWS * W + 1:
-                    keep.append(j)
-                    continue
-                e1 = [_project(j, [1], back=b)[0] for b in range(DRIFT_WINDOWS)]
-                t = tails[j]
-                pk = [np.abs(t[t.size - (b + 1) * W : t.size - b * W]).max() for b in range(DRIFT_WINDOWS)]
-                scale, top = abs(e1[0]), max(pk)
-                residual = (
-                    float(
-                        max(
-                            max(abs(a - b) for a, b in itertools.pairwise(e1)) / scale,
-                            3 * (top - min(pk)) / top,  # the peak weighs 3x: it is the slower to settle
-                        )
+            a[lanes] = arr
+        return e, stats
+
+    def orbit_found(j: int) -> bool:
+        """Lane j's slow modes have decayed: the lag test, or (a lane stepping by windows) the extrapolation of its
+        last RRE_STATES states changes the window's error peak and RMS by at most RRE_TOL; if neither, it jumps to
+        the extrapolated state (the tests then start again from there)."""
+        if orbit[j]:
+            return True
+        w = tails[j][-int(stride[j]) :]
+        lagged = lag_passed(j, float(np.abs(w).max()))
+        if lagged or not accel[j] or not snapped[j] or ran[j] < rre_start:
+            return lagged
+        snaps[j] = [*snaps[j], (_state(carry, j, int(n_c[j])), np.abs(w).max(), np.sqrt(np.mean(w * w)))]
+        snaps[j] = snaps[j][-RRE_STATES:]
+        if len(snaps[j]) < RRE_STATES:
+            return False
+        x, jump, change = _extrapolate(np.array([x for x, _, _ in snaps[j]]), np.array([y for _, *y in snaps[j]]))
+        if change <= RRE_TOL:
+            return True
+        if jump <= RRE_MAX_JUMP and jumps[j] < RRE_MAX_JUMPS and ran[j] < cap[j]:
+            _set_state(carry, j, int(n_c[j]), x)
+            jumps[j] += 1
+            snaps[j], tails[j], peaks[j] = [], np.zeros(0), []
+        return False
+
+    def _tested(j: int, e_j: np.ndarray) -> bool:
+        """Append lane j's new samples and test them: True while it runs on (finished lanes are in ``results``)."""
+        N0 = int(n0[j])
+        if pre_drift[j]:
+            tails[j] = e_j
+            if orbit_found(j) or ran[j] >= cap[j] // 2:
+                # at f the reset pattern drifts: a lane whose slow modes were excited (it jumped) may still move
+                pre_drift[j], snapped[j], orbit[j] = False, False, bool(ran[j] < cap[j] // 2 and not jumps[j])
+                k, n = int(ran[j]), int(pre_n[j])
+                phase[j], stride[j] = ((k % n) / n - fw[j] * k) % 1.0, CHUNK
+                tails[j], peaks[j] = np.zeros(0), []
+            return True
+        if not snapped[j]:
+            W = int(win[j])
+            tails[j] = np.concatenate([tails[j], e_j])[-(DRIFT_WINDOWS * W + 1) :]
+            found = orbit_found(j)
+            if tails[j].size < DRIFT_WINDOWS * W + 1:
+                return True
+            e1 = [_project(j, [1], back=b)[0] for b in range(DRIFT_WINDOWS)]
+            t = tails[j]
+            pk = [np.abs(t[t.size - (b + 1) * W : t.size - b * W]).max() for b in range(DRIFT_WINDOWS)]
+            scale, top = abs(e1[0]), max(pk)
+            residual = (
+                float(
+                    max(
+                        max(abs(a - b) for a, b in itertools.pairwise(e1)) / scale,
+                        3 * (top - min(pk)) / top,  # the peak weighs 3x: it is the slower to settle
                     )
-                    if scale > 0 and top > 0
-                    else 0.0
                 )
-                if lag_passed(j, top) and residual <= DRIFT_TOL:
-                    finish_drift(j, True, True, residual)
-                elif ran[j] >= cap[j]:
-                    finish_drift(j, True, False, residual)
-                else:
-                    keep.append(j)
-                continue
-            M = _orbits(N0)
-            tails[j] = np.concatenate([tails[j], e[i]])[-(2 * M * N0 + 1) :]
-            best, best_m, passed = np.inf, M, False
-            for m in range(1, M + 1):
-                n = m * N0
-                if tails[j].size < 2 * n + 1:
-                    break
-                last, prev = tails[j][-n:], tails[j][-2 * n : -n]
-                top = float(np.abs(last).max())
-                residual = float(np.abs(last - prev).max() / top) if top > 0 else 0.0
-                if residual < best:
-                    best = residual
-                if residual <= tol:
-                    best_m, passed = m, True
-                    break
-            if lag_passed(j, float(np.abs(tails[j][-N0:]).max())) and passed:
-                finish(j, True, True, best, best_m)
+                if scale > 0 and top > 0
+                else 0.0
+            )
+            if found and residual <= DRIFT_TOL:
+                finish_drift(j, True, True, residual)
             elif ran[j] >= cap[j]:
-                finish(j, True, False, best, M)
+                finish_drift(j, True, False, residual)
             else:
-                keep.append(j)
-        active = np.array(keep, np.int64)
+                return True
+            return False
+        M = _orbits(N0)
+        tails[j] = np.concatenate([tails[j], e_j])[-(2 * M * N0 + 1) :]
+        found = orbit_found(j)
+        best, best_m, passed = np.inf, M, False
+        for m in range(1, M + 1):
+            n = m * N0
+            if tails[j].size < 2 * n + 1:
+                break
+            last, prev = tails[j][-n:], tails[j][-2 * n : -n]
+            top = float(np.abs(last).max())
+            residual = float(np.abs(last - prev).max() / top) if top > 0 else 0.0
+            best = min(best, residual)
+            if residual <= (max(tol, DRIFT_TOL) if accel[j] and tol >= 0 else tol):
+                best_m, passed = m, True
+                break
+        if found and passed:
+            finish(j, True, True, best, best_m)
+        elif ran[j] >= cap[j]:
+            finish(j, True, False, best, M)
+        else:
+            return True
+        return False
+
+    while active.size:
+        groups = []
+        plain = active[~accel[active]]
+        if plain.size:
+            groups.append((plain, CHUNK))
+        fast = active[accel[active]]
+        for w in np.unique(stride[fast]):
+            groups.append((fast[stride[fast] == w], int(w)))
+        keep = []
+        for lanes, step in groups:
+            e, stats = advance(lanes, step)
+            for i, jj in enumerate(lanes):
+                j = int(jj)
+                ran[j] += step
+                if not stats[i, 4] or stats[i, 3] < step:
+                    ran[j] -= step - int(stats[i, 3])
+                    finish(j, False, False, float("nan"), 1)
+                elif _tested(j, e[i]):
+                    keep.append(j)
+        active = np.array(sorted(keep), np.int64)
     out = [[results[c * F + i] for i in range(F)] for c in range(len(dcs))]
     return out
