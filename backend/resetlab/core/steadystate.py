@@ -389,6 +389,8 @@ def sine_steady_state(
                 pre_drift[j], snapped[j], orbit[j] = False, False, bool(ran[j] < cap[j] // 2 and not jumps[j])
                 k, n = int(ran[j]), int(pre_n[j])
                 phase[j], stride[j] = ((k % n) / n - fw[j] * k) % 1.0, CHUNK
+                # at f the window tests get the time a controller without slow modes gets (and the lag, if due)
+                cap[j] = min(cap[j], k + short + (0 if orbit[j] else lag[j]) + DRIFT_WINDOWS * win[j])
                 tails[j], peaks[j] = np.zeros(0), []
             return True
         if not snapped[j]:
