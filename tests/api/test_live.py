@@ -9,7 +9,7 @@ from contextlib import contextmanager
 import pytest
 from fastapi.testclient import TestClient
 
-from resetlab.api import deps, live
+from resetlab.api import deps
 from resetlab.api.compute import Computations
 
 ANALYZE = {
@@ -40,33 +40,53 @@ def test_answers_are_the_routes_answers(client):
 LIVE_ANALYZE = ANALYZE | {"margins": False, "closed_loop": False}  # a drag step's
 
 
-def test_a_drag_steps_analysis_runs_on_the_event_loop_and_others_in_the_pool(client, monkeypatch):
-    pooled = []
-    real = live.run_in_threadpool
+@contextmanager
+def overridden_by(client, dependency, function) -> Iterator[None]:
+    """The app of ``client`` with ``dependency`` replaced by ``function``."""
+    client.app.dependency_overrides[dependency] = function
+    try:
+        yield
+    finally:
+        del client.app.dependency_overrides[dependency]
 
-    async def counting(fn, *args):
-        pooled.append(fn)
-        return await real(fn, *args)
 
-    monkeypatch.setattr(live, "run_in_threadpool", counting)
-    big = LIVE_ANALYZE | {
-        "controllers": [{"preset": p} for p in ("pid", "pi2d", "picid", "c_lpf", "cglp_pi2d")],
-        "grid": {"f_min_hz": 1.0, "f_max_hz": 1000.0, "points": 320},
-    }  # 5 x 320 > 4 x 320
-    with client.websocket_connect("/api/live") as ws:
-        for msg_id, (path, body, in_pool) in enumerate(
-            [
-                ("analyze", LIVE_ANALYZE, False),
-                ("analyze", ANALYZE, True),
-                ("analyze", big, True),
-                ("simulate", SIMULATE, True),
-            ]
-        ):
-            before = len(pooled)
-            reply = ask(ws, msg_id, path, body)
-            assert reply["status"] == 200
-            assert reply["body"] == client.post(f"/api/{path}", json=body).json()
-            assert (len(pooled) > before) == in_pool, (path, body)
+def overridden(client, dependency, value):
+    """The app of ``client`` with ``dependency`` answering ``value``."""
+    return overridden_by(client, dependency, lambda: value)
+
+
+class ThreadRecording(Computations):
+    """The real computations, noting the thread each ran in."""
+
+    def __init__(self):
+        super().__init__()
+        self.threads: list[str] = []
+
+    def analyze(self, req):
+        self.threads.append(threading.current_thread().name)
+        return super().analyze(req)
+
+    def simulate(self, req):
+        self.threads.append(threading.current_thread().name)
+        return super().simulate(req)
+
+
+def test_every_request_computes_in_the_socket_pool(client):
+    """A drag step's small analysis too: nothing is computed on the event loop's thread."""
+    recording = ThreadRecording()
+    loop_threads: set[str] = set()
+
+    async def loop_thread():
+        loop_threads.add(threading.current_thread().name)
+        return recording
+
+    requests = [("analyze", LIVE_ANALYZE), ("analyze", ANALYZE), ("simulate", SIMULATE)]
+    with overridden_by(client, deps.computations, loop_thread), client.websocket_connect("/api/live") as ws:
+        replies = [ask(ws, msg_id, path, body) for msg_id, (path, body) in enumerate(requests)]
+    assert len(recording.threads) == 3 and all(t.startswith("resetlab-live") for t in recording.threads)
+    for reply, (path, body) in zip(replies, requests, strict=True):
+        assert reply["status"] == 200 and reply["body"] == client.post(f"/api/{path}", json=body).json()
+    assert loop_threads and not loop_threads & set(recording.threads)
 
 
 @pytest.mark.parametrize(
@@ -111,16 +131,6 @@ def test_bad_messages_are_refused_and_the_socket_keeps_working(client):
         assert json.loads(ws.receive_text())["status"] == 413
         ws.send_bytes(json.dumps({"id": 6, "path": "analyze", "body": ANALYZE}).encode())  # binary frames too
         assert json.loads(ws.receive_text())["status"] == 200
-
-
-@contextmanager
-def overridden(client, dependency, value) -> Iterator[None]:
-    """The app of ``client`` with ``dependency`` answering ``value``."""
-    client.app.dependency_overrides[dependency] = lambda: value
-    try:
-        yield
-    finally:
-        del client.app.dependency_overrides[dependency]
 
 
 class HeldSimulations(Computations):
