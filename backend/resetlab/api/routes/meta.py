@@ -16,8 +16,9 @@ router = APIRouter(tags=["meta"])
 
 
 @router.get("/api/health", response_model=None, responses=answers(HealthResponse))
-def health() -> dict[str, str]:
-    """The server is up; its version."""
+async def health() -> dict[str, str]:
+    """The server is up; its version. Answered on the event loop (no trip through the thread pool), so it says how
+    soon the server answers, whatever its threads compute."""
     return {"status": "ok", "version": __version__}
 
 
