@@ -5,9 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 import threading
+import time
+from typing import TYPE_CHECKING, Any, cast
 
 from . import __version__
 from .core.params import BANDPASS_REALISATION_DEFAULT, BANDPASS_REALISATIONS
+
+if TYPE_CHECKING:
+    from .api.deps import StageView
+    from .viz import BackgroundStageView
 
 
 def margins_table() -> str:
@@ -36,15 +42,30 @@ def margins_table() -> str:
 
 
 def _warm_up() -> None:
-    """While the server already answers: load what the first requests need and the app's import left out
-    (python-control with scipy.signal, cvxpy), then freeze it too (see gc.freeze in ``serve``)."""
-    import gc
-
+    """Load what the first requests need and the app's import left out: python-control (with scipy.signal and
+    matplotlib, which it imports: a first simulation's plant needs it), cvxpy (the stability test)."""
     import control  # noqa: F401
     import cvxpy  # noqa: F401
     import scipy.signal  # noqa: F401
 
+
+def _after_start(server: Any, view: BackgroundStageView | None) -> None:
+    """Once ``server`` answers (its imports would otherwise take the interpreter from the server's start): the
+    warm-up, then the 3D view, then freeze what is loaded by then too (see gc.freeze in ``main``)."""
+    import gc
+
+    while not server.started:
+        if server.should_exit or not threading.main_thread().is_alive():
+            return
+        time.sleep(0.02)
+    _warm_up()
+    if view is not None and (started := view.start()) is not None:
+        print(f"3D stage view on http://{_shown(view.host)}:{started.port}/", flush=True)
     gc.freeze()
+
+
+def _shown(host: str) -> str:
+    return "localhost" if host in ("127.0.0.1", "0.0.0.0") else host
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -83,25 +104,25 @@ def main(argv: list[str] | None = None) -> int:
         import uvicorn
 
         from .api import create_app, live
+        from .viz import BackgroundStageView
 
-        shown = "localhost" if args.host in ("127.0.0.1", "0.0.0.0") else args.host
-        view = None
-        if not args.no_viser:
-            from .viz import StageView
-
-            view = StageView(host=args.host, port=args.viser_port)
+        view = None if args.no_viser else BackgroundStageView(host=args.host, port=args.viser_port)
         print(
-            f"ResetLab {__version__} on http://{shown}:{args.port}/  (API docs: /docs)"
-            + (f"; 3D stage view on http://{shown}:{args.viser_port}/" if view else ""),
+            f"ResetLab {__version__} on http://{_shown(args.host)}:{args.port}/  (API docs: /docs)"
+            + ("; the 3D stage view starts in the background" if view else ""),
             flush=True,
         )
-        app = create_app(stage_view=view, allowed_origins=tuple(args.allow_origin))
+        # the API only reads the view's attributes, which BackgroundStageView has as properties
+        app = create_app(stage_view=cast("StageView | None", view), allowed_origins=tuple(args.allow_origin))
         # what is loaded by now lives as long as the server: frozen, full collections do not walk it (a pause
         # in the middle of a drag otherwise; bench/bench_gc.py measures it)
         gc.freeze()
-        threading.Thread(target=_warm_up, name="resetlab-warm-up", daemon=True).start()
+        server = uvicorn.Server(
+            uvicorn.Config(app, host=args.host, port=args.port, log_level="warning", **live.UVICORN_OPTIONS)
+        )
+        threading.Thread(target=_after_start, args=(server, view), name="resetlab-warm-up", daemon=True).start()
         try:
-            uvicorn.run(app, host=args.host, port=args.port, log_level="warning", **live.UVICORN_OPTIONS)
+            server.run()
         finally:
             if view is not None:
                 view.stop()

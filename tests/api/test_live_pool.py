@@ -10,7 +10,8 @@ from collections.abc import Iterator
 
 import pytest
 import uvicorn
-from websockets.sync.client import ClientConnection, connect
+from websockets.sync.client import connect
+from websockets.sync.connection import Connection
 
 from resetlab.api import create_app, deps, live
 from resetlab.api.compute import Computations
@@ -94,7 +95,7 @@ HELD = {
 REAL = HELD | {"controllers": [{"preset": "cglp_pi2d"}], "harmonics": 3}
 
 
-def send(ws: ClientConnection, msg_id: int, body: dict) -> None:
+def send(ws: Connection, msg_id: int, body: dict) -> None:
     ws.send(json.dumps({"id": msg_id, "path": "analyze", "body": body}))
 
 
@@ -119,11 +120,10 @@ def test_http_answers_while_sockets_keep_analyses_in_flight(server, held):
         assert get(host, "/api/health", 5.0) == 200
         assert get(host, "/api/presets", 5.0) == 200
         assert held.running == live.LIVE_WORKERS and not held.release.is_set()  # all still held
-        # a socket of its own gets its turn too: its request waits for a thread, not for the others' 48
-        held.release.set()
-        with connect(f"ws://{host}/api/live") as ws:
-            send(ws, 1, REAL)
-            assert json.loads(ws.recv(timeout=20))["status"] == 200
+        held.release.set()  # the 48 answer at once, and a new socket's analysis after them
+        with connect(f"ws://{host}/api/live") as fresh:
+            send(fresh, 1, REAL)
+            assert json.loads(fresh.recv(timeout=20))["status"] == 200
     finally:
         for ws in sockets:
             ws.close()

@@ -65,7 +65,7 @@ class StageView:
         self.params: dict | None = None
         self.names: tuple[str, ...] = ()
         self.server = viser.ViserServer(host=host, port=port, label="ResetLab stage", verbose=False)
-        self.port = port
+        self.port = self.server.get_port()  # viser takes the next free port when ``port`` is taken
         self.fps = fps
         self.lock = threading.Lock()
         self.time_s = 0.0

@@ -16,6 +16,7 @@ REFUSALS = {
     413: "request body over the limit (2 MB)",
     422: "refused: where in the request (`loc`) and why (`msg`)",
     429: "too many tuning jobs running",
+    503: "not ready yet (the 3D view while it starts): ask again after Retry-After seconds",
 }
 BODY_REFUSALS = (400, 413, 422)
 """what any route with a JSON body can answer besides its success"""

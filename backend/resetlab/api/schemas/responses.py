@@ -402,7 +402,12 @@ class TuneStatus(Answer):
 
 
 class VizState(Answer):
-    port: int | None = Field(description="where the 3D view (viser) listens; null when it is not running")
+    status: Literal["off", "starting", "running", "failed"] = Field(
+        description="off: the server runs without the view; starting: it starts (seconds after the server answers); "
+        "running; failed: it could not start (``error`` says why)"
+    )
+    error: str | None = Field(default=None, description="why the view could not start; absent unless failed")
+    port: int | None = Field(description="where the 3D view (viser) listens; null unless it is running")
     scenarios: list[str]
     controllers: list[str] | None
     scenario: str | None
