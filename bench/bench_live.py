@@ -6,7 +6,7 @@ margins, no closed loop) with its own ω_r, so nothing comes from a cache. The s
 (asyncio, answers counted, not parsed); this process asks /api/health over one keep-alive connection every 20 ms
 and prints its latency p50 / p95 / max per phase, each as a ratio against the idle phase, and the sockets'
 answers per second. Both share the 2 cores with the server, so the ratios, not the absolute times, are the figures.
-Run: .venv/bin/python bench/bench_live.py [--samples 150] [--pending 8] [--port 8841]
+Run: .venv/bin/python bench/bench_live.py [--samples 150] [--pending 8] [--port 8831]
 """
 
 from __future__ import annotations
@@ -135,7 +135,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--samples", type=int, default=150)
     ap.add_argument("--pending", type=int, default=8, help="analyses each socket keeps in flight")
-    ap.add_argument("--port", type=int, default=8841)
+    ap.add_argument("--port", type=int, default=8831)
     ap.add_argument("--child", type=int, default=0, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:

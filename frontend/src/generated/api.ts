@@ -9,7 +9,8 @@ export interface paths {
         };
         /**
          * Health
-         * @description The server is up; its version.
+         * @description The server is up; its version. Answered on the event loop (no trip through the thread pool), so it says how
+         *     soon the server answers, whatever its threads compute.
          */
         get: operations["health_api_health_get"];
         put?: never;
@@ -267,14 +268,16 @@ export interface paths {
         };
         /**
          * Viz State
-         * @description Where the 3D stage view (viser) listens and what it shows; ``port`` null when it is not running.
+         * @description Whether the 3D stage view (viser) runs (``status``: off, starting, running, failed), where it listens
+         *     (``port``, null unless it runs) and what it shows. It starts a few seconds after the server answers.
          */
         get: operations["viz_state_api_viz_get"];
         put?: never;
         /**
          * Viz Set
          * @description Show two preset controllers with the design's parameters on its plant, side by side, on a scenario of the
-         *     view; a 422 when it is not running, for a measured FRF (no time-domain model) or a refused parameter.
+         *     view; a 503 (with Retry-After) while it starts, a 422 when it is off or failed, for a measured FRF (no
+         *     time-domain model) or a refused parameter.
          */
         post: operations["viz_set_api_viz_post"];
         delete?: never;
@@ -1272,8 +1275,19 @@ export interface components {
         /** VizState */
         VizState: {
             /**
+             * Status
+             * @description off: the server runs without the view; starting: it starts (seconds after the server answers); running; failed: it could not start (``error`` says why)
+             * @enum {string}
+             */
+            status: "off" | "starting" | "running" | "failed";
+            /**
+             * Error
+             * @description why the view could not start; absent unless failed
+             */
+            error?: string;
+            /**
              * Port
-             * @description where the 3D view (viser) listens; null when it is not running
+             * @description where the 3D view (viser) listens; null unless it is running
              */
             port: number | null;
             /** Scenarios */
@@ -1946,6 +1960,15 @@ export interface operations {
             };
             /** @description refused: where in the request (`loc`) and why (`msg`) */
             422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description not ready yet (the 3D view while it starts): ask again after Retry-After seconds */
+            503: {
                 headers: {
                     [name: string]: unknown;
                 };

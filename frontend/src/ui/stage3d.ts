@@ -31,7 +31,15 @@ export function vizCaption(state: VizState, current: boolean): string {
     "by the simulated output, magnified. Play, speed and magnification are in the 3D view's own panel.";
 }
 
+/** Why there is no 3D view to show (the server runs without it, or it could not start), in words. */
+export function vizOffText(state: Pick<VizState, "status" | "error">): string {
+  return state.status === "failed" ? `3D view not running: ${state.error ?? "it could not start"}`
+    : "3D view not running (the server was started without it: `resetlab serve` starts it unless --no-viser is given)";
+}
+
 export const DEFAULT_VIZ_CONTROLLERS: [string, string] = ["pi2d", "cglp_pi2d"];
+/** While the server starts the view (seconds after it answers), how often to ask whether it runs. */
+const STARTING_POLL_MS = 500;
 const SYNC_INTERVAL_MS = 3000;
 /** Off screen this long, the 3D view is unloaded (scrolling past it briefly keeps it). */
 const UNLOAD_AFTER_MS = 5000;
@@ -136,10 +144,14 @@ export class Stage3dPanel {
   private async load(): Promise<void> {
     try {
       const state = await this.context.get();
+      if (state.status === "starting") {
+        setText(this.status, "the 3D view is starting…");
+        window.setTimeout(() => void this.load(), STARTING_POLL_MS);
+        return;
+      }
       this.port = state.port;
       if (state.port === null) {
-        this.frameHost.replaceChildren(el("div", { class: "stage3d-off", "data-viz-off": "" }, "3D view not running " +
-          "(the server was started without it: `resetlab serve` starts it unless --no-viser is given)"));
+        this.frameHost.replaceChildren(el("div", { class: "stage3d-off", "data-viz-off": "" }, vizOffText(state)));
         setText(this.status, "");
         return;
       }
