@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 import threading
 import time
@@ -41,15 +42,28 @@ def margins_table() -> str:
     return "\n".join(lines)
 
 
-def _warm_up() -> None:
-    """Load what the first requests need and the app's import left out: python-control (with scipy.signal and
-    matplotlib, which it imports: a first simulation's plant needs it), cvxpy (the stability test)."""
-    import control  # noqa: F401
-    import cvxpy  # noqa: F401
+def _warm_up(app: Any) -> None:
+    """What the page's first requests would otherwise pay, paid before they come: the imports the app's import left
+    out (scipy.signal, which the stage model's realisation needs; python-control with matplotlib, which a
+    simulation's plant needs; cvxpy, the stability test's) and a first analysis of the eight presets and a first
+    simulation, through the app's own computations (their compiled controllers stay in its caches)."""
     import scipy.signal  # noqa: F401
 
+    from .api.schemas import AnalyzeRequest, SimulateRequest
+    from .core.params import PRESETS
 
-def _after_start(server: Any, view: BackgroundStageView | None) -> None:
+    computations = app.state.computations
+    try:
+        body = {"controllers": [{"preset": p} for p in PRESETS], "freq_hz": [1.0, 150.0], "harmonics": 3}
+        computations.analyze(AnalyzeRequest.model_validate(body))
+        body = {"controllers": [{"preset": "pid"}], "scenario": {"kind": "step", "duration_s": 0.01}}
+        computations.simulate(SimulateRequest.model_validate(body))
+    except Exception:  # a warm-up that fails leaves the first request to fail, with its own answer
+        logging.getLogger("resetlab").exception("the warm-up's requests failed")
+    import cvxpy  # noqa: F401
+
+
+def _after_start(server: Any, app: Any, view: BackgroundStageView | None) -> None:
     """Once ``server`` answers (its imports would otherwise take the interpreter from the server's start): the
     warm-up, then the 3D view, then freeze what is loaded by then too (see gc.freeze in ``main``)."""
     import gc
@@ -58,7 +72,7 @@ def _after_start(server: Any, view: BackgroundStageView | None) -> None:
         if server.should_exit or not threading.main_thread().is_alive():
             return
         time.sleep(0.02)
-    _warm_up()
+    _warm_up(app)
     if view is not None and (started := view.start()) is not None:
         print(f"3D stage view on http://{_shown(view.host)}:{started.port}/", flush=True)
     gc.freeze()
@@ -120,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         server = uvicorn.Server(
             uvicorn.Config(app, host=args.host, port=args.port, log_level="warning", **live.UVICORN_OPTIONS)
         )
-        threading.Thread(target=_after_start, args=(server, view), name="resetlab-warm-up", daemon=True).start()
+        threading.Thread(target=_after_start, args=(server, app, view), name="resetlab-warm-up", daemon=True).start()
         try:
             server.run()
         finally:
