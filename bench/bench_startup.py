@@ -6,6 +6,7 @@ times. Figures: `import resetlab`, `resetlab --help`, and the time from spawning
 `--no-viser`, and with the 3D view) until `/api/health` answers, polled every 20 ms from this process; the server
 is killed once it answers. With the 3D view, also until `/api/viz` says the view runs.
 Run: .venv/bin/python bench/bench_startup.py [--runs 7] [--port 8831] [--viser-port 8832]
+     .venv/bin/python bench/bench_startup.py --once health | health-viser   (one start, for an outside timer)
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ def _get(url: str) -> bytes | None:
         return None
 
 
-def serve_s(port: int, viser_port: int, viser: bool) -> tuple[float, float | None]:
+def serve_s(port: int, viser_port: int, viser: bool, wait_for_view: bool = True) -> tuple[float, float | None]:
     """Seconds from spawning the server to its first /api/health answer (and, with the view, until it runs)."""
     flags = [] if viser else ["--no-viser"]
     cmd = [RESETLAB, "serve", "--port", str(port), "--viser-port", str(viser_port), *flags]
@@ -52,7 +53,7 @@ def serve_s(port: int, viser_port: int, viser: bool) -> tuple[float, float | Non
             time.sleep(0.02)
         health = time.perf_counter() - t0
         view = None
-        while viser and view is None and time.perf_counter() - t0 < 120:
+        while viser and wait_for_view and view is None and time.perf_counter() - t0 < 120:
             state = _get(f"http://127.0.0.1:{port}/api/viz")
             if state is not None and json.loads(state)["status"] in ("running", "failed"):
                 view = time.perf_counter() - t0
@@ -69,7 +70,17 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--port", type=int, default=8831)
     ap.add_argument("--viser-port", type=int, default=8832)
+    ap.add_argument(
+        "--once",
+        choices=["health", "health-viser"],
+        help="only spawn the server (without or with the 3D view), wait for /api/health and exit: a command for an "
+        "outside timer (e.g. /usr/bin/time), whose time is this one's start-up plus the server's",
+    )
     args = ap.parse_args()
+    if args.once:
+        health, _ = serve_s(args.port, args.viser_port, args.once == "health-viser", wait_for_view=False)
+        print(f"{health:.3f}")
+        return
     figures = {
         "import resetlab": lambda: (_run_s([PY, "-c", "import resetlab"]), None),
         "resetlab --help": lambda: (_run_s([RESETLAB, "--help"]), None),
