@@ -55,7 +55,7 @@ UVICORN_OPTIONS: dict[str, Any] = {"ws_max_size": MAX_BODY_BYTES, "ws_per_messag
 SEND_TIMEOUT_S = 10.0
 #: the socket pool's threads: enough for one client's analysis and time plots at once, few enough that threads do
 #: not fight over the interpreter lock for the same cores
-LIVE_WORKERS = max(4, os.cpu_count() or 1)
+LIVE_WORKERS = min(8, max(4, os.cpu_count() or 1))
 #: messages up to this size are parsed on the event loop, larger ones in the pool
 PARSE_HERE_BYTES = 64 * 1024
 ROUTES = ("analyze", "simulate")
