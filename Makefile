@@ -11,7 +11,7 @@ TEST_VISER_PORT ?= 8764
 .PHONY: setup frontend chromium run test lint test-python test-frontend test-browser bench bench-ui
 setup:
 	@$(PY) -m uv --version >/dev/null 2>&1 || $(PY) -m pip install --quiet uv
-	@$(UV) sync --frozen --quiet
+	@$(UV) sync --frozen --quiet --compile-bytecode
 	@cd frontend && { [ -d node_modules ] && [ node_modules/.package-lock.json -nt package-lock.json ] || npm ci --no-audit --no-fund --loglevel=error; }
 
 frontend: setup
@@ -56,6 +56,8 @@ bench: frontend bench-ui
 	.venv/bin/python bench/bench_analyze.py
 	.venv/bin/python bench/bench_gc.py
 	.venv/bin/python bench/load.py
+	.venv/bin/python bench/bench_live.py
+	.venv/bin/python bench/bench_startup.py
 
 # input -> redraw latency of the tuning session in Chromium (frontend/bench/ui_latency.mjs; ARGS="--param w_c_rad_s")
 bench-ui: frontend chromium
