@@ -40,21 +40,17 @@ def analyze(
     f = check_freq(freq_hz)
     w = 2 * np.pi * f
     sys, k = scaled_system(controller, plant)
-    orders = list(range(1, int(harmonics) + 1, 2))
+    orders = np.arange(1, int(harmonics) + 1, 2)
     H = hosidf_w(sys, w, orders)
-    P = plant.freqresp(w)
-    L = H[0] * P
-    hos = {n: H[i] for i, n in enumerate(orders) if n > 1}
-    hl = {n: hos[n] * plant.freqresp(n * w) for n in hos}
+    P = plant.freqresp(orders[:, None] * w[None, :])  # P(jnw), rows as H's
+    L = H[0] * P[0]
+    hos = {int(n): H[i] for i, n in enumerate(orders) if n > 1}
+    hl = {int(n): H[i] * P[i] for i, n in enumerate(orders) if n > 1}
     phase = None
     if f.size > 1 and np.all(np.diff(f) > 0) and np.all(np.isfinite(L)):
         phase = unwrapped_phase_deg(H[0] * plant.rational_freqresp(w), w, plant.delay_s)
     with np.errstate(divide="ignore", invalid="ignore"):
         S = 1.0 / (1.0 + L)
     m = loop_margins(sys, plant, gain_scale_used=k) if with_margins else None
-    cl = (
-        {t: closedloop.from_hosidf(sys, plant, f, H, t) for t in ("reference", "disturbance")}
-        if with_closed_loop
-        else {}
-    )
+    cl = closedloop.closed_loops(sys, plant, f, H, ("reference", "disturbance"), P) if with_closed_loop else {}
     return Analysis(f, k, H[0], hos, L, hl, phase, S, m, cl)

@@ -33,7 +33,7 @@ import numpy as np
 from . import steadystate
 from .blocks import ResetStateSpace
 from .controller import Controller
-from .describing import check_freq, hosidf_w
+from .describing import base_linear_w, check_freq, hosidf_w
 from .loop import scaled_system
 from .plants import Plant
 from .simulate import FS_HZ
@@ -65,10 +65,11 @@ def _angles(points: int) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=32)
-def _sin_cos(orders: int, points: int) -> tuple[np.ndarray, np.ndarray]:
-    """sin nθ_k and cos nθ_k, (orders, points), for n = 1, 3, 5, ... and the angles of :func:`_angles`."""
-    nt = np.arange(1, 2 * orders, 2)[:, None] * _angles(points)[None, :]
-    return np.sin(nt), np.cos(nt)
+def _sin_cos_half(orders: int, points: int) -> np.ndarray:
+    """[sin nθ_k; cos nθ_k], (2 orders, points / 2), for n = 1, 3, 5, ... and the first half of the angles of
+    :func:`_angles` (θ_{k + points/2} = θ_k + π)."""
+    nt = np.arange(1, 2 * orders, 2)[:, None] * _angles(points)[None, : points // 2]
+    return np.vstack([np.sin(nt), np.cos(nt)])
 
 
 class _Sampled(NamedTuple):
@@ -77,18 +78,18 @@ class _Sampled(NamedTuple):
     E: np.ndarray  # (orders, F), non-finite values as 0
     rows: np.ndarray  # the frequencies whose prediction has harmonics (none for a linear controller)
     theta: np.ndarray  # the angles of :func:`_angles`
-    e: np.ndarray  # e(θ_k) at those frequencies, (rows, points)
+    e: np.ndarray  # e(θ_k) at those frequencies for the first half of the angles, (rows, points / 2)
 
 
 def _sample(E: np.ndarray, points: int | None) -> _Sampled:
-    """e at ``points`` angles (default max(256, 16 × the highest order)) for the frequencies with harmonics:
-    sum_n (Re E_n sin nθ_k + Im E_n cos nθ_k), two real products (F, orders) @ (orders, points)."""
+    """e at ``points`` angles (default max(256, 16 × the highest order), even) for the frequencies with harmonics:
+    sum_n (Re E_n sin nθ_k + Im E_n cos nθ_k), one real product (F, 2 orders) @ (2 orders, points / 2). Only odd
+    harmonics: e(θ + π) = -e(θ), so the first half of the angles holds every value up to its sign."""
     E = np.nan_to_num(E)
-    points = int(points or max(256, 16 * (2 * E.shape[0] - 1)))
+    points = 2 * ((int(points or max(256, 16 * (2 * E.shape[0] - 1))) + 1) // 2)
     rows = np.flatnonzero(np.any(E[1:] != 0, axis=0))
-    sin, cos = _sin_cos(E.shape[0], points)
     Er = E[:, rows]
-    return _Sampled(E, rows, _angles(points), Er.real.T @ sin + Er.imag.T @ cos)
+    return _Sampled(E, rows, _angles(points), np.hstack([Er.real.T, Er.imag.T]) @ _sin_cos_half(E.shape[0], points))
 
 
 def _peak(s: _Sampled, newton: int) -> np.ndarray:
@@ -96,26 +97,35 @@ def _peak(s: _Sampled, newton: int) -> np.ndarray:
     if not s.rows.size:
         return out
     Er = s.E[:, s.rows]
-    best = np.abs(s.e).argmax(axis=1)
-    peak = np.abs(s.e[np.arange(s.rows.size), best])
+    mag = np.abs(s.e)
+    best = mag.argmax(axis=1)
+    peak = mag[np.arange(s.rows.size), best]
     th = s.theta[best]
     n = np.arange(1, 2 * s.E.shape[0], 2)[:, None]
     spacing = s.theta[1] - s.theta[0]
     for _ in range(newton):
-        z = Er * np.exp(1j * n * th[None, :])
+        z = Er * _powers(th, s.E.shape[0])
         d1, d2 = (n * z).sum(axis=0).real, -(n * n * z).sum(axis=0).imag
         with np.errstate(divide="ignore", invalid="ignore"):
             th = th - np.clip(np.where(d2 != 0, d1 / d2, 0.0), -spacing, spacing)
-    refined = np.abs((Er * np.exp(1j * n * th[None, :])).sum(axis=0).imag)
+    refined = np.abs((Er * _powers(th, s.E.shape[0])).sum(axis=0).imag)
     out[s.rows] = np.maximum(peak, refined)
     return out
+
+
+def _powers(theta: np.ndarray, orders: int) -> np.ndarray:
+    """e^{jnθ} for n = 1, 3, 5, ...: (orders, len(θ))."""
+    return np.exp(1j * np.arange(1, 2 * orders, 2)[:, None] * theta[None, :])
 
 
 def _resets(s: _Sampled) -> np.ndarray:
     out = np.where(s.E[0] != 0, 2.0, 0.0)  # a pure sine: 2; nothing: 0
     if s.rows.size:
+        # the sign changes of the whole period: twice those of the first half and of its step into the second
+        # (from e(θ_{h-1}) to -e(θ_0))
         neg = np.signbit(s.e)
-        out[s.rows] = np.count_nonzero(neg[:, 1:] != neg[:, :-1], axis=1) + (neg[:, 0] != neg[:, -1])
+        half = np.count_nonzero(neg[:, 1:] != neg[:, :-1], axis=1) + (neg[:, 0] == neg[:, -1])
+        out[s.rows] = 2 * half
     return out
 
 
@@ -160,26 +170,40 @@ def from_hosidf(
     sys: ResetStateSpace, plant: Plant, freq_hz: np.ndarray, H: np.ndarray, target: str = "reference"
 ) -> ClosedLoop:
     """The closed-loop harmonics from the (scaled) controller's DF and HOSIDFs H (rows n = 1, 3, 5, ...)."""
+    return closed_loops(sys, plant, freq_hz, H, (target,))[target]
+
+
+def closed_loops(
+    sys: ResetStateSpace,
+    plant: Plant,
+    freq_hz: np.ndarray,
+    H: np.ndarray,
+    targets: Sequence[str] = ("reference", "disturbance"),
+    P: np.ndarray | None = None,
+) -> dict[str, ClosedLoop]:
+    """:func:`from_hosidf` for each target, sharing what they have in common: the plant at nw (``P``, rows as H's,
+    if known), the base-linear sensitivities S_bl(jnw) and the factors -L_n S_bl of E_n."""
     f = np.asarray(freq_hz, float)
     w = 2 * np.pi * f
-    orders = range(1, 2 * H.shape[0], 2)
-    P1 = plant.freqresp(w)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        e1 = 1.0 / (1.0 + H[0] * P1)  # E_1 = 1 / (1 + L_1)
-        if target == "disturbance":
-            e1 = -P1 * e1
-        base = ResetStateSpace(sys.A, sys.B, sys.C, sys.D, (None,) * sys.n_states)  # the same controller, no reset
-        nw = np.concatenate([n * w for n in orders if n > 1]) if H.shape[0] > 1 else np.zeros(0)
-        C_bl = hosidf_w(base, nw, [1])[0].reshape(-1, w.size) if nw.size else np.zeros((0, w.size))
-        out = {}
-        for i, n in enumerate(orders):
-            if n == 1:
-                continue
-            Pn = plant.freqresp(n * w)
-            S_bl = 1.0 / (1.0 + C_bl[i - 1] * Pn)  # base-linear sensitivity at nw
-            out[n] = -H[i] * Pn * S_bl * np.abs(e1) * np.exp(1j * n * np.angle(e1))  # E_n ([Saikumar2021])
-    E = np.vstack([e1] + [out[n] for n in orders if n > 1])
-    return ClosedLoop(f, target, e1, out, *peak_and_resets(E))
+    n = np.arange(1, 2 * H.shape[0], 2)
+    if P is None:
+        P = plant.freqresp(n[:, None] * w[None, :])
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        e1_ref = 1.0 / (1.0 + H[0] * P[0])  # E_1 = 1 / (1 + L_1)
+        factor = np.zeros((0, w.size), complex)
+        if H.shape[0] > 1:
+            C_bl = base_linear_w(sys, 1j * n[1:, None] * w[None, :])  # the same controller, no reset, at jnw
+            factor = -H[1:] * P[1:] / (1.0 + C_bl * P[1:])  # -L_n S_bl(jnw)
+    out = {}
+    for target in targets:
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            e1 = -P[0] * e1_ref if target == "disturbance" else e1_ref
+            harmonics = factor * np.abs(e1) * np.exp(1j * n[1:, None] * np.angle(e1))  # E_n ([Saikumar2021])
+        E = np.vstack([e1[None], harmonics])
+        out[target] = ClosedLoop(
+            f, target, e1, {int(k): harmonics[i] for i, k in enumerate(n[1:])}, *peak_and_resets(E)
+        )
+    return out
 
 
 @dataclass

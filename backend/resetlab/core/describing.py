@@ -125,7 +125,7 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
         else:
             dec = _DECOMPOSITION_OF.get(sys)
             vals = hosidf_direct(sys, w, odd_orders) if dec is None else dec.evaluate(w, odd_orders)
-        if vals.nbytes <= _RESPONSE_CACHE_MAX_BYTES:  # the UI's grids; not a 20 000-point, 50-harmonic request
+        if _RESPONSE_CACHE_MIN_POINTS <= w.size and vals.nbytes <= _RESPONSE_CACHE_MAX_BYTES:  # the UI's grids
             vals.setflags(write=False)  # shared by later calls: never written, `out` below is a fresh array
             _RESPONSES_BY_CONTENT.put(key, vals)
     row_of = {int(n): vals[i] for i, n in enumerate(odd_orders)}
@@ -133,6 +133,43 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
         if n % 2 == 1:
             out[i] = row_of[int(n)]
     return out
+
+
+def base_linear_w(sys: ResetStateSpace, s: np.ndarray) -> np.ndarray:
+    """C (sI - A)^-1 B + D at the points s (any shape): the frequency response of the base-linear system (the same
+    controller without reset), through the decomposition of A and the linear-tail split the describing functions use.
+    """
+    s = np.asarray(s, complex)
+    out = _base_linear(sys, s)
+    bad = ~np.isfinite(out)
+    if bad.any():
+        raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
+    return out
+
+
+def _base_linear(sys: ResetStateSpace, s: np.ndarray) -> np.ndarray:
+    if sys.scaled_from is not None:
+        base, k = sys.scaled_from
+        return k * _base_linear(base, s)
+    split = _SPLIT_OF.get(sys)
+    if split is not None:
+        head, tail = split
+        T = np.ones(s.shape, complex)
+        with np.errstate(invalid="ignore", over="ignore"):
+            for block in tail:
+                T = T * block.freqresp(s)
+        return T if head is None else _base_linear(head, s) * T
+    dec = _DECOMPOSITION_OF.get(sys)
+    if dec is None:
+        return _ss_frequency_response(sys, s.ravel()).reshape(s.shape)
+    return dec.base_linear(s)
+
+
+def _ss_frequency_response(sys: ResetStateSpace, s: np.ndarray) -> np.ndarray:
+    n = sys.n_states
+    with np.errstate(all="ignore"):
+        x = np.linalg.solve(s[:, None, None] * np.eye(n) - sys.A, np.broadcast_to(sys.B, (s.size, n, 1)))
+    return (sys.C @ x)[:, 0, 0] + sys.D[0, 0]
 
 
 def decomposition(sys: ResetStateSpace) -> Decomposition | None:
@@ -170,7 +207,8 @@ def _find_decomposition(sys: ResetStateSpace) -> Decomposition | None:
 # gain) the systems, so their decompositions and responses, are the same every time.
 _DECOMPOSITIONS_BY_CONTENT = LRU(256)
 _RESPONSES_BY_CONTENT = LRU(256)
-_RESPONSE_CACHE_MAX_BYTES = 256 * 1024
+_RESPONSE_CACHE_MAX_BYTES = 256 * 1024  # not a 20 000-point, 50-harmonic request
+_RESPONSE_CACHE_MIN_POINTS = 16  # not the few points of a root finder's step (weighing them costs more than they do)
 # By system object: computed on first use, dropped with the system.
 _DECOMPOSITION_OF: PerObject[ResetStateSpace, Decomposition | None] = PerObject(_find_decomposition)
 _SPLIT_OF: PerObject[ResetStateSpace, tuple[ResetStateSpace | None, tuple[Block, ...]] | None] = PerObject(_find_split)

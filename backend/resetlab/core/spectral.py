@@ -88,6 +88,15 @@ class Decomposition:
             raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
         return out
 
+    def base_linear(self, s: np.ndarray) -> np.ndarray:
+        """C (sI - A)^-1 B + D for an array of s (the base-linear frequency response)."""
+        s = np.asarray(s, complex)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            out = (1.0 / (s[..., None] - self.single_eig)) @ self.residues[:, 0] + self.D
+        for cl in self.clusters:
+            out = out + cl.resolvent_b(s)
+        return out
+
     def evaluate(self, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
         """G(jw) for n = 1 (eq. 2) and G(jw, n) for odd n > 1 (eq. 4), shape (len(orders), len(w)); ``orders`` are
         sorted, odd and unique."""
@@ -168,6 +177,12 @@ class Cluster:
         """U^T V (w^2 I + T^2)^-1 V^-1 B for all w (T^2 is upper triangular with a constant off-diagonal)."""
         diag = np.ascontiguousarray(w_sq[:, None] + np.diag(self.T_sq)[None, :], complex)
         return _triu_apply(diag, np.triu(self.T_sq, 1), self.b, self.ut_v)
+
+    def resolvent_b(self, s: np.ndarray) -> np.ndarray:
+        """C V (sI - T)^-1 V^-1 B for an array of s."""
+        flat = np.asarray(s, complex).ravel()
+        diag = np.ascontiguousarray(flat[:, None] - np.diag(self.T)[None, :])
+        return _triu_apply(diag, -np.triu(self.T, 1), self.b, self.c).reshape(np.shape(s))
 
     def resolvent_terms(self, s: np.ndarray, with_b: bool = True) -> np.ndarray:
         """C V (sI - T)^-1 V^-1 [B, U] (or only the U columns) for an array of s."""
