@@ -53,12 +53,12 @@ References
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 import scipy.linalg as sla
 
-from .blocks import Block, ResetStateSpace
+from .blocks import Block, LTIBlock, ResetStateSpace
 from .cache import LRU, PerObject
 from .errors import InvalidFrequencyError, ResetLabError
 from .spectral import Decomposition, check_modes, decompose, raise_singular
@@ -133,6 +133,68 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
         if n % 2 == 1:
             out[i] = row_of[int(n)]
     return out
+
+
+def df_evaluator(sys: ResetStateSpace) -> Callable[[np.ndarray], np.ndarray]:
+    """``w -> G(jw)`` (the DF, eq. 2) at any angular frequencies, resolved once for ``sys``: its gain, its linear-tail
+    split and decomposition are looked up when this is called, so each evaluation costs only the numerics (a root
+    finder's few points per step). Uncached; the values are those of :func:`hosidf_w` with ``orders=[1]``."""
+    one = np.ones(1, int)
+    k = 1.0
+    if sys.scaled_from is not None:
+        sys, k = sys.scaled_from
+    split = _SPLIT_OF.get(sys)
+    tail: tuple[Block, ...] = ()
+    head: ResetStateSpace | None = sys
+    if split is not None:
+        head, tail = split
+        if head is not None:
+            head_k = 1.0
+            if head.scaled_from is not None:
+                head, head_k = head.scaled_from
+            k *= head_k
+    dec = None if head is None else _DECOMPOSITION_OF.get(head)
+    tail_fns = [_rational_or_block(b) for b in tail]
+
+    def evaluate(w: np.ndarray) -> np.ndarray:
+        w = np.asarray(w, float)
+        if head is None:
+            G = np.ones(w.shape, complex)
+        elif dec is None:
+            G = hosidf_direct(head, w.ravel(), one)[0].reshape(w.shape)
+        else:
+            G = dec.evaluate(w.ravel(), one)[0].reshape(w.shape)
+        if tail_fns:
+            s = 1j * w
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+                for fn in tail_fns:
+                    G = G * fn(s)
+            bad = ~np.isfinite(G)
+            if bad.any():
+                raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
+        return k * G if k != 1.0 else G
+
+    return evaluate
+
+
+def _rational_or_block(block: Block) -> Callable[[np.ndarray], np.ndarray]:
+    """``s -> T(s)`` of a linear block: num(s)/den(s) by Horner's rule for a transfer-function leaf (the values of
+    ``np.polyval``, without its overhead), else the block's own frequency response."""
+    nd = block._num_den() if isinstance(block, LTIBlock) and block.reset is None else None
+    if nd is None:
+        return block.freqresp
+    num, den = nd
+
+    def horner(s: np.ndarray) -> np.ndarray:
+        n = np.full(s.shape, num[0], complex)
+        for a in num[1:]:
+            n = n * s + a
+        d = np.full(s.shape, den[0], complex)
+        for a in den[1:]:
+            d = d * s + a
+        return n / d
+
+    return horner
 
 
 def base_linear_w(sys: ResetStateSpace, s: np.ndarray) -> np.ndarray:

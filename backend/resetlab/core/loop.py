@@ -17,11 +17,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy.optimize.elementwise import find_minimum, find_root
 
 from .blocks import ResetStateSpace
 from .controller import Controller, as_system
-from .describing import hosidf_w
+from .describing import df_evaluator, hosidf_w
 from .errors import ResetLabError
 from .plants import Plant
 
@@ -112,59 +111,193 @@ def _brackets(y: np.ndarray) -> np.ndarray:
 def loop_margins(
     sys: ResetStateSpace, plant: Plant, scan_hz=SCAN_HZ, points: int = SCAN_POINTS, gain_scale_used: float = 1.0
 ) -> Margins:
-    """All gain crossovers with PM, all phase crossovers with GM and the peak of |1/(1+L_1)|."""
+    """All gain crossovers with PM, all phase crossovers with GM and the peak of |1/(1+L_1)|.
+
+    L_1 is sampled on ``points`` log-spaced frequencies; each sign change of ln|L_1| (a gain crossover) or of
+    Im L_1 / |L_1| (a phase crossover) between neighbouring samples is refined to 1e-12 in ln w
+    (:func:`_refine_roots`, all brackets at once) and the largest sampled |S| to 1e-7 in ln w by three local grids
+    (:func:`_peak_grids`); the refinements share each evaluation of L_1.
+    """
     lo, hi = scan_hz
     plo, phi = plant.freq_range_hz()
     lo, hi = max(lo, plo), min(hi, phi)
     if not lo < hi:
         raise ResetLabError("the plant's frequency range does not overlap the margin scan range", "plant")
     x = np.linspace(np.log(2 * np.pi * lo), np.log(2 * np.pi * hi), points)  # x = ln w
+    G = df_evaluator(sys)
 
     def L_at(xx):
-        xx = np.asarray(xx, float)
-        return df_loop(sys, plant, np.exp(xx.ravel())).reshape(xx.shape)
+        w = np.exp(xx)
+        return G(w) * plant.freqresp(w)
 
-    def crossing_fun(xx, is_gain):
-        # gain crossover: ln|L| = 0; phase crossover: Im L / |L| = sin(angle L) = 0
-        L = L_at(xx)
-        return np.where(is_gain, np.log(np.abs(L)), L.imag / np.abs(L))
-
-    L = L_at(x)
     with np.errstate(divide="ignore", invalid="ignore"):
-        ig = _brackets(np.log(np.abs(L)))
-        ip = _brackets(L.imag / np.abs(L))
-        idx = np.concatenate([ig, ip])
-        is_gain = np.r_[np.ones(ig.size, bool), np.zeros(ip.size, bool)]
-        roots = np.zeros(0)
-        if idx.size:  # all brackets refined at once (Chandrupatla, scipy.optimize.elementwise.find_root)
-            roots = find_root(
-                crossing_fun, (x[idx], x[idx + 1]), args=(is_gain,), tolerances={"xatol": 1e-11, "xrtol": 1e-11}
-            ).x
-        Lr = L_at(roots)
-    order = np.argsort(roots)
+        L = L_at(x)
+        mag = np.abs(L)
+        y_gain, y_phase = np.log(mag), L.imag / mag  # ln|L| = 0 at a gain crossover, sin(angle L) = 0 at a phase one
+        S = 1.0 / mag_one_plus(L)
+    ig, ip = _brackets(y_gain), _brackets(y_phase)
+    idx = np.concatenate([ig, ip])
+    is_gain = np.r_[np.ones(ig.size, bool), np.zeros(ip.size, bool)]
+    y = np.where(is_gain, y_gain[idx], y_phase[idx]), np.where(is_gain, y_gain[idx + 1], y_phase[idx + 1])
+    roots = _Roots(x[idx], x[idx + 1], *y)
+    finite = np.isfinite(S)
+    i = int(np.nanargmax(S)) if finite.any() else -1
+    peak = _PeakGrids(x, S, i) if 0 < i < x.size - 1 else None
+    for _ in range(MAX_REFINE_STEPS):  # each step: one evaluation of L_1 at the points both refinements ask for
+        xr = roots.points()
+        xp = peak.points() if peak is not None else np.zeros(0)
+        if not xr.size and not xp.size:
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):
+            Lv = L_at(np.concatenate([xr, xp]))
+        if xr.size:
+            Lg = Lv[: xr.size]
+            m = np.abs(Lg)
+            roots.update(np.where(roots.active_gain(is_gain), np.log(m), Lg.imag / m), Lg)
+        if xp.size:
+            peak.update(1.0 / mag_one_plus(Lv[xr.size :]))
+    root_x, Lr = roots.result()
+    missing = np.isnan(Lr)  # a root at a bracket's end, never evaluated in a step
+    if missing.any():
+        with np.errstate(divide="ignore", invalid="ignore"):
+            Lr[missing] = L_at(root_x[missing])
+    order = np.argsort(root_x)
     crossings, gms = [], []
     for k in order:
-        f_hz = float(np.exp(roots[k]) / (2 * np.pi))
+        f_hz = float(np.exp(root_x[k]) / (2 * np.pi))
         if is_gain[k]:
             crossings.append(Crossover(f_hz, float(_wrap_deg(np.degrees(np.angle(Lr[k])) + 180.0))))
         elif Lr[k].real < 0:
             gms.append(GainMargin(f_hz, float(-20 * np.log10(abs(Lr[k])))))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        S = np.abs(1.0 / (1.0 + L))
-    if np.any(np.isfinite(S)):
-        i = int(np.nanargmax(S))
-        res = None
-        if 0 < i < x.size - 1:
-            res = find_minimum(
-                lambda xx: -np.abs(1.0 / (1.0 + L_at(xx))),
-                (x[i - 1], x[i], x[i + 1]),
-                tolerances={"xatol": 1e-7, "xrtol": 1e-7},
-            )  # peak |S|: error ~ (dx)^2
-        xs, smax = (res.x, -res.f_x) if res is not None and res.success and -res.f_x >= S[i] else (x[i], S[i])
-        peak_db, peak_hz = 20 * np.log10(smax), np.exp(xs) / (2 * np.pi)
-    else:
+    if i < 0:
         peak_db = peak_hz = float("nan")
+    else:
+        xs, smax = peak.result() if peak is not None else (x[i], S[i])
+        peak_db, peak_hz = 20 * np.log10(smax), np.exp(xs) / (2 * np.pi)
     return Margins(crossings, gms, float(peak_db), float(peak_hz), float(gain_scale_used))
+
+
+def mag_one_plus(L: np.ndarray) -> np.ndarray:
+    """|1 + L|."""
+    return np.abs(1.0 + L)
+
+
+ROOT_XTOL = 1e-12  # in ln w, absolute and relative
+MAX_REFINE_STEPS = 100  # Chandrupatla's method needs about 4 from the scan's brackets
+
+
+class _Roots:
+    """Chandrupatla's method ([Chandrupatla1997]: inverse quadratic interpolation where it is safe, else bisection),
+    vectorised over brackets [a, b] with f(a) f(b) < 0, to |b - a| <= 2 tol, tol = ROOT_XTOL (1 + |x|); the first
+    step is the secant of the bracket (the scan's brackets are narrow). The root is the bracket end with the smaller
+    |f|, and its L_1 the value computed there."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray):
+        self.x1, self.f1 = a.astype(float), fa.astype(float)  # x1: the newest point; x2: the other end of the bracket
+        self.x2, self.f2 = b.astype(float), fb.astype(float)
+        self.x3, self.f3 = self.x2.copy(), self.f2.copy()
+        self.L1 = np.full(a.size, np.nan + 0j)
+        self.L2 = np.full(a.size, np.nan + 0j)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.t = np.clip(np.nan_to_num(fa / (fa - fb), nan=0.5), 0.0, 1.0)
+        self.active = np.ones(a.size, bool)
+        self.best_x = np.where(np.abs(fa) <= np.abs(fb), a, b).astype(float)
+        self.best_L = np.full(a.size, np.nan + 0j)
+        self.best_f = np.minimum(np.abs(fa), np.abs(fb)).astype(float)
+        self._settle(np.ones(a.size, bool))
+        self.xt = np.zeros(0)
+
+    def active_gain(self, is_gain: np.ndarray) -> np.ndarray:
+        return is_gain[self.active]
+
+    def _settle(self, which: np.ndarray) -> None:
+        """Stop the brackets (of ``which``) that are narrow enough; clip the others' next step t."""
+        x1, x2 = self.x1[which], self.x2[which]
+        width = np.abs(x2 - x1)
+        tol = ROOT_XTOL * (1.0 + np.abs(np.where(np.abs(self.f1[which]) < np.abs(self.f2[which]), x1, x2)))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tl = np.where(width > 0, tol / width, np.inf)
+        done = (tl > 0.5) | (self.f1[which] == 0) | (self.f2[which] == 0) | ~np.isfinite(width)
+        active = self.active.copy()
+        active[np.flatnonzero(which)[done]] = False
+        self.active = active & self.active
+        self.t[which] = np.clip(self.t[which], np.minimum(tl, 0.5), 1.0 - np.minimum(tl, 0.5))
+
+    def points(self) -> np.ndarray:
+        a = self.active
+        self.xt = self.x1[a] + self.t[a] * (self.x2[a] - self.x1[a])
+        return self.xt
+
+    def update(self, ft: np.ndarray, Lt: np.ndarray) -> None:
+        a = np.flatnonzero(self.active)
+        xt = self.xt
+        x1, f1, x2, f2, L1, L2 = self.x1[a], self.f1[a], self.x2[a], self.f2[a], self.L1[a], self.L2[a]
+        same = np.sign(ft) == np.sign(f1)
+        # same sign as f1: x3 <- x1, x1 <- xt (x2 stays); else x3 <- x2, x2 <- x1, x1 <- xt
+        x3 = np.where(same, x1, x2)
+        f3 = np.where(same, f1, f2)
+        x2n, f2n, L2n = np.where(same, x2, x1), np.where(same, f2, f1), np.where(same, L2, L1)
+        self.x3[a], self.f3[a] = x3, f3
+        self.x2[a], self.f2[a], self.L2[a] = x2n, f2n, L2n
+        self.x1[a], self.f1[a], self.L1[a] = xt, ft, Lt
+        better = ~(np.abs(ft) >= self.best_f[a])  # NaN is not better
+        sel = a[better]
+        self.best_x[sel], self.best_f[sel], self.best_L[sel] = xt[better], np.abs(ft[better]), Lt[better]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xi = (xt - x2n) / (x3 - x2n)
+            phi = (ft - f2n) / (f3 - f2n)
+            iqi = (phi**2 < xi) & ((1 - phi) ** 2 < 1 - xi)
+            t_iqi = ft / (f2n - ft) * f3 / (f2n - f3) + (x3 - xt) / (x2n - xt) * ft / (f3 - ft) * f2n / (f3 - f2n)
+        self.t[a] = np.where(iqi & np.isfinite(t_iqi), t_iqi, 0.5)
+        which = np.zeros(self.active.size, bool)
+        which[a] = True
+        self._settle(which)
+
+    def result(self) -> tuple[np.ndarray, np.ndarray]:
+        """The roots and L_1 at each (NaN where L_1 was never evaluated at the root: filled by the caller)."""
+        return self.best_x, self.best_L
+
+
+class _PeakGrids:
+    """The largest |S| near the sampled maximum S[i]: three grids of 9 points (spacings h/4, h/256, h/16384, h the
+    scan's spacing), each centred on the vertex of the parabola through the previous grid's best sample and its
+    neighbours, then that last vertex; the result is the best sample (never below S[i])."""
+
+    STAGES = 3
+
+    def __init__(self, x: np.ndarray, S: np.ndarray, i: int):
+        self.spacing = (x[i + 1] - x[i - 1]) / 8
+        self.best_x, self.best_s = float(x[i]), float(S[i])
+        self.centre = float(x[i])
+        self.stage = 0
+        self.xs = np.zeros(0)
+
+    def points(self) -> np.ndarray:
+        if self.stage > self.STAGES:
+            return np.zeros(0)
+        if self.stage == self.STAGES:
+            self.xs = np.array([self.centre])
+        else:
+            self.xs = self.centre + self.spacing * np.arange(-4, 5)
+        return self.xs
+
+    def update(self, s: np.ndarray) -> None:
+        ok = np.isfinite(s)
+        if ok.any():
+            j = int(np.nanargmax(np.where(ok, s, -np.inf)))
+            if s[j] > self.best_s:
+                self.best_x, self.best_s = float(self.xs[j]), float(s[j])
+            if self.stage < self.STAGES:
+                self.centre = float(self.xs[j])
+                if 0 < j < s.size - 1 and np.all(ok[j - 1 : j + 2]):
+                    den = s[j - 1] - 2 * s[j] + s[j + 1]
+                    if den < 0:
+                        self.centre += float(np.clip(0.5 * (s[j - 1] - s[j + 1]) / den, -1.0, 1.0)) * self.spacing
+        self.spacing /= 64
+        self.stage += 1
+
+    def result(self) -> tuple[float, float]:
+        return self.best_x, self.best_s
 
 
 def margins(controller: Controller | ResetStateSpace, plant: Plant, **kw) -> Margins:
