@@ -102,20 +102,26 @@ def _peak(s: _Sampled, newton: int) -> np.ndarray:
     peak = mag[np.arange(s.rows.size), best]
     th = s.theta[best]
     n = np.arange(1, 2 * s.E.shape[0], 2)[:, None]
+    nE, n2E = n * Er, n * n * Er
     spacing = s.theta[1] - s.theta[0]
     for _ in range(newton):
-        z = Er * _powers(th, s.E.shape[0])
-        d1, d2 = (n * z).sum(axis=0).real, -(n * n * z).sum(axis=0).imag
+        z = _odd_powers(np.exp(1j * th), s.E.shape[0])
+        d1, d2 = (nE * z).sum(axis=0).real, -(n2E * z).sum(axis=0).imag
         with np.errstate(divide="ignore", invalid="ignore"):
             th = th - np.clip(np.where(d2 != 0, d1 / d2, 0.0), -spacing, spacing)
-    refined = np.abs((Er * _powers(th, s.E.shape[0])).sum(axis=0).imag)
+    refined = np.abs((Er * _odd_powers(np.exp(1j * th), s.E.shape[0])).sum(axis=0).imag)
     out[s.rows] = np.maximum(peak, refined)
     return out
 
 
-def _powers(theta: np.ndarray, orders: int) -> np.ndarray:
-    """e^{jnθ} for n = 1, 3, 5, ...: (orders, len(θ))."""
-    return np.exp(1j * np.arange(1, 2 * orders, 2)[:, None] * theta[None, :])
+def _odd_powers(u: np.ndarray, orders: int) -> np.ndarray:
+    """u^n for n = 1, 3, 5, ... (``orders`` rows): u, then products by u^2."""
+    z = np.empty((orders, u.size), complex)
+    z[0] = u
+    if orders > 1:
+        z[1:] = u * u
+        np.cumprod(z, axis=0, out=z)
+    return z
 
 
 def _resets(s: _Sampled) -> np.ndarray:
@@ -198,7 +204,9 @@ def closed_loops(
     for target in targets:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             e1 = -P[0] * e1_ref if target == "disturbance" else e1_ref
-            harmonics = factor * np.abs(e1) * np.exp(1j * n[1:, None] * np.angle(e1))  # E_n ([Saikumar2021])
+            mag = np.abs(e1)
+            unit = np.where(mag > 0, e1 / mag, 1.0 + 0j)  # e^{j angle E_1} (angle 0 where E_1 = 0)
+            harmonics = factor * mag * _odd_powers(unit, n.size)[1:]  # E_n = -L_n S_bl |E_1| e^{jn angle E_1}
         E = np.vstack([e1[None], harmonics])
         out[target] = ClosedLoop(
             f, target, e1, {int(k): harmonics[i] for i, k in enumerate(n[1:])}, *peak_and_resets(E)

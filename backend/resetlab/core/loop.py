@@ -259,9 +259,9 @@ class _Roots:
 
 
 class _PeakGrids:
-    """The largest |S| near the sampled maximum S[i]: three grids of 9 points (spacings h/4, h/256, h/16384, h the
-    scan's spacing), each centred on the vertex of the parabola through the previous grid's best sample and its
-    neighbours, then that last vertex; the result is the best sample (never below S[i])."""
+    """The largest |S| near the sampled maximum S[i]: three grids of 9 points (spacings h/4, h/512, h/65536, h the
+    scan's spacing: 7e-8 in ln w), each centred on the vertex of the parabola through the previous grid's best sample
+    and its neighbours; the result is the best sample (never below S[i])."""
 
     STAGES = 3
 
@@ -273,12 +273,9 @@ class _PeakGrids:
         self.xs = np.zeros(0)
 
     def points(self) -> np.ndarray:
-        if self.stage > self.STAGES:
+        if self.stage >= self.STAGES:
             return np.zeros(0)
-        if self.stage == self.STAGES:
-            self.xs = np.array([self.centre])
-        else:
-            self.xs = self.centre + self.spacing * np.arange(-4, 5)
+        self.xs = self.centre + self.spacing * np.arange(-4, 5)
         return self.xs
 
     def update(self, s: np.ndarray) -> None:
@@ -287,13 +284,12 @@ class _PeakGrids:
             j = int(np.nanargmax(np.where(ok, s, -np.inf)))
             if s[j] > self.best_s:
                 self.best_x, self.best_s = float(self.xs[j]), float(s[j])
-            if self.stage < self.STAGES:
-                self.centre = float(self.xs[j])
-                if 0 < j < s.size - 1 and np.all(ok[j - 1 : j + 2]):
-                    den = s[j - 1] - 2 * s[j] + s[j + 1]
-                    if den < 0:
-                        self.centre += float(np.clip(0.5 * (s[j - 1] - s[j + 1]) / den, -1.0, 1.0)) * self.spacing
-        self.spacing /= 64
+            self.centre = float(self.xs[j])
+            if 0 < j < s.size - 1 and np.all(ok[j - 1 : j + 2]):
+                den = s[j - 1] - 2 * s[j] + s[j + 1]
+                if den < 0:
+                    self.centre += float(np.clip(0.5 * (s[j - 1] - s[j + 1]) / den, -1.0, 1.0)) * self.spacing
+        self.spacing /= 128
         self.stage += 1
 
     def result(self) -> tuple[float, float]:

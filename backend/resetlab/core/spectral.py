@@ -141,8 +141,11 @@ class Decomposition:
         if bad.any():
             raise_singular(w, bad.any(1), "Delta_R (via Delta = I + e^{A pi/w})")
         S = np.diag(1.0 / self.reset_depth)[None] - K  # S = diag(p)^-1 - K  (F, n_r, n_r)
-        _check_delta_r(S, K, w)
-        s_inv_g = g / S[:, 0] if n_reset == 1 else np.linalg.solve(S, g[..., None])[..., 0]
+        if n_reset == 1:
+            _check_delta_r(S, K, w)
+            s_inv_g = g / S[:, 0]
+        else:
+            s_inv_g = _solve_checked(S, g, w)
         theta_b = (2 * w_sq / np.pi)[:, None] * s_inv_g  # Theta_D B in U coordinates (Woodbury form above)
         harmonic = 1j * (c_res_u * theta_b).sum(-1)  # C (jnwI - A)^-1 j Theta_D B  (eqs. 2, 4)
         return np.where(orders[:, None] == 1, base_linear + self.D + harmonic, harmonic)
@@ -162,10 +165,12 @@ class Cluster:
         self.N = T - shift * np.eye(m)
         self.spread = float(np.abs(np.diag(self.N)).max())  # rho: the spectral radius of N
         n_powers = m + 30  # enough for any tail ratio <= 1/4 (_series_max_power)
-        powers = [np.eye(m, dtype=complex)]
-        for _ in range(n_powers):
-            powers.append(powers[-1] @ self.N)
-        self.powers = np.array(powers)
+        self.powers = np.zeros((n_powers + 1, m, m), complex)
+        self.powers[0] = np.eye(m)
+        for k in range(1, n_powers + 1):
+            self.powers[k] = self.powers[k - 1] @ self.N
+            if not self.powers[k].any():  # N nilpotent: the higher powers are zero too
+                break
         self.power_norms = np.abs(self.powers).max(axis=(1, 2))  # max |N^k|, to cut the Taylor series early
         self.c = np.ascontiguousarray(c[None, :])
         self.rhs = np.ascontiguousarray(np.concatenate([b[:, None], vinv_u], axis=1))  # [V^-1 B, V^-1 U]  (m, 1 + n_r)
@@ -217,14 +222,27 @@ def _triu_apply(diag, upper, R, L):
 
 
 def _check_delta_r(S: np.ndarray, K: np.ndarray, w: np.ndarray):
-    # det Delta_R = det Delta · det(I - diag(p) K): flag a vanishing or ill-conditioned n_r x n_r factor S
-    if S.shape[-1] == 1:
-        bad = np.abs(S[:, 0, 0]) <= 1e-12 * (np.abs(np.diagonal(S + K, axis1=1, axis2=2)[:, 0]) + np.abs(K[:, 0, 0]))
-    else:
-        with np.errstate(all="ignore"):
-            bad = ~(np.linalg.cond(S) < 1e12)
+    # det Delta_R = det Delta · det(I - diag(p) K): flag a vanishing 1 x 1 factor S
+    bad = np.abs(S[:, 0, 0]) <= 1e-12 * (np.abs(np.diagonal(S + K, axis1=1, axis2=2)[:, 0]) + np.abs(K[:, 0, 0]))
     if bad.any():
         raise_singular(w, bad, "Delta_R = I + A_R e^{A pi/w}")
+
+
+def _solve_checked(S: np.ndarray, g: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """S^-1 g for each frequency (S: n_r x n_r, n_r > 1), refusing an ill-conditioned S (det Delta_R = det Delta ·
+    det(I - diag(p) K) vanishes): the 1-norm condition number ||S||_1 ||S^-1||_1 from the inverse, which the solve
+    uses too (an SVD per frequency would cost more than the whole evaluation)."""
+    with np.errstate(all="ignore"):
+        try:
+            S_inv = np.linalg.inv(S)
+            cond = np.abs(S).sum(axis=1).max(axis=-1) * np.abs(S_inv).sum(axis=1).max(axis=-1)
+        except np.linalg.LinAlgError:  # exactly singular somewhere: find where
+            S_inv = np.zeros_like(S)
+            cond = np.array([np.linalg.cond(s, 1) for s in S])
+    bad = ~(cond < 1e12)
+    if bad.any():
+        raise_singular(w, bad, "Delta_R = I + A_R e^{A pi/w}")
+    return (S_inv @ g[..., None])[..., 0]
 
 
 def _series_max_power(m: int, q: float, factorial: bool = False) -> int:
