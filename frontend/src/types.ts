@@ -25,7 +25,12 @@ export type Crossover = Schemas["Crossover"];
 export type GainMargin = Schemas["GainMargin"];
 /** null in a live answer (asked for with `margins: false`). */
 export type Margins = Schemas["Margins"];
-export type AnalyzeResult = OfPreset<Schemas["AnalyzeResult"]>;
+/** The fields of an analysis result the app asks for in every request besides margins and the closed loops
+ * (`include`, requests.ts): present in its answers. */
+export type AnsweredField = "gain_scale" | "df" | "hosidf" | "loop" | "harmonic_loops" | "loop_phase_deg";
+export type AnalyzeField = NonNullable<Schemas["AnalyzeRequest"]["include"]>[number];
+export type AnalyzeResult = OfPreset<Omit<Schemas["AnalyzeResult"], AnsweredField> &
+  Required<Pick<Schemas["AnalyzeResult"], AnsweredField>>>;
 /** Closed-loop error harmonics of a reset loop for a unit sine input, and the pseudo-sensitivity S∞. */
 export type ClosedLoop = Schemas["ClosedLoop"];
 export type AnalyzeResponse = Omit<Schemas["AnalyzeResponse"], "results"> & { results: AnalyzeResult[] };

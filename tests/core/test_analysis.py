@@ -80,6 +80,7 @@ def test_clegg_integrator_harmonics_and_harmonic_loops():
     w = 2 * np.pi * f
     a = analyze(Controller.from_block(tf([1], [1, 0], reset=0)), plant, f, harmonics=7, with_margins=False)
     assert a.gain_scale == 1.0 and a.margins is None and a.closed_loop == {}
+    assert a.df is not None and a.loop is not None and a.hosidf is not None and a.harmonic_loops is not None
     np.testing.assert_allclose(a.df, (1 + 4j / np.pi) / (1j * w), rtol=1e-13)
     assert sorted(a.hosidf) == [3, 5, 7] == sorted(a.harmonic_loops)
     for n in (3, 5, 7):
@@ -91,12 +92,14 @@ def test_clegg_integrator_harmonics_and_harmonic_loops():
 def test_normalised_reset_controller_is_at_0db_at_its_w_c(stage):
     f = np.array([10.0, W_C / (2 * np.pi), 400.0])
     a = analyze(preset("cglp_pi2d"), stage, f, harmonics=3, with_margins=False)
+    assert a.loop is not None and a.df is not None and a.hosidf is not None
     assert abs(a.loop[1]) == pytest.approx(1.0, rel=1e-12)
     own = analyze(preset("cglp_pi2d", normalize=False), stage, f, harmonics=3, with_margins=False)
+    assert own.df is not None and own.hosidf is not None
     np.testing.assert_allclose(a.df, a.gain_scale * own.df, rtol=1e-13)  # DF and HOSIDF scale with the gain
     np.testing.assert_allclose(a.hosidf[3], a.gain_scale * own.hosidf[3], rtol=1e-13)
 
 
 def test_phase_is_left_out_when_the_grid_is_not_ascending(stage):
     a = analyze(preset("pid"), stage, [100.0, 10.0, 50.0], harmonics=1, with_margins=False)
-    assert a.loop_phase_deg is None and a.hosidf == {} and a.loop.shape == (3,)
+    assert a.loop_phase_deg is None and a.hosidf == {} and a.loop is not None and a.loop.shape == (3,)

@@ -7,11 +7,13 @@ running analysis go before simulations.
 from __future__ import annotations
 
 import threading
+from collections.abc import Collection
 from typing import Any
 
 import numpy as np
 
 from ..core import closedloop
+from ..core.analysis import PARTS
 from ..core.analysis import analyze as core_analyze
 from ..core.cache import LRU
 from ..core.controller import Controller
@@ -67,9 +69,12 @@ def controller(spec: ControllerSpec, index: int) -> Controller:
 _ANALYSES = LRU(512, share=3 / 8)
 
 
-def _analysis_key(c: Controller, plant_key: str, f: np.ndarray, harmonics: int, *flags: bool) -> tuple[Any, ...]:
+def _analysis_key(c: Controller, plant_key: str, f: np.ndarray, harmonics: int, *flags: Any) -> tuple[Any, ...]:
     normalised_at = c.w_c_rad_s if c.normalize else None
     return (c.system.content_key, c.normalize, normalised_at, plant_key, f.tobytes(), harmonics, *flags)
+
+
+_TARGETS = {"closed_loop": "reference", "closed_loop_disturbance": "disturbance"}
 
 
 def cached_analysis(
@@ -80,13 +85,22 @@ def cached_analysis(
     harmonics: int,
     with_closed_loop: bool,
     with_margins: bool = True,
+    include: Collection[str] | None = None,
 ) -> JSONDict:
-    """The analysis of one controller as answered (:func:`.serialize.analysis_json`), from the cache if it can."""
-    key = _analysis_key(c, plant_key, f, harmonics, with_closed_loop, with_margins)
+    """The analysis of one controller as answered (:func:`.serialize.analysis_json`), from the cache if it can;
+    ``include``: the fields answered (None: all), the others not computed."""
+    fields = None if include is None else frozenset(include)
+    key = _analysis_key(c, plant_key, f, harmonics, with_closed_loop, with_margins, fields)
     hit = _ANALYSES.get(key)
     if hit is not None:
         return hit
-    out = analysis_json(core_analyze(c, plant, f, harmonics, with_margins, with_closed_loop))
+    if fields is None:
+        a = core_analyze(c, plant, f, harmonics, with_margins, with_closed_loop)
+    else:
+        parts = (fields | ({"loop"} if "undefined_points" in fields else set())) & PARTS
+        targets = [t for name, t in _TARGETS.items() if name in fields]
+        a = core_analyze(c, plant, f, harmonics, with_margins and "margins" in fields, with_closed_loop, parts, targets)
+    out = analysis_json(a, fields)
     _ANALYSES.put(key, out)
     return out
 
@@ -150,7 +164,9 @@ class Computations:
             for i, spec in enumerate(req.controllers):
                 c = controller(spec, i)
                 try:
-                    body = cached_analysis(c, plant, plant_key, f, req.harmonics, req.closed_loop, req.margins)
+                    body = cached_analysis(
+                        c, plant, plant_key, f, req.harmonics, req.closed_loop, req.margins, req.include
+                    )
                 except ResetLabError as exc:
                     raise domain(("controllers", i), exc) from None
                 results.append({"id": c.id, "name": c.name} | body)

@@ -5,7 +5,9 @@ The ``*_json`` functions turn a core result into the content of its answer (see 
 
 from __future__ import annotations
 
-from typing import Any
+import functools
+from collections.abc import Callable, Collection
+from typing import Any, TypeVar
 
 import numpy as np
 import orjson
@@ -13,13 +15,15 @@ from fastapi.responses import Response
 
 from ..core import closedloop
 from ..core.analysis import Analysis
-from ..core.closedloop import CheckPoint
+from ..core.closedloop import CheckPoint, ClosedLoop
 from ..core.design import CglpDesign
 from ..core.export import Exported
+from ..core.loop import Margins
 from ..core.simulate import SimResult
 from ..core.table1 import UNIT_UM, Cell
 
 JSONDict = dict[str, Any]
+T = TypeVar("T")
 
 
 def flist(x: Any) -> np.ndarray:
@@ -49,39 +53,50 @@ def _finite_floats(d: dict[str, Any]) -> JSONDict:
     return {k: (fnum(v) if isinstance(v, float) else v) for k, v in d.items()}
 
 
-def analysis_json(a: Analysis) -> JSONDict:
-    """One controller's analysis (:class:`.schemas.AnalyzeResult` without its id and name)."""
+def analysis_json(a: Analysis, include: Collection[str] | None = None) -> JSONDict:
+    """One controller's analysis (:class:`.schemas.AnalyzeResult` without its id and name): the fields of
+    ``include`` (None: all); the closed loops only where computed."""
     m, cl = a.margins, a.closed_loop
-    out: JSONDict = {
-        "gain_scale": a.gain_scale,
-        "df": cjson(a.df),
-        "hosidf": {str(n): cjson(v) for n, v in a.hosidf.items()},
-        "loop": cjson(a.loop),
-        "harmonic_loops": {str(n): cjson(v) for n, v in a.harmonic_loops.items()},
-        "loop_phase_deg": flist(a.loop_phase_deg) if a.loop_phase_deg is not None else None,
-        "sensitivity": cjson(a.sensitivity),
-        "undefined_points": int(np.count_nonzero(~np.isfinite(a.loop))),
-        "margins": None
-        if m is None
-        else {
-            "crossovers": [{"freq_hz": x.freq_hz, "phase_margin_deg": x.phase_margin_deg} for x in m.crossovers],
-            "gain_margins": [{"freq_hz": g.freq_hz, "gain_margin_db": g.gain_margin_db} for g in m.gain_margins],
-            "peak_sensitivity_db": fnum(m.peak_sensitivity_db),
-            "peak_sensitivity_freq_hz": fnum(m.peak_sensitivity_freq_hz),
-            "phase_margin_deg": fnum(m.phase_margin_deg),
-        },
+    fields: dict[str, Callable[[], Any]] = {
+        "gain_scale": lambda: a.gain_scale,
+        "df": lambda: cjson(_part(a.df)),
+        "hosidf": lambda: {str(n): cjson(v) for n, v in _part(a.hosidf).items()},
+        "loop": lambda: cjson(_part(a.loop)),
+        "harmonic_loops": lambda: {str(n): cjson(v) for n, v in _part(a.harmonic_loops).items()},
+        "loop_phase_deg": lambda: flist(a.loop_phase_deg) if a.loop_phase_deg is not None else None,
+        "sensitivity": lambda: cjson(_part(a.sensitivity)),
+        "undefined_points": lambda: int(np.count_nonzero(~np.isfinite(_part(a.loop)))),
+        "margins": lambda: None if m is None else _margins_json(m),
     }
     for t, name in (("reference", "closed_loop"), ("disturbance", "closed_loop_disturbance")):
-        if t not in cl:
-            continue
-        out[name] = {
-            "e1": cjson(cl[t].e1),
-            "harmonics": {str(n): cjson(v) for n, v in cl[t].harmonics.items()},
-            "pseudo_sensitivity_db": flist(cl[t].pseudo_sensitivity_db),
-            "resets_per_period": flist(cl[t].resets_per_period),
-            "assumption": closedloop.ASSUMPTION,
-        }
-    return out
+        if t in cl:
+            fields[name] = functools.partial(_closed_loop_json, cl[t])
+    return {name: value() for name, value in fields.items() if include is None or name in include}
+
+
+def _part(x: T | None) -> T:
+    assert x is not None, "a part of the analysis the answer includes was not computed"
+    return x
+
+
+def _margins_json(m: Margins) -> JSONDict:
+    return {
+        "crossovers": [{"freq_hz": x.freq_hz, "phase_margin_deg": x.phase_margin_deg} for x in m.crossovers],
+        "gain_margins": [{"freq_hz": g.freq_hz, "gain_margin_db": g.gain_margin_db} for g in m.gain_margins],
+        "peak_sensitivity_db": fnum(m.peak_sensitivity_db),
+        "peak_sensitivity_freq_hz": fnum(m.peak_sensitivity_freq_hz),
+        "phase_margin_deg": fnum(m.phase_margin_deg),
+    }
+
+
+def _closed_loop_json(c: ClosedLoop) -> JSONDict:
+    return {
+        "e1": cjson(c.e1),
+        "harmonics": {str(n): cjson(v) for n, v in c.harmonics.items()},
+        "pseudo_sensitivity_db": flist(c.pseudo_sensitivity_db),
+        "resets_per_period": flist(c.resets_per_period),
+        "assumption": closedloop.ASSUMPTION,
+    }
 
 
 def simulation_json(r: SimResult) -> JSONDict:

@@ -125,7 +125,7 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
         else:
             dec = _DECOMPOSITION_OF.get(sys)
             vals = hosidf_direct(sys, w, odd_orders) if dec is None else dec.evaluate(w, odd_orders)
-        if _RESPONSE_CACHE_MIN_POINTS <= w.size and vals.nbytes <= _RESPONSE_CACHE_MAX_BYTES:  # the UI's grids
+        if w.size >= _RESPONSE_CACHE_MIN_POINTS and vals.nbytes <= _RESPONSE_CACHE_MAX_BYTES:  # the UI's grids
             vals.setflags(write=False)  # shared by later calls: never written, `out` below is a fresh array
             _RESPONSES_BY_CONTENT.put(key, vals)
     row_of = {int(n): vals[i] for i, n in enumerate(odd_orders)}

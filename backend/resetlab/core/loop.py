@@ -154,7 +154,7 @@ def loop_margins(
             Lg = Lv[: xr.size]
             m = np.abs(Lg)
             roots.update(np.where(roots.active_gain(is_gain), np.log(m), Lg.imag / m), Lg)
-        if xp.size:
+        if peak is not None and xp.size:
             peak.update(1.0 / mag_one_plus(Lv[xr.size :]))
     root_x, Lr = roots.result()
     missing = np.isnan(Lr)  # a root at a bracket's end, never evaluated in a step

@@ -313,6 +313,11 @@ export interface components {
              * @default true
              */
             margins?: boolean;
+            /**
+             * Include
+             * @description the fields of each result to answer (besides id and name), e.g. only what a client draws; the others are neither computed nor sent. Absent: all of them. `margins` and `closed_loop` still apply: a closed loop is answered when asked for by both, margins are null when `margins` is false
+             */
+            include?: ("gain_scale" | "df" | "hosidf" | "loop" | "harmonic_loops" | "loop_phase_deg" | "sensitivity" | "undefined_points" | "margins" | "closed_loop" | "closed_loop_disturbance")[] | null;
         };
         /** AnalyzeResponse */
         AnalyzeResponse: {
@@ -321,7 +326,11 @@ export interface components {
             /** Results */
             results: components["schemas"]["AnalyzeResult"][];
         };
-        /** AnalyzeResult */
+        /**
+         * AnalyzeResult
+         * @description One controller's analysis: every field when the request has no `include`, else its id, name and the fields
+         *     it includes.
+         */
         AnalyzeResult: {
             /**
              * Id
@@ -330,34 +339,46 @@ export interface components {
             id: string | null;
             /** Name */
             name: string;
-            /** Gain Scale */
-            gain_scale: number | null;
-            df: components["schemas"]["ComplexSeries"];
+            /**
+             * Gain Scale
+             * @description the normalisation gain applied (1 without). Absent when the request's `include` leaves it out.
+             */
+            gain_scale?: number | null;
+            /** @description C_1(jw), the describing function. Absent when the request's `include` leaves it out. */
+            df?: components["schemas"]["ComplexSeries"];
             /**
              * Hosidf
-             * @description by odd harmonic order 3, 5, ...
+             * @description C_n(jw) by odd harmonic order 3, 5, ... Absent when the request's `include` leaves it out.
              */
-            hosidf: {
+            hosidf?: {
                 [key: string]: components["schemas"]["ComplexSeries"];
             };
-            loop: components["schemas"]["ComplexSeries"];
-            /** Harmonic Loops */
-            harmonic_loops: {
+            /** @description L_1 = C_1 P(jw). Absent when the request's `include` leaves it out. */
+            loop?: components["schemas"]["ComplexSeries"];
+            /**
+             * Harmonic Loops
+             * @description L_n = C_n P(jnw) by odd order 3, 5, ... Absent when the request's `include` leaves it out.
+             */
+            harmonic_loops?: {
                 [key: string]: components["schemas"]["ComplexSeries"];
             };
-            /** Loop Phase Deg */
-            loop_phase_deg: (number | null)[] | null;
-            sensitivity: components["schemas"]["ComplexSeries"];
+            /**
+             * Loop Phase Deg
+             * @description the unwrapped phase of L_1; null when the grid is not ascending or L_1 not finite. Absent when the request's `include` leaves it out.
+             */
+            loop_phase_deg?: (number | null)[] | null;
+            /** @description 1 / (1 + L_1). Absent when the request's `include` leaves it out. */
+            sensitivity?: components["schemas"]["ComplexSeries"];
             /**
              * Undefined Points
-             * @description frequencies where the loop is not defined (null values)
+             * @description frequencies where the loop is not defined (null values). Absent when the request's `include` leaves it out.
              */
-            undefined_points: number;
-            /** @description null when the request asked for no margins */
-            margins: components["schemas"]["Margins"] | null;
-            /** @description for a sine reference; absent if not asked */
+            undefined_points?: number;
+            /** @description null when the request asked for no margins. Absent when the request's `include` leaves it out. */
+            margins?: components["schemas"]["Margins"] | null;
+            /** @description for a sine reference; absent if not asked (`closed_loop`, `include`) */
             closed_loop?: components["schemas"]["ClosedLoop"];
-            /** @description for a sine disturbance at the plant input; absent if not asked */
+            /** @description for a sine disturbance at the plant input; absent if not asked (`closed_loop`, `include`) */
             closed_loop_disturbance?: components["schemas"]["ClosedLoop"];
         };
         /**

@@ -2,9 +2,9 @@
 
 import { FRF_NO_TIME_MODEL, plantRequest, plantSupportsTimeDomain, USE_A_MODEL, type DesignState } from "../state";
 import type {
-  AnalyzeRequest, AnalyzeResponse, ClosedLoopCheckRequest, ControllerRequest, DesignCglpRequest, DesignSolveFor, ExportRequest,
-  ScenarioRequest, ScenarioTarget, SimulateRequest, SimulationSignal, StabilityRequest, TableRequest, TuneRequest,
-  VizRequest,
+  AnalyzeField, AnalyzeRequest, AnalyzeResponse, AnsweredField, ClosedLoopCheckRequest, ControllerRequest,
+  DesignCglpRequest, DesignSolveFor, ExportRequest, ScenarioRequest, ScenarioTarget, SimulateRequest, SimulationSignal,
+  StabilityRequest, TableRequest, TuneRequest, VizRequest,
 } from "../types";
 import type { TuneField } from "../tune";
 import { CHECK_HARMONICS, isResetResult } from "../closedloop";
@@ -42,12 +42,19 @@ export function controllerRequests(ids: readonly string[], design: DesignState):
   return ids.map((preset) => ({ preset, params: { ...design.params } }));
 }
 
+/** What the app draws of an analysis (`include`): the sensitivity is drawn from the loop, so neither it nor the
+ * count of undefined points is asked for; margins and the closed loops follow the request's flags. */
+export const ANALYSIS_FIELDS: readonly AnalyzeField[] = ["gain_scale", "df", "hosidf", "loop", "harmonic_loops",
+  "loop_phase_deg", "margins", "closed_loop", "closed_loop_disturbance"] satisfies
+  readonly (AnsweredField | "margins" | "closed_loop" | "closed_loop_disturbance")[];
+
 export function analyzeRequest(ids: readonly string[], design: DesignState): AnalyzeRequest {
   return {
     plant: plantRequest(design.plant),
     controllers: controllerRequests(ids, design),
     grid: FREQUENCY_GRID,
     harmonics: design.harmonicN, // highest odd order: the response holds 3 … n
+    include: [...ANALYSIS_FIELDS],
   };
 }
 

@@ -29,6 +29,21 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 StrictFinite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
 PresetId = Literal["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"]
 Gamma = Annotated[float, Field(gt=-1.0, le=1.0, allow_inf_nan=False, description="reset value (0 = full reset)")]
+#: the per-controller fields of an analysis a request can ask for (``AnalyzeRequest.include``): those of
+#: :class:`.responses.AnalyzeResult` besides its id and name
+AnalyzeField = Literal[
+    "gain_scale",
+    "df",
+    "hosidf",
+    "loop",
+    "harmonic_loops",
+    "loop_phase_deg",
+    "sensitivity",
+    "undefined_points",
+    "margins",
+    "closed_loop",
+    "closed_loop_disturbance",
+]
 
 
 def _increasing(freq_hz: list[float] | None) -> list[float] | None:
@@ -226,6 +241,13 @@ class AnalyzeRequest(Strict):
     harmonics: int = Field(default=9, ge=1, le=99, description="highest odd harmonic order")
     closed_loop: bool = Field(default=True, description="include closed_loop / closed_loop_disturbance")
     margins: bool = Field(default=True, description="compute margins (false: margins null, e.g. while dragging)")
+    include: list[AnalyzeField] | None = Field(
+        default=None,
+        max_length=32,
+        description="the fields of each result to answer (besides id and name), e.g. only what a client draws; the "
+        "others are neither computed nor sent. Absent: all of them. `margins` and `closed_loop` still apply: a "
+        "closed loop is answered when asked for by both, margins are null when `margins` is false",
+    )
 
     @model_validator(mode="after")
     def _grid(self):

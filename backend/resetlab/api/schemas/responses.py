@@ -18,13 +18,20 @@ Num = float | None
 Loc = list[str | int]
 
 
+#: marks an optional field that is null when present (e.g. margins not computed) as well as absent when not asked for
+MAY_BE_NULL = {"x-may-be-null": True}
+
+
 def _absent_not_null(schema: dict[str, Any]) -> None:
-    """An optional field is left out of the answer, never null: drop its default and its null alternative."""
+    """An optional field is left out of the answer, never null: drop its default and its null alternative (but for
+    a field marked :data:`MAY_BE_NULL`, which keeps its null)."""
     required = set(schema.get("required", ()))
     for name, prop in schema.get("properties", {}).items():
         if name in required:
             continue
         prop.pop("default", None)
+        if prop.pop("x-may-be-null", False):
+            continue
         alternatives = [a for a in prop.get("anyOf", ()) if a != {"type": "null"}]
         if "anyOf" in prop and len(alternatives) == 1:
             del prop["anyOf"]
@@ -171,21 +178,44 @@ class ClosedLoop(Answer):
     assumption: str
 
 
+_ABSENT = " Absent when the request's `include` leaves it out."
+
+
 class AnalyzeResult(Answer):
+    """One controller's analysis: every field when the request has no `include`, else its id, name and the fields
+    it includes."""
+
     id: str | None = Field(description="the preset's id; null for a controller given by blocks or ss")
     name: str
-    gain_scale: Num
-    df: ComplexSeries
-    hosidf: dict[str, ComplexSeries] = Field(description="by odd harmonic order 3, 5, ...")
-    loop: ComplexSeries
-    harmonic_loops: dict[str, ComplexSeries]
-    loop_phase_deg: list[Num] | None
-    sensitivity: ComplexSeries
-    undefined_points: int = Field(description="frequencies where the loop is not defined (null values)")
-    margins: Margins | None = Field(description="null when the request asked for no margins")
-    closed_loop: ClosedLoop | None = Field(default=None, description="for a sine reference; absent if not asked")
+    gain_scale: Num = Field(
+        default=None, description="the normalisation gain applied (1 without)." + _ABSENT, json_schema_extra=MAY_BE_NULL
+    )
+    df: ComplexSeries | None = Field(default=None, description="C_1(jw), the describing function." + _ABSENT)
+    hosidf: dict[str, ComplexSeries] | None = Field(
+        default=None, description="C_n(jw) by odd harmonic order 3, 5, ..." + _ABSENT
+    )
+    loop: ComplexSeries | None = Field(default=None, description="L_1 = C_1 P(jw)." + _ABSENT)
+    harmonic_loops: dict[str, ComplexSeries] | None = Field(
+        default=None, description="L_n = C_n P(jnw) by odd order 3, 5, ..." + _ABSENT
+    )
+    loop_phase_deg: list[Num] | None = Field(
+        default=None,
+        description="the unwrapped phase of L_1; null when the grid is not ascending or L_1 not finite." + _ABSENT,
+        json_schema_extra=MAY_BE_NULL,
+    )
+    sensitivity: ComplexSeries | None = Field(default=None, description="1 / (1 + L_1)." + _ABSENT)
+    undefined_points: int | None = Field(
+        default=None, description="frequencies where the loop is not defined (null values)." + _ABSENT
+    )
+    margins: Margins | None = Field(
+        default=None, description="null when the request asked for no margins." + _ABSENT, json_schema_extra=MAY_BE_NULL
+    )
+    closed_loop: ClosedLoop | None = Field(
+        default=None, description="for a sine reference; absent if not asked (`closed_loop`, `include`)"
+    )
     closed_loop_disturbance: ClosedLoop | None = Field(
-        default=None, description="for a sine disturbance at the plant input; absent if not asked"
+        default=None,
+        description="for a sine disturbance at the plant input; absent if not asked (`closed_loop`, `include`)",
     )
 
 
