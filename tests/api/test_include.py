@@ -16,7 +16,7 @@ ALL = set(typing.get_args(AnalyzeField))
 
 
 def test_the_names_are_the_fields_of_a_result():
-    assert ALL == set(AnalyzeResult.model_fields) - {"id", "name"}
+    assert set(AnalyzeResult.model_fields) - {"id", "name"} == ALL
 
 
 def test_without_include_every_field_is_answered(client):

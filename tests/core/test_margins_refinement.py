@@ -32,12 +32,16 @@ def previous_margins(sys, plant, scan_hz=loop.SCAN_HZ, points=loop.SCAN_POINTS):
             crossing_fun, (x[idx], x[idx + 1]), args=(is_gain,), tolerances={"xatol": 1e-11, "xrtol": 1e-11}
         ).x
         Lr = L_at(roots)
-    pm = sorted((r, loop._wrap_deg(np.degrees(np.angle(v)) + 180.0)) for r, v, g in zip(roots, Lr, is_gain) if g)
-    gm = sorted((r, -20 * np.log10(abs(v))) for r, v, g in zip(roots, Lr, is_gain) if not g and v.real < 0)
+    pm = sorted(
+        (r, loop._wrap_deg(np.degrees(np.angle(v)) + 180.0)) for r, v, g in zip(roots, Lr, is_gain, strict=True) if g
+    )
+    gm = sorted((r, -20 * np.log10(abs(v))) for r, v, g in zip(roots, Lr, is_gain, strict=True) if not g and v.real < 0)
     S = np.abs(1.0 / (1.0 + L))
     i = int(np.nanargmax(S))
     res = find_minimum(
-        lambda xx: -np.abs(1.0 / (1.0 + L_at(xx))), (x[i - 1], x[i], x[i + 1]), tolerances={"xatol": 1e-7, "xrtol": 1e-7}
+        lambda xx: -np.abs(1.0 / (1.0 + L_at(xx))),
+        (x[i - 1], x[i], x[i + 1]),
+        tolerances={"xatol": 1e-7, "xrtol": 1e-7},
     )
     return pm, gm, 20 * np.log10(-res.f_x), float(res.x)
 
