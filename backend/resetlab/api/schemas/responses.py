@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
+from pydantic.json_schema import JsonDict
 
 Num = float | None
 """A computed float: null where it is not finite (NaN, infinity)."""
@@ -19,7 +20,7 @@ Loc = list[str | int]
 
 
 #: marks an optional field that is null when present (e.g. margins not computed) as well as absent when not asked for
-MAY_BE_NULL = {"x-may-be-null": True}
+MAY_BE_NULL: JsonDict = {"x-may-be-null": True}
 
 
 def _absent_not_null(schema: dict[str, Any]) -> None:
