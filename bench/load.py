@@ -1,12 +1,18 @@
-"""Load test: 20 concurrent clients for 30 s posting `analyze` of the eight presets (1000 points, n <= 9).
+"""Load test: 20 concurrent clients for 30 s posting the analyze request the browser app sends.
 
-Starts `resetlab serve` on a loopback port and drives it with wrk (Debian package `wrk`, a C load generator:
-a Python client on the same 2 cores would measure itself). Two phases:
-  same - every request identical (a design viewed by many: served by the response cache)
-  drag - every request moves w_r (a user dragging: CgLp-PI²D is recomputed, the other seven come from the
-         per-controller cache)
-Prints requests/s, p50/p95 latency and the error count (non-2xx or socket errors). Goal: p95 <= 100 ms, 0 errors.
-Run: .venv/bin/python bench/load.py [--clients 20] [--seconds 30]
+Starts `resetlab serve` on a loopback port (without the 3D view) and drives it with wrk (Debian package `wrk`, a C
+load generator: a Python client on the same 2 cores would measure itself). The body is the app's default analyze
+request (`frontend/src/session/requests.ts`: the eight presets with every parameter at its default from
+/api/presets, 320 log-spaced frequencies from 1 mHz to 10 kHz, harmonics <= 3, the fields the app draws in
+`include`), or with ``--body full`` the full analysis (1000 points from 0.1 Hz, harmonics <= 9, every field). Phases:
+  same     - every request identical (a design viewed by many: answered by the response cache)
+  distinct - every request a design no other request has (w_i moved: all eight controllers recomputed in full,
+             margins and both closed loops; each wrk thread numbers its requests apart)
+  drag     - the app's live request while w_r is dragged (no margins, no closed loops; each request a new w_r: the
+             controllers it enters are recomputed, the others come from the per-controller cache)
+Prints answers/s, p50/p95 latency and the error count (non-2xx or socket errors).
+Goal (distinct): >= 25 answers/s, p95 <= 1.2 s, 0 errors.
+Run: .venv/bin/python bench/load.py [--clients 20] [--seconds 30] [--port 8911] [--body app|full] [--phases ...]
 """
 
 import argparse
@@ -20,17 +26,58 @@ import time
 import urllib.request
 from pathlib import Path
 
-IDS = ["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"]
+APP_FIELDS = [  # requests.ts ANALYSIS_FIELDS
+    "gain_scale",
+    "df",
+    "hosidf",
+    "loop",
+    "harmonic_loops",
+    "loop_phase_deg",
+    "margins",
+    "closed_loop",
+    "closed_loop_disturbance",
+]
+MOVED = {"distinct": "w_i_rad_s", "drag": "w_r_rad_s"}
+WRK = ["wrk", "--timeout", "10s"]
 
 
-def _lua_all(parts: list[str], moving: bool) -> str:
+def _get(url: str):
+    with urllib.request.urlopen(url, timeout=10.0) as r:
+        return json.loads(r.read())
+
+
+def body(presets: dict, kind: str, phase: str) -> dict:
+    """The request of ``phase``: the app's default body (or the full analysis), with the drag flags for ``drag``."""
+    params = {name: spec["value"] for name, spec in presets["params"].items()}
+    ids = [c["id"] for c in presets["controllers"]]
+    controllers = [{"preset": i, "params": dict(params)} for i in ids]
+    if kind == "full":
+        out = {"controllers": controllers, "grid": {"f_min_hz": 0.1, "f_max_hz": 1e4, "points": 1000}, "harmonics": 9}
+    else:
+        out = {
+            "plant": {"kind": "stage"},
+            "controllers": controllers,
+            "grid": {"f_min_hz": 1e-3, "f_max_hz": 1e4, "points": 320},
+            "harmonics": 3,
+            "include": APP_FIELDS,
+        }
+    if phase == "drag":
+        out |= {"closed_loop": False, "margins": False}
+    return out
+
+
+def _lua(parts: list[str], base: float) -> str:
+    """wrk script: the body's parts joined by the moved value, base × (1 + 1e-9 (thread × 10^7 + n)) for the n-th
+    request of a thread (one part: the same body every time)."""
     pieces = ", ".join("[[" + p + "]]" for p in parts)
     return (
         'wrk.method = "POST"\nwrk.headers["Content-Type"] = "application/json"\n'
-        f"local parts = {{{pieces}}}\nlocal n = 0\n"
+        "local threads = 0\n"
+        "setup = function(thread)\n  thread:set('id', threads)\n  threads = threads + 1\nend\n"
+        f"local parts = {{{pieces}}}\nlocal n = 0\nlocal base = {base!r}\n"
         "request = function()\n  n = n + 1\n"
-        f"  local w_r = {'true' if moving else 'false'} and (1000.0 + (n % 50000) * 0.01) or 1317.0\n"
-        '  local v = string.format("%.4f", w_r)\n  local body = parts[1]\n'
+        "  local v = string.format('%.12g', base * (1 + 1e-9 * (id * 10000000 + n)))\n"
+        "  local body = parts[1]\n"
         "  for i = 2, #parts do body = body .. v .. parts[i] end\n"
         "  return wrk.format(nil, nil, nil, body)\nend\n"
         "done = function(summary, latency, requests)\n"
@@ -41,42 +88,31 @@ def _lua_all(parts: list[str], moving: bool) -> str:
     )
 
 
-def phase(url: str, clients: int, seconds: float, moving: bool):
+def phase(url: str, presets: dict, kind: str, name: str, clients: int, seconds: float) -> None:
+    b = body(presets, kind, name)
+    moved = MOVED.get(name)
+    base = 1.0
+    if moved is not None:
+        base = presets["params"][moved]["value"]
+        for c in b["controllers"]:
+            c["params"][moved] = "__V__"
     with tempfile.NamedTemporaryFile("w", suffix=".lua", delete=False) as f:
-        f.write(
-            _lua_all(
-                json.dumps(
-                    {
-                        "controllers": [{"preset": p, "params": {"w_r_rad_s": "__WR__"}} for p in IDS],
-                        "grid": {"f_min_hz": 0.1, "f_max_hz": 1e4, "points": 1000},
-                        "harmonics": 9,
-                    }
-                ).split('"__WR__"'),
-                moving,
-            )
-        )
-    out = subprocess.run(
-        [
-            "wrk",
-            f"-t{min(2, clients)}",
-            f"-c{clients}",
-            f"-d{int(seconds)}s",
-            "--timeout",
-            "10s",
-            "-s",
-            f.name,
-            url + "/api/analyze",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
-    Path(f.name).unlink()
+        f.write(_lua(json.dumps(b).split('"__V__"'), base))
+    try:
+        out = subprocess.run(
+            [*WRK, f"-t{min(2, clients)}", f"-c{clients}", f"-d{int(seconds)}s", "-s", f.name, f"{url}/api/analyze"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+    finally:
+        Path(f.name).unlink()
     n, dur, p50, p95, errors = re.search(r"RESULT (\S+) (\S+) (\S+) (\S+) (\S+)", out).groups()
     n, dur = int(n), float(dur)
     print(
-        f"{'drag' if moving else 'same'}: {n} requests in {dur:.1f} s = {n / dur:.1f} req/s, "
-        f"p50 {float(p50):.1f} ms, p95 {float(p95):.1f} ms, errors {int(errors)}"
+        f"{name:8s}: {n} answers in {dur:.1f} s = {n / dur:.1f}/s, p50 {float(p50):.0f} ms, p95 {float(p95):.0f} ms, "
+        f"errors {int(errors)}",
+        flush=True,
     )
 
 
@@ -85,34 +121,31 @@ def main():
     ap.add_argument("--clients", type=int, default=20)
     ap.add_argument("--seconds", type=float, default=30.0)
     ap.add_argument("--port", type=int, default=8911)
+    ap.add_argument("--body", choices=["app", "full"], default="app")
+    ap.add_argument("--phases", nargs="+", choices=["same", "distinct", "drag"], default=["same", "distinct", "drag"])
     args = ap.parse_args()
     if shutil.which("wrk") is None:
         sys.exit("bench/load.py needs wrk: apt-get install -y wrk")
     url = f"http://127.0.0.1:{args.port}"
     server = subprocess.Popen(
-        [sys.executable, "-m", "resetlab", "serve", "--port", str(args.port)], stdout=subprocess.DEVNULL
+        [sys.executable, "-m", "resetlab", "serve", "--port", str(args.port), "--no-viser"], stdout=subprocess.DEVNULL
     )
     try:
-        for _ in range(300):
+        for _ in range(600):
             try:
-                urllib.request.urlopen(url + "/api/health", timeout=1.0)
+                presets = _get(url + "/api/presets")
                 break
             except OSError:
                 time.sleep(0.1)
-        warm = json.dumps(
-            {
-                "controllers": [{"preset": p, "params": {"w_r_rad_s": 1317.0}} for p in IDS],
-                "grid": {"f_min_hz": 0.1, "f_max_hz": 1e4, "points": 1000},
-                "harmonics": 9,
-            }
-        ).encode()
+        warm = json.dumps(body(presets, args.body, "same")).encode()
         urllib.request.urlopen(
             urllib.request.Request(url + "/api/analyze", data=warm, headers={"Content-Type": "application/json"}),
             timeout=60,
-        )
-        print(f"{args.clients} clients, {args.seconds:g} s per phase, analyze of 8 presets x 1000 points, n <= 9")
-        phase(url, args.clients, args.seconds, moving=False)
-        phase(url, args.clients, args.seconds, moving=True)
+        ).read()
+        what = "the app's analyze body" if args.body == "app" else "the full analysis (8 x 1000 points, n <= 9)"
+        print(f"{args.clients} clients, {args.seconds:g} s per phase, {what}", flush=True)
+        for name in args.phases:
+            phase(url, presets, args.body, name, args.clients, args.seconds)
     finally:
         server.terminate()
         server.wait(10)
