@@ -183,14 +183,15 @@ def mag_one_plus(L: np.ndarray) -> np.ndarray:
 
 
 ROOT_XTOL = 1e-12  # in ln w, absolute and relative
+ROOT_FTOL = 1e-14
 MAX_REFINE_STEPS = 100  # Chandrupatla's method needs about 4 from the scan's brackets
 
 
 class _Roots:
     """Chandrupatla's method ([Chandrupatla1997]: inverse quadratic interpolation where it is safe, else bisection),
-    vectorised over brackets [a, b] with f(a) f(b) < 0, to |b - a| <= 2 tol, tol = ROOT_XTOL (1 + |x|); the first
-    step is the secant of the bracket (the scan's brackets are narrow). The root is the bracket end with the smaller
-    |f|, and its L_1 the value computed there."""
+    vectorised over brackets [a, b] with f(a) f(b) < 0, to |b - a| <= 2 tol, tol = ROOT_XTOL (1 + |x|), or to a point
+    where |f| <= ROOT_FTOL; the first step is the secant of the bracket (the scan's brackets are narrow). The root is
+    the point with the smallest |f| evaluated, and its L_1 the value computed there."""
 
     def __init__(self, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray):
         self.x1, self.f1 = a.astype(float), fa.astype(float)  # x1: the newest point; x2: the other end of the bracket
@@ -217,7 +218,9 @@ class _Roots:
         tol = ROOT_XTOL * (1.0 + np.abs(np.where(np.abs(self.f1[which]) < np.abs(self.f2[which]), x1, x2)))
         with np.errstate(divide="ignore", invalid="ignore"):
             tl = np.where(width > 0, tol / width, np.inf)
-        done = (tl > 0.5) | (self.f1[which] == 0) | (self.f2[which] == 0) | ~np.isfinite(width)
+        # done: narrow enough, or the newest point's value at the level of rounding (|ln|L|| or |sin angle L| <=
+        # ROOT_FTOL: within ROOT_FTOL / slope of the root, the slopes being those of ln|L| and angle L in ln w)
+        done = (tl > 0.5) | (np.abs(self.f1[which]) <= ROOT_FTOL) | (self.f2[which] == 0) | ~np.isfinite(width)
         active = self.active.copy()
         active[np.flatnonzero(which)[done]] = False
         self.active = active & self.active
