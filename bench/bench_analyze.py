@@ -3,12 +3,18 @@
 The eight presets × 1000 log-spaced frequencies (0.1 Hz – 10 kHz), harmonics ≤ 9, margins and both closed loops,
 a distinct design each run (ω_i moved by 0.01 rad/s: nothing from a cache), on the stage model:
 
-1. the server time of ``POST /api/analyze`` (its Server-Timing header, in-process client), median;
+1. the server time of ``POST /api/analyze`` (its Server-Timing header, in-process client), median; taking turns
+   with a fixed piece of numpy work (the baseline: batched 6 × 6 complex solves, complex exponentials and a
+   (1000 × 10) @ (10 × 128) product, about the shapes of the analysis), so that the ratio of the two, measured in the
+   same process at the same time, compares runs on a machine shared with other work;
 2. the closed loops' peak of the predicted error over a period: the previous method (256 angles, then 129 around
    the best; copied into the bench) against :func:`resetlab.core.closedloop.peak_and_resets` on the same
-   harmonics, taking turns, medians.
+   harmonics, taking turns, medians;
+3. with ``--leaves``: one controller made of 40 identical first-order leaves in series (40 states), linear and
+   with the whole series resetting, through the same route.
 
-Run: .venv/bin/python bench/bench_analyze.py [--runs 15]
+One BLAS thread, as ``resetlab serve`` runs (several threads on small matrices wait for each other on a busy
+machine). Run: .venv/bin/python bench/bench_analyze.py [--runs 15] [--leaves]
 """
 
 import argparse
@@ -17,11 +23,24 @@ import time
 
 import numpy as np
 from fastapi.testclient import TestClient
+from threadpoolctl import threadpool_limits
 
 from resetlab.api import create_app
 from resetlab.core import closedloop
 from resetlab.core.plants import stage_plant
 from resetlab.core.presets import PRESETS, preset
+
+
+def baseline_work(rng=np.random.default_rng(0)):  # noqa: B008 - one generator for the whole run
+    """A fixed piece of numpy work (about 10 ms on this machine, idle)."""
+    M = rng.normal(size=(1000, 6, 6)) + 1j * rng.normal(size=(1000, 6, 6)) + 6 * np.eye(6)
+    b = rng.normal(size=(1000, 6, 1)) + 0j
+    z = 1j * rng.normal(size=20_000)
+    a, c = rng.normal(size=(1000, 10)), rng.normal(size=(10, 128))
+    for _ in range(12):
+        np.linalg.solve(M, b)
+        np.exp(z)
+        a @ c
 
 
 def previous_peak(E, points=256):  # the previous method, copied to keep the comparison
@@ -49,19 +68,50 @@ def body(k):
     }
 
 
+def leaves(reset):
+    series = {"series": [{"tf": {"num": [1], "den": [1, 1]}}] * 40} | ({"reset": 0} if reset else {})
+    return {
+        "controllers": [{"blocks": series}],
+        "grid": {"f_min_hz": 0.1, "f_max_hz": 10_000.0, "points": 1000},
+        "harmonics": 9,
+        "closed_loop": True,
+    }
+
+
+def server_ms(r) -> float:
+    assert r.status_code == 200, r.text[:300]
+    return float(r.headers["server-timing"].split("dur=")[1])
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=15)
+    ap.add_argument("--leaves", action="store_true", help="also the 40-leaf series (about 20 s with reset)")
     args = ap.parse_args()
+    threadpool_limits(1, user_api="blas")
     client = TestClient(create_app(static_dir=None))
     client.post("/api/analyze", json=body(0))
-    server_ms, size_mb = [], 0.0
+    baseline_work()
+    served, base, ratios, size_mb = [], [], [], 0.0
     for k in range(1, args.runs + 1):
         r = client.post("/api/analyze", json=body(k))
-        server_ms.append(float(r.headers["server-timing"].split("dur=")[1]))
+        t = time.perf_counter()
+        baseline_work()
+        base.append((time.perf_counter() - t) * 1e3)
+        served.append(server_ms(r))
+        ratios.append(served[-1] / base[-1])
         size_mb = len(r.content) / 1e6
     print("8 presets x 1000 frequencies, harmonics <= 9, margins, both closed loops, distinct designs")
-    print(f"  POST /api/analyze server time median {statistics.median(server_ms):.1f} ms ({size_mb:.1f} MB of JSON)")
+    print(
+        f"  POST /api/analyze server time median {statistics.median(served):.1f} ms ({size_mb:.1f} MB of JSON); "
+        f"numpy baseline median {statistics.median(base):.1f} ms; server time / baseline, median of the runs' "
+        f"ratios {statistics.median(ratios):.2f}"
+    )
+    if args.leaves:
+        for reset in (False, True):
+            t = time.perf_counter()
+            ms = server_ms(client.post("/api/analyze", json=leaves(reset)))
+            print(f"  40 first-order leaves in series{', resetting' if reset else ''}: server time {ms:.0f} ms")
 
     plant, f = stage_plant(), np.logspace(-1, 4, 1000)
     Es = []

@@ -59,6 +59,10 @@ class ClosedLoop:
             return 20 * np.log10(self.pseudo_sensitivity)
 
 
+#: from the parabola's vertex (within ~1e-5 rad of the maximum on the default angles) two steps reach it to rounding
+NEWTON_STEPS = 2
+
+
 def _angles(points: int) -> np.ndarray:
     """θ_k = (k + 1/2) 2π/points, k < points."""
     return (np.arange(points) + 0.5) * (2 * np.pi / points)
@@ -99,11 +103,17 @@ def _peak(s: _Sampled, newton: int) -> np.ndarray:
     Er = s.E[:, s.rows]
     mag = np.abs(s.e)
     best = mag.argmax(axis=1)
-    peak = mag[np.arange(s.rows.size), best]
-    th = s.theta[best]
+    r = np.arange(s.rows.size)
+    peak = mag[r, best]
+    spacing = s.theta[1] - s.theta[0]
+    # start at the vertex of the parabola through the best sample and its neighbours (cyclic: |e(θ + π)| = |e(θ)|)
+    m_left, m_right = mag[r, best - 1], mag[r, (best + 1) % mag.shape[1]]
+    den = m_left - 2 * peak + m_right
+    with np.errstate(divide="ignore", invalid="ignore"):
+        shift = np.where(den < 0, 0.5 * (m_left - m_right) / den, 0.0)
+    th = s.theta[best] + np.clip(shift, -0.5, 0.5) * spacing
     n = np.arange(1, 2 * s.E.shape[0], 2)[:, None]
     nE, n2E = n * Er, n * n * Er
-    spacing = s.theta[1] - s.theta[0]
     for _ in range(newton):
         z = _odd_powers(np.exp(1j * th), s.E.shape[0])
         d1, d2 = (nE * z).sum(axis=0).real, -(n2E * z).sum(axis=0).imag
@@ -135,12 +145,13 @@ def _resets(s: _Sampled) -> np.ndarray:
     return out
 
 
-def peak_of_harmonics(E: np.ndarray, points: int | None = None, newton: int = 4) -> np.ndarray:
+def peak_of_harmonics(E: np.ndarray, points: int | None = None, newton: int = NEWTON_STEPS) -> np.ndarray:
     """max over θ of |e(θ)|, e(θ) = sum_n Im(E_n e^{jnθ}); E has shape (orders, F) for n = 1, 3, 5, ...
 
-    |E_1| where there are no harmonics; else the largest |e| of the sampled angles (:func:`_sample`), refined by
-    ``newton`` Newton steps on e'(θ) = 0 (e' = Re sum n E_n e^{jnθ}, e'' = -Im sum n² E_n e^{jnθ}), each step within
-    one sample spacing, keeping the sampled value where a step would lower it.
+    |E_1| where there are no harmonics; else the largest |e| of the sampled angles (:func:`_sample`), refined from
+    the vertex of the parabola through it and its neighbours by ``newton`` Newton steps on e'(θ) = 0
+    (e' = Re sum n E_n e^{jnθ}, e'' = -Im sum n² E_n e^{jnθ}), each step within one sample spacing, keeping the
+    sampled value where the refinement would lower it.
     """
     return _peak(_sample(E, points), newton)
 
@@ -158,7 +169,7 @@ def resets_per_period(E: np.ndarray, points: int | None = None) -> np.ndarray:
 def peak_and_resets(E: np.ndarray, points: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """:func:`peak_of_harmonics` and :func:`resets_per_period` from one sampling of e(θ)."""
     s = _sample(E, points)
-    return _peak(s, 4), _resets(s)
+    return _peak(s, NEWTON_STEPS), _resets(s)
 
 
 def closed_loop(

@@ -293,9 +293,9 @@ def _with_linear_tail(
     """
     s = 1j * orders[:, None] * w[None, :]
     T = np.ones(s.shape, complex)
-    with np.errstate(invalid="ignore", over="ignore"):
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         for block in tail:
-            T = T * block.freqresp(s)
+            T = T * _rational_or_block(block)(s)
     bad = ~np.isfinite(T)
     if bad.any():
         raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
