@@ -55,11 +55,15 @@ def test_no_validation_error_model_of_fastapi_is_left():
 
 def test_always_present_fields_are_required():
     schemas = SPEC["components"]["schemas"]
-    assert set(schemas["AnalyzeResult"]["required"]) >= {"id", "name", "df", "hosidf", "loop", "margins"}
-    assert "closed_loop" not in schemas["AnalyzeResult"]["required"]
+    # an analysis result has its id and name; every other field is there unless the request's include leaves it out
+    assert set(schemas["AnalyzeResult"]["required"]) == {"id", "name"}
     assert schemas["AnalyzeResult"]["properties"]["closed_loop"] == {
         "$ref": "#/components/schemas/ClosedLoop",
-        "description": "for a sine reference; absent if not asked",
+        "description": "for a sine reference; absent if not asked (`closed_loop`, `include`)",
     }  # optional means absent, never null
+    assert schemas["AnalyzeResult"]["properties"]["df"]["$ref"] == "#/components/schemas/ComplexSeries"
+    margins = schemas["AnalyzeResult"]["properties"]["margins"]  # absent when not included, null when not computed
+    assert margins["anyOf"] == [{"$ref": "#/components/schemas/Margins"}, {"type": "null"}]
+    assert "x-may-be-null" not in margins and "default" not in margins
     assert set(schemas["SimulationResult"]["required"]) == {"id", "name", "stable", "gain_scale", "metrics", "t_s"}
     assert set(schemas["TuneStatus"]["required"]) == set(schemas["TuneStatus"]["properties"])
