@@ -150,12 +150,12 @@ def loop_margins(
             break
         with np.errstate(divide="ignore", invalid="ignore"):
             Lv = L_at(np.concatenate([xr, xp]))
-        if xr.size:
-            Lg = Lv[: xr.size]
-            m = np.abs(Lg)
-            roots.update(np.where(roots.active_gain(is_gain), np.log(m), Lg.imag / m), Lg)
-        if peak is not None and xp.size:
-            peak.update(1.0 / mag_one_plus(Lv[xr.size :]))
+            if xr.size:
+                Lg = Lv[: xr.size]
+                m = np.abs(Lg)
+                roots.update(np.where(roots.active_gain(is_gain), np.log(m), Lg.imag / m), Lg)
+            if peak is not None and xp.size:
+                peak.update(1.0 / mag_one_plus(Lv[xr.size :]))
     root_x, Lr = roots.result()
     missing = np.isnan(Lr)  # a root at a bracket's end, never evaluated in a step
     if missing.any():
