@@ -53,12 +53,12 @@ References
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 import scipy.linalg as sla
 
-from .blocks import Block, ResetStateSpace
+from .blocks import Block, LTIBlock, ResetStateSpace
 from .cache import LRU, PerObject
 from .errors import InvalidFrequencyError, ResetLabError
 from .spectral import Decomposition, check_modes, decompose, raise_singular
@@ -125,7 +125,7 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
         else:
             dec = _DECOMPOSITION_OF.get(sys)
             vals = hosidf_direct(sys, w, odd_orders) if dec is None else dec.evaluate(w, odd_orders)
-        if vals.nbytes <= _RESPONSE_CACHE_MAX_BYTES:  # the UI's grids; not a 20 000-point, 50-harmonic request
+        if w.size >= _RESPONSE_CACHE_MIN_POINTS and vals.nbytes <= _RESPONSE_CACHE_MAX_BYTES:  # the UI's grids
             vals.setflags(write=False)  # shared by later calls: never written, `out` below is a fresh array
             _RESPONSES_BY_CONTENT.put(key, vals)
     row_of = {int(n): vals[i] for i, n in enumerate(odd_orders)}
@@ -133,6 +133,105 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
         if n % 2 == 1:
             out[i] = row_of[int(n)]
     return out
+
+
+def df_evaluator(sys: ResetStateSpace) -> Callable[[np.ndarray], np.ndarray]:
+    """``w -> G(jw)`` (the DF, eq. 2) at any angular frequencies, resolved once for ``sys``: its gain, its linear-tail
+    split and decomposition are looked up when this is called, so each evaluation costs only the numerics (a root
+    finder's few points per step). Uncached; the values are those of :func:`hosidf_w` with ``orders=[1]``."""
+    one = np.ones(1, int)
+    k = 1.0
+    if sys.scaled_from is not None:
+        sys, k = sys.scaled_from
+    split = _SPLIT_OF.get(sys)
+    tail: tuple[Block, ...] = ()
+    head: ResetStateSpace | None = sys
+    if split is not None:
+        head, tail = split
+        if head is not None:
+            head_k = 1.0
+            if head.scaled_from is not None:
+                head, head_k = head.scaled_from
+            k *= head_k
+    dec = None if head is None else _DECOMPOSITION_OF.get(head)
+    tail_fns = [_rational_or_block(b) for b in tail]
+
+    def evaluate(w: np.ndarray) -> np.ndarray:
+        w = np.asarray(w, float)
+        if head is None:
+            G = np.ones(w.shape, complex)
+        elif dec is None:
+            G = hosidf_direct(head, w.ravel(), one)[0].reshape(w.shape)
+        else:
+            G = dec.evaluate(w.ravel(), one)[0].reshape(w.shape)
+        if tail_fns:
+            s = 1j * w
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+                for fn in tail_fns:
+                    G = G * fn(s)
+            bad = ~np.isfinite(G)
+            if bad.any():
+                raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
+        return k * G if k != 1.0 else G
+
+    return evaluate
+
+
+def _rational_or_block(block: Block) -> Callable[[np.ndarray], np.ndarray]:
+    """``s -> T(s)`` of a linear block: num(s)/den(s) by Horner's rule for a transfer-function leaf (the values of
+    ``np.polyval``, without its overhead), else the block's own frequency response."""
+    nd = block._num_den() if isinstance(block, LTIBlock) and block.reset is None else None
+    if nd is None:
+        return block.freqresp
+    num, den = nd
+
+    def horner(s: np.ndarray) -> np.ndarray:
+        n = np.full(s.shape, num[0], complex)
+        for a in num[1:]:
+            n = n * s + a
+        d = np.full(s.shape, den[0], complex)
+        for a in den[1:]:
+            d = d * s + a
+        return n / d
+
+    return horner
+
+
+def base_linear_w(sys: ResetStateSpace, s: np.ndarray) -> np.ndarray:
+    """C (sI - A)^-1 B + D at the points s (any shape): the frequency response of the base-linear system (the same
+    controller without reset), through the decomposition of A and the linear-tail split the describing functions use.
+    """
+    s = np.asarray(s, complex)
+    out = _base_linear(sys, s)
+    bad = ~np.isfinite(out)
+    if bad.any():
+        raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
+    return out
+
+
+def _base_linear(sys: ResetStateSpace, s: np.ndarray) -> np.ndarray:
+    if sys.scaled_from is not None:
+        base, k = sys.scaled_from
+        return k * _base_linear(base, s)
+    split = _SPLIT_OF.get(sys)
+    if split is not None:
+        head, tail = split
+        T = np.ones(s.shape, complex)
+        with np.errstate(invalid="ignore", over="ignore"):
+            for block in tail:
+                T = T * block.freqresp(s)
+        return T if head is None else _base_linear(head, s) * T
+    dec = _DECOMPOSITION_OF.get(sys)
+    if dec is None:
+        return _ss_frequency_response(sys, s.ravel()).reshape(s.shape)
+    return dec.base_linear(s)
+
+
+def _ss_frequency_response(sys: ResetStateSpace, s: np.ndarray) -> np.ndarray:
+    n = sys.n_states
+    with np.errstate(all="ignore"):
+        x = np.linalg.solve(s[:, None, None] * np.eye(n) - sys.A, np.broadcast_to(sys.B, (s.size, n, 1)))
+    return (sys.C @ x)[:, 0, 0] + sys.D[0, 0]
 
 
 def decomposition(sys: ResetStateSpace) -> Decomposition | None:
@@ -170,7 +269,8 @@ def _find_decomposition(sys: ResetStateSpace) -> Decomposition | None:
 # gain) the systems, so their decompositions and responses, are the same every time.
 _DECOMPOSITIONS_BY_CONTENT = LRU(256)
 _RESPONSES_BY_CONTENT = LRU(256)
-_RESPONSE_CACHE_MAX_BYTES = 256 * 1024
+_RESPONSE_CACHE_MAX_BYTES = 256 * 1024  # not a 20 000-point, 50-harmonic request
+_RESPONSE_CACHE_MIN_POINTS = 16  # not the few points of a root finder's step (weighing them costs more than they do)
 # By system object: computed on first use, dropped with the system.
 _DECOMPOSITION_OF: PerObject[ResetStateSpace, Decomposition | None] = PerObject(_find_decomposition)
 _SPLIT_OF: PerObject[ResetStateSpace, tuple[ResetStateSpace | None, tuple[Block, ...]] | None] = PerObject(_find_split)
@@ -193,9 +293,9 @@ def _with_linear_tail(
     """
     s = 1j * orders[:, None] * w[None, :]
     T = np.ones(s.shape, complex)
-    with np.errstate(invalid="ignore", over="ignore"):
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         for block in tail:
-            T = T * block.freqresp(s)
+            T = T * _rational_or_block(block)(s)
     bad = ~np.isfinite(T)
     if bad.any():
         raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")

@@ -88,6 +88,15 @@ class Decomposition:
             raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
         return out
 
+    def base_linear(self, s: np.ndarray) -> np.ndarray:
+        """C (sI - A)^-1 B + D for an array of s (the base-linear frequency response)."""
+        s = np.asarray(s, complex)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            out = (1.0 / (s[..., None] - self.single_eig)) @ self.residues[:, 0] + self.D
+        for cl in self.clusters:
+            out = out + cl.resolvent_b(s)
+        return out
+
     def evaluate(self, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
         """G(jw) for n = 1 (eq. 2) and G(jw, n) for odd n > 1 (eq. 4), shape (len(orders), len(w)); ``orders`` are
         sorted, odd and unique."""
@@ -132,8 +141,11 @@ class Decomposition:
         if bad.any():
             raise_singular(w, bad.any(1), "Delta_R (via Delta = I + e^{A pi/w})")
         S = np.diag(1.0 / self.reset_depth)[None] - K  # S = diag(p)^-1 - K  (F, n_r, n_r)
-        _check_delta_r(S, K, w)
-        s_inv_g = g / S[:, 0] if n_reset == 1 else np.linalg.solve(S, g[..., None])[..., 0]
+        if n_reset == 1:
+            _check_delta_r(S, K, w)
+            s_inv_g = g / S[:, 0]
+        else:
+            s_inv_g = _solve_checked(S, g, w)
         theta_b = (2 * w_sq / np.pi)[:, None] * s_inv_g  # Theta_D B in U coordinates (Woodbury form above)
         harmonic = 1j * (c_res_u * theta_b).sum(-1)  # C (jnwI - A)^-1 j Theta_D B  (eqs. 2, 4)
         return np.where(orders[:, None] == 1, base_linear + self.D + harmonic, harmonic)
@@ -153,10 +165,12 @@ class Cluster:
         self.N = T - shift * np.eye(m)
         self.spread = float(np.abs(np.diag(self.N)).max())  # rho: the spectral radius of N
         n_powers = m + 30  # enough for any tail ratio <= 1/4 (_series_max_power)
-        powers = [np.eye(m, dtype=complex)]
-        for _ in range(n_powers):
-            powers.append(powers[-1] @ self.N)
-        self.powers = np.array(powers)
+        self.powers = np.zeros((n_powers + 1, m, m), complex)
+        self.powers[0] = np.eye(m)
+        for k in range(1, n_powers + 1):
+            self.powers[k] = self.powers[k - 1] @ self.N
+            if not self.powers[k].any():  # N nilpotent: the higher powers are zero too
+                break
         self.power_norms = np.abs(self.powers).max(axis=(1, 2))  # max |N^k|, to cut the Taylor series early
         self.c = np.ascontiguousarray(c[None, :])
         self.rhs = np.ascontiguousarray(np.concatenate([b[:, None], vinv_u], axis=1))  # [V^-1 B, V^-1 U]  (m, 1 + n_r)
@@ -168,6 +182,12 @@ class Cluster:
         """U^T V (w^2 I + T^2)^-1 V^-1 B for all w (T^2 is upper triangular with a constant off-diagonal)."""
         diag = np.ascontiguousarray(w_sq[:, None] + np.diag(self.T_sq)[None, :], complex)
         return _triu_apply(diag, np.triu(self.T_sq, 1), self.b, self.ut_v)
+
+    def resolvent_b(self, s: np.ndarray) -> np.ndarray:
+        """C V (sI - T)^-1 V^-1 B for an array of s."""
+        flat = np.asarray(s, complex).ravel()
+        diag = np.ascontiguousarray(flat[:, None] - np.diag(self.T)[None, :])
+        return _triu_apply(diag, -np.triu(self.T, 1), self.b, self.c).reshape(np.shape(s))
 
     def resolvent_terms(self, s: np.ndarray, with_b: bool = True) -> np.ndarray:
         """C V (sI - T)^-1 V^-1 [B, U] (or only the U columns) for an array of s."""
@@ -202,14 +222,27 @@ def _triu_apply(diag, upper, R, L):
 
 
 def _check_delta_r(S: np.ndarray, K: np.ndarray, w: np.ndarray):
-    # det Delta_R = det Delta · det(I - diag(p) K): flag a vanishing or ill-conditioned n_r x n_r factor S
-    if S.shape[-1] == 1:
-        bad = np.abs(S[:, 0, 0]) <= 1e-12 * (np.abs(np.diagonal(S + K, axis1=1, axis2=2)[:, 0]) + np.abs(K[:, 0, 0]))
-    else:
-        with np.errstate(all="ignore"):
-            bad = ~(np.linalg.cond(S) < 1e12)
+    # det Delta_R = det Delta · det(I - diag(p) K): flag a vanishing 1 x 1 factor S
+    bad = np.abs(S[:, 0, 0]) <= 1e-12 * (np.abs(np.diagonal(S + K, axis1=1, axis2=2)[:, 0]) + np.abs(K[:, 0, 0]))
     if bad.any():
         raise_singular(w, bad, "Delta_R = I + A_R e^{A pi/w}")
+
+
+def _solve_checked(S: np.ndarray, g: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """S^-1 g for each frequency (S: n_r x n_r, n_r > 1), refusing an ill-conditioned S (det Delta_R = det Delta ·
+    det(I - diag(p) K) vanishes): the 1-norm condition number ||S||_1 ||S^-1||_1 from the inverse, which the solve
+    uses too (an SVD per frequency would cost more than the whole evaluation)."""
+    with np.errstate(all="ignore"):
+        try:
+            S_inv = np.linalg.inv(S)
+            cond = np.abs(S).sum(axis=1).max(axis=-1) * np.abs(S_inv).sum(axis=1).max(axis=-1)
+        except np.linalg.LinAlgError:  # exactly singular somewhere: find where
+            S_inv = np.zeros_like(S)
+            cond = np.array([np.linalg.cond(s, 1) for s in S])
+    bad = ~(cond < 1e12)
+    if bad.any():
+        raise_singular(w, bad, "Delta_R = I + A_R e^{A pi/w}")
+    return (S_inv @ g[..., None])[..., 0]
 
 
 def _series_max_power(m: int, q: float, factorial: bool = False) -> int:
