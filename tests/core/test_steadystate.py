@@ -13,11 +13,11 @@ def test_extrapolation_finds_the_fixed_point_of_an_affine_map_with_three_slow_mo
     c = rng.normal(size=6)
     fixed = np.linalg.solve(np.eye(6) - M, c)
     x = rng.normal(size=6)
-    X = []
+    states = []
     for _ in range(steadystate.RRE_STATES + 1):
         x = M @ x + c
-        X.append(x)
-    X = np.array(X[1:])
+        states.append(x)
+    X = np.array(states[1:])
     w = rng.normal(size=6)
     Y = np.stack([X @ w, X @ w + 1.0], axis=1)  # affine measures of the states
     s, jump, change = steadystate._extrapolate(X, Y)

@@ -280,9 +280,11 @@ def sine_steady_state(
         w = tails[j][end - W : end]
         k0 = int(ran[j]) - back * W - W
         if ns == [1]:  # the convergence test: e^{-jωmT} over the window, once per lane, times e^{-jωk0T}
-            if j not in bases:
-                bases[j] = np.exp(-2j * np.pi * ((fw[j] * np.arange(W)) % 1.0))
-            return [2j * np.mean(w * bases[j]) * np.exp(-2j * np.pi * ((fw[j] * k0 + phase[j]) % 1.0))]
+            if j not in bases:  # cos and sin of ωmT as rows: two real dot products per window
+                angle = 2 * np.pi * ((fw[j] * np.arange(W)) % 1.0)
+                bases[j] = np.stack([np.cos(angle), np.sin(angle)])
+            c, s = bases[j] @ w
+            return [2j * complex(c, -s) / W * np.exp(-2j * np.pi * ((fw[j] * k0 + phase[j]) % 1.0))]
         z = np.exp(-2j * np.pi * ((fw[j] * (k0 + np.arange(W)) + phase[j]) % 1.0))
         z2, zn, out = z * z, z.copy(), []
         for n in range(1, max(ns) + 1, 2):  # e^{-jnθ} = z (z^2)^((n-1)/2)
