@@ -11,16 +11,17 @@ from typing import Any
 
 import numpy as np
 
-from ..core import closedloop
+from ..core import cancel, closedloop, cost, steadystate
 from ..core.analysis import analyze as core_analyze
 from ..core.cache import LRU
 from ..core.controller import Controller
+from ..core.describing import linear_tail_split
 from ..core.design import solve_cglp
 from ..core.errors import ResetLabError
 from ..core.export import Exported, export_controller
 from ..core.loop import scaled_system
 from ..core.plants import Plant, no_time_domain_model
-from ..core.presets import checked_param
+from ..core.presets import all_presets, checked_param
 from ..core.simulate import FS_HZ, Scenario, check_sample_budget
 from ..core.simulate import simulate as core_simulate
 from ..core.stability import h_beta
@@ -122,6 +123,73 @@ def model_plant(spec: PlantSpec, why: str) -> Plant:
     return plant
 
 
+def plant_states(plant: Plant) -> int:
+    """The states of a plant's rational part (0 for a measured FRF)."""
+    return max(len(getattr(plant, "den", ()) or ()) - 1, 0)
+
+
+def admit(c: cost.Cost) -> None:
+    """Refuse a request whose estimated cost exceeds the budget (:mod:`resetlab.core.cost`): a 422 on ``body``
+    naming the limit, the estimate and the request's shape."""
+    try:
+        cost.check(c)
+    except cost.OverBudget as exc:
+        raise domain((), exc) from None
+
+
+def _shape(c: Controller) -> cost.SystemShape:
+    """The controller's size for the cost model: the reset head of a series with a linear tail is what its
+    matrix functions are evaluated on (:func:`.describing.linear_tail_split`)."""
+    sys = c.system
+    try:
+        split = linear_tail_split(sys)
+    except ResetLabError:  # refused where it is analysed, with its location
+        split = None
+    if split is None:
+        return cost.system_shape(sys.A)
+    head = split[0]
+    if head is None:
+        return cost.system_shape(np.zeros((0, 0)), sys.n_states)
+    return cost.system_shape(head.A, sys.n_states - head.n_states)
+
+
+def analyze_cost(req: AnalyzeRequest) -> cost.Cost:
+    """The estimated cost of an analysis (its controllers compiled, from the cache when they were before)."""
+    shapes = [_shape(controller(spec, i)) for i, spec in enumerate(req.controllers)]
+    plant_coeffs = len(req.plant.den or ()) if req.plant.kind == "tf" else 8
+    points = len(req.freq_hz) if req.freq_hz is not None else req.grid.points if req.grid is not None else 0
+    return cost.analyze(shapes, plant_coeffs, points, req.harmonics, req.closed_loop, req.margins)
+
+
+def simulate_cost(req: SimulateRequest, plant: Plant) -> cost.Cost:
+    duration = req.scenario.duration_s
+    if duration is None:
+        duration = 0.1 if req.scenario.kind == "step" else 60.0
+    states = [controller(spec, i).system.n_states for i, spec in enumerate(req.controllers)]
+    samples = round(duration * req.fs_hz)
+    return cost.simulate(states, plant_states(plant), samples, req.max_points, req.signals)
+
+
+def table_cost(req: TableRequest, plant: Plant, params: dict[str, Any]) -> cost.Cost:
+    try:
+        states = [c.system.n_states for c in all_presets(**params)]
+    except ResetLabError as exc:
+        raise domain((), exc) from None
+    samples = round(req.duration_s * FS_HZ)
+    return cost.table(states, plant_states(plant), samples, req.quantization_um > 0)
+
+
+def check_cost(req: ClosedLoopCheckRequest, plant: Plant, ctls: list[Controller]) -> cost.Cost:
+    """The closed-loop check's cost: each frequency's most samples in the first settling cap, and whether a
+    controller's cap (:func:`.steadystate.settle_cap_s`) adds the long phase."""
+    systems = [scaled_system(c, plant)[0] for c in ctls]
+    caps = [steadystate.settle_cap_s(s, plant) for s in systems]
+    lane_samples = [steadystate.run_samples(float(f), FS_HZ) for f in req.freq_hz]
+    long_phase = any(cap > steadystate.MAX_SETTLE_S for cap in caps)
+    states = [s.n_states for s in systems]
+    return cost.closed_loop_check(states, plant_states(plant), lane_samples, long_phase, req.harmonics)
+
+
 def checked_params(params: dict[str, Any] | None) -> dict[str, Any]:
     """A request's preset parameters checked against the parameter table (names, kinds, ranges) before any call:
     a name that is not a parameter can never reach a function's own arguments."""
@@ -142,12 +210,14 @@ class Computations:
         self.analyses_first = AnalysesFirst()
 
     def analyze(self, req: AnalyzeRequest) -> JSONDict:
+        admit(analyze_cost(req))
         with self.analyses_first:
             plant = req.plant.to_core()
             plant_key = req.plant.model_dump_json()
             f = req.frequencies()
             results = []
             for i, spec in enumerate(req.controllers):
+                cancel.check()
                 c = controller(spec, i)
                 try:
                     body = cached_analysis(c, plant, plant_key, f, req.harmonics, req.closed_loop, req.margins)
@@ -157,8 +227,9 @@ class Computations:
             return {"freq_hz": flist(f), "results": results}
 
     def simulate(self, req: SimulateRequest) -> JSONDict:
-        self.analyses_first.wait_turn()
         plant = req.plant.to_core()
+        admit(simulate_cost(req, plant))
+        self.analyses_first.wait_turn()
         controllers = [controller(s, i) for i, s in enumerate(req.controllers)]
         sc = req.scenario
         try:
@@ -190,6 +261,7 @@ class Computations:
     def table(self, req: TableRequest) -> JSONDict:
         plant = req.plant.to_core()
         params = checked_params(req.params)
+        admit(table_cost(req, plant, params))
         try:
             cells = vibration_table(plant, duration_s=req.duration_s, quantization_um=req.quantization_um, **params)
         except ResetLabError as exc:
@@ -213,6 +285,7 @@ class Computations:
                 scaled_system(c, plant)  # a controller that cannot be normalised is refused by its index
             except ResetLabError as exc:
                 raise domain(("controllers", i), exc) from None
+        admit(check_cost(req, plant, ctls))
         try:
             points = closedloop.check_many(ctls, plant, req.freq_hz, req.harmonics, req.target)
         except ResetLabError as exc:
@@ -224,6 +297,7 @@ class Computations:
         return {"assumption": closedloop.ASSUMPTION, "target": req.target, "results": results}
 
     def design_cglp(self, req: CglpDesignRequest) -> JSONDict:
+        admit(cost.fixed("a CgLp design"))
         plant = req.plant.to_core()
         params = checked_params(req.params)
         try:
@@ -233,6 +307,7 @@ class Computations:
         return design_json(d)
 
     def export(self, req: ExportRequest) -> Exported:
+        admit(cost.fixed("an export"))
         plant = req.plant.to_core()
         c = controller(req.controller, 0)
         try:
@@ -242,8 +317,11 @@ class Computations:
 
     def stability(self, req: StabilityRequest) -> JSONDict:
         plant = model_plant(req.plant, "the stability test needs a model (state space) of the plant")
+        extra = plant_states(plant) + (req.pade_order if plant.delay_s > 0 else 0)
+        admit(cost.stability([controller(s, i).system.n_states + extra for i, s in enumerate(req.controllers)]))
         results = []
         for i, spec in enumerate(req.controllers):
+            cancel.check()
             c = controller(spec, i)
             try:
                 cert = h_beta(c, plant, req.pade_order)

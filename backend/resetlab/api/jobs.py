@@ -9,6 +9,8 @@ import uuid
 from collections import OrderedDict
 from typing import Any
 
+from ..core.cancel import Cancelled
+from ..core.cancel import scope as cancel_scope
 from ..core.errors import ResetLabError
 from ..core.tuning import StopReason, Trial, tune_cglp
 from .compute import model_plant
@@ -78,19 +80,20 @@ class TuneJobs:
 
         def run() -> None:
             try:
-                r = tune_cglp(
-                    plant,
-                    req.params,
-                    req.pm_floor_deg,
-                    req.rms,
-                    req.band_hz,
-                    req.duration_s,
-                    req.seed,
-                    req.maxiter,
-                    req.popsize,
-                    progress=progress,
-                    should_stop=should_stop,
-                )
+                with cancel_scope(cancel):  # a cancel also stops the evaluation under way at its next chunk
+                    r = tune_cglp(
+                        plant,
+                        req.params,
+                        req.pm_floor_deg,
+                        req.rms,
+                        req.band_hz,
+                        req.duration_s,
+                        req.seed,
+                        req.maxiter,
+                        req.popsize,
+                        progress=progress,
+                        should_stop=should_stop,
+                    )
                 job.update(
                     best=vars(r.best) if r.best else None,
                     baseline=vars(r.baseline) if r.baseline else None,
@@ -104,6 +107,8 @@ class TuneJobs:
                     trajectory=[vars(t) for t in r.trajectory],
                 )
                 job["status"] = "cancelled" if r.stop_reason == "cancelled" else "done"
+            except Cancelled:  # during the baseline's evaluation
+                job.update(status="cancelled", stop_reason="cancelled", message="cancelled")
             except ResetLabError as exc:
                 job.update(status="error", error={"loc": ["body", *field_loc(exc)], "msg": str(exc)})
             except Exception as exc:

@@ -15,10 +15,21 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from . import cancel
 from .blocks import ResetStateSpace
 from .cache import LRU
 from .controller import Controller
-from .discrete import DiscreteController, DiscretePlant, discretise_controller, discretise_plant, run_kernel
+from .discrete import (
+    DiscreteController,
+    DiscretePlant,
+    LoopState,
+    Signals,
+    discretise_controller,
+    discretise_plant,
+    pad_controllers,
+    run_bank,
+    run_kernel,
+)
 from .errors import ResetLabError
 from .loop import scaled_system
 from .plants import Plant
@@ -355,6 +366,62 @@ def _check_common(fs_hz: float, quantization_um: float, noise_rms_um: float):
 
 SIGNALS = ("e", "y", "u", "cumulative_psd")
 
+CHUNK_OPS = 50_000_000
+"""kernel multiply-adds per chunk of :func:`run_chunked` (about 0.05 s): the cancellation check's granularity"""
+
+
+def run_chunked(
+    dcs: Sequence[DiscreteController],
+    dp: DiscretePlant,
+    ref: np.ndarray,
+    dist: np.ndarray,
+    noise: np.ndarray,
+    q_um: float,
+    limit: np.ndarray,
+    k0: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`run_kernel` of every controller on the one scenario (row 0 of ``ref``, ``dist``, ``noise``) in chunks
+    of about :data:`CHUNK_OPS` multiply-adds, the loop state carried from one to the next, with
+    :func:`.cancel.check` between them; the lanes that ran away stop. The same (e, y, u, stats) as one call."""
+    J, N = len(dcs), ref.shape[1]
+    bank = pad_controllers(dcs)
+    ops = bank.Ad.shape[1] ** 2 + dp.Phi.shape[0] ** 2 + 16
+    step = max(10_000, CHUNK_OPS // (ops * J))
+    if step >= N:
+        return run_kernel(dcs, dp, np.zeros(J, np.int64), ref, dist, noise, q_um, limit, k0, True)
+    e, y, u = np.zeros((J, N)), np.zeros((J, N)), np.zeros((J, N))
+    stats = np.zeros((J, 7))
+    stats[:, 4] = 1.0
+    carry = LoopState.zeros(J, bank.Ad.shape[1], dp)
+    active = np.arange(J)
+    for a in range(0, N, step):
+        cancel.check()
+        b = min(a + step, N)
+        chunk = Signals(
+            np.zeros(active.size, np.int64),
+            np.ascontiguousarray(ref[:, a:b]),
+            np.ascontiguousarray(dist[:, a:b]),
+            np.ascontiguousarray(noise[:, a:b]),
+            limit,
+        )
+        state = LoopState(*(np.ascontiguousarray(x[active]) for x in carry))
+        ce, cy, cu, st, state = run_bank(bank.rows(active), dp, chunk, q_um, max(k0 - a, 0), True, carry=state)
+        for x, v in zip(carry, state, strict=True):
+            x[active] = v
+        e[active, a:b], y[active, a:b], u[active, a:b] = ce, cy, cu
+        stats[active, 0] += st[:, 0]
+        stats[active, 1] = np.maximum(stats[active, 1], st[:, 1])
+        stats[active, 2] += st[:, 2]
+        stats[active, 3] += st[:, 3]
+        stats[active, 5] += st[:, 5]
+        stats[active, 6] = np.maximum(stats[active, 6], st[:, 6])
+        ran_away = (st[:, 4] == 0) | (st[:, 3] < b - a)
+        stats[active[ran_away], 4] = 0.0
+        active = active[~ran_away]
+        if not active.size:
+            break
+    return e, y, u, stats
+
 
 def simulate(
     controllers: Sequence[Controller | ResetStateSpace],
@@ -390,9 +457,7 @@ def simulate(
     if not (np.isfinite(settle) and 0 <= settle < scenario.duration):
         raise ResetLabError("settle_s must be >= 0 and shorter than the scenario", "settle_s")
     k0 = round(settle * fs_hz)
-    e, y, u, stats = run_kernel(
-        dcs, dp, np.zeros(len(dcs), np.int64), ref, dist, noise, quantization_um, limit, k0, True
-    )
+    e, y, u, stats = run_chunked(dcs, dp, ref, dist, noise, quantization_um, limit, k0)
     t = np.arange(N) / fs_hz
     runs = [(scaled[j][0], dcs[j], e[j, : int(stats[j, 3])]) for j in range(len(dcs))]
     if N * len(dcs) > 1_000_000 and len(dcs) > 1:  # the re-runs release the GIL: two at a time

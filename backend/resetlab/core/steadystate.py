@@ -48,6 +48,7 @@ from math import gcd
 
 import numpy as np
 
+from . import cancel
 from .blocks import ResetStateSpace
 from .discrete import (
     ControllerBank,
@@ -272,6 +273,7 @@ def sine_steady_state(
     short, long_used = round(MAX_SETTLE_S * fs_hz), 0
     ops = np.array([d.Ad.shape[0] ** 2 for d in dcs], np.int64)[lane_c] + dp.Phi.shape[0] ** 2 + 16
     while active.size:
+        cancel.check()
         A = active.size
         step = LONG_CHUNK if (lag[active] > 0).all() and ran[active].min() >= short else CHUNK
         long_used += int((np.maximum(0, ran[active] + step - np.maximum(ran[active], short)) * ops[active]).sum())

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import cancel
 from .discrete import discretise_controller, discretise_plant, run_kernel
 from .errors import ResetLabError
 from .loop import scaled_system
@@ -135,19 +136,23 @@ def vibration_table(
         ref, dist, noise, limit = _scenario_arrays(scs, fs_hz, 0.0, 0)
         jobs = [(si, ci) for si in range(len(scs)) for ci in range(len(dcs))]
         k0 = round(min(max(1.0, 2.0 / min(FREQS_HZ)), 0.5 * duration_s) * fs_hz)  # steady-state window
-        _, _, _, stats = run_kernel(
-            [dcs[ci] for _, ci in jobs],
-            dp,
-            np.array([si for si, _ in jobs], np.int64),
-            ref,
-            dist,
-            noise,
-            q_um,
-            limit,
-            k0,
-            False,
-            threads=threads,
-        )
+        stats = np.zeros((len(jobs), 7))
+        for si in range(len(scs)):  # one scenario's lanes per kernel call, a cancellation check between them
+            cancel.check()
+            rows = [k for k, (s, _) in enumerate(jobs) if s == si]
+            stats[rows] = run_kernel(
+                [dcs[jobs[k][1]] for k in rows],
+                dp,
+                np.full(len(rows), si, np.int64),
+                ref,
+                dist,
+                noise,
+                q_um,
+                limit,
+                k0,
+                False,
+                threads=threads,
+            )[3]
         n = ref.shape[1] - k0
         out = {}
         for (si, ci), st in zip(jobs, stats, strict=True):
@@ -199,6 +204,7 @@ def vibration_table(
     for c in cells:
         if c.preset == "pid" or cell_flag(c, None, 0.0, None) is None:
             continue
+        cancel.check()
         si, ci = keys.index((c.target, c.freq_hz)), ids.index(c.preset)
         sc = Scenario("sine", c.target, scale[si], c.freq_hz, duration_s=duration_s)
         r = simulate([controllers[ci]], plant, sc, fs_hz, quantization_um=quantization_um, signals=())[0]

@@ -19,6 +19,7 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import NonlinearConstraint, differential_evolution
 
+from . import cancel
 from .errors import ResetLabError
 from .loop import margins
 from .plants import Plant
@@ -113,6 +114,11 @@ def tune_cglp(
             return memo[key]
         if checking and should_stop is not None and (why := should_stop()) is not None:
             raise _Stopped(why)
+        if checking:
+            try:
+                cancel.check()  # a caller's scope (cancel.scope) stops the search like should_stop's "cancelled"
+            except cancel.Cancelled:
+                raise _Stopped("cancelled") from None
         p = dict(base, w_r_rad_s=w_r_rad_s if w_r_rad_s is not None else 10 ** key[0], gamma=key[1])
         c = preset("cglp_pi2d", **p)
         pm = margins(c, plant).phase_margin_deg
@@ -155,6 +161,8 @@ def tune_cglp(
         stop_reason = "iteration_limit" if not result.success and result.nit >= maxiter else "converged"
     except _Stopped as stopped:
         stop_reason = stopped.reason
+    except cancel.Cancelled:  # within an evaluation (the simulation's chunks check the caller's scope)
+        stop_reason = "cancelled"
     if progress is not None:
         progress(1.0, trajectory)
 
