@@ -128,11 +128,11 @@ def plant_states(plant: Plant) -> int:
     return max(len(getattr(plant, "den", ()) or ()) - 1, 0)
 
 
-def admit(c: cost.Cost) -> None:
+def admit(c: cost.Cost, field: str | None = None) -> None:
     """Refuse a request whose estimated cost exceeds the budget (:mod:`resetlab.core.cost`): a 422 on ``body``
-    naming the limit, the estimate and the request's shape."""
+    (or ``field``, the part of the request to change) naming the limit, the estimate and the request's shape."""
     try:
-        cost.check(c)
+        cost.check(c, field)
     except cost.OverBudget as exc:
         raise domain((), exc) from None
 
@@ -228,7 +228,6 @@ class Computations:
 
     def simulate(self, req: SimulateRequest) -> JSONDict:
         plant = req.plant.to_core()
-        admit(simulate_cost(req, plant))
         self.analyses_first.wait_turn()
         controllers = [controller(s, i) for i, s in enumerate(req.controllers)]
         sc = req.scenario
@@ -242,6 +241,10 @@ class Computations:
                 "scenario.duration_s",
                 "{samples:,} simulated samples (duration × fs × controllers) exceed the limit of {limit:,} per request",
             )
+        except ResetLabError as exc:
+            raise domain((), exc) from None
+        admit(simulate_cost(req, plant), "scenario.duration_s")
+        try:
             results = core_simulate(
                 controllers,
                 plant,
@@ -285,7 +288,7 @@ class Computations:
                 scaled_system(c, plant)  # a controller that cannot be normalised is refused by its index
             except ResetLabError as exc:
                 raise domain(("controllers", i), exc) from None
-        admit(check_cost(req, plant, ctls))
+        admit(check_cost(req, plant, ctls), "freq_hz")
         try:
             points = closedloop.check_many(ctls, plant, req.freq_hz, req.harmonics, req.target)
         except ResetLabError as exc:

@@ -105,8 +105,8 @@ class ResponseCache:
 
         async def replay() -> Message:
             nonlocal sent
-            if sent:
-                return {"type": "http.disconnect"}
+            if sent:  # the client's own messages after the body: its disconnect, when it goes
+                return await receive()
             sent = True
             return {"type": "http.request", "body": body, "more_body": False}
 

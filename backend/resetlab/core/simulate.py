@@ -20,6 +20,7 @@ from .blocks import ResetStateSpace
 from .cache import LRU
 from .controller import Controller
 from .discrete import (
+    ControllerBank,
     DiscreteController,
     DiscretePlant,
     LoopState,
@@ -405,7 +406,9 @@ def run_chunked(
             limit,
         )
         state = LoopState(*(np.ascontiguousarray(x[active]) for x in carry))
-        ce, cy, cu, st, state = run_bank(bank.rows(active), dp, chunk, q_um, max(k0 - a, 0), True, carry=state)
+        ce, cy, cu, st, state = run_bank(
+            ControllerBank(*(x[active] for x in bank)), dp, chunk, q_um, max(k0 - a, 0), True, carry=state
+        )
         for x, v in zip(carry, state, strict=True):
             x[active] = v
         e[active, a:b], y[active, a:b], u[active, a:b] = ce, cy, cu

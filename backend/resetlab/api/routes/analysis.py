@@ -2,20 +2,20 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Request
 from fastapi.responses import Response
 
 from ..deps import ComputationsDep
 from ..schemas import AnalyzeRequest, AnalyzeResponse
 from ..serialize import json_response
-from .common import BODY_REFUSALS, answers
+from .common import BODY_REFUSALS, answers, computed
 
 router = APIRouter(tags=["analysis"])
 
 
 @router.post("/api/analyze", responses=answers(AnalyzeResponse, *BODY_REFUSALS))
-def analyze(req: AnalyzeRequest, computations: ComputationsDep) -> Response:
+async def analyze(request: Request, req: AnalyzeRequest, computations: ComputationsDep) -> Response:
     """Describing function, odd higher-order sinusoidal input describing functions, open loop with the plant,
     sensitivity and margins of each controller on a frequency grid; with ``closed_loop``, the closed-loop error
     harmonics for a unit sine reference and disturbance. Identical requests are answered from a cache."""
-    return json_response(computations.analyze(req))
+    return await computed(request, lambda: json_response(computations.analyze(req)))

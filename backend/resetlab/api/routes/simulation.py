@@ -2,26 +2,26 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Request
 from fastapi.responses import Response
 
 from ..deps import ComputationsDep
 from ..schemas import SimulateRequest, SimulateResponse, TableRequest, TableResponse
 from ..serialize import json_response
-from .common import BODY_REFUSALS, answers
+from .common import BODY_REFUSALS, answers, computed
 
 router = APIRouter(tags=["simulation"])
 
 
 @router.post("/api/simulate", responses=answers(SimulateResponse, *BODY_REFUSALS))
-def simulate(req: SimulateRequest, computations: ComputationsDep) -> Response:
+async def simulate(request: Request, req: SimulateRequest, computations: ComputationsDep) -> Response:
     """Simulate each controller in the loop with the plant on a step, sine or noise scenario: its metrics and the
     signals asked for in ``signals`` (decimated to ``max_points``, keeping each bucket's extrema)."""
-    return json_response(computations.simulate(req))
+    return await computed(request, lambda: json_response(computations.simulate(req)))
 
 
 @router.post("/api/table", responses=answers(TableResponse, *BODY_REFUSALS))
-def table(req: TableRequest, computations: ComputationsDep) -> Response:
+async def table(request: Request, req: TableRequest, computations: ComputationsDep) -> Response:
     """The paper's Table 1 (measured RMS and maximum errors) beside the simulated vibration matrix of the eight
     presets, in units of 100 nm."""
-    return json_response(computations.table(req))
+    return await computed(request, lambda: json_response(computations.table(req)))
