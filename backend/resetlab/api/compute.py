@@ -167,7 +167,7 @@ def simulate_cost(req: SimulateRequest, plant: Plant) -> cost.Cost:
         duration = 0.1 if req.scenario.kind == "step" else 60.0
     states = [controller(spec, i).system.n_states for i, spec in enumerate(req.controllers)]
     samples = round(duration * req.fs_hz)
-    return cost.simulate(states, plant_states(plant), samples, req.max_points, req.signals)
+    return cost.simulate(states, plant_states(plant), samples, req.max_points, req.signals, req.fs_hz)
 
 
 def table_cost(req: TableRequest, plant: Plant, params: dict[str, Any]) -> cost.Cost:

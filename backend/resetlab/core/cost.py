@@ -24,6 +24,7 @@ measured time for a spread of requests), not fits of the mean: a request the mod
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -59,12 +60,14 @@ T_ANGLE = 1.5e-8  # closed loop, per frequency, angle of the period (and target)
 T_ANGLE_ORDER = 1.2e-9  # per frequency, angle and order: the product that samples e(θ)
 MARGIN_EVALS = 50_000  # the margins' scan and refinements, in frequencies of the size-dependent cost
 T_MARGINS = 2e-2  # the margins' fixed part
-T_LANE_SAMPLE_OP = 1.2e-9  # simulation kernel, per lane-sample and multiply-add
-T_SAMPLE = 6e-8  # simulation, per sample and lane outside the kernel: copies, decimation, spectrum
-T_CHUNK_LANE = 6e-5  # closed-loop check, per lane and chunk: the periodicity tests in Python
+T_LANE_SAMPLE_OP = 1.8e-9  # simulation kernel, per lane-sample and multiply-add
+T_SAMPLE = 2e-7  # simulation, per sample and lane outside the kernel: the scenario, copies, decimation
+T_PSD = 1.5e-8  # simulation, per sample, lane and log2(segment): the error's Welch spectrum
+T_CHUNK_LANE = 2e-4  # closed-loop check, per lane and chunk: the periodicity tests in Python
+T_CHECK_SAMPLE = 1.5e-7  # closed-loop check, per lane-sample outside the kernel: the sine, e/y/u, the lookups
 T_CHECK_LANE = 3e-4  # closed-loop check, per lane: its discrete period, the prediction, the answer
 T_LMI = 2.0e-5  # stability: per (closed-loop states)^3.5 of the LMI (an interior-point solve)
-T_LMI_FIXED = 0.15  # stability, per controller: cvxpy's problem setup
+T_LMI_FIXED = 0.05  # stability, per controller: cvxpy's problem setup
 T_FIXED_ROUTE = 0.5  # design, export: a root search / discretisation of one controller (bounded by the schema)
 
 #: bytes of working memory per float of an answer's arrays (the core's arrays, their copies for the answer)
@@ -230,6 +233,7 @@ def simulate(
     samples: int,
     max_points: int,
     signals: Sequence[str],
+    fs_hz: float = 10_000.0,
 ) -> Cost:
     """A simulation of ``samples`` samples (duration × fs) per controller."""
     J = len(controller_states)
@@ -237,6 +241,8 @@ def simulate(
     ops = _lane_ops(n, plant_states)
     # kernel run and hidden-state replay (at most the same again), then copies, decimation, the spectrum
     work = T_REQUEST + J * (T_CONTROLLER + samples * (2 * ops * T_LANE_SAMPLE_OP + T_SAMPLE))
+    if "cumulative_psd" in signals:  # segments of ~4 s (simulate.cumulative_psd)
+        work += J * T_PSD * samples * math.log2(max(256, min(samples, 4 * fs_hz)))
     kept = min(samples, max_points)
     series = sum(k in signals for k in ("e", "y", "u"))
     spectrum = 2 * min(max_points, 16_385) if "cumulative_psd" in signals else 0
@@ -264,7 +270,7 @@ def closed_loop_check(
     lanes = C * F
     ops = _lane_ops(max(controller_states, default=0), plant_states)
     samples = C * int(sum(lane_samples))
-    work = T_REQUEST + lanes * T_CHECK_LANE + samples * (ops * T_LANE_SAMPLE_OP + T_CHUNK_LANE / CHUNK)
+    work = T_REQUEST + lanes * T_CHECK_LANE + samples * (ops * T_LANE_SAMPLE_OP + T_CHECK_SAMPLE + T_CHUNK_LANE / CHUNK)
     step = CHUNK
     if long_phase:
         work += LONG_BUDGET * T_LANE_SAMPLE_OP + LONG_BUDGET / ops * T_CHUNK_LANE / LONG_CHUNK
