@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 
+import numpy as np
 import pytest
 
 from resetlab.api import compute
@@ -48,8 +49,10 @@ def test_the_chunks_give_the_signals_of_one_run(monkeypatch):
     monkeypatch.setattr(simulate, "CHUNK_OPS", 200_000)  # chunks of 10 000 samples
     chunked = simulate.simulate(ctl, stage_plant(), sc, quantization_um=0.1)
     for a, b in zip(whole, chunked, strict=True):
-        assert (a.e == b.e).all() and (a.y == b.y).all() and (a.u == b.u).all()
-        assert a.metrics["resets"] == b.metrics["resets"] > 0
+        for k in ("e", "y", "u"):
+            assert np.array_equal(np.asarray(getattr(a, k)), np.asarray(getattr(b, k)))
+        assert a.metrics["resets"] == b.metrics["resets"]
+        assert isinstance(a.metrics["resets"], int) and a.metrics["resets"] > 0
         assert a.metrics["max"] == b.metrics["max"]
         assert a.metrics["rms"] == pytest.approx(b.metrics["rms"], rel=1e-12)
 

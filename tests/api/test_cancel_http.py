@@ -11,6 +11,7 @@ import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import httpx
 import pytest
@@ -21,7 +22,7 @@ from resetlab.api.schemas import AnalyzeRequest, SimulateRequest
 PORT = int(os.environ.get("RESETLAB_CANCEL_TEST_PORT", "8811"))
 BASE = f"http://127.0.0.1:{PORT}"
 # 16 controllers × 60 s of noise at 10 kHz: seconds of CPU, within the budget
-HEAVY = {
+HEAVY: dict[str, Any] = {
     "controllers": [{"preset": "cglp_pi2d", "params": {"w_r_rad_s": 1400.0 + k}} for k in range(16)],
     "scenario": {"kind": "noise", "target": "disturbance", "duration_s": 60.0},
     "signals": ["e"],
@@ -96,7 +97,7 @@ def test_a_computation_stops_when_its_client_disconnects(server):
 
 def test_an_analysis_stops_too(server):
     # the response cache sits before /api/analyze: it passes the client's disconnect through
-    body = {
+    body: dict[str, Any] = {
         "controllers": [{"preset": p, "params": {"w_r_rad_s": 1500.0}} for p in ("cglp_pi2d", "c_iblpf", "c_lpf")],
         "grid": {"f_min_hz": 0.5, "f_max_hz": 1e4, "points": 3000},
         "harmonics": 99,

@@ -21,7 +21,7 @@ from ..core.errors import ResetLabError
 from ..core.export import Exported, export_controller
 from ..core.loop import scaled_system
 from ..core.plants import Plant, no_time_domain_model
-from ..core.presets import all_presets, checked_param
+from ..core.presets import all_presets, checked_param, preset
 from ..core.simulate import FS_HZ, Scenario, check_sample_budget
 from ..core.simulate import simulate as core_simulate
 from ..core.stability import h_beta
@@ -37,6 +37,7 @@ from .schemas import (
     SimulateRequest,
     StabilityRequest,
     TableRequest,
+    TuneRequest,
 )
 from .serialize import (
     JSONDict,
@@ -188,6 +189,16 @@ def check_cost(req: ClosedLoopCheckRequest, plant: Plant, ctls: list[Controller]
     long_phase = any(cap > steadystate.MAX_SETTLE_S for cap in caps)
     states = [s.n_states for s in systems]
     return cost.closed_loop_check(states, plant_states(plant), lane_samples, long_phase, req.harmonics)
+
+
+def tune_cost(req: TuneRequest, plant: Plant, params: dict[str, Any]) -> cost.Cost:
+    """One evaluation of a tuning job (the job checks its cancel and time limit between evaluations)."""
+    try:
+        c = preset("cglp_pi2d", **params)
+    except ResetLabError as exc:
+        raise domain((), exc) from None
+    samples = round(req.duration_s * FS_HZ)
+    return cost.tune_evaluation(c.system.n_states, plant_states(plant), samples, _shape(c))
 
 
 def checked_params(params: dict[str, Any] | None) -> dict[str, Any]:

@@ -6,7 +6,7 @@ from __future__ import annotations
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse, Response
 
-from ..compute import checked_params, model_plant
+from ..compute import admit, checked_params, model_plant, tune_cost
 from ..deps import JobsDep
 from ..errors import refusal
 from ..jobs import Busy, TuneJobs
@@ -21,8 +21,8 @@ router = APIRouter(tags=["tune"])
 def tune(req: TuneRequest, jobs: JobsDep) -> Response:
     """Start a tuning job; poll it at ``poll``. Its parameters and plant are checked first (a 422, not a job that
     fails later); a 429 while too many jobs are running."""
-    checked_params(req.params)
-    model_plant(req.plant, "tuning simulates the loop")
+    params = checked_params(req.params)
+    admit(tune_cost(req, model_plant(req.plant, "tuning simulates the loop"), params))
     try:
         job_id = jobs.start(req)
     except Busy:
