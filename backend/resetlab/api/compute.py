@@ -187,8 +187,11 @@ def check_cost(req: ClosedLoopCheckRequest, plant: Plant, ctls: list[Controller]
     caps = [steadystate.settle_cap_s(s, plant) for s in systems]
     lane_samples = [steadystate.run_samples(float(f), FS_HZ) for f in req.freq_hz]
     long_phase = any(cap > steadystate.MAX_SETTLE_S for cap in caps)
+    # a slow controller's lanes step by whole periods of at least a drift window
+    periods = [steadystate.discrete_period(float(f), FS_HZ)[0] for f in req.freq_hz]
+    steps = [n * -(-steadystate.DRIFT_WINDOW // n) for n in periods]
     states = [s.n_states for s in systems]
-    return cost.closed_loop_check(states, plant_states(plant), lane_samples, long_phase, req.harmonics)
+    return cost.closed_loop_check(states, plant_states(plant), lane_samples, long_phase, req.harmonics, steps)
 
 
 def tune_cost(req: TuneRequest, plant: Plant, params: dict[str, Any]) -> cost.Cost:

@@ -260,23 +260,25 @@ def closed_loop_check(
     lane_samples: Sequence[int],
     long_phase: bool,
     harmonics: int,
+    lane_steps: Sequence[int] | None = None,
 ) -> Cost:
     """The closed-loop check: each controller at each frequency (``lane_samples``: the most samples a lane at each
     frequency runs in its first settling cap); ``long_phase``: some controller's cap is longer, so the lanes still
-    running share :data:`.steadystate.LONG_BUDGET` more operations."""
-    from .steadystate import CHUNK, LONG_BUDGET, LONG_CHUNK
+    running share :data:`.steadystate.LONG_BUDGET` more operations, stepping ``lane_steps`` samples at a time (whole
+    periods at each frequency; :data:`.steadystate.CHUNK` otherwise)."""
+    from .steadystate import CHUNK, LONG_BUDGET
 
     C, F = len(controller_states), len(lane_samples)
     lanes = C * F
     ops = _lane_ops(max(controller_states, default=0), plant_states)
     samples = C * int(sum(lane_samples))
-    work = T_REQUEST + lanes * T_CHECK_LANE + samples * (ops * T_LANE_SAMPLE_OP + T_CHECK_SAMPLE + T_CHUNK_LANE / CHUNK)
-    step = CHUNK
+    per_sample = ops * T_LANE_SAMPLE_OP + T_CHECK_SAMPLE + T_CHUNK_LANE / CHUNK
+    work = T_REQUEST + lanes * T_CHECK_LANE + samples * per_sample
+    steps = [max(CHUNK, s) for s in lane_steps] if long_phase and lane_steps is not None else [CHUNK] * F
     if long_phase:
-        work += LONG_BUDGET * T_LANE_SAMPLE_OP + LONG_BUDGET / ops * T_CHUNK_LANE / LONG_CHUNK
-        step = LONG_CHUNK
-    # per chunk: the sine, the time indices, zeros, e/y/u, and the table lookups' temporaries, per lane
-    memory = 10 * 8 * lanes * step
+        work += LONG_BUDGET * T_LANE_SAMPLE_OP + LONG_BUDGET / ops * (T_CHECK_SAMPLE + T_CHUNK_LANE / CHUNK)
+    # per step: the sine, e/y/u, the stats and the tests' copies, per lane
+    memory = 10 * 8 * C * sum(steps)
     K = (harmonics + 1) // 2
     answer = lanes * (600 + 2 * 2 * K * 2 * JSON_FLOAT_BYTES)
     shape = f"{_controllers(C)} × {F} frequencies ({samples:,} simulated samples"
