@@ -64,7 +64,8 @@ T_LANE_SAMPLE_OP = 1.8e-9  # simulation kernel, per lane-sample and multiply-add
 T_SAMPLE = 2e-7  # simulation, per sample and lane outside the kernel: the scenario, copies, decimation
 T_PSD = 1.5e-8  # simulation, per sample, lane and log2(segment): the error's Welch spectrum
 T_CHUNK_LANE = 2e-4  # closed-loop check, per lane and chunk: the periodicity tests in Python
-T_CHECK_SAMPLE = 1.5e-7  # closed-loop check, per lane-sample outside the kernel: the sine, e/y/u, the lookups
+T_CHECK_SAMPLE = 1e-7  # closed-loop check, per lane-sample outside the kernel: the sine, e/y/u, the lookups
+T_LONG_OP = 1.2e-9  # closed-loop check, per kernel operation of the long phase, all included
 T_CHECK_LANE = 3e-4  # closed-loop check, per lane: its discrete period, the prediction, the answer
 T_LMI = 2.0e-5  # stability: per (closed-loop states)^3.5 of the LMI (an interior-point solve)
 T_LMI_FIXED = 0.05  # stability, per controller: cvxpy's problem setup
@@ -275,8 +276,8 @@ def closed_loop_check(
     per_sample = ops * T_LANE_SAMPLE_OP + T_CHECK_SAMPLE + T_CHUNK_LANE / CHUNK
     work = T_REQUEST + lanes * T_CHECK_LANE + samples * per_sample
     steps = [max(CHUNK, s) for s in lane_steps] if long_phase and lane_steps is not None else [CHUNK] * F
-    if long_phase:
-        work += LONG_BUDGET * T_LANE_SAMPLE_OP + LONG_BUDGET / ops * (T_CHECK_SAMPLE + T_CHUNK_LANE / CHUNK)
+    if long_phase:  # two kernel threads; steps of whole windows
+        work += LONG_BUDGET * T_LONG_OP
     # per step: the sine, e/y/u, the stats and the tests' copies, per lane
     memory = 10 * 8 * C * sum(steps)
     K = (harmonics + 1) // 2
