@@ -104,5 +104,5 @@ def test_simulation_memory_and_work_grow_with_samples_and_lanes():
 def test_the_check_of_slow_settling_controllers_counts_the_long_phase():
     short = cost.closed_loop_check([7] * 2, 2, [40_000] * 40, False, 9, [5000] * 40)
     long = cost.closed_loop_check([7] * 2, 2, [40_000] * 40, True, 9, [5000] * 40)
-    assert long.work_s > short.work_s + 5.0  # LONG_BUDGET's 3e9 operations
+    assert long.work_s > short.work_s + 3.0  # LONG_BUDGET: 3e9 operations
     assert long.memory_bytes == 10 * 8 * 2 * 40 * 5000 and short.memory_bytes == 10 * 8 * 2 * 40 * 2000
