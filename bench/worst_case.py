@@ -85,15 +85,10 @@ def distinct_cglp(n: int) -> list[Body]:
 def cases() -> list[tuple[str, str, Callable[[int], Body], int, int]]:
     """(name, route, request of x, x range)."""
     f_log = [round(10 ** (k / 40), 4) for k in range(133)]  # 1 Hz … 2 kHz
-    ss40 = {
-        "ss": {
-            "A": [[-1.0 - k if i == k else (0.5 if i == k + 1 else 0.0) for i in range(40)] for k in range(40)],
-            "B": [[1.0]] * 40,
-            "C": [[1.0] * 40],
-            "D": [[0.0]],
-            "reset": [0.0] * 40,
-        }
-    }
+
+    def chain(n: int) -> Body:  # a reset series of n first-order sections with distinct poles: its LMI is solved
+        return {"blocks": {"series": [{"tf": {"num": [1], "den": [1, 1 + 0.37 * k]}} for k in range(n)], "reset": 0}}
+
     return [
         ("analyze: 16 controllers × F × 99 harmonics, closed loop (the issue's probe)", "analyze",
          lambda F: {"controllers": distinct_cglp(16), "grid": grid(F), "harmonics": 99}, 2, 20_000),
@@ -115,10 +110,12 @@ def cases() -> list[tuple[str, str, Callable[[int], Body], int, int]]:
         ("closed_loop_check: 8 presets × F frequencies", "closed_loop_check",
          lambda F: {"controllers": [{"preset": p} for p in PRESETS], "freq_hz": f_log[:F]}, 1, 133),
         ("closed_loop_check: 16 CgLp × F frequencies", "closed_loop_check",
-         lambda F: {"controllers": distinct_cglp(16), "freq_hz": f_log[:F]}, 1, 133),
+         lambda F: {"controllers": distinct_cglp(16), "freq_hz": f_log[:F]}, 1, 26),  # 30 M samples: the sanity cap
         ("table: T s, quantised", "table", lambda T: {"duration_s": float(T), "quantization_um": 0.1}, 1, 120),
-        ("stability: k × 40-state controllers, Padé 8", "stability",
-         lambda k: {"controllers": [ss40] * k, "pade_order": 8}, 1, 16),
+        ("stability: one n-state controller, Padé 8", "stability",
+         lambda n: {"controllers": [chain(n)], "pade_order": 8}, 1, 40),
+        ("stability: 16 n-state controllers, Padé 3", "stability",
+         lambda n: {"controllers": [chain(n)] * 16, "pade_order": 3}, 1, 40),
     ]  # fmt: skip
 
 

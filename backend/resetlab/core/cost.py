@@ -67,7 +67,7 @@ T_CHUNK_LANE = 2e-4  # closed-loop check, per lane and chunk: the periodicity te
 T_CHECK_SAMPLE = 1e-7  # closed-loop check, per lane-sample outside the kernel: the sine, e/y/u, the lookups
 T_LONG_OP = 1.2e-9  # closed-loop check, per kernel operation of the long phase, all included
 T_CHECK_LANE = 3e-4  # closed-loop check, per lane: its discrete period, the prediction, the answer
-T_LMI = 2.0e-5  # stability: per (closed-loop states)^3.5 of the LMI (an interior-point solve)
+T_LMI = 6e-7  # stability: per (closed-loop states)^4.5 of the LMI (an interior-point solve, Clarabel)
 T_LMI_FIXED = 0.05  # stability, per controller: cvxpy's problem setup
 T_FIXED_ROUTE = 0.5  # design, export: a root search / discretisation of one controller (bounded by the schema)
 
@@ -302,9 +302,9 @@ def table(controller_states: Sequence[int], plant_states: int, samples: int, qua
 
 def stability(lmi_states: Sequence[int]) -> Cost:
     """The H_beta LMI of each controller (``lmi_states``: its closed loop's states, Padé included)."""
-    work = T_REQUEST + sum(T_LMI_FIXED + T_LMI * n**3.5 for n in lmi_states)
+    work = T_REQUEST + sum(T_LMI_FIXED + T_LMI * n**4.5 for n in lmi_states)
     n = max(lmi_states, default=0)
-    memory = sum(8 * 64 * k**4 for k in lmi_states)  # the solver's KKT system over the LMI's variables
+    memory = max((8 * 4 * k**4 for k in lmi_states), default=0)  # the solver's KKT system, one LMI at a time
     shape = f"{_controllers(len(lmi_states))}, LMIs of up to {n} states"
     return Cost(work, 2000 * len(lmi_states), memory, shape, "fewer controllers or a lower pade_order")
 
