@@ -19,7 +19,14 @@ import pytest
 from resetlab.api import compute
 from resetlab.api.schemas import AnalyzeRequest, SimulateRequest
 
-PORT = int(os.environ.get("RESETLAB_CANCEL_TEST_PORT", "8811"))
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+PORT = int(os.environ.get("RESETLAB_CANCEL_TEST_PORT") or free_port())
 BASE = f"http://127.0.0.1:{PORT}"
 # 16 controllers × 60 s of noise at 10 kHz: seconds of CPU, within the budget
 HEAVY: dict[str, Any] = {
