@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from resetlab.api import compute
-from resetlab.api.schemas import AnalyzeRequest, ControllerSpec
+from resetlab.api.schemas import AnalyzeRequest, ClosedLoopCheckRequest, ControllerSpec, TableRequest
 from resetlab.api.serialize import dumps
 from resetlab.core import cost
 from resetlab.core.presets import PRESETS
@@ -106,3 +106,15 @@ def test_the_check_of_slow_settling_controllers_counts_the_long_phase():
     long = cost.closed_loop_check([7] * 2, 2, [40_000] * 40, True, 9, [5000] * 40)
     assert long.work_s > short.work_s + 3.0  # LONG_BUDGET: 3e9 operations
     assert long.memory_bytes == 10 * 8 * 2 * 40 * 5000 and short.memory_bytes == 10 * 8 * 2 * 40 * 2000
+
+
+def test_the_uis_table_and_closed_loop_sweep_are_admitted():
+    table = TableRequest()  # the UI's: 60 s, no quantisation
+    c = compute.table_cost(table, table.plant.to_core(), {})
+    assert cost.check(c) is c and c.work_s < 0.8 * cost.WORK_BUDGET_S
+    sweep = ClosedLoopCheckRequest.model_validate(
+        {"controllers": [{"preset": "c_iblpf"}], "freq_hz": [round(10 ** (3 * i / 39), 4) for i in range(15)]}
+    )  # one slow-settling controller × the UI's 15 frequencies per request
+    plant = sweep.plant.to_core()
+    c = compute.check_cost(sweep, plant, [compute.controller(sweep.controllers[0], 0)])
+    assert "slow-settling" in c.shape and c.work_s < 0.5 * cost.WORK_BUDGET_S

@@ -293,8 +293,9 @@ def table(controller_states: Sequence[int], plant_states: int, samples: int, qua
     ops = _lane_ops(max(controller_states, default=0), plant_states)
     runs = 2 if quantized else 1
     flagged = lanes - lanes // len(controller_states) if controller_states else 0
-    work = T_REQUEST + samples * ops * T_LANE_SAMPLE_OP * (runs * lanes + 2 * flagged)
-    work += flagged * (T_CONTROLLER + samples * T_SAMPLE)
+    # the matrix on the kernel's two threads; a flagged cell alone, without signals or spectrum
+    work = T_REQUEST + samples * ops * T_LANE_SAMPLE_OP * runs * lanes / 2
+    work += flagged * (T_CONTROLLER + samples * (ops * T_LANE_SAMPLE_OP + T_SAMPLE / 4))
     memory = 8 * samples * 12  # the scenarios' arrays; a flagged cell's e, y, u and replay
     shape = f"{lanes} lanes × {samples:,} samples (duration × fs)" + (", twice with quantisation" if quantized else "")
     return Cost(work, 200 * lanes, memory, shape, "a shorter duration_s")
