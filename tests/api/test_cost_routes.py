@@ -43,7 +43,7 @@ def test_forty_clustered_states_are_refused_with_margins_and_answered_without(cl
         "grid": {"f_min_hz": 1.0, "f_max_hz": 1e3, "points": 200},
     }
     msg = refused(client.post("/api/analyze", json=body), ["body"])
-    assert "(40 states, 40 repeated eigenvalues)" in msg
+    assert "(40 states, 40 repeated eigenvalues)" in msg and msg.endswith(", or margins false"), msg
     r = client.post("/api/analyze", json=body | {"margins": False, "closed_loop": False})
     assert r.status_code == 200 and len(r.json()["results"][0]["df"]["re"]) == 200
 

@@ -8,9 +8,9 @@ measured time for a spread of requests), not fits of the mean: a request the mod
 - analysis, per controller: frequencies F, odd orders K = (harmonics + 1) / 2, the controller's states n and its
   largest cluster of (nearly) repeated eigenvalues m (a cluster's matrix exponential is a series whose length grows
   with m, evaluated per frequency) — of the reset head when the controller is a series with a linear tail — and the
-  tail's and the plant's states; the closed loop adds the base-linear response at the
-  harmonics' frequencies and the period's maximum of e(θ), sampled at max(256, 16 × the highest order) angles; the
-  margins scan :data:`MARGIN_EVALS` frequencies (3000 and the crossings' refinement);
+  tail's and the plant's states; the closed loop adds the base-linear response at the harmonics' frequencies and
+  the period's maximum of e(θ), sampled at max(256, 16 × the highest order) angles; the margins scan and refine
+  (:data:`MARGIN_EVALS` frequencies of the size-dependent cost);
 - simulation: samples (duration × fs) × controllers (lanes), each lane-sample costing about (padded controller
   states)² + (plant states)² + 16 multiply-adds, the hidden-state replay the same again, the error's spectrum;
 - closed-loop check: lanes (controllers × frequencies) × the samples a lane may run in its first settling cap
@@ -195,7 +195,7 @@ def analyze(
     """The analysis of each controller (``shapes``) on ``freqs`` frequencies up to odd order ``harmonics``."""
     K = (harmonics + 1) // 2
     points = max(256, 16 * harmonics)  # closedloop._sample's angles
-    work = T_REQUEST
+    work = margin_work = T_REQUEST
     floats_per_freq = 7 + 4 * (K - 1) + (4 * K + 4 if closed_loop else 0)
     for s in shapes:
         fc, oc = _freq_cost(s), _order_cost(s, plant_coeffs)
@@ -204,6 +204,7 @@ def analyze(
             w += freqs * K * (oc + T_BASE_STATE2 * s.states**2)
             w += 2 * freqs * (K * oc + points * (T_ANGLE + T_ANGLE_ORDER * K))
         if margins:
+            margin_work += T_MARGINS + MARGIN_EVALS * _size_cost(s)
             w += T_MARGINS + MARGIN_EVALS * _size_cost(s)
         work += w
     answer = JSON_FLOAT_BYTES * freqs * (1 + floats_per_freq * len(shapes)) + 1000 * len(shapes)
@@ -218,6 +219,8 @@ def analyze(
     if states >= 20 and (cluster >= 8 or work > WORK_BUDGET_S):
         shape += f" ({states} states, {cluster} repeated eigenvalues)"
     advice = "fewer frequencies or harmonics" + (", or closed_loop false" if closed_loop else "")
+    if margin_work > 0.3 * work:
+        advice += ", or margins false"
     if len(shapes) > 1:
         advice += ", or fewer controllers per request"
     return Cost(work, answer, memory, shape, advice)
