@@ -47,6 +47,7 @@ MEMORY_BUDGET_BYTES = 600_000_000
 # Coefficients (seconds per unit), measured with bench/bench_cost.py and set above the worst shape measured
 
 JSON_FLOAT_BYTES = 25  # the longest float orjson writes ("-2.2250738585072014e-308") and its comma
+T_ANSWER_BYTE = 1.2e-8  # per byte of the answer: the JSON, the caches' copies and weighing, sending it
 T_REQUEST = 2e-3  # a request's fixed part: validation, compile, serialisation's setup
 T_CONTROLLER = 1e-2  # per controller: its decomposition, normalisation, the answer's assembly
 T_FREQ = 1.5e-6  # per frequency: the matrix functions of a controller without clusters
@@ -208,6 +209,7 @@ def analyze(
             w += T_MARGINS + MARGIN_EVALS * _size_cost(s)
         work += w
     answer = JSON_FLOAT_BYTES * freqs * (1 + floats_per_freq * len(shapes)) + 1000 * len(shapes)
+    work += T_ANSWER_BYTE * answer
     memory = ARRAY_BYTES_PER_FLOAT * freqs * floats_per_freq * len(shapes)
     if closed_loop:
         memory += 5 * 8 * freqs * points  # e(θ) and its temporaries, for one controller and target at a time
@@ -252,6 +254,7 @@ def simulate(
     spectrum = 2 * min(max_points, 16_385) if "cumulative_psd" in signals else 0
     per_lane = (series + 1 if series else 0) * kept + spectrum
     answer = JSON_FLOAT_BYTES * J * per_lane + 1000 * J
+    work += T_ANSWER_BYTE * answer
     memory = 8 * samples * (3 * J + 8)  # e, y, u of every lane; the scenario's arrays, t, a replay
     lanes = f"{J} lane{'s' if J != 1 else ''}"
     shape = f"{samples:,} samples (duration × fs) × {lanes}"
