@@ -109,7 +109,7 @@ def test_the_check_of_slow_settling_controllers_counts_the_long_phase():
 
 
 def test_the_uis_table_and_closed_loop_sweep_are_admitted():
-    table = TableRequest()  # the UI's: 60 s, no quantisation
+    table = TableRequest.model_validate({})  # the UI's: 60 s, no quantisation
     c = compute.table_cost(table, table.plant.to_core(), {})
     assert cost.check(c) is c and c.work_s < 0.8 * cost.WORK_BUDGET_S
     sweep = ClosedLoopCheckRequest.model_validate(
