@@ -3,11 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 import threading
+import time
+from typing import TYPE_CHECKING, Any, cast
 
 from . import __version__
 from .core.params import BANDPASS_REALISATION_DEFAULT, BANDPASS_REALISATIONS
+
+if TYPE_CHECKING:
+    from .api.deps import StageView
+    from .viz import BackgroundStageView
 
 
 def margins_table() -> str:
@@ -35,16 +42,44 @@ def margins_table() -> str:
     return "\n".join(lines)
 
 
-def _warm_up() -> None:
-    """While the server already answers: load what the first requests need and the app's import left out
-    (python-control with scipy.signal, cvxpy), then freeze it too (see gc.freeze in ``serve``)."""
-    import gc
-
-    import control  # noqa: F401
-    import cvxpy  # noqa: F401
+def _warm_up(app: Any) -> None:
+    """What the page's first requests would otherwise pay, paid before they come: the imports the app's import left
+    out (scipy.signal, which the stage model's realisation needs; python-control with matplotlib, which a
+    simulation's plant needs; cvxpy, the stability test's) and a first analysis of the eight presets and a first
+    simulation, through the app's own computations (their compiled controllers stay in its caches)."""
     import scipy.signal  # noqa: F401
 
+    from .api.schemas import AnalyzeRequest, SimulateRequest
+    from .core.params import PRESETS
+
+    computations = app.state.computations
+    try:
+        body = {"controllers": [{"preset": p} for p in PRESETS], "freq_hz": [1.0, 150.0], "harmonics": 3}
+        computations.analyze(AnalyzeRequest.model_validate(body))
+        body = {"controllers": [{"preset": "pid"}], "scenario": {"kind": "step", "duration_s": 0.01}}
+        computations.simulate(SimulateRequest.model_validate(body))
+    except Exception:  # a warm-up that fails leaves the first request to fail, with its own answer
+        logging.getLogger("resetlab").exception("the warm-up's requests failed")
+    import cvxpy  # noqa: F401
+
+
+def _after_start(server: Any, app: Any, view: BackgroundStageView | None) -> None:
+    """Once ``server`` answers (its imports would otherwise take the interpreter from the server's start): the
+    warm-up, then the 3D view, then freeze what is loaded by then too (see gc.freeze in ``main``)."""
+    import gc
+
+    while not server.started:
+        if server.should_exit or not threading.main_thread().is_alive():
+            return
+        time.sleep(0.02)
+    _warm_up(app)
+    if view is not None and (started := view.start()) is not None:
+        print(f"3D stage view on http://{_shown(view.host)}:{started.port}/", flush=True)
     gc.freeze()
+
+
+def _shown(host: str) -> str:
+    return "localhost" if host in ("127.0.0.1", "0.0.0.0") else host
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -83,25 +118,25 @@ def main(argv: list[str] | None = None) -> int:
         import uvicorn
 
         from .api import create_app, live
+        from .viz import BackgroundStageView
 
-        shown = "localhost" if args.host in ("127.0.0.1", "0.0.0.0") else args.host
-        view = None
-        if not args.no_viser:
-            from .viz import StageView
-
-            view = StageView(host=args.host, port=args.viser_port)
+        view = None if args.no_viser else BackgroundStageView(host=args.host, port=args.viser_port)
         print(
-            f"ResetLab {__version__} on http://{shown}:{args.port}/  (API docs: /docs)"
-            + (f"; 3D stage view on http://{shown}:{args.viser_port}/" if view else ""),
+            f"ResetLab {__version__} on http://{_shown(args.host)}:{args.port}/  (API docs: /docs)"
+            + ("; the 3D stage view starts in the background" if view else ""),
             flush=True,
         )
-        app = create_app(stage_view=view, allowed_origins=tuple(args.allow_origin))
+        # the API only reads the view's attributes, which BackgroundStageView has as properties
+        app = create_app(stage_view=cast("StageView | None", view), allowed_origins=tuple(args.allow_origin))
         # what is loaded by now lives as long as the server: frozen, full collections do not walk it (a pause
         # in the middle of a drag otherwise; bench/bench_gc.py measures it)
         gc.freeze()
-        threading.Thread(target=_warm_up, name="resetlab-warm-up", daemon=True).start()
+        server = uvicorn.Server(
+            uvicorn.Config(app, host=args.host, port=args.port, log_level="warning", **live.UVICORN_OPTIONS)
+        )
+        threading.Thread(target=_after_start, args=(server, app, view), name="resetlab-warm-up", daemon=True).start()
         try:
-            uvicorn.run(app, host=args.host, port=args.port, log_level="warning", **live.UVICORN_OPTIONS)
+            server.run()
         finally:
             if view is not None:
                 view.stop()
