@@ -58,6 +58,7 @@ from math import gcd
 
 import numpy as np
 
+from . import cancel
 from .blocks import ResetStateSpace
 from .discrete import (
     ControllerBank,
@@ -336,6 +337,7 @@ def sine_steady_state(
     def advance(lanes: np.ndarray, step: int):
         """Run ``lanes`` ``step`` samples on from their carried state: (e, stats)."""
         nonlocal long_used
+        cancel.check()
         long_used += int((np.maximum(0, ran[lanes] + step - np.maximum(ran[lanes], short)) * ops[lanes]).sum())
         if long_used > LONG_BUDGET:  # this chunk is the last one of these lanes
             cap[lanes] = np.minimum(cap[lanes], ran[lanes] + step)
