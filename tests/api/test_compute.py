@@ -40,3 +40,43 @@ def test_simulations_yield_to_a_running_analysis(client):
     started = time.perf_counter()
     client.post("/api/simulate", json=body)
     assert time.perf_counter() - started < held_s  # no wait once it is done
+
+
+def _overlap(monkeypatch, body: dict, work_s: float | None = None) -> int:
+    """The most analyses of ``body`` (sent from 3 threads at once) whose controllers were computed at the same time."""
+    import threading
+
+    from resetlab.api import compute
+    from resetlab.api.schemas import AnalyzeRequest
+    from resetlab.core import cost
+
+    lock, running, most = threading.Lock(), [0], [0]
+
+    def slow(c, *args, **kw):
+        with lock:
+            running[0] += 1
+            most[0] = max(most[0], running[0])
+        time.sleep(0.1)
+        with lock:
+            running[0] -= 1
+        return {}
+
+    monkeypatch.setattr(compute, "cached_analysis", slow)
+    if work_s is not None:
+        monkeypatch.setattr(compute, "analyze_cost", lambda req: cost.Cost(work_s, 0.0, 0.0, "", ""))
+    comp = compute.Computations()
+    req = AnalyzeRequest.model_validate(body)
+    threads = [threading.Thread(target=comp.analyze, args=(req,)) for _ in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return most[0]
+
+
+def test_analyses_with_margins_run_one_at_a_time_and_the_others_beside(monkeypatch):
+    body = {"controllers": [{"preset": "pid"}], "freq_hz": [10.0, 100.0]}
+    assert _overlap(monkeypatch, body) == 1  # margins (the default): one at a time
+    drag = body | {"margins": False, "closed_loop": False}
+    assert _overlap(monkeypatch, drag) == 3  # a drag step: beside each other
+    assert _overlap(monkeypatch, body, work_s=5.0) == 3  # estimated above SERIAL_WORK_S: beside the small ones
