@@ -318,14 +318,15 @@ def sine_steady_state(
     short, long_used = round(MAX_SETTLE_S * fs_hz), 0
     ops = np.array([d.Ad.shape[0] ** 2 for d in dcs], np.int64)[lane_c] + dp.Phi.shape[0] ** 2 + 16
     n_c = np.array([d.Ad.shape[0] for d in dcs], np.int64)[lane_c]
-    accel = lag > 0  # lanes of slow controllers step by whole windows and jump to the extrapolated orbit
-    # which run at the snapped frequency until their orbit is found (the extrapolation needs a map that repeats),
-    # and then, if theirs is a reset lane at f itself, go on at f with the input's phase continued
+    # lanes of slow controllers step by whole periods and jump to their extrapolated orbit; those that would run at f
+    # itself (``pre_drift``) do so first at fs / n, n the nearest whole number of samples per period (the
+    # extrapolation needs a map that repeats), in steps of at least RRE_WINDOW samples, then go on at f with the
+    # input's phase continued
+    accel = lag > 0
     pre_drift = accel & ~snapped
     snapped = snapped | pre_drift
     phase = np.zeros(J)  # cycles added to the input sin(2π f k T) of a lane at f itself
-    orbit = np.zeros(J, bool)  # found at the snapped frequency
-    # their snapped frequency is fs / n for the nearest whole n samples per period, and their steps a few periods
+    orbit = np.zeros(J, bool)  # found at fs / n without a jump: at f only the window tests remain
     pre_n = np.maximum(1, np.rint(fs_hz / np.array([float(freq_hz[i]) for i in lane_f]))).astype(np.int64)
     stride = win.copy()
     stride[pre_drift] = pre_n[pre_drift] * -(-RRE_WINDOW // pre_n[pre_drift])
