@@ -119,3 +119,31 @@ def test_approx_bytes_counts_parts_once():
     a = np.zeros(1000)
     assert approx_bytes([a, a]) < approx_bytes([a, np.zeros(1000)])  # a shared array counted once
     assert approx_bytes({"x": a, "y": b"z" * 1000}) > 9000
+
+
+def test_weighing_a_value_whose_dicts_another_thread_fills():
+    # a compiled controller shares systems whose caches other requests fill while the cache weighs it
+    import threading
+    import time
+
+    from resetlab.core.cache import approx_bytes
+
+    shared: dict[int, float] = {i: float(i) for i in range(2000)}
+    value = {"system": [shared, {"inner": shared}]}
+    stop = threading.Event()
+
+    def fill() -> None:  # a cache that grows
+        k = 10_000
+        while not stop.is_set():
+            shared[k] = 1.0
+            k += 1
+            time.sleep(0)
+
+    t = threading.Thread(target=fill)
+    t.start()
+    try:
+        for _ in range(50):
+            assert approx_bytes(value) > 2000 * 24
+    finally:
+        stop.set()
+        t.join()

@@ -40,10 +40,13 @@ def approx_bytes(value: Any, _seen: set[int] | None = None) -> int:
         return value.nbytes + 112
     if isinstance(value, bytes | bytearray | str):
         return sys.getsizeof(value)
+    # containers are weighed from a snapshot (taken in one step under the interpreter lock): a value may share
+    # objects whose caches other threads fill meanwhile (a compiled controller's systems)
     if isinstance(value, dict):
-        return sys.getsizeof(value) + sum(approx_bytes(k, seen) + approx_bytes(v, seen) for k, v in value.items())
+        items = list(value.items())
+        return sys.getsizeof(value) + sum(approx_bytes(k, seen) + approx_bytes(v, seen) for k, v in items)
     if isinstance(value, list | tuple | set | frozenset):
-        return sys.getsizeof(value) + sum(approx_bytes(v, seen) for v in value)
+        return sys.getsizeof(value) + sum(approx_bytes(v, seen) for v in tuple(value))
     parts = getattr(value, "__dict__", None)
     if parts is not None:
         return sys.getsizeof(value) + approx_bytes(parts, seen)
