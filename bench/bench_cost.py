@@ -23,9 +23,10 @@ from resetlab.api.schemas import (
 )
 from resetlab.api.serialize import dumps
 from resetlab.core import cost, describing
+from resetlab.core.params import PRESETS as PRESET_NAMES
 
 LEAF = {"tf": {"num": [1], "den": [1, 1]}}
-PRESETS = ["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"]
+PRESETS = list(PRESET_NAMES)
 
 
 def grid(points: int) -> dict[str, Any]:
