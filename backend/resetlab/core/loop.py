@@ -114,9 +114,9 @@ def loop_margins(
     """All gain crossovers with PM, all phase crossovers with GM and the peak of |1/(1+L_1)|.
 
     L_1 is sampled on ``points`` log-spaced frequencies; each sign change of ln|L_1| (a gain crossover) or of
-    Im L_1 / |L_1| (a phase crossover) between neighbouring samples is refined to 1e-12 in ln w
-    (:func:`_refine_roots`, all brackets at once) and the largest sampled |S| to 1e-7 in ln w by three local grids
-    (:func:`_peak_grids`); the refinements share each evaluation of L_1.
+    Im L_1 / |L_1| (a phase crossover) between neighbouring samples is refined to 1e-10 (1 + |ln w|) in ln w
+    (:class:`_Roots`, all brackets at once, from an inverse cubic interpolation of the scan) and the largest sampled
+    |S| to 1e-7 in ln w by two local grids (:class:`_PeakGrids`); the refinements share each evaluation of L_1.
     """
     lo, hi = scan_hz
     plo, phi = plant.freq_range_hz()
@@ -139,7 +139,7 @@ def loop_margins(
     idx = np.concatenate([ig, ip])
     is_gain = np.r_[np.ones(ig.size, bool), np.zeros(ip.size, bool)]
     y = np.where(is_gain, y_gain[idx], y_phase[idx]), np.where(is_gain, y_gain[idx + 1], y_phase[idx + 1])
-    roots = _Roots(x[idx], x[idx + 1], *y)
+    roots = _Roots(x[idx], x[idx + 1], *y, t0=_inverse_cubic(x, np.where(is_gain[:, None], y_gain, y_phase), idx))
     finite = np.isfinite(S)
     i = int(np.nanargmax(S)) if finite.any() else -1
     peak = _PeakGrids(x, S, i) if 0 < i < x.size - 1 else None
@@ -182,29 +182,60 @@ def mag_one_plus(L: np.ndarray) -> np.ndarray:
     return np.abs(1.0 + L)
 
 
-ROOT_XTOL = 1e-12  # in ln w, absolute and relative
+ROOT_XTOL = 1e-10  # in ln w, absolute and relative
 ROOT_FTOL = 1e-14
 MAX_REFINE_STEPS = 100  # Chandrupatla's method needs about 4 from the scan's brackets
+
+
+def _inverse_cubic(x: np.ndarray, y: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """The first step of each root's refinement, as the fraction t of its bracket [x[i], x[i + 1]]: the inverse
+    cubic (Lagrange) interpolation of x(y) at y = 0 through the scan's samples i - 1 .. i + 2 of the bracket's
+    function (row ``k`` of ``y`` for bracket ``k``); NaN where a sample is missing or the interpolant leaves the
+    bracket (the secant is taken there). Its error is of order h^4 in the scan's spacing h: the refinement usually
+    ends one evaluation later."""
+    n = x.size
+    t = np.full(idx.size, np.nan)
+    ok = (idx >= 1) & (idx + 2 <= n - 1)
+    if not ok.any():
+        return t
+    k = np.flatnonzero(ok)
+    cols = idx[k, None] + np.arange(-1, 3)[None, :]
+    ys = y[k[:, None], cols]
+    xs = x[cols]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        xi = np.zeros(k.size)
+        for m in range(4):  # Lagrange basis in y, evaluated at y = 0
+            w = np.ones(k.size)
+            for q in range(4):
+                if q != m:
+                    w *= (0.0 - ys[:, q]) / (ys[:, m] - ys[:, q])
+            xi += w * xs[:, m]
+        tk = (xi - xs[:, 1]) / (xs[:, 2] - xs[:, 1])
+    t[k] = np.where(np.isfinite(tk) & (tk > 0.0) & (tk < 1.0), tk, np.nan)
+    return t
 
 
 class _Roots:
     """Chandrupatla's method ([Chandrupatla1997]: inverse quadratic interpolation where it is safe, else bisection),
     vectorised over brackets [a, b] with f(a) f(b) < 0, to |b - a| <= 2 tol, tol = ROOT_XTOL (1 + |x|), or to a point
-    where |f| <= ROOT_FTOL; the first step is the secant of the bracket (the scan's brackets are narrow). The root is
-    the point with the smallest |f| evaluated, and its L_1 the value computed there."""
+    where |f| <= ROOT_FTOL or the Newton step on the bracket's secant is within tol (the root is then that step's
+    end); the first step is :func:`_inverse_cubic`'s, else the secant of the bracket. The root is the point with the
+    smallest |f| evaluated (plus its Newton step), and its L_1 the value computed there."""
 
-    def __init__(self, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray):
+    def __init__(self, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray, t0: np.ndarray | None = None):
         self.x1, self.f1 = a.astype(float), fa.astype(float)  # x1: the newest point; x2: the other end of the bracket
         self.x2, self.f2 = b.astype(float), fb.astype(float)
         self.x3, self.f3 = self.x2.copy(), self.f2.copy()
         self.L1 = np.full(a.size, np.nan + 0j)
         self.L2 = np.full(a.size, np.nan + 0j)
         with np.errstate(divide="ignore", invalid="ignore"):
-            self.t = np.clip(np.nan_to_num(fa / (fa - fb), nan=0.5), 0.0, 1.0)
+            secant = np.nan_to_num(fa / (fa - fb), nan=0.5)
+        self.t = np.clip(secant if t0 is None else np.where(np.isfinite(t0), t0, secant), 0.0, 1.0)
         self.active = np.ones(a.size, bool)
         self.best_x = np.where(np.abs(fa) <= np.abs(fb), a, b).astype(float)
         self.best_L = np.full(a.size, np.nan + 0j)
         self.best_f = np.minimum(np.abs(fa), np.abs(fb)).astype(float)
+        self.best_dx = np.zeros(a.size)  # the Newton step from best_x (the bracket's secant slope)
         self._settle(np.ones(a.size, bool))
         self.xt = np.zeros(0)
 
@@ -220,7 +251,15 @@ class _Roots:
             tl = np.where(width > 0, tol / width, np.inf)
         # done: narrow enough, or the newest point's value at the level of rounding (|ln|L|| or |sin angle L| <=
         # ROOT_FTOL: within ROOT_FTOL / slope of the root, the slopes being those of ln|L| and angle L in ln w)
-        done = (tl > 0.5) | (np.abs(self.f1[which]) <= ROOT_FTOL) | (self.f2[which] == 0) | ~np.isfinite(width)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = np.abs(self.f1[which] * (x2 - x1) / (self.f2[which] - self.f1[which]))
+        done = (
+            (tl > 0.5)
+            | (np.abs(self.f1[which]) <= ROOT_FTOL)
+            | (newton <= tol)
+            | (self.f2[which] == 0)
+            | ~np.isfinite(width)
+        )
         active = self.active.copy()
         active[np.flatnonzero(which)[done]] = False
         self.active = active & self.active
@@ -247,6 +286,9 @@ class _Roots:
         sel = a[better]
         self.best_x[sel], self.best_f[sel], self.best_L[sel] = xt[better], np.abs(ft[better]), Lt[better]
         with np.errstate(divide="ignore", invalid="ignore"):
+            dx = -ft * (x2n - xt) / (f2n - ft)
+        self.best_dx[sel] = np.where(np.isfinite(dx) & (np.abs(dx) <= np.abs(x2n - xt)), dx, 0.0)[better]
+        with np.errstate(divide="ignore", invalid="ignore"):
             xi = (xt - x2n) / (x3 - x2n)
             phi = (ft - f2n) / (f3 - f2n)
             iqi = (phi**2 < xi) & ((1 - phi) ** 2 < 1 - xi)
@@ -258,20 +300,23 @@ class _Roots:
 
     def result(self) -> tuple[np.ndarray, np.ndarray]:
         """The roots and L_1 at each (NaN where L_1 was never evaluated at the root: filled by the caller)."""
-        return self.best_x, self.best_L
+        return self.best_x + self.best_dx, self.best_L
 
 
 class _PeakGrids:
-    """The largest |S| near the sampled maximum S[i]: three grids of 9 points (spacings h/4, h/512, h/65536, h the
-    scan's spacing: 7e-8 in ln w), each centred on the vertex of the parabola through the previous grid's best sample
-    and its neighbours; the result is the best sample (never below S[i])."""
+    """The largest |S| near the sampled maximum S[i]: two grids of 9 points (spacings h/64 and h/32768, h the
+    scan's spacing: 1.4e-7 in ln w), each centred on the vertex of the parabola through the previous best sample and
+    its neighbours (the scan's first); the result is the best sample (never below S[i])."""
 
-    STAGES = 3
+    STAGES = 2
 
     def __init__(self, x: np.ndarray, S: np.ndarray, i: int):
-        self.spacing = (x[i + 1] - x[i - 1]) / 8
+        h = (x[i + 1] - x[i - 1]) / 2
+        self.spacing = h / 64
         self.best_x, self.best_s = float(x[i]), float(S[i])
-        self.centre = float(x[i])
+        den = S[i - 1] - 2 * S[i] + S[i + 1]  # the vertex of the parabola through the scan's samples i - 1 .. i + 1
+        shift = float(np.clip(0.5 * (S[i - 1] - S[i + 1]) / den, -1.0, 1.0)) if den < 0 else 0.0
+        self.centre = float(x[i]) + shift * h
         self.stage = 0
         self.xs = np.zeros(0)
 
@@ -292,7 +337,7 @@ class _PeakGrids:
                 den = s[j - 1] - 2 * s[j] + s[j + 1]
                 if den < 0:
                     self.centre += float(np.clip(0.5 * (s[j - 1] - s[j + 1]) / den, -1.0, 1.0)) * self.spacing
-        self.spacing /= 128
+        self.spacing /= 512
         self.stage += 1
 
     def result(self) -> tuple[float, float]:
