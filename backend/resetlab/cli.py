@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import threading
 import time
@@ -73,6 +74,9 @@ def _after_start(server: Any, app: Any, view: BackgroundStageView | None) -> Non
             return
         time.sleep(0.02)
     _warm_up(app)
+    workers = app.state.computations.workers
+    if workers is not None:
+        threading.Thread(target=workers.start, name="resetlab-workers", daemon=True).start()
     if view is not None and (started := view.start()) is not None:
         print(f"3D stage view on http://{_shown(view.host)}:{started.port}/", flush=True)
     gc.freeze()
@@ -97,6 +101,13 @@ def main(argv: list[str] | None = None) -> int:
         default=[],
         metavar="URL",
         help="a web origin (http://host:port) besides the server's own whose pages may use /api/live (repeatable)",
+    )
+    sp.add_argument(
+        "--analysis-workers",
+        type=int,
+        default=2 if (os.cpu_count() or 1) >= 2 else 0,
+        metavar="N",
+        help="processes computing the analyses (default 2, on one core 0: in the server's own threads)",
     )
     tp = sub.add_parser("table", help="the paper's Table 1 side by side with the simulated vibration matrix")
     tp.add_argument("--csv", action="store_true", help="CSV instead of markdown")
@@ -127,7 +138,11 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
         # the API only reads the view's attributes, which BackgroundStageView has as properties
-        app = create_app(stage_view=cast("StageView | None", view), allowed_origins=tuple(args.allow_origin))
+        app = create_app(
+            stage_view=cast("StageView | None", view),
+            allowed_origins=tuple(args.allow_origin),
+            analysis_workers=max(0, args.analysis_workers),
+        )
         # what is loaded by now lives as long as the server: frozen, full collections do not walk it (a pause
         # in the middle of a drag otherwise; bench/bench_gc.py measures it)
         gc.freeze()

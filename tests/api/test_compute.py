@@ -59,9 +59,10 @@ def _overlap(monkeypatch, body: dict, work_s: float | None = None) -> int:
         time.sleep(0.1)
         with lock:
             running[0] -= 1
-        return {}
+        return b"{}"
 
-    monkeypatch.setattr(compute, "cached_analysis", slow)
+    monkeypatch.setattr(compute, "analysis_result", slow)
+    compute._ANALYSES.clear()  # each call computes its controllers
     if work_s is not None:
         monkeypatch.setattr(compute, "analyze_cost", lambda req: cost.Cost(work_s, 0.0, 0.0, "", ""))
     comp = compute.Computations()

@@ -17,6 +17,7 @@ from .errors import FieldError, crashed, refused
 from .jobs import TuneJobs
 from .middleware import BodyLimit, ResponseCache, ServerTiming
 from .routes import ROUTERS
+from .workers import AnalysisWorkers
 
 STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
 
@@ -26,16 +27,19 @@ def create_app(
     stage_view: StageView | None = None,
     tune_seconds: float = 300.0,
     allowed_origins: tuple[str, ...] = (),
+    analysis_workers: int = 0,
 ) -> FastAPI:
     """The app; ``stage_view`` is the running :class:`resetlab.viz.StageView` (3D view), if any; tuning jobs
-    stop after ``tune_seconds``; pages of ``allowed_origins`` may use /api/live besides the server's own."""
+    stop after ``tune_seconds``; pages of ``allowed_origins`` may use /api/live besides the server's own;
+    ``analysis_workers`` worker processes compute analyses once started (``app.state.computations.workers.start()``,
+    :mod:`.workers`; 0: in the request's thread)."""
     app = FastAPI(
         title="ResetLab",
         version=__version__,
         description="Describing functions, harmonics, margins and simulation of reset control loops.",
     )
     app.state.settings = settings = Settings(tune_seconds=tune_seconds, allowed_origins=allowed_origins)
-    app.state.computations = Computations()
+    app.state.computations = Computations(AnalysisWorkers(analysis_workers) if analysis_workers > 0 else None)
     app.state.jobs = TuneJobs(settings.tune_seconds)
     app.state.stage_view = stage_view
 

@@ -7,11 +7,13 @@ running analysis go before simulations.
 from __future__ import annotations
 
 import contextlib
+import pickle
 import threading
 from collections.abc import Collection
 from typing import Any
 
 import numpy as np
+import orjson
 
 from ..core import cancel, closedloop, cost, steadystate
 from ..core.analysis import PARTS
@@ -47,14 +49,19 @@ from .serialize import (
     analysis_json,
     check_point_json,
     design_json,
+    dumps,
     flist,
     simulation_json,
     table_json,
 )
+from .workers import AnalysisWorkers, run_task
 
 # Compiled controllers by their request JSON: the analysis and the simulations of one design compile it once
-# and share its decomposition of A (cached on the system), e.g. the step and sine plots after a drag step.
+# and share its decomposition of A (cached on the system), e.g. the step and sine plots after a drag step. Each is
+# weighed as 6 times its pickle (approx_bytes of the presets: 4.6-5.5 times; a 40-leaf series: 1.9 times), which
+# costs a C walk instead of a Python one on the request's path.
 _CONTROLLERS = LRU(256)
+CONTROLLER_WEIGHT_PER_PICKLED_BYTE = 6
 
 
 def controller(spec: ControllerSpec, index: int) -> Controller:
@@ -63,7 +70,7 @@ def controller(spec: ControllerSpec, index: int) -> Controller:
     hit = _CONTROLLERS.get(key)
     if hit is None:
         hit = spec.to_core(index)
-        _CONTROLLERS.put(key, hit)
+        _CONTROLLERS.put(key, hit, CONTROLLER_WEIGHT_PER_PICKLED_BYTE * len(pickle.dumps(hit)))
     return hit
 
 
@@ -74,38 +81,41 @@ _ANALYSES = LRU(512, share=3 / 8)
 
 def _analysis_key(c: Controller, plant_key: str, f: np.ndarray, harmonics: int, *flags: Any) -> tuple[Any, ...]:
     normalised_at = c.w_c_rad_s if c.normalize else None
-    return (c.system.content_key, c.normalize, normalised_at, plant_key, f.tobytes(), harmonics, *flags)
+    return (c.id, c.name, c.system.content_key, c.normalize, normalised_at, plant_key, f.tobytes(), harmonics, *flags)
 
 
 _TARGETS = {"closed_loop": "reference", "closed_loop_disturbance": "disturbance"}
 
 
-def cached_analysis(
+def analysis_result(
     c: Controller,
     plant: Plant,
-    plant_key: str,
     f: np.ndarray,
     harmonics: int,
     with_closed_loop: bool,
     with_margins: bool = True,
     include: Collection[str] | None = None,
-) -> JSONDict:
-    """The analysis of one controller as answered (:func:`.serialize.analysis_json`), from the cache if it can;
-    ``include``: the fields answered (None: all), the others not computed."""
-    fields = None if include is None else frozenset(include)
-    key = _analysis_key(c, plant_key, f, harmonics, with_closed_loop, with_margins, fields)
-    hit = _ANALYSES.get(key)
-    if hit is not None:
-        return hit
+) -> bytes:
+    """The JSON of one controller's result as answered: its id and name, then :func:`.serialize.analysis_json`;
+    ``include``: the fields answered (None: all), the others not computed. Also what a worker process runs
+    (:mod:`.workers`)."""
+    fields = _fields(include)
     if fields is None:
         a = core_analyze(c, plant, f, harmonics, with_margins, with_closed_loop)
     else:
         parts = (fields | ({"loop"} if "undefined_points" in fields else set())) & PARTS
         targets = [t for name, t in _TARGETS.items() if name in fields]
         a = core_analyze(c, plant, f, harmonics, with_margins and "margins" in fields, with_closed_loop, parts, targets)
-    out = analysis_json(a, fields)
-    _ANALYSES.put(key, out)
-    return out
+    return dumps({"id": c.id, "name": c.name} | analysis_json(a, fields))
+
+
+def _run_here(args: tuple[Any, ...]) -> tuple[str, Any]:
+    cancel.check()
+    return run_task(analysis_result, args)
+
+
+def _fields(include: Collection[str] | None) -> frozenset[str] | None:
+    return None if include is None else frozenset(include)
 
 
 class AnalysesFirst:
@@ -241,27 +251,36 @@ class Computations:
     (20 clients with distinct designs: 11 answers/s at once, 19 one at a time). Larger ones, and the drag steps
     (mostly answered from the per-controller cache), run beside them."""
 
-    def __init__(self) -> None:
+    def __init__(self, workers: AnalysisWorkers | None = None) -> None:
         self.analyses_first = AnalysesFirst()
         self.serial = threading.Lock()
+        self.workers = workers
 
     def analyze(self, req: AnalyzeRequest) -> JSONDict:
-        small = admit(analyze_cost(req)).work_s <= self.SERIAL_WORK_S and (req.margins or req.closed_loop)
-        with self.serial if small else contextlib.nullcontext(), self.analyses_first:
+        small = admit(analyze_cost(req)).work_s <= self.SERIAL_WORK_S
+        pooled = small and self.workers is not None and self.workers.ready.is_set()
+        one_at_a_time = small and not pooled and (req.margins or req.closed_loop)
+        with self.serial if one_at_a_time else contextlib.nullcontext(), self.analyses_first:
             plant = req.plant.to_core()
             plant_key = req.plant.model_dump_json()
             f = req.frequencies()
-            results = []
-            for i, spec in enumerate(req.controllers):
-                cancel.check()
-                c = controller(spec, i)
-                try:
-                    body = cached_analysis(
-                        c, plant, plant_key, f, req.harmonics, req.closed_loop, req.margins, req.include
-                    )
-                except ResetLabError as exc:
-                    raise domain(("controllers", i), exc) from None
-                results.append({"id": c.id, "name": c.name} | body)
+            ctls = [controller(spec, i) for i, spec in enumerate(req.controllers)]
+            flags = (req.closed_loop, req.margins, _fields(req.include))
+            keys = [_analysis_key(c, plant_key, f, req.harmonics, *flags) for c in ctls]
+            bodies: list[bytes | None] = [_ANALYSES.get(k) for k in keys]
+            missing = [i for i, b in enumerate(bodies) if b is None]
+            args = [(ctls[i], plant, f, req.harmonics, req.closed_loop, req.margins, req.include) for i in missing]
+            if pooled and missing:
+                assert self.workers is not None
+                done = self.workers.map(analysis_result, args, [ctls[i].system.n_states ** 2 + 16 for i in missing])
+            else:
+                done = [_run_here(a) for a in args]
+            for i, (status, value) in zip(missing, done, strict=True):
+                if status == "refused":
+                    raise domain(("controllers", i), ResetLabError(*value)) from None
+                bodies[i] = value
+                _ANALYSES.put(keys[i], value)
+            results = [orjson.Fragment(b) for b in bodies if b is not None]
             return {"freq_hz": flist(f), "results": results}
 
     def simulate(self, req: SimulateRequest) -> JSONDict:

@@ -73,8 +73,9 @@ class LRU:
                 return self.data[key]
         return None
 
-    def put(self, key: Hashable, value: Any) -> None:
-        weight = approx_bytes(value)
+    def put(self, key: Hashable, value: Any, weight: int | None = None) -> None:
+        """Store ``value``, weighing ``weight`` bytes (None: :func:`approx_bytes` of it)."""
+        weight = approx_bytes(value) if weight is None else weight
         with self.lock:
             self._drop(key)
             if weight > self.max_bytes:
