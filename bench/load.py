@@ -122,21 +122,23 @@ def main():
     ap.add_argument("--seconds", type=float, default=30.0)
     ap.add_argument("--port", type=int, default=8911)
     ap.add_argument("--body", choices=["app", "full"], default="app")
+    ap.add_argument("--analysis-workers", type=int, default=2, help="resetlab serve's worker processes")
     ap.add_argument("--phases", nargs="+", choices=["same", "distinct", "drag"], default=["same", "distinct", "drag"])
     args = ap.parse_args()
     if shutil.which("wrk") is None:
         sys.exit("bench/load.py needs wrk: apt-get install -y wrk")
     url = f"http://127.0.0.1:{args.port}"
-    server = subprocess.Popen(
-        [sys.executable, "-m", "resetlab", "serve", "--port", str(args.port), "--no-viser"], stdout=subprocess.DEVNULL
-    )
+    serve = ["serve", "--port", str(args.port), "--no-viser", "--analysis-workers", str(args.analysis_workers)]
+    server = subprocess.Popen([sys.executable, "-m", "resetlab", *serve], stdout=subprocess.DEVNULL)
     try:
-        for _ in range(600):
+        for _ in range(600):  # the workers answer once started
             try:
-                presets = _get(url + "/api/presets")
-                break
+                if _get(url + "/api/health")["analysis_workers"] == args.analysis_workers:
+                    break
             except OSError:
-                time.sleep(0.1)
+                pass
+            time.sleep(0.1)
+        presets = _get(url + "/api/presets")
         warm = json.dumps(body(presets, args.body, "same")).encode()
         urllib.request.urlopen(
             urllib.request.Request(url + "/api/analyze", data=warm, headers={"Content-Type": "application/json"}),

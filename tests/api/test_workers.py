@@ -113,3 +113,20 @@ def test_a_cancelled_request_stops_waiting_and_leaves_no_files(pool):
     time.sleep(1.0)  # batches that had started finish; their files are collected when they do
     pool.map(_pid_of_worker, [(0,), (1,)], [1.0, 1.0])
     assert _spooled() == before
+
+
+def test_health_counts_the_workers_once_they_run():
+    from fastapi.testclient import TestClient
+
+    from resetlab.api import create_app
+
+    app = create_app(static_dir=None, analysis_workers=1)
+    with TestClient(app) as client:
+        assert client.get("/api/health").json()["analysis_workers"] == 0  # not started: analyses run in threads
+        app.state.computations.workers.start()
+        try:
+            assert client.get("/api/health").json()["analysis_workers"] == 1
+            r = client.post("/api/analyze", json={"controllers": [{"preset": "picid"}], "freq_hz": [5.0, 50.0]})
+            assert r.status_code == 200 and r.json()["results"][0]["margins"]["phase_margin_deg"] > 0
+        finally:
+            app.state.computations.workers.shutdown()

@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numba
 import numpy as np
 
 from . import steadystate
@@ -112,15 +113,39 @@ def _peak(s: _Sampled, newton: int) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         shift = np.where(den < 0, 0.5 * (m_left - m_right) / den, 0.0)
     th = s.theta[best] + np.clip(shift, -0.5, 0.5) * spacing
-    n = np.arange(1, 2 * s.E.shape[0], 2)[:, None]
-    nE, n2E = n * Er, n * n * Er
-    for _ in range(newton):
-        z = _odd_powers(np.exp(1j * th), s.E.shape[0])
-        d1, d2 = (nE * z).sum(axis=0).real, -(n2E * z).sum(axis=0).imag
-        with np.errstate(divide="ignore", invalid="ignore"):
-            th = th - np.clip(np.where(d2 != 0, d1 / d2, 0.0), -spacing, spacing)
-    refined = np.abs((Er * _odd_powers(np.exp(1j * th), s.E.shape[0])).sum(axis=0).imag)
-    out[s.rows] = np.maximum(peak, refined)
+    out[s.rows] = np.maximum(peak, _newton_peaks(np.ascontiguousarray(Er.T), th, spacing, newton))
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _newton_peaks(Er, th, spacing, newton):  # pragma: no cover - compiled
+    """|e(θ)| after ``newton`` Newton steps on e'(θ) = 0 from θ = th[r], for each row r of Er (rows: frequencies,
+    columns: E_n for n = 1, 3, 5, ...): e' = Re sum n E_n e^{jnθ}, e'' = -Im sum n² E_n e^{jnθ}, each step clipped to
+    one sample spacing; a step stops where e'' = 0."""
+    rows, orders = Er.shape
+    out = np.empty(rows)
+    for r in range(rows):
+        t = th[r]
+        for _ in range(newton):
+            u = np.exp(1j * t)
+            u2, zn = u * u, u
+            d1 = 0.0
+            d2 = 0.0
+            for k in range(orders):
+                n = 2 * k + 1
+                v = Er[r, k] * zn
+                d1 += n * v.real
+                d2 -= n * n * v.imag
+                zn *= u2
+            if d2 != 0.0:
+                t -= min(max(d1 / d2, -spacing), spacing)
+        u = np.exp(1j * t)
+        u2, zn = u * u, u
+        acc = 0.0
+        for k in range(orders):
+            acc += (Er[r, k] * zn).imag
+            zn *= u2
+        out[r] = abs(acc)
     return out
 
 

@@ -9,8 +9,9 @@ export interface paths {
         };
         /**
          * Health
-         * @description The server is up; its version. Answered on the event loop (no trip through the thread pool), so it says how
-         *     soon the server answers, whatever its threads compute.
+         * @description The server is up; its version; the worker processes computing analyses (0 while they start, or when the
+         *     server computes them in its own threads). Answered on the event loop (no trip through the thread pool), so it
+         *     says how soon the server answers, whatever its threads compute.
          */
         get: operations["health_api_health_get"];
         put?: never;
@@ -696,6 +697,11 @@ export interface components {
             status: "ok";
             /** Version */
             version: string;
+            /**
+             * Analysis Workers
+             * @description worker processes computing analyses (0: starting, or none)
+             */
+            analysis_workers: number;
         };
         /**
          * JobError

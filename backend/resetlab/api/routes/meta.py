@@ -9,6 +9,7 @@ from fastapi import APIRouter
 from ... import __version__
 from ...core.plants import stage_plant
 from ...core.presets import CHOICES, PARAMS, PRESETS, structure
+from ..deps import ComputationsDep
 from ..schemas import HealthResponse, PresetsResponse
 from .common import answers
 
@@ -16,10 +17,13 @@ router = APIRouter(tags=["meta"])
 
 
 @router.get("/api/health", response_model=None, responses=answers(HealthResponse))
-async def health() -> dict[str, str]:
-    """The server is up; its version. Answered on the event loop (no trip through the thread pool), so it says how
-    soon the server answers, whatever its threads compute."""
-    return {"status": "ok", "version": __version__}
+async def health(computations: ComputationsDep) -> dict[str, str | int]:
+    """The server is up; its version; the worker processes computing analyses (0 while they start, or when the
+    server computes them in its own threads). Answered on the event loop (no trip through the thread pool), so it
+    says how soon the server answers, whatever its threads compute."""
+    workers = computations.workers
+    running = workers.count if workers is not None and workers.ready.is_set() else 0
+    return {"status": "ok", "version": __version__, "analysis_workers": running}
 
 
 @router.get("/api/presets", response_model=None, responses=answers(PresetsResponse))

@@ -91,6 +91,7 @@ class ParseErrorResponse(Answer):
 class HealthResponse(Answer):
     status: Literal["ok"]
     version: str
+    analysis_workers: int = Field(description="worker processes computing analyses (0: starting, or none)")
 
 
 class ParamSpec(Answer):
