@@ -13,8 +13,9 @@ a distinct design each run (ω_i moved by 0.01 rad/s: nothing from a cache), on 
 3. with ``--leaves``: one controller made of 40 identical first-order leaves in series (40 states), linear and
    with the whole series resetting, through the same route.
 
-One BLAS thread, as ``resetlab serve`` runs (several threads on small matrices wait for each other on a busy
-machine). Run: .venv/bin/python bench/bench_analyze.py [--runs 15] [--leaves]
+With ``resetlab serve``'s two analysis worker processes (``--analysis-workers 0``: in the request's thread). One
+BLAS thread, as ``resetlab serve`` runs (several threads on small matrices wait for each other on a busy
+machine). Run: .venv/bin/python bench/bench_analyze.py [--runs 15] [--leaves] [--analysis-workers 2]
 """
 
 import argparse
@@ -87,9 +88,13 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=15)
     ap.add_argument("--leaves", action="store_true", help="also the 40-leaf series (about 20 s with reset)")
+    ap.add_argument("--analysis-workers", type=int, default=2, help="worker processes, as resetlab serve runs")
     args = ap.parse_args()
     threadpool_limits(1, user_api="blas")
-    client = TestClient(create_app(static_dir=None))
+    app = create_app(static_dir=None, analysis_workers=args.analysis_workers)
+    if app.state.computations.workers is not None:
+        app.state.computations.workers.start()
+    client = TestClient(app)
     client.post("/api/analyze", json=body(0))
     baseline_work()
     served, base, ratios, size_mb = [], [], [], 0.0
