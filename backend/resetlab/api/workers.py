@@ -18,6 +18,7 @@ import contextlib
 import logging
 import multiprocessing
 import os
+import signal
 import tempfile
 import threading
 from collections.abc import Callable, Sequence
@@ -39,10 +40,12 @@ SPOOL_DIR = "/dev/shm" if os.path.isdir("/dev/shm") else None  # None: the syste
 
 
 def _init_worker() -> None:
-    """Before a worker imports the numerics: its caches' budget (each cache takes its share when created)."""
+    """Before a worker imports the numerics: its caches' budget (each cache takes its share when created); Ctrl+C
+    in the server's terminal stops the server, which stops its workers (they would print a traceback each)."""
     from ..core import cache
 
     cache.CACHE_BYTES = WORKER_CACHE_BYTES
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _ready() -> bool:
