@@ -130,3 +130,59 @@ def test_health_counts_the_workers_once_they_run():
             assert r.status_code == 200 and r.json()["results"][0]["margins"]["phase_margin_deg"] > 0
         finally:
             app.state.computations.workers.shutdown()
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _running(pid: int) -> bool:
+    """Alive and not a zombie (an exited process its new parent has not reaped yet)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_the_workers_of_a_killed_server_exit(tmp_path):
+    import socket
+    import subprocess
+    import sys
+    import urllib.request
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    serve = ["serve", "--port", str(port), "--no-viser", "--analysis-workers", "1"]
+    server = subprocess.Popen([sys.executable, "-m", "resetlab", *serve], stdout=subprocess.DEVNULL)
+    try:
+        for _ in range(600):
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/health", timeout=5) as r:
+                    if orjson.loads(r.read())["analysis_workers"] == 1:
+                        break
+            except OSError:
+                pass
+            time.sleep(0.1)
+        else:
+            pytest.fail("the worker did not start")
+        spawned = [p for p in _children(server.pid) if "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]
+        assert len(spawned) == 1
+        server.kill()
+        server.wait(10)
+        for _ in range(50):
+            if not _running(spawned[0]):
+                break
+            time.sleep(0.1)
+        assert not _running(spawned[0])
+    finally:
+        server.kill()

@@ -21,6 +21,7 @@ import os
 import signal
 import tempfile
 import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -35,17 +36,27 @@ _log = logging.getLogger("resetlab")
 #: compiled systems; the answers are cached in the server's process
 WORKER_CACHE_BYTES = 64 * 1024 * 1024
 POLL_S = 0.05
+PARENT_POLL_S = 1.0
 FILE_BYTES = 64 * 1024
 SPOOL_DIR = "/dev/shm" if os.path.isdir("/dev/shm") else None  # None: the system's temporary directory
 
 
 def _init_worker() -> None:
     """Before a worker imports the numerics: its caches' budget (each cache takes its share when created); Ctrl+C
-    in the server's terminal stops the server, which stops its workers (they would print a traceback each)."""
+    in the server's terminal stops the server, which stops its workers (they would print a traceback each); a
+    worker exits when its server is gone."""
     from ..core import cache
 
     cache.CACHE_BYTES = WORKER_CACHE_BYTES
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), name="resetlab-parent-watch", daemon=True).start()
+
+
+def _exit_with_parent(parent: int) -> None:
+    """A worker whose server is gone (killed: no shutdown reached it) exits within a second instead of staying."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os._exit(0)
 
 
 def _ready() -> bool:
