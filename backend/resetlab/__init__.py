@@ -46,6 +46,7 @@ __all__ = [
     "blocks",
     "closed_loop",
     "closed_loop_check",
+    "design_trigger",
     "export_controller",
     "frd_plant",
     "gain",

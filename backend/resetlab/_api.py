@@ -96,3 +96,30 @@ def simulate(
     return _simulate(
         controllers, plant if plant is not None else stage_plant(), scenario or Scenario(), fs_hz=fs_hz, **kw
     )
+
+
+def design_trigger(
+    controller: Controller,
+    band_hz: Sequence[float],
+    plant: Plant | None = None,
+    *,
+    kind: str = "auto",
+    min_reset_interval_s: float = 0.0,
+    harmonics: int = 9,
+    target: str = "reference",
+):
+    """A first-order lead or lag reset trigger C_s for ``controller`` restoring two resets per period over
+    ``band_hz`` (by the closed-loop prediction, with the smallest change of the DF phase at ω_c), with resets per
+    period and the error peak without and with it, predicted and simulated; a
+    :class:`~resetlab.core.trigger_design.TriggerProposal` (``note`` says when no candidate restores two resets)."""
+    from .core.trigger_design import propose
+
+    return propose(
+        controller,
+        plant if plant is not None else stage_plant(),
+        band_hz,
+        kind,
+        min_reset_interval_s,
+        harmonics,
+        target,
+    )

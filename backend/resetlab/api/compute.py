@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core import cancel, closedloop, cost, steadystate
+from ..core import cancel, closedloop, cost, steadystate, trigger_design
 from ..core.analysis import PARTS
 from ..core.analysis import analyze as core_analyze
 from ..core.cache import LRU
@@ -40,6 +40,7 @@ from .schemas import (
     SimulateRequest,
     StabilityRequest,
     TableRequest,
+    TriggerDesignRequest,
     TuneRequest,
 )
 from .serialize import (
@@ -50,6 +51,7 @@ from .serialize import (
     flist,
     simulation_json,
     table_json,
+    trigger_design_json,
 )
 
 # Compiled controllers by their request JSON: the analysis and the simulations of one design compile it once
@@ -347,6 +349,9 @@ class Computations:
             raise domain((), exc) from None
         return design_json(d)
 
+    def design_trigger(self, req: TriggerDesignRequest) -> JSONDict:
+        return design_trigger(req)
+
     def export(self, req: ExportRequest) -> Exported:
         admit(cost.fixed("an export"))
         plant = req.plant.to_core()
@@ -370,3 +375,31 @@ class Computations:
                 raise domain(("controllers", i), exc) from None
             results.append({"id": c.id, "name": c.name} | vars(cert))
         return {"results": results}
+
+
+def design_trigger(req: TriggerDesignRequest) -> JSONDict:
+    """The reset-trigger design helper (:func:`.trigger_design.propose`), bounded by the cost model."""
+    plant = model_plant(req.plant, "the design helper simulates the loop")
+    try:
+        band = trigger_design.check_band(req.band_hz)
+    except ResetLabError as exc:
+        raise FieldError(("body", "band_hz"), str(exc)) from None
+    c = controller(req.controller, 0)
+    try:
+        scaled_system(c, plant)
+    except ResetLabError as exc:
+        raise domain(("controller",), exc) from None
+    search = cost.analyze([_shape(c)], 8, trigger_design.SEARCH_POINTS, req.harmonics, True, False)
+    report = [float(f) for f in trigger_design.report_freqs_hz(band)]
+    check_req = ClosedLoopCheckRequest(
+        plant=req.plant, controllers=[req.controller], freq_hz=report, harmonics=req.harmonics
+    )
+    admit(
+        cost.design_trigger(search, trigger_design.search_size(req.kind, band), check_cost(check_req, plant, [c, c])),
+        "band_hz",
+    )
+    try:
+        proposal = trigger_design.propose(c, plant, band, req.kind, req.min_reset_interval_s, req.harmonics, req.target)
+    except ResetLabError as exc:
+        raise domain((), exc) from None
+    return trigger_design_json(proposal, band, req.min_reset_interval_s)

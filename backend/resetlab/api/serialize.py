@@ -21,6 +21,7 @@ from ..core.export import Exported
 from ..core.loop import Margins
 from ..core.simulate import SimResult
 from ..core.table1 import UNIT_UM, Cell
+from ..core.trigger_design import TriggerProposal
 
 JSONDict = dict[str, Any]
 T = TypeVar("T")
@@ -174,3 +175,19 @@ def export_files(ex: Exported) -> dict[str, str]:
 
 def export_json(ex: Exported) -> JSONDict:
     return {"name": ex.name, "fs_hz": ex.fs_hz, "gain_scale": ex.gain_scale, "files": export_files(ex), "json": ex.json}
+
+
+def trigger_design_json(p: TriggerProposal, band_hz: tuple[float, float], min_reset_interval_s: float) -> JSONDict:
+    return {
+        "kind": p.kind,
+        "corner_hz": p.corner_hz,
+        "num": p.num,
+        "den": p.den,
+        "restores_two_resets": p.restores_two_resets,
+        "df_phase_change_deg": fnum(p.df_phase_change_deg),
+        "candidates": p.candidates,
+        "band_hz": list(band_hz),
+        "min_reset_interval_s": min_reset_interval_s,
+        "points": [{k: fnum(v) if k != "freq_hz" else v for k, v in vars(b).items()} for b in p.points],
+        "note": p.note,
+    }

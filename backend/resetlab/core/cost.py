@@ -326,3 +326,13 @@ def tune_evaluation(controller_states: int, plant_states: int, samples: int, sha
     sim = simulate([controller_states], plant_states, samples, 10, ())
     work = sim.work_s + T_MARGINS + MARGIN_EVALS * _size_cost(shape)
     return Cost(work, 0, sim.memory_bytes, f"one evaluation of {samples:,} samples", "a shorter duration_s")
+
+
+def design_trigger(search: Cost, candidates: int, check: Cost) -> Cost:
+    """The reset-trigger design helper: the closed-loop prediction of each of ``candidates`` triggers (``search``:
+    one of them, an analysis with closed loop on the band's search frequencies) and the simulated check of the
+    controller without and with the proposal (``check``)."""
+    work = T_REQUEST + candidates * search.work_s + check.work_s
+    memory = max(search.memory_bytes, check.memory_bytes)
+    shape = f"{candidates} candidate triggers × ({search.shape}), then {check.shape}"
+    return Cost(work, 20_000, memory, shape, "fewer harmonics, a narrower band_hz or one kind (lead or lag)")

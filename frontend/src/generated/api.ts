@@ -170,6 +170,28 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/design/trigger": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Design Trigger
+         * @description A first-order lead or lag reset trigger C_s for the controller that restores two resets per period over
+         *     ``band_hz`` by the closed-loop prediction, with the smallest change of the DF phase at ω_c; resets per period and
+         *     the error peak without and with it, predicted and simulated (closed-loop check), at frequencies of the band.
+         */
+        post: operations["design_trigger_api_design_trigger_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
     "/api/export": {
         parameters: {
             query?: never;
@@ -624,6 +646,40 @@ export interface components {
             params: {
                 [key: string]: number | boolean | string;
             };
+        };
+        /** DesignTriggerResponse */
+        DesignTriggerResponse: {
+            /**
+             * Kind
+             * @enum {string}
+             */
+            kind: "lead" | "lag";
+            /** Corner Hz */
+            corner_hz: number;
+            /** Num */
+            num: number[];
+            /** Den */
+            den: number[];
+            /**
+             * Restores Two Resets
+             * @description by the prediction, at every searched frequency of the band
+             */
+            restores_two_resets: boolean;
+            /**
+             * Df Phase Change Deg
+             * @description ∠DF(ω_c) with the trigger minus without
+             */
+            df_phase_change_deg: number | null;
+            /** Candidates */
+            candidates: number;
+            /** Band Hz */
+            band_hz: number[];
+            /** Min Reset Interval S */
+            min_reset_interval_s: number;
+            /** Points */
+            points: components["schemas"]["TriggerBandPoint"][];
+            /** Note */
+            note: string;
         };
         /**
          * ErrorResponse
@@ -1123,6 +1179,79 @@ export interface components {
             duration_s: number;
             /** Cells */
             cells: components["schemas"]["TableCell"][];
+        };
+        /** TriggerBandPoint */
+        TriggerBandPoint: {
+            /** Freq Hz */
+            freq_hz: number;
+            /**
+             * Predicted Resets Before
+             * @description zero crossings per period of the predicted e
+             */
+            predicted_resets_before: number | null;
+            /**
+             * Predicted Resets After
+             * @description zero crossings per period of the predicted e_s = C_s e
+             */
+            predicted_resets_after: number | null;
+            /** Predicted Peak Db Before */
+            predicted_peak_db_before: number | null;
+            /** Predicted Peak Db After */
+            predicted_peak_db_after: number | null;
+            /**
+             * Simulated Resets Before
+             * @description resets per period of the simulated loop (steady state)
+             */
+            simulated_resets_before: number | null;
+            /** Simulated Resets After */
+            simulated_resets_after: number | null;
+            /**
+             * Simulated Peak Db Before
+             * @description the simulated error's peak per unit input (dB)
+             */
+            simulated_peak_db_before: number | null;
+            /** Simulated Peak Db After */
+            simulated_peak_db_after: number | null;
+        };
+        /**
+         * TriggerDesignRequest
+         * @description The reset-trigger design helper: a first-order lead or lag C_s for ``controller`` over ``band_hz``.
+         */
+        TriggerDesignRequest: {
+            plant?: components["schemas"]["PlantSpec"];
+            /** @description the reset controller (its own reset_trigger, if any, is replaced) */
+            controller: components["schemas"]["ControllerSpec"];
+            /**
+             * Band Hz
+             * @description [f_lo_hz, f_hi_hz]: within 0.1 Hz to 2 kHz, f_lo_hz < f_hi_hz, at most two decades
+             */
+            band_hz: [
+                number,
+                number
+            ];
+            /**
+             * Kind
+             * @default auto
+             * @enum {string}
+             */
+            kind?: "lead" | "lag" | "auto";
+            /**
+             * Min Reset Interval S
+             * @description for the simulated check
+             * @default 0
+             */
+            min_reset_interval_s?: number;
+            /**
+             * Harmonics
+             * @default 9
+             */
+            harmonics?: number;
+            /**
+             * Target
+             * @default reference
+             * @enum {string}
+             */
+            target?: "reference" | "disturbance";
         };
         /** TunePoint */
         TunePoint: {
@@ -1664,6 +1793,57 @@ export interface operations {
                 };
                 content: {
                     "application/json": components["schemas"]["DesignCglpResponse"];
+                };
+            };
+            /** @description the body could not be read */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ParseErrorResponse"];
+                };
+            };
+            /** @description request body over the limit (2 MB) */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description refused: where in the request (`loc`) and why (`msg`) */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    design_trigger_api_design_trigger_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["TriggerDesignRequest"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["DesignTriggerResponse"];
                 };
             };
             /** @description the body could not be read */

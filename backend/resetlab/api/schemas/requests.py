@@ -358,3 +358,22 @@ class VizRequest(Strict):
         max_length=32,
         description="preset parameters by name, as for a controller's `params`; null: the paper's defaults",
     )
+
+
+class TriggerDesignRequest(Strict):
+    """The reset-trigger design helper: a first-order lead or lag C_s for ``controller`` over ``band_hz``."""
+
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    controller: ControllerSpec = Field(description="the reset controller (its own reset_trigger, if any, is replaced)")
+    band_hz: Annotated[tuple[StrictFinite, StrictFinite], Field(strict=False)] = Field(
+        description="[f_lo_hz, f_hi_hz]: within 0.1 Hz to 2 kHz, f_lo_hz < f_hi_hz, at most two decades"
+    )
+    kind: Literal["lead", "lag", "auto"] = "auto"
+    min_reset_interval_s: Finite = Field(default=0.0, ge=0.0, le=1.0, description="for the simulated check")
+    harmonics: int = Field(default=9, ge=1, le=99)
+    target: Literal["reference", "disturbance"] = "reference"
+
+    @model_validator(mode="after")
+    def _odd(self):
+        _odd_harmonics(self.harmonics)
+        return self

@@ -448,3 +448,29 @@ class VizState(Answer):
         default=None, description="the parameters the view animates; absent: the paper's defaults"
     )
     plant: str | None = Field(default=None, description="the plant the view simulates, in words")
+
+
+class TriggerBandPoint(Answer):
+    freq_hz: float
+    predicted_resets_before: Num = Field(description="zero crossings per period of the predicted e")
+    predicted_resets_after: Num = Field(description="zero crossings per period of the predicted e_s = C_s e")
+    predicted_peak_db_before: Num
+    predicted_peak_db_after: Num
+    simulated_resets_before: Num = Field(description="resets per period of the simulated loop (steady state)")
+    simulated_resets_after: Num
+    simulated_peak_db_before: Num = Field(description="the simulated error's peak per unit input (dB)")
+    simulated_peak_db_after: Num
+
+
+class DesignTriggerResponse(Answer):
+    kind: Literal["lead", "lag"]
+    corner_hz: float
+    num: list[float]
+    den: list[float]
+    restores_two_resets: bool = Field(description="by the prediction, at every searched frequency of the band")
+    df_phase_change_deg: Num = Field(description="∠DF(ω_c) with the trigger minus without")
+    candidates: int
+    band_hz: list[float]
+    min_reset_interval_s: float
+    points: list[TriggerBandPoint]
+    note: str
