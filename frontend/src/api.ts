@@ -9,6 +9,8 @@ import type {
   ClosedLoopCheckResponse,
   DesignCglpRequest,
   DesignCglpResponse,
+  DesignTriggerRequest,
+  DesignTriggerResponse,
   ExportRequest,
   ExportResponse,
   HealthResponse,
@@ -224,6 +226,8 @@ export const api = {
     postJson<ClosedLoopCheckResponse>(`${API_ROOT}/closed_loop_check`, request, signal),
   designCglp: (request: DesignCglpRequest, signal?: AbortSignal) =>
     postJson<DesignCglpResponse>(`${API_ROOT}/design/cglp`, request, signal),
+  designTrigger: (request: DesignTriggerRequest, signal?: AbortSignal) =>
+    postJson<DesignTriggerResponse>(`${API_ROOT}/design/trigger`, request, signal),
   stability: (request: StabilityRequest, signal?: AbortSignal) =>
     postJson<StabilityResponse>(`${API_ROOT}/stability`, request, signal),
   /** Start a tuning job (202); a 429 means the server already runs its maximum number of jobs. */

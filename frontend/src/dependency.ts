@@ -15,6 +15,7 @@ export function singleChangedParam(before: AnalyzeRequest, after: AnalyzeRequest
       JSON.stringify([after.plant, after.grid, after.harmonics])) return null;
   const ids = (request: AnalyzeRequest) => request.controllers.map((c) => c.preset).join();
   if (ids(before) !== ids(after)) return null;
+  if (triggersOf(before) !== triggersOf(after)) return null;
   const paramsOf = (request: AnalyzeRequest): Params => request.controllers[0]?.params ?? {};
   if (!before.controllers.every((c) => JSON.stringify(c.params) === JSON.stringify(paramsOf(before)))) return null;
   if (!after.controllers.every((c) => JSON.stringify(c.params) === JSON.stringify(paramsOf(after)))) return null;
@@ -23,6 +24,20 @@ export function singleChangedParam(before: AnalyzeRequest, after: AnalyzeRequest
   const names = new Set([...Object.keys(a), ...Object.keys(b)]);
   const changed = [...names].filter((name) => a[name] !== b[name]);
   return changed.length === 1 ? changed[0] : null;
+}
+
+const triggersOf = (request: AnalyzeRequest): string =>
+  JSON.stringify(request.controllers.map((c) => c.reset_trigger ?? null));
+
+/** When two requests differ only in controllers' reset triggers: those controllers (a trigger enters only its own
+ * controller), else null. */
+export function triggerChanges(before: AnalyzeRequest, after: AnalyzeRequest): string[] | null {
+  if (before.controllers.length !== after.controllers.length || triggersOf(before) === triggersOf(after)) return null;
+  const strip = (request: AnalyzeRequest) =>
+    JSON.stringify({ ...request, controllers: request.controllers.map(({ reset_trigger: _, ...c }) => c) });
+  if (strip(before) !== strip(after)) return null;
+  return after.controllers.filter((c, i) => JSON.stringify(c.reset_trigger ?? null) !==
+    JSON.stringify(before.controllers[i].reset_trigger ?? null)).map((c) => c.preset);
 }
 
 /** What the dependencies of `param` hold for: the request without the values of numeric parameters. */
@@ -56,6 +71,8 @@ export class DependencyMap {
    */
   needed(previous: AnalyzeRequest, next: AnalyzeRequest): string[] | null {
     if (JSON.stringify(previous) === JSON.stringify(next)) return [];
+    const triggers = triggerChanges(previous, next);
+    if (triggers !== null) return triggers;
     const param = singleChangedParam(previous, next);
     if (param === null) return null;
     return this.of(next, param);

@@ -2,9 +2,11 @@
 //   #v=1&w_c_rad_s=942&k_p=3.49&…&normalize=1&show=pid,pi2d,…&units=hz&n=3&target=reference&sine_hz=10…
 //   &quant=0&quant_um=0.1&mnoise=0&mnoise_um=0.01&sine_y=steady
 //   &plant=stage | plant=tf&num=…&den=…&delay_s=… | plant=frd&frd_hz=…&frd_re=…&frd_im=…
+//   &trig=lead&trig_hz=…&trig_gap_s=…&trig_off=<ids> (the reset trigger, trigger.ts; absent: none)
 // Numbers are written with String(), which round-trips doubles exactly.
 
 import { sanitizeDesign, type DesignSpec, type DesignState } from "./state";
+import { decodeTrigger, encodeTrigger } from "./trigger";
 
 export const HASH_VERSION = "1";
 
@@ -62,6 +64,7 @@ export function encodeDesign(design: DesignState): string {
     query.set("frd_re", numberList(plant.re));
     query.set("frd_im", numberList(plant.im));
   }
+  encodeTrigger(design.trigger, query);
   // URLSearchParams escapes commas; they are safe in a fragment and keep links readable.
   return "#" + query.toString().replace(/%2C/gi, ",");
 }
@@ -147,6 +150,9 @@ export function decodeDesign(
   } else if (plantKind !== null) {
     candidate.plant = { kind: plantKind };
   }
+
+  const trigger = decodeTrigger(query);
+  if (trigger !== undefined) candidate.trigger = trigger;
 
   const result = sanitizeDesign(candidate, base, spec);
   return { design: result.design, problems: [...problems, ...result.problems] };

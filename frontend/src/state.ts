@@ -1,6 +1,7 @@
 // The design: everything the URL hash, a saved design file and the UI describe. Parameter values are in the
 // API's units (rad/s for angular frequencies) whatever the display unit is.
 
+import { DEFAULT_TRIGGER, copyTrigger, sanitizeTrigger, type TriggerState } from "./trigger";
 import type { ParamSpec, PlantRequest, PresetsResponse, ScenarioTarget } from "./types";
 
 export type FrequencyUnit = "hz" | "rad_s";
@@ -43,6 +44,8 @@ export interface DesignState {
   harmonicN: HarmonicOrder;
   scenario: ScenarioState;
   plant: PlantState;
+  /** The shaped reset of the reset controllers (trigger.ts). */
+  trigger: TriggerState;
 }
 
 /** What the store needs to know about the API: parameter specs and controller ids (from GET /api/presets). */
@@ -86,6 +89,7 @@ export function defaultDesign(spec: DesignSpec): DesignState {
     harmonicN: 3,
     scenario: { ...DEFAULT_SCENARIO, noiseBandHz: [...DEFAULT_SCENARIO.noiseBandHz] },
     plant: { kind: "stage" },
+    trigger: copyTrigger(DEFAULT_TRIGGER),
   };
 }
 
@@ -223,6 +227,7 @@ export function sanitizeDesign(
     harmonicN: base.harmonicN,
     scenario: sanitizeScenario(undefined, base.scenario, problems),
     plant: base.plant,
+    trigger: copyTrigger(base.trigger),
   };
   if (candidate === null || typeof candidate !== "object" || Array.isArray(candidate)) {
     if (candidate !== undefined) problems.push("design is not an object");
@@ -260,6 +265,7 @@ export function sanitizeDesign(
   design.scenario = sanitizeScenario(given.scenario, base.scenario, problems);
   const plant = sanitizePlant(given.plant, problems);
   if (plant) design.plant = plant;
+  design.trigger = sanitizeTrigger(given.trigger, base.trigger, spec.controllerIds, problems);
   return { design, problems };
 }
 

@@ -60,6 +60,10 @@ export type ClosedLoopCheckResponse = Omit<Schemas["ClosedLoopCheckResponse"], "
 export type DesignSolveFor = Schemas["DesignCglpResponse"]["solve_for"];
 export type DesignCglpRequest = Sent<Schemas["CglpDesignRequest"], "plant" | "params">;
 export type DesignCglpResponse = Schemas["DesignCglpResponse"];
+export type DesignTriggerRequest = Omit<Sent<Schemas["TriggerDesignRequest"], "plant">, "controller"> &
+  { controller: ControllerRequest };
+export type DesignTriggerResponse = Schemas["DesignTriggerResponse"];
+export type TriggerBandPoint = Schemas["TriggerBandPoint"];
 
 /** One entry of a FastAPI 422 body; the app's own issues (e.g. a network error) have no `type`. */
 export type ValidationIssue = Omit<Schemas["ValidationIssue"], "type"> & { type?: string };

@@ -3,11 +3,12 @@
 import { FRF_NO_TIME_MODEL, plantRequest, plantSupportsTimeDomain, USE_A_MODEL, type DesignState } from "../state";
 import type {
   AnalyzeField, AnalyzeRequest, AnalyzeResponse, AnsweredField, ClosedLoopCheckRequest, ControllerRequest,
-  DesignCglpRequest, DesignSolveFor, ExportRequest, ScenarioRequest, ScenarioTarget, SimulateRequest, SimulationSignal,
+  DesignCglpRequest, DesignSolveFor, DesignTriggerRequest, ExportRequest, ScenarioRequest, ScenarioTarget, SimulateRequest, SimulationSignal,
   StabilityRequest, TableRequest, TuneRequest, VizRequest,
 } from "../types";
 import type { TuneField } from "../tune";
 import { CHECK_HARMONICS, isResetResult } from "../closedloop";
+import { DEFAULT_TRIGGER, encodeTrigger, resetControllers, triggerFor, type TriggerKind } from "../trigger";
 
 /** Frequency grid of every analysis: wide enough for ω_b = 0.01 Hz and the plant's delay (< 90° of delay phase per point). */
 export const FREQUENCY_GRID = { f_min_hz: 1e-3, f_max_hz: 1e4, points: 320 };
@@ -29,7 +30,15 @@ export const PLOT_SIGNALS: Record<TimeChannelName, SimulationSignal[]> = {
 
 /** What the closed-loop check and the stability test depend on besides their own inputs: plant and parameters. */
 export function designKey(design: DesignState): string {
-  return JSON.stringify([plantRequest(design.plant), design.params]);
+  const trigger = triggerKey(design);
+  return JSON.stringify(trigger ? [plantRequest(design.plant), design.params, trigger] : [plantRequest(design.plant), design.params]);
+}
+
+/** The reset trigger as the hash writes it ("" without one): part of the design's key when set. */
+function triggerKey(design: DesignState): string {
+  const query = new URLSearchParams();
+  encodeTrigger(design.trigger ?? DEFAULT_TRIGGER, query);
+  return query.toString();
 }
 
 /** The plant as sent, as JSON: tells whether an answer was made for the plant the design has now. */
@@ -39,7 +48,19 @@ export function plantKey(design: DesignState): string {
 
 /** Every controller `ids` with the design's parameters. */
 export function controllerRequests(ids: readonly string[], design: DesignState): ControllerRequest[] {
-  return ids.map((preset) => ({ preset, params: { ...design.params } }));
+  return ids.map((preset) => withTrigger({ preset, params: { ...design.params } }, design));
+}
+
+/** The controller with the design's reset trigger, if it has one (reset controllers not opted out). */
+function withTrigger(controller: ControllerRequest, design: DesignState): ControllerRequest {
+  const trigger = design.trigger ? triggerFor(design.trigger, controller.preset, resetControllers()) : null;
+  return trigger ? { ...controller, reset_trigger: trigger } : controller;
+}
+
+/** The top-level time regularisation of simulations, checks and exports (absent when 0, the default). */
+export function resetIntervalRequest(design: DesignState): { min_reset_interval_s?: number } {
+  const interval = design.trigger?.minResetIntervalS ?? 0;
+  return interval > 0 ? { min_reset_interval_s: interval } : {};
 }
 
 /** What the app draws of an analysis (`include`): the sensitivity is drawn from the loop, so neither it nor the
@@ -82,6 +103,8 @@ export interface MeasurementRequest {
   quantization_um: number;
   noise_rms_um: number;
   noise_seed: number;
+  /** The controllers' minimum time between resets (absent: 0); part of the time plots' cache keys with the rest. */
+  min_reset_interval_s?: number;
 }
 
 /** The seed of the measurement noise: the same noise on every redraw, so that a change of the design shows. */
@@ -93,6 +116,7 @@ export function measurementRequest(design: DesignState): MeasurementRequest {
     quantization_um: scenario.quantization ? scenario.quantizationUm : 0,
     noise_rms_um: scenario.measurementNoise ? scenario.measurementNoiseUm : 0,
     noise_seed: MEASUREMENT_NOISE_SEED,
+    ...resetIntervalRequest(design),
   };
 }
 
@@ -120,7 +144,8 @@ export function stabilityRequest(ids: readonly string[], design: DesignState): S
 
 export function closedLoopCheckRequest(design: DesignState, controllers: ControllerRequest[], freqHz: number[],
   target: ScenarioTarget): ClosedLoopCheckRequest {
-  return { plant: plantRequest(design.plant), controllers, freq_hz: freqHz, harmonics: CHECK_HARMONICS, target };
+  return { plant: plantRequest(design.plant), controllers, freq_hz: freqHz, harmonics: CHECK_HARMONICS, target,
+    ...resetIntervalRequest(design) };
 }
 
 /** The trust check of the visible reset controllers at `freqHz`; throws the reason it cannot run. */
@@ -154,11 +179,19 @@ export function tuneRequest(design: DesignState, form: Record<TuneField, number>
 }
 
 export function exportRequest(design: DesignState, id: string, fsHz: number, name: string): ExportRequest {
-  return { plant: plantRequest(design.plant), controller: { preset: id, params: { ...design.params } },
-    fs_hz: fsHz, name };
+  return { plant: plantRequest(design.plant), controller: withTrigger({ preset: id, params: { ...design.params } }, design),
+    fs_hz: fsHz, name, ...resetIntervalRequest(design) };
 }
 
 /** What the 3D view animates: two presets with the design's parameters on its plant, on one of its scenarios. */
 export function vizRequest(design: DesignState, controllers: [string, string], scenario: string): VizRequest {
   return { controllers, scenario, plant: plantRequest(design.plant), params: { ...design.params } };
+}
+
+/** The reset-trigger design helper for controller `id` over `bandHz` (its own trigger is replaced by the proposal). */
+export function designTriggerRequest(design: DesignState, id: string, bandHz: [number, number],
+  kind: TriggerKind | "auto"): DesignTriggerRequest {
+  return { plant: plantRequest(design.plant), controller: { preset: id, params: { ...design.params } },
+    band_hz: bandHz, kind: kind === "none" ? "auto" : kind, harmonics: CHECK_HARMONICS,
+    ...resetIntervalRequest(design) };
 }

@@ -129,12 +129,13 @@ export class Session {
     const commit = parts.size === 0;
     this.dragging = change.live;
     if (!change.live && parts.has("visible") && this.closedLoopAnalysis) this.wantSweeps(design);
-    if (commit || parts.has("params") || parts.has("plant") || parts.has("harmonicN")) {
+    if (commit || parts.has("params") || parts.has("plant") || parts.has("harmonicN") || parts.has("trigger")) {
       this.requestAnalysis(design, change.revision, change.live);
     }
     if (parts.has("plant")) this.checkTimeDomain(design);
-    if (!change.live && (commit || parts.has("params") || parts.has("plant"))) this.stability.request(design);
-    else if (change.live && parts.has("params")) this.stability.markStale(design);
+    const designChanged = parts.has("params") || parts.has("trigger");
+    if (!change.live && (commit || designChanged || parts.has("plant"))) this.stability.request(design);
+    else if (change.live && designChanged) this.stability.markStale(design);
     // Time plots follow the analysis; without a parameter change (scenario edit, end of a drag) they are
     // requested now, for the analysis already drawn, if it describes the current design.
     const analysisCurrent = this.latestAnalysis !== null &&

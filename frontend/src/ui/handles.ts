@@ -12,7 +12,7 @@ import { FINE_FACTOR, keyPositions, POSITIONS_PER_DECADE } from "../slider";
 import type { DesignSpec, DesignState } from "../state";
 import type { DesignStore } from "../store";
 import type { LineChart } from "./charts";
-import { el, setAttr } from "./dom";
+import { el, setAttr, setHidden } from "./dom";
 import "./controls.css";
 import { hideSyncedCursor } from "./uplot-private";
 
@@ -21,6 +21,13 @@ export interface HandleSpec {
   label: string;
   /** Controller whose curve the handle sits on (the first visible of these). */
   controllers: string[];
+  /** A handle of something other than a parameter (the reset trigger's corner): its frequency in rad/s (null:
+   * hidden), the controllers it sits on, and how a move sets it. */
+  custom?: {
+    value(design: DesignState): number | null;
+    controllers(design: DesignState): string[];
+    set(wRadS: number, live: boolean): void;
+  };
 }
 
 export const BODE_HANDLES: readonly HandleSpec[] = [
@@ -50,6 +57,7 @@ export class BodeHandles {
     private readonly chart: LineChart,
     private readonly store: DesignStore,
     private readonly spec: DesignSpec,
+    private readonly extra: readonly HandleSpec[] = [],
   ) {
     chart.onBuild = (u) => this.attach(u);
     chart.drawHooks.push(() => this.position());
@@ -57,7 +65,8 @@ export class BodeHandles {
 
   private attach(u: uPlot): void {
     this.plot = u;
-    this.handles = BODE_HANDLES.filter((handle) => handle.param in this.spec.params).map((handle) => {
+    const specs = [...BODE_HANDLES.filter((handle) => handle.param in this.spec.params), ...this.extra];
+    this.handles = specs.map((handle) => {
       const line = el("div", { class: "bode-handle-line", "aria-hidden": "true" });
       const knob = el("div", {
         class: "bode-handle", role: "slider", tabindex: 0, "data-handle": handle.param,
@@ -103,7 +112,7 @@ export class BodeHandles {
         this.setFrequency(handle, wAt(xPx), true); // under the pointer (at the edge: the edge's frequency)
         return;
       }
-      this.fineAnchor ??= { xPx, wRadS: this.store.state.params[handle.param] as number };
+      this.fineAnchor ??= { xPx, wRadS: valueOf(handle, this.store.state) ?? wAt(xPx) };
       const anchor = this.fineAnchor;
       this.setFrequency(handle, anchor.wRadS * Math.pow(wAt(xPx) / wAt(anchor.xPx), 1 / FINE_FACTOR), true);
     });
@@ -122,12 +131,17 @@ export class BodeHandles {
       if (positions === null) return;
       event.preventDefault();
       const decades = positions / POSITIONS_PER_DECADE;
-      const current = this.store.state.params[handle.param] as number;
-      this.setFrequency(handle, current * Math.pow(10, decades), false);
+      const current = valueOf(handle, this.store.state);
+      if (current !== null) this.setFrequency(handle, current * Math.pow(10, decades), false);
     });
   }
 
   private setFrequency(handle: HandleSpec, wRadS: number, live: boolean): void {
+    if (handle.custom) {
+      handle.custom.set(wRadS, live);
+      this.position();
+      return;
+    }
     const paramSpec = this.spec.params[handle.param];
     const clamped = Math.min(Math.max(wRadS, paramSpec.min ?? wRadS), paramSpec.max ?? wRadS);
     this.store.setParam(handle.param, Number(clamped.toPrecision(6)), { live });
@@ -143,14 +157,18 @@ export class BodeHandles {
     const widthPx = u.bbox.width / uPlot.pxRatio;
     const heightPx = u.bbox.height / uPlot.pxRatio;
     for (const { spec, knob, line } of this.handles) {
-      const wRadS = design.params[spec.param];
-      if (typeof wRadS !== "number") continue;
+      const wRadS = valueOf(spec, design);
+      if (spec.custom) {
+        setHidden(knob, wRadS === null);
+        setHidden(line, wRadS === null);
+      }
+      if (wRadS === null) continue;
       const xValue = freqHzToDisplay(wRadS / RAD_PER_HZ, design.units);
       const exactPx = u.valToPos(xValue, "x");
       const inside = exactPx >= 0 && exactPx <= widthPx;
       const xPx = Math.min(Math.max(exactPx, 0), widthPx);
       const edgeValue = inside ? xValue : u.posToVal(xPx, "x");
-      const owner = spec.controllers.find((id) => design.visible[id]);
+      const owner = (spec.custom?.controllers(design) ?? spec.controllers).find((id) => design.visible[id]);
       const magnitudeDb = owner ? this.chart.valueAt(owner, edgeValue) : null;
       const yPx = magnitudeDb === null ? 14 : Math.min(Math.max(u.valToPos(magnitudeDb, "y"), 8), heightPx - 8);
       if (inside) knob.removeAttribute("data-at-edge");
@@ -168,4 +186,11 @@ export class BodeHandles {
         (inside ? "drag horizontally" : "off the plot: pinned at its edge, drag it back in"));
     }
   }
+}
+
+/** The handle's frequency (rad/s) in `design`, null when it has none (a custom handle switched off). */
+function valueOf(handle: HandleSpec, design: DesignState): number | null {
+  if (handle.custom) return handle.custom.value(design);
+  const value = design.params[handle.param];
+  return typeof value === "number" ? value : null;
 }
