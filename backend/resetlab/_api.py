@@ -38,9 +38,12 @@ from .core.tuning import tune_cglp
 threadpool_limits(limits=int(os.environ["OPENBLAS_NUM_THREADS"]), user_api="blas")
 
 
-def preset(preset_id: str, **params) -> Controller:
-    """One of the eight paper controllers (ids in :data:`PRESETS`); parameters by name (:data:`PARAMS`)."""
-    return _preset(preset_id, **params)
+def preset(preset_id: str, *, reset_trigger=None, **params) -> Controller:
+    """One of the eight paper controllers (ids in :data:`PRESETS`); parameters by name (:data:`PARAMS`).
+
+    ``reset_trigger``: a shaped reset, the states jump where e_s = C_s e crosses zero; C_s is a proper, stable
+    transfer function: ``resetlab.tf(num, den)``, a python-control ``TransferFunction`` or ``(num, den)``."""
+    return _preset(preset_id, reset_trigger=reset_trigger, **params)
 
 
 def state_space(
@@ -53,14 +56,23 @@ def state_space(
     name: str = "state space",
     normalize: bool = False,
     w_c_rad_s: float = 942.0,
+    reset_trigger=None,
 ) -> Controller:
-    """A controller from raw matrices; ``reset`` lists ``None`` (linear) or gamma per state."""
-    return Controller(_raw_state_space(A, B, C, D, reset), name=name, normalize=normalize, w_c_rad_s=w_c_rad_s)
+    """A controller from raw matrices; ``reset`` lists ``None`` (linear) or gamma per state; ``reset_trigger`` as
+    for :func:`preset`."""
+    return Controller(
+        _raw_state_space(A, B, C, D, reset, reset_trigger), name=name, normalize=normalize, w_c_rad_s=w_c_rad_s
+    )
 
 
-def blocks(block: Block, *, name: str = "blocks", normalize: bool = False, w_c_rad_s: float = 942.0) -> Controller:
-    """A controller from a block diagram built with :func:`tf`, :func:`series`, :func:`parallel`, :func:`gain`."""
-    return Controller.from_block(block, name=name, normalize=normalize, w_c_rad_s=w_c_rad_s)
+def blocks(
+    block: Block, *, name: str = "blocks", normalize: bool = False, w_c_rad_s: float = 942.0, reset_trigger=None
+) -> Controller:
+    """A controller from a block diagram built with :func:`tf`, :func:`series`, :func:`parallel`, :func:`gain`;
+    ``reset_trigger`` as for :func:`preset`."""
+    return Controller.from_block(
+        block, reset_trigger=reset_trigger, name=name, normalize=normalize, w_c_rad_s=w_c_rad_s
+    )
 
 
 def hosidf(controller: Controller | ResetStateSpace | Block, freq_hz, n: int | Sequence[int] = 1) -> np.ndarray:

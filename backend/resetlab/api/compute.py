@@ -294,6 +294,7 @@ class Computations:
                 noise_seed=req.noise_seed,
                 max_points=req.max_points,
                 signals=req.signals,
+                min_reset_interval_s=req.min_reset_interval_s,
             )
         except ResetLabError as exc:
             raise domain((), exc) from None
@@ -328,7 +329,9 @@ class Computations:
                 raise domain(("controllers", i), exc) from None
         admit(check_cost(req, plant, ctls), "freq_hz")
         try:
-            points = closedloop.check_many(ctls, plant, req.freq_hz, req.harmonics, req.target)
+            points = closedloop.check_many(
+                ctls, plant, req.freq_hz, req.harmonics, req.target, min_reset_interval_s=req.min_reset_interval_s
+            )
         except ResetLabError as exc:
             raise domain((), exc) from None
         results = [
@@ -352,7 +355,7 @@ class Computations:
         plant = req.plant.to_core()
         c = controller(req.controller, 0)
         try:
-            return export_controller(c, plant, req.fs_hz, req.name)
+            return export_controller(c, plant, req.fs_hz, req.name, req.min_reset_interval_s)
         except ResetLabError as exc:
             raise domain(("controller",), exc) from None
 

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 
 from .errors import InvalidSystemError
+from .trigger import TriggerFilter, make_trigger
 
 if TYPE_CHECKING:  # python-control (with scipy.signal and matplotlib) loads where first used: a fast start
     import control
@@ -56,6 +57,9 @@ class ResetStateSpace:
     #: (base, k) when this system is ``base`` with its output scaled by k (:meth:`scaled`): the describing functions
     #: evaluate ``base``, whose decomposition may be known already, and scale (eqs. 2, 4 are linear in C and D)
     scaled_from: tuple[ResetStateSpace, float] | None = field(default=None, repr=False, kw_only=True)
+    #: the shaped reset's trigger filter C_s (None: the reset follows e): the states jump where e_s = C_s e crosses
+    #: zero (:mod:`resetlab.core.trigger`, :mod:`resetlab.core.shaped`)
+    trigger: TriggerFilter | None = field(default=None, kw_only=True)
 
     def __post_init__(self):
         mats = {}
@@ -85,11 +89,13 @@ class ResetStateSpace:
         reset = tuple(_check_gamma(g, f"reset[{i}]") for i, g in enumerate(reset))
         for M in (A, B, C, D):
             M.setflags(write=False)
-        for name, value in (("A", A), ("B", B), ("C", C), ("D", D), ("reset", reset)):
+        trigger = make_trigger(self.trigger)
+        for name, value in (("A", A), ("B", B), ("C", C), ("D", D), ("reset", reset), ("trigger", trigger)):
             object.__setattr__(self, name, value)  # the frozen dataclass's own fields, normalised once
         if self.scaled_from is not None:
             base, k = self.scaled_from
             same = A.tobytes() == base.A.tobytes() and B.tobytes() == base.B.tobytes() and reset == base.reset
+            same = same and _trigger_key(trigger) == _trigger_key(base.trigger)
             if not (same and C.tobytes() == (k * base.C).tobytes() and D.tobytes() == (k * base.D).tobytes()):
                 raise InvalidSystemError(
                     "scaled_from = (base, k) but this system is not base with k C, k D", "scaled_from"
@@ -99,8 +105,9 @@ class ResetStateSpace:
     def content_key(self) -> tuple:
         """A hashable key of the content (A, B, C, D, reset): two systems with the same matrices (two compiles of one
         design) have equal keys, so what is computed from the content is shared between them. Neither the block
-        diagram nor ``scaled_from`` is part of it."""
-        return (self.A.shape, self.A.tobytes(), self.B.tobytes(), self.C.tobytes(), self.D.tobytes(), self.reset)
+        diagram nor ``scaled_from`` is part of it; the trigger filter is, when there is one."""
+        key = (self.A.shape, self.A.tobytes(), self.B.tobytes(), self.C.tobytes(), self.D.tobytes(), self.reset)
+        return key if self.trigger is None else (*key, self.trigger.key)
 
     @property
     def n_states(self) -> int:
@@ -121,11 +128,27 @@ class ResetStateSpace:
         return _read_only(np.diag([1.0 if g is None else g for g in self.reset]))
 
     def scaled(self, k: float) -> ResetStateSpace:
-        """Output scaled by k: DF and every HOSIDF scale by k, the reset trigger e is unchanged.
+        """Output scaled by k: DF and every HOSIDF scale by k, the reset trigger (e, or e_s = C_s e) is unchanged.
 
         The result remembers (self, k) in ``scaled_from``: the describing functions reuse this system's decomposition.
         """
-        return ResetStateSpace(self.A, self.B, k * self.C, k * self.D, self.reset, scaled_from=(self, float(k)))
+        return ResetStateSpace(
+            self.A, self.B, k * self.C, k * self.D, self.reset, scaled_from=(self, float(k)), trigger=self.trigger
+        )
+
+    def with_trigger(self, trigger) -> ResetStateSpace:
+        """The same controller whose states reset where ``trigger`` (a :class:`TriggerFilter`, anything
+        :func:`~resetlab.core.trigger.make_trigger` takes, or None) applied to e crosses zero; block structure kept."""
+        trig = make_trigger(trigger)
+        if _trigger_key(trig) == _trigger_key(self.trigger):
+            return self
+        scaled = None
+        if self.scaled_from is not None:
+            base, k = self.scaled_from
+            scaled = (base.with_trigger(trig), k)
+        return ResetStateSpace(
+            self.A, self.B, self.C, self.D, self.reset, structure=self.structure, scaled_from=scaled, trigger=trig
+        )
 
     def base_linear(self) -> control.StateSpace:
         """The same controller with no reset (its base-linear system)."""
@@ -140,7 +163,11 @@ class ResetStateSpace:
             "C": self.C.tolist(),
             "D": self.D.tolist(),
             "reset": list(self.reset),
-        }
+        } | ({} if self.trigger is None else {"reset_trigger": self.trigger.to_dict()})
+
+
+def _trigger_key(trigger: TriggerFilter | None) -> tuple | None:
+    return None if trigger is None else trigger.key
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -148,10 +175,18 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def state_space(A, B, C, D, reset: Sequence[Reset] | None = None) -> ResetStateSpace:
-    """A raw reset state space; ``reset`` lists ``None`` or gamma per state (default: all linear)."""
+def state_space(A, B, C, D, reset: Sequence[Reset] | None = None, reset_trigger=None) -> ResetStateSpace:
+    """A raw reset state space; ``reset`` lists ``None`` or gamma per state (default: all linear); ``reset_trigger``:
+    the shaped reset's filter C_s (see :func:`~resetlab.core.trigger.make_trigger`), None: the reset follows e."""
     # None becomes one linear entry per state once __post_init__ knows the state count
-    return ResetStateSpace(A, B, C, D, tuple(reset) if reset is not None else None)  # type: ignore[arg-type]
+    return ResetStateSpace(
+        A,
+        B,
+        C,
+        D,
+        tuple(reset) if reset is not None else None,  # type: ignore[arg-type]
+        trigger=make_trigger(reset_trigger),
+    )
 
 
 # --------------------------------------------------------------------------------------------

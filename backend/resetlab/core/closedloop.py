@@ -219,9 +219,13 @@ def closed_loops(
             unit = np.where(mag > 0, e1 / mag, 1.0 + 0j)  # e^{j angle E_1} (angle 0 where E_1 = 0)
             harmonics = factor * mag * _odd_powers(unit, n.size)[1:]  # E_n = -L_n S_bl |E_1| e^{jn angle E_1}
         E = np.vstack([e1[None], harmonics])
-        out[target] = ClosedLoop(
-            f, target, e1, {int(k): harmonics[i] for i, k in enumerate(n[1:])}, *peak_and_resets(E)
-        )
+        if sys.trigger is None:
+            peak, resets = peak_and_resets(E)
+        else:  # a shaped reset: the resets are the zero crossings of e_s = C_s e, harmonic by harmonic C_s(jnw) E_n
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                E_s = E * sys.trigger.freqresp(1j * n[:, None] * w[None, :])
+            peak, resets = peak_of_harmonics(E), resets_per_period(E_s)
+        out[target] = ClosedLoop(f, target, e1, {int(k): harmonics[i] for i, k in enumerate(n[1:])}, peak, resets)
     return out
 
 
@@ -258,15 +262,26 @@ def check_many(
     fs_hz: float = FS_HZ,
     threads: int = 2,
     max_settle_s: float | None = None,
+    min_reset_interval_s: float = 0.0,
 ) -> list[list[CheckPoint]]:
     """Simulate a unit sine at each frequency until periodic steady state (all controllers × frequencies batched in
     the kernel, :func:`.steadystate.sine_steady_state`); compare the error peak and harmonics (FFT over a whole
     number of periods) with the prediction; count resets per period. ``[controller][frequency]``. ``max_settle_s``:
-    one settling cap for all lanes instead of each controller's :func:`.steadystate.settle_cap_s`."""
+    one settling cap for all lanes instead of each controller's :func:`.steadystate.settle_cap_s`. The simulation
+    resets where each controller's trigger signal (e, or e_s = C_s e) changes sign, at least
+    ``min_reset_interval_s`` after the previous reset; the prediction knows no interval."""
     f = check_freq(freq_hz)
     systems = [scaled_system(c, plant)[0] for c in controllers]
     sims = steadystate.sine_steady_state(
-        systems, plant, f, target, harmonics, fs_hz, max_settle_s=max_settle_s, threads=threads
+        systems,
+        plant,
+        f,
+        target,
+        harmonics,
+        fs_hz,
+        max_settle_s=max_settle_s,
+        threads=threads,
+        min_reset_interval_s=min_reset_interval_s,
     )
     out = []
     for sys, sim in zip(systems, sims, strict=True):
@@ -308,6 +323,9 @@ def check(
     harmonics: int = 9,
     target: str = "reference",
     fs_hz: float = FS_HZ,
+    min_reset_interval_s: float = 0.0,
 ) -> list[CheckPoint]:
     """:func:`check_many` for one controller."""
-    return check_many([controller], plant, freq_hz, harmonics, target, fs_hz)[0]
+    return check_many(
+        [controller], plant, freq_hz, harmonics, target, fs_hz, min_reset_interval_s=min_reset_interval_s
+    )[0]

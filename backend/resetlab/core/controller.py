@@ -25,8 +25,18 @@ class Controller:
     params: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
-    def from_block(cls, block: Block, **kw) -> Controller:
-        return cls(system=block.compile(), structure=block, **kw)
+    def from_block(cls, block: Block, reset_trigger=None, **kw) -> Controller:
+        """The controller of a block diagram; ``reset_trigger``: the shaped reset's filter C_s (None: the reset
+        follows e)."""
+        system = block.compile()
+        return cls(
+            system=system.with_trigger(reset_trigger) if reset_trigger is not None else system, structure=block, **kw
+        )
+
+    @property
+    def trigger(self):
+        """The shaped reset's trigger filter C_s (:class:`~resetlab.core.trigger.TriggerFilter`), None if none."""
+        return self.system.trigger
 
     def with_options(self, **changes) -> Controller:
         return replace(self, **changes)

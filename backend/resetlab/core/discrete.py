@@ -5,9 +5,15 @@ Loop (per sample k, fs = 1/T):
     y_m   = Q(y_k + n_k)                         measured output: seeded noise, encoder quantisation Q
     e_k   = r_k - y_m                            reference at the summing junction
     x_k   = A_d x_{k-1} + B_t (e_k + e_{k-1})    controller, Tustin (trapezoidal) on the physical state x
-    x_r  <- gamma x_r   if e changed sign         reset before u is computed (paper eq. 1, A_R)
+    x_r  <- gamma x_r   if e_s changed sign       reset before u is computed (paper eq. 1, A_R), at least
+                                                 min_reset_interval_s after the previous reset
     u_k   = C x_k + D e_k
     x_p  <- Phi x_p + G_1 u_{k-d-1} + G_0 u_{k-d} + G_w w_k   plant, exact ZOH with delay (d + eps) T
+
+The reset trigger e_s is e itself, or for a shaped reset e_s = C_s e with the trigger filter's states xs appended to x
+and discretised with it (Tustin on its own state): e_s,k = Ct x_k + Dt e_k (Ct = [0, Cs], Dt = Ds). Time
+regularisation (``min_reset_interval_s`` = Δ): a sign change of e_s resets only if at least ceil(Δ fs) samples
+passed since the previous reset.
 
 The controller is discretised with Tustin written on x itself: python-control's ``c2d(..., "tustin")``
 realises the same transfer function but in shifted coordinates, where resetting a state would not be
@@ -38,6 +44,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .blocks import ResetStateSpace
+from .errors import ResetLabError
 from .plants import Plant
 
 # --------------------------------------------------------------------------------------------
@@ -52,21 +59,68 @@ class DiscreteController:
     D: float
     gamma: np.ndarray  # per state: gamma for reset states, 1.0 for linear ones
     is_reset: np.ndarray
+    #: the trigger signal e_s = Ct x + Dt e over all states (the trigger filter's last); None: e_s = e
+    Ct: np.ndarray | None = None
+    Dt: float = 1.0
+    n_trigger: int = 0  # the trigger filter's states, after the controller's own
+    hold_samples: int = 0  # time regularisation: samples after a reset during which no other one happens
+
+    @property
+    def n_own(self) -> int:
+        """The controller's own states (without the trigger filter's)."""
+        return self.Ad.shape[0] - self.n_trigger
 
 
-def discretise_controller(sys: ResetStateSpace, fs_hz: float) -> DiscreteController:
-    """Tustin on the physical state: x_k = (I - AT/2)^-1 [(I + AT/2) x_{k-1} + B T/2 (e_k + e_{k-1})]."""
+def hold_samples(min_reset_interval_s: float, fs_hz: float) -> int:
+    """ceil(Δ fs): after a reset at sample k the next one can be at k + ceil(Δ fs) at the earliest (0: no hold).
+    ResetLabError on ``min_reset_interval_s`` outside [0, 1] s."""
+    d = float(min_reset_interval_s)
+    if not (np.isfinite(d) and 0.0 <= d <= 1.0):
+        raise ResetLabError(
+            f"min_reset_interval_s must be in [0, 1] s, got {min_reset_interval_s!r}", "min_reset_interval_s"
+        )
+    return int(np.ceil(d * fs_hz - 1e-9)) if d > 0 else 0
+
+
+def _tustin(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+    n = A.shape[0]
+    M = np.eye(n) - A * T / 2
+    return np.linalg.solve(M, np.eye(n) + A * T / 2), np.linalg.solve(M, B * T / 2)
+
+
+def discretise_controller(sys: ResetStateSpace, fs_hz: float, min_reset_interval_s: float = 0.0) -> DiscreteController:
+    """Tustin on the physical state: x_k = (I - AT/2)^-1 [(I + AT/2) x_{k-1} + B T/2 (e_k + e_{k-1})]; a trigger
+    filter's states are appended to x (the same rule on its own state, driven by e)."""
     T = 1.0 / fs_hz
+    hold = hold_samples(min_reset_interval_s, fs_hz)
     n = sys.n_states
-    M = np.eye(n) - sys.A * T / 2
-    Ad = np.linalg.solve(M, np.eye(n) + sys.A * T / 2)
-    Bt = np.linalg.solve(M, sys.B[:, 0] * T / 2)
     gamma = np.ones(n)
     is_reset = np.zeros(n, bool)
     for i in sys.reset_indices:
         gamma[i] = sys.reset[i]
         is_reset[i] = True
-    return DiscreteController(Ad, Bt, sys.C[0].copy(), float(sys.D[0, 0]), gamma, is_reset)
+    if sys.trigger is None:
+        Ad, Bt = _tustin(sys.A, sys.B[:, 0], T)
+        return DiscreteController(Ad, Bt, sys.C[0].copy(), float(sys.D[0, 0]), gamma, is_reset, hold_samples=hold)
+    As, Bs, Cs, Ds = sys.trigger.matrices
+    ns = As.shape[0]
+    A = np.zeros((n + ns, n + ns))
+    A[:n, :n], A[n:, n:] = sys.A, As
+    Ad, Bt = _tustin(A, np.concatenate([sys.B[:, 0], Bs[:, 0]]), T)
+    C = np.concatenate([sys.C[0], np.zeros(ns)])
+    Ct = np.concatenate([np.zeros(n), Cs[0]])
+    return DiscreteController(
+        Ad,
+        Bt,
+        C,
+        float(sys.D[0, 0]),
+        np.concatenate([gamma, np.ones(ns)]),
+        np.concatenate([is_reset, np.zeros(ns, bool)]),
+        Ct=Ct,
+        Dt=float(Ds[0, 0]),
+        n_trigger=ns,
+        hold_samples=hold,
+    )
 
 
 class DiscretePlant(NamedTuple):
@@ -95,6 +149,11 @@ class ControllerBank(NamedTuple):
     D: np.ndarray  # (J,)
     gamma: np.ndarray  # (J, n): gamma for reset states, 1 for linear ones
     is_reset: np.ndarray  # (J, n) bool
+    n_own: np.ndarray  # (J,) int64: the controller's own states (the trigger filter's follow)
+    Ct: np.ndarray  # (J, n): e_s = Ct x + Dt e for a triggered controller
+    Dt: np.ndarray  # (J,)
+    triggered: np.ndarray  # (J,) bool: e_s = Ct x + Dt e (else e_s = e)
+    hold: np.ndarray  # (J,) int64: samples after a reset without another one
 
     def rows(self, sl: slice) -> ControllerBank:
         return ControllerBank(*(a[sl] for a in self))
@@ -118,6 +177,7 @@ class Outputs(NamedTuple):
     u: np.ndarray
     stats: np.ndarray  # (J, 7), see _run_batch
     u_hist: np.ndarray  # (H + N,) scratch: the controller output history of the running job, H = delay + 1
+    reset_at: np.ndarray  # (J, N): 1 at the samples where the controller reset, or (J, 0) when not recorded
 
 
 class LoopState(NamedTuple):
@@ -131,14 +191,27 @@ class LoopState(NamedTuple):
     e_prev: np.ndarray  # (J,) the last error
     w_prev: np.ndarray  # (J,) the last disturbance sample (held at the plant input)
     u_tail: np.ndarray  # (J, H) the last H controller outputs, oldest first
+    es_prev: np.ndarray  # (J,) the last trigger signal e_s (e without a trigger filter)
+    since_reset: np.ndarray  # (J,) int64: samples since the last reset (SINCE_START before the first)
 
     @staticmethod
     def zeros(J: int, n: int, dp: DiscretePlant) -> LoopState:
         H = dp.delay_samples + 1
-        return LoopState(np.zeros((J, n)), np.zeros((J, dp.Phi.shape[0])), np.zeros(J), np.zeros(J), np.zeros((J, H)))
+        return LoopState(
+            np.zeros((J, n)),
+            np.zeros((J, dp.Phi.shape[0])),
+            np.zeros(J),
+            np.zeros(J),
+            np.zeros((J, H)),
+            np.zeros(J),
+            np.full(J, SINCE_START, np.int64),
+        )
 
     def rows(self, sl) -> LoopState:
         return LoopState(*(a[sl] for a in self))
+
+
+SINCE_START = 2**62  # "no reset yet": any hold has passed
 
 
 def _zoh_integrals(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -183,12 +256,14 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store, carry, resume):
     ``resume`` (else from rest), and where its final state is written.
 
     out.stats[j] = (sum e^2 over the window, max |e| over the window, resets, samples run, stable, resets in window,
-    peak over the run of the controller state's max-norm ||x_c||_inf, after resets)
+    peak over the run of the controller state's max-norm ||x_c||_inf, after resets (its own states, not the
+    trigger filter's)); ``out.reset_at[j, k]`` = 1 where sample k reset, if recorded.
     """
-    nst, Ad, Bt, Cc, Dc, gam, rst = bank
+    nst, Ad, Bt, Cc, Dc, gam, rst, nown, Ct, Dt, trig, hold = bank
+    flags = out.reset_at.shape[1] > 0
     Phi, G0, G1, Gw, Cp, Dp, delay = plant.Phi, plant.G0, plant.G1, plant.Gw, plant.C, plant.D, plant.delay_samples
     scn, ref, dist, noise, limit = signals
-    e_out, y_out, u_out, stats, u_hist = out
+    e_out, y_out, u_out, stats, u_hist, reset_at = out
     J = Ad.shape[0]
     npl = Phi.shape[0]
     N = ref.shape[1]
@@ -210,6 +285,11 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store, carry, resume):
             u_hist[H + k] = 0.0
         e_prev = carry.e_prev[j] if resume else 0.0
         w_prev = carry.w_prev[j] if resume else 0.0
+        es_prev = carry.es_prev[j] if resume else 0.0
+        since = carry.since_reset[j] if resume else SINCE_START
+        triggered = trig[j]
+        hold_j = hold[j]
+        n_own = nown[j]
         sum2 = 0.0
         emax = 0.0
         resets = 0
@@ -236,14 +316,24 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store, carry, resume):
                 xn[i] = acc
             for i in range(nc):
                 xc[i] = xn[i]
-            if (e * e_prev < 0.0) or (e == 0.0 and e_prev != 0.0):
+            es = e
+            if triggered:  # the shaped reset's trigger signal e_s = Ct x + Dt e
+                es = Dt[j] * e
+                for i in range(nc):
+                    es += Ct[j, i] * xc[i]
+            since += 1
+            if ((es * es_prev < 0.0) or (es == 0.0 and es_prev != 0.0)) and since >= hold_j:
                 for i in range(nc):
                     if rst[j, i]:
                         xc[i] *= gam[j, i]
                 resets += 1
+                since = 0
                 if k >= k_window:
                     resets_w += 1
-            for i in range(nc):
+                if flags:
+                    reset_at[j, k] = 1.0
+            es_prev = es
+            for i in range(n_own):
                 if abs(xc[i]) > xpeak:
                     xpeak = abs(xc[i])
             u = Dc[j] * e
@@ -289,6 +379,8 @@ def _run_batch(bank, plant, signals, out, q_um, k_window, store, carry, resume):
             carry.u_tail[j, k] = u_hist[done + k]  # u_{done-H} .. u_{done-1}
         carry.e_prev[j] = e_prev
         carry.w_prev[j] = dist[s, done - 1] if done >= 1 else w_prev
+        carry.es_prev[j] = es_prev
+        carry.since_reset[j] = since
 
 
 def pad_controllers(dcs: Sequence[DiscreteController]) -> ControllerBank:
@@ -301,11 +393,18 @@ def pad_controllers(dcs: Sequence[DiscreteController]) -> ControllerBank:
     Dc = np.zeros(J)
     gam = np.ones((J, n))
     rst = np.zeros((J, n), np.bool_)
+    Ct = np.zeros((J, n))
+    Dt = np.ones(J)
+    trig = np.zeros(J, np.bool_)
+    hold = np.array([d.hold_samples for d in dcs], np.int64)
+    nown = np.array([d.n_own for d in dcs], np.int64)
     for j, d in enumerate(dcs):
         k = d.Ad.shape[0]
         Ad[j, :k, :k], Bt[j, :k], Cc[j, :k], Dc[j] = d.Ad, d.Bt, d.C, d.D
         gam[j, :k], rst[j, :k] = d.gamma, d.is_reset
-    return ControllerBank(nst, Ad, Bt, Cc, Dc, gam, rst)
+        if d.Ct is not None:
+            Ct[j, :k], Dt[j], trig[j] = d.Ct, d.Dt, True
+    return ControllerBank(nst, Ad, Bt, Cc, Dc, gam, rst, nown, Ct, Dt, trig, hold)
 
 
 def run_kernel(
@@ -336,8 +435,10 @@ def run_bank(
     store: bool,
     carry: LoopState | None = None,
     threads: int = 1,
+    reset_at: np.ndarray | None = None,
 ):
-    """:func:`run_kernel` on a padded bank; with ``carry`` the jobs go on from that state (updated in place).
+    """:func:`run_kernel` on a padded bank; with ``carry`` the jobs go on from that state (updated in place);
+    ``reset_at`` (J, N) zeros: set to 1 where a job reset.
 
     Returns (e, y, u, stats, carry)."""
     J, N = bank.Ad.shape[0], signals.ref.shape[1]
@@ -350,7 +451,8 @@ def run_bank(
     H = dp.delay_samples + 1
 
     def part(sl):
-        outputs = Outputs(e_out[sl], y_out[sl], u_out[sl], stats[sl], np.zeros(H + N))
+        flags = reset_at[sl] if reset_at is not None else np.zeros((sl.stop - sl.start, 0))
+        outputs = Outputs(e_out[sl], y_out[sl], u_out[sl], stats[sl], np.zeros(H + N), flags)
         _run_batch(
             bank.rows(sl),
             dp,

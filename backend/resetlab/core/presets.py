@@ -157,10 +157,15 @@ def _compiled(preset_id: str, shape: tuple[tuple[str, Any], ...]) -> tuple[Block
     return block, block.compile()
 
 
-def preset(preset_id: str, /, **params) -> Controller:
-    """Preset controller with the paper's defaults; ``params`` override by name (see :data:`PARAMS`)."""
+def preset(preset_id: str, /, reset_trigger=None, **params) -> Controller:
+    """Preset controller with the paper's defaults; ``params`` override by name (see :data:`PARAMS`).
+
+    ``reset_trigger``: the shaped reset's filter C_s (:func:`~resetlab.core.trigger.make_trigger`); None: the reset
+    follows e."""
     p = resolve_params(**params)
     block, system = _compiled(preset_id, tuple((k, v) for k, v in p.items() if k not in _GAIN_ONLY))
+    if reset_trigger is not None:
+        system = system.with_trigger(reset_trigger)
     return Controller(
         system=system,
         structure=block,

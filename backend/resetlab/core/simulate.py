@@ -20,6 +20,7 @@ from .blocks import ResetStateSpace
 from .cache import LRU
 from .controller import Controller
 from .discrete import (
+    SINCE_START,
     ControllerBank,
     DiscreteController,
     DiscretePlant,
@@ -277,30 +278,42 @@ def _unobservable_basis(A: np.ndarray, C: np.ndarray, rtol: float = 1e-9) -> np.
 
 
 @numba.njit(cache=True, nogil=True)
-def _replay_hidden(Ad, Bt, gam, rst, e, V):  # pragma: no cover - compiled
-    """The controller's states re-run on the recorded e exactly as the kernel runs them (Tustin, reset on a sign
-    change); per sample ||V^T x||_2 (hidden) and ||x - V V^T x||_inf (seen by the loop)."""
+def _replay_hidden(Ad, Bt, gam, rst, e, V, Ct, Dt, triggered, hold):  # pragma: no cover - compiled
+    """The controller's states (and its trigger filter's, after them) re-run on the recorded e exactly as the kernel
+    runs them (Tustin, reset on a sign change of e_s at least ``hold`` samples after the previous reset); per sample
+    ||V^T x||_2 (hidden) and ||x - V V^T x||_inf (seen by the loop) over the controller's own states (V's rows)."""
     n, m = V.shape
+    na = Ad.shape[0]
     N = e.size
-    x = np.zeros(n)
-    xn = np.zeros(n)
+    x = np.zeros(na)
+    xn = np.zeros(na)
     p = np.zeros(m)
     hid = np.zeros(N)
     obs = np.zeros(N)
     ep = 0.0
+    esp = 0.0
+    since = SINCE_START
     for k in range(N):
         ek = e[k]
-        for i in range(n):
+        for i in range(na):
             acc = Bt[i] * (ek + ep)
-            for j in range(n):
+            for j in range(na):
                 acc += Ad[i, j] * x[j]
             xn[i] = acc
-        for i in range(n):
+        for i in range(na):
             x[i] = xn[i]
-        if (ek * ep < 0.0) or (ek == 0.0 and ep != 0.0):
-            for i in range(n):
+        es = ek
+        if triggered:
+            es = Dt * ek
+            for i in range(na):
+                es += Ct[i] * x[i]
+        since += 1
+        if ((es * esp < 0.0) or (es == 0.0 and esp != 0.0)) and since >= hold:
+            for i in range(na):
                 if rst[i]:
                     x[i] *= gam[i]
+            since = 0
+        esp = es
         ep = ek
         h = 0.0
         for a in range(m):
@@ -327,7 +340,19 @@ def hidden_state_metrics(sys: ResetStateSpace, dc: DiscreteController, e: np.nda
     V = _hidden_basis(sys)
     if V.shape[1] == 0 or e.size < 3:
         return {"hidden_state_peak": None, "hidden_state_ratio": None, "hidden_state_drift": False}
-    hid, obs = _replay_hidden(dc.Ad, dc.Bt, dc.gamma, dc.is_reset, np.ascontiguousarray(e, float), V)
+    Ct = dc.Ct if dc.Ct is not None else np.zeros(dc.Ad.shape[0])
+    hid, obs = _replay_hidden(
+        dc.Ad,
+        dc.Bt,
+        dc.gamma,
+        dc.is_reset,
+        np.ascontiguousarray(e, float),
+        V,
+        Ct,
+        dc.Dt,
+        dc.Ct is not None,
+        dc.hold_samples,
+    )
     peak, seen = float(hid.max()), float(obs.max())
     ratio = peak / seen if seen > 0 else (np.inf if peak > 0 else 0.0)
     third = max(1, e.size // 3)
@@ -437,8 +462,12 @@ def simulate(
     noise_seed: int = 0,
     max_points: int | None = 5000,
     signals: Sequence[str] = SIGNALS,
+    min_reset_interval_s: float = 0.0,
 ) -> list[SimResult]:
     """Simulate each controller (normalised to its w_c on ``plant`` when asked) in closed loop.
+
+    The reset follows the controller's trigger (e, or e_s = C_s e for a shaped reset); ``min_reset_interval_s``:
+    no reset within that time of the previous one (time regularisation, 0: none).
 
     ``signals`` selects what the results carry besides the metrics (a subset of :data:`SIGNALS`); the
     decimation to ``max_points`` keeps the extrema of the time signals asked for, and t_s is empty if none is; the
@@ -450,7 +479,7 @@ def simulate(
         raise ResetLabError(f"unknown signals {sorted(unknown)}; known: {', '.join(SIGNALS)}", "signals")
     dp = discretise_plant(plant, fs_hz)
     scaled = [scaled_system(c, plant) for c in controllers]
-    dcs = [discretise_controller(s, fs_hz) for s, _ in scaled]
+    dcs = [discretise_controller(s, fs_hz, min_reset_interval_s) for s, _ in scaled]
     ref, dist, noise, limit = _scenario_arrays([scenario], fs_hz, noise_rms_um, noise_seed)
     N = ref.shape[1]
     if N < 2:

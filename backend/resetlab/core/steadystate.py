@@ -167,15 +167,20 @@ def _resets(w: np.ndarray) -> int:
     return int(np.count_nonzero((a * b < 0) | ((a == 0) & (b != 0))))
 
 
-def _state(carry: LoopState, j: int, n: int) -> np.ndarray:
-    """Lane j's loop state as one vector: the controller's n states, the plant's, the last error, the held outputs."""
-    return np.concatenate([carry.xc[j, :n], carry.xp[j], carry.e_prev[j : j + 1], carry.u_tail[j]])
+def _state(carry: LoopState, j: int, n: int, with_es: bool = False) -> np.ndarray:
+    """Lane j's loop state as one vector: the controller's n states, the plant's, the last error, the held outputs
+    (and the last trigger signal e_s of a shaped reset, ``with_es``)."""
+    parts = [carry.xc[j, :n], carry.xp[j], carry.e_prev[j : j + 1], carry.u_tail[j]]
+    return np.concatenate([*parts, carry.es_prev[j : j + 1]] if with_es else parts)
 
 
-def _set_state(carry: LoopState, j: int, n: int, x: np.ndarray) -> None:
+def _set_state(carry: LoopState, j: int, n: int, x: np.ndarray, with_es: bool = False) -> None:
     n_p = carry.xp.shape[1]
     carry.xc[j, :n], carry.xp[j], carry.e_prev[j] = x[:n], x[n : n + n_p], x[n + n_p]
-    carry.u_tail[j] = x[n + n_p + 1 :]
+    if with_es:
+        carry.u_tail[j], carry.es_prev[j] = x[n + n_p + 1 : -1], x[-1]
+    else:
+        carry.u_tail[j] = x[n + n_p + 1 :]
 
 
 def _extrapolate(X: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -205,12 +210,17 @@ def sine_steady_state(
     tol: float = TOL,
     max_settle_s: float | Sequence[float] | None = None,
     threads: int = 2,
+    min_reset_interval_s: float = 0.0,
 ) -> list[list[SteadyState]]:
     """Periodic steady state of each (already scaled) system at each frequency, for a unit sine on the reference
     (µm) or the plant-input disturbance (V); ``[controller][frequency]``. ``max_settle_s``: one cap for all, one per
-    system, or None for :func:`settle_cap_s` of each."""
+    system, or None for :func:`settle_cap_s` of each. The resets follow each system's trigger (e or e_s = C_s e),
+    no reset within ``min_reset_interval_s`` of the previous one; a shaped or time-regularised lane counts the
+    kernel's resets, the others the sign changes of e (the same thing there)."""
     dp = discretise_plant(plant, fs_hz)
-    dcs = [discretise_controller(s, fs_hz) for s in systems]
+    dcs = [discretise_controller(s, fs_hz, min_reset_interval_s) for s in systems]
+    # lanes whose resets are not the sign changes of e: the kernel records where they reset
+    shaped = np.array([d.Ct is not None or d.hold_samples > 0 for d in dcs])
     full = pad_controllers(dcs)
     F = len(freq_hz)
     lane_c = np.repeat(np.arange(len(dcs)), F)
@@ -249,6 +259,7 @@ def sine_steady_state(
     win = np.array([_drift_window(int(n)) for n in n0], np.int64)
     carry = LoopState.zeros(J, full.Ad.shape[1], dp)
     tails = [np.zeros(0) for _ in range(J)]
+    reset_tails = [np.zeros(0) for _ in range(J)]  # the kernel's reset flags beside tails (shaped lanes)
     ran = np.zeros(J, np.int64)
     active = np.arange(J)
     results: dict[int, SteadyState] = {}
@@ -269,7 +280,8 @@ def sine_steady_state(
         if stable:
             st.peak = float(np.abs(tails[j][-DRIFT_WINDOWS * W :]).max())
             st.harmonics = {n: complex(c) for n, c in zip(order, _project(j, order), strict=True)}
-            st.resets_per_period = _resets(tails[j][-W - 1 :]) / (W * fw[j])
+            count = reset_tails[j][-W:].sum() if shaped[lane_c[j]] else _resets(tails[j][-W - 1 :])
+            st.resets_per_period = count / (W * fw[j])
         results[j] = st
 
     bases: dict[int, np.ndarray] = {}
@@ -309,7 +321,8 @@ def sine_steady_state(
             st.harmonics = {
                 n: complex(2j * spec[n * P0] * np.exp(-1j * n * phase)) for n in order if n * P0 < spec.size
             }
-            st.resets_per_period = 0.0 if linear[lane_c[j]] else _resets(tails[j][-N0 - 1 :]) / P0
+            count = reset_tails[j][-N0:].sum() if shaped[lane_c[j]] else _resets(tails[j][-N0 - 1 :])
+            st.resets_per_period = 0.0 if linear[lane_c[j]] else count / P0
         results[j] = st
 
     # one discrete period of each lane's sine, sin(2π P0 m / N0), m < N0, read at k mod N0
@@ -356,10 +369,11 @@ def sine_steady_state(
         signals = Signals(np.arange(lanes.size, dtype=np.int64), ref, dist, zeros, np.full(lanes.size, 1e6))
         bank = ControllerBank(*(a[lane_c[lanes]] for a in full))
         state = LoopState(*(np.ascontiguousarray(a) for a in carry.rows(lanes)))  # a copy, written back below
-        e, _, _, stats, state = run_bank(bank, dp, signals, 0.0, 0, True, carry=state, threads=threads)
+        flags = np.zeros((lanes.size, step)) if shaped[lane_c[lanes]].any() else None
+        e, _, _, stats, state = run_bank(bank, dp, signals, 0.0, 0, True, carry=state, threads=threads, reset_at=flags)
         for a, arr in zip(carry, state, strict=True):
             a[lanes] = arr
-        return e, stats
+        return e, stats, flags
 
     def orbit_found(j: int) -> bool:
         """Lane j's slow modes have decayed: the lag test, or (a lane stepping by windows) the extrapolation of its
@@ -371,7 +385,8 @@ def sine_steady_state(
         lagged = lag_passed(j, float(np.abs(w).max()))
         if lagged or not accel[j] or not snapped[j] or ran[j] < rre_start:
             return lagged
-        snaps[j] = [*snaps[j], (_state(carry, j, int(n_c[j])), np.abs(w).max(), np.sqrt(np.mean(w * w)))]
+        with_es = bool(shaped[lane_c[j]])
+        snaps[j] = [*snaps[j], (_state(carry, j, int(n_c[j]), with_es), np.abs(w).max(), np.sqrt(np.mean(w * w)))]
         snaps[j] = snaps[j][-RRE_STATES:]
         if len(snaps[j]) < RRE_STATES:
             return False
@@ -379,16 +394,24 @@ def sine_steady_state(
         if change <= RRE_TOL:
             return True
         if jump <= RRE_MAX_JUMP and jumps[j] < RRE_MAX_JUMPS and ran[j] < cap[j]:
-            _set_state(carry, j, int(n_c[j]), x)
+            _set_state(carry, j, int(n_c[j]), x, with_es)
             jumps[j] += 1
-            snaps[j], tails[j], peaks[j] = [], np.zeros(0), []
+            snaps[j], tails[j], reset_tails[j], peaks[j] = [], np.zeros(0), np.zeros(0), []
         return False
 
-    def _tested(j: int, e_j: np.ndarray) -> bool:
+    def _keep(j: int, e_j: np.ndarray, r_j: np.ndarray | None, length: int) -> None:
+        """Append lane j's new error samples (and reset flags) to its tails, keeping the last ``length``."""
+        tails[j] = np.concatenate([tails[j], e_j])[-length:]
+        if r_j is not None:
+            reset_tails[j] = np.concatenate([reset_tails[j], r_j])[-length:]
+
+    def _tested(j: int, e_j: np.ndarray, r_j: np.ndarray | None = None) -> bool:
         """Append lane j's new samples and test them: True while it runs on (finished lanes are in ``results``)."""
         N0 = int(n0[j])
         if pre_drift[j]:
             tails[j] = e_j
+            if r_j is not None:
+                reset_tails[j] = r_j
             if orbit_found(j) or ran[j] >= cap[j] // 2:
                 # at f the reset pattern drifts: a lane whose slow modes were excited (it jumped) may still move
                 pre_drift[j], snapped[j], orbit[j] = False, False, bool(ran[j] < cap[j] // 2 and not jumps[j])
@@ -396,11 +419,11 @@ def sine_steady_state(
                 phase[j], stride[j] = ((k % n) / n - fw[j] * k) % 1.0, CHUNK
                 # at f the window tests get the time a controller without slow modes gets (and the lag, if due)
                 cap[j] = min(cap[j], k + short + (0 if orbit[j] else lag[j]) + DRIFT_WINDOWS * win[j])
-                tails[j], peaks[j] = np.zeros(0), []
+                tails[j], reset_tails[j], peaks[j] = np.zeros(0), np.zeros(0), []
             return True
         if not snapped[j]:
             W = int(win[j])
-            tails[j] = np.concatenate([tails[j], e_j])[-(DRIFT_WINDOWS * W + 1) :]
+            _keep(j, e_j, r_j, DRIFT_WINDOWS * W + 1)
             found = orbit_found(j)
             if tails[j].size < DRIFT_WINDOWS * W + 1:
                 return True
@@ -426,7 +449,7 @@ def sine_steady_state(
                 return True
             return False
         M = _orbits(N0)
-        tails[j] = np.concatenate([tails[j], e_j])[-(2 * M * N0 + 1) :]
+        _keep(j, e_j, r_j, 2 * M * N0 + 1)
         found = orbit_found(j)
         best, best_m, passed = np.inf, M, False
         for m in range(1, M + 1):
@@ -458,14 +481,14 @@ def sine_steady_state(
             groups.append((fast[stride[fast] == w], int(w)))
         keep = []
         for lanes, step in groups:
-            e, stats = advance(lanes, step)
+            e, stats, flags = advance(lanes, step)
             for i, jj in enumerate(lanes):
                 j = int(jj)
                 ran[j] += step
                 if not stats[i, 4] or stats[i, 3] < step:
                     ran[j] -= step - int(stats[i, 3])
                     finish(j, False, False, float("nan"), 1)
-                elif _tested(j, e[i]):
+                elif _tested(j, e[i], None if flags is None else flags[i]):
                     keep.append(j)
         active = np.array(sorted(keep), np.int64)
     out = [[results[c * F + i] for i in range(F)] for c in range(len(dcs))]

@@ -528,6 +528,12 @@ export interface components {
              * @enum {string}
              */
             target?: "reference" | "disturbance";
+            /**
+             * Min Reset Interval S
+             * @description time regularisation: no reset within this time of the previous one (0: every sign change of the trigger signal resets)
+             * @default 0
+             */
+            min_reset_interval_s?: number;
         };
         /** ClosedLoopCheckResponse */
         ClosedLoopCheckResponse: {
@@ -592,6 +598,8 @@ export interface components {
             normalize?: boolean | null;
             /** W C Rad S */
             w_c_rad_s?: number | null;
+            /** @description shaped reset: the reset states jump where e_s = C_s e crosses zero, C_s = num/den a proper, asymptotically stable transfer function (descending powers of s) on the controller input e; null: the reset follows e */
+            reset_trigger?: components["schemas"]["TFSpec"] | null;
         };
         /** Crossover */
         Crossover: {
@@ -647,6 +655,12 @@ export interface components {
              * @default resetlab
              */
             name?: string;
+            /**
+             * Min Reset Interval S
+             * @description time regularisation: no reset within this time of the previous one (0: every sign change of the trigger signal resets)
+             * @default 0
+             */
+            min_reset_interval_s?: number;
         };
         /** ExportResponse */
         ExportResponse: {
@@ -917,6 +931,12 @@ export interface components {
              *     ]
              */
             signals?: ("e" | "y" | "u" | "cumulative_psd")[];
+            /**
+             * Min Reset Interval S
+             * @description time regularisation: no reset within this time of the previous one (0: every sign change of the trigger signal resets)
+             * @default 0
+             */
+            min_reset_interval_s?: number;
         };
         /** SimulateResponse */
         SimulateResponse: {

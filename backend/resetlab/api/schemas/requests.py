@@ -24,6 +24,7 @@ MAX_CONTROLLERS = 16
 MAX_COEFFS = 40
 MAX_STATES = 40
 MAX_BLOCK_DEPTH = 12
+MAX_RESET_INTERVAL_S = 1.0
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 StrictFinite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
@@ -136,6 +137,12 @@ class ControllerSpec(Strict):
     name: str | None = Field(default=None, max_length=80)
     normalize: bool | None = None
     w_c_rad_s: Finite | None = Field(default=None, gt=0)
+    reset_trigger: TFSpec | None = Field(
+        default=None,
+        description="shaped reset: the reset states jump where e_s = C_s e crosses zero, C_s = num/den a proper, "
+        "asymptotically stable transfer function (descending powers of s) on the controller input e; null: the "
+        "reset follows e",
+    )
 
     @model_validator(mode="after")
     def _one_kind(self):
@@ -150,6 +157,15 @@ class ControllerSpec(Strict):
         return self
 
     def to_core(self, index: int) -> Controller:
+        c = self._untriggered(index)
+        if self.reset_trigger is None:
+            return c
+        try:
+            return c.with_options(system=c.system.with_trigger(self.reset_trigger.model_dump()))
+        except ResetLabError as exc:
+            raise domain(("controllers", index), exc) from None
+
+    def _untriggered(self, index: int) -> Controller:
         loc = ("controllers", index)
         try:
             if self.preset is not None:
@@ -289,6 +305,13 @@ class SimulateRequest(Strict):
         max_length=4,
         description="what each result carries besides its metrics; t_s comes with e, y, u (empty without them)",
     )
+    min_reset_interval_s: Finite = Field(
+        default=0.0,
+        ge=0.0,
+        le=MAX_RESET_INTERVAL_S,
+        description="time regularisation: no reset within this time of the previous one (0: every sign change "
+        "of the trigger signal resets)",
+    )
 
 
 class TableRequest(Strict):
@@ -308,6 +331,13 @@ class ClosedLoopCheckRequest(Strict):
     ]
     harmonics: int = Field(default=9, ge=1, le=99)
     target: Literal["reference", "disturbance"] = "reference"
+    min_reset_interval_s: Finite = Field(
+        default=0.0,
+        ge=0.0,
+        le=MAX_RESET_INTERVAL_S,
+        description="time regularisation: no reset within this time of the previous one (0: every sign change "
+        "of the trigger signal resets)",
+    )
 
     @model_validator(mode="after")
     def _odd(self):
@@ -345,6 +375,13 @@ class ExportRequest(Strict):
     controller: ControllerSpec
     fs_hz: Finite = Field(default=10_000.0, ge=100.0, le=1e6)
     name: str = Field(default="resetlab", pattern=r"^[A-Za-z_][A-Za-z0-9_]{0,40}$")
+    min_reset_interval_s: Finite = Field(
+        default=0.0,
+        ge=0.0,
+        le=MAX_RESET_INTERVAL_S,
+        description="time regularisation: no reset within this time of the previous one (0: every sign change "
+        "of the trigger signal resets)",
+    )
 
 
 class VizRequest(Strict):
