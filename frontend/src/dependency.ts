@@ -34,7 +34,7 @@ const triggersOf = (request: AnalyzeRequest): string =>
 export function triggerChanges(before: AnalyzeRequest, after: AnalyzeRequest): string[] | null {
   if (before.controllers.length !== after.controllers.length || triggersOf(before) === triggersOf(after)) return null;
   const strip = (request: AnalyzeRequest) =>
-    JSON.stringify({ ...request, controllers: request.controllers.map(({ reset_trigger: _, ...c }) => c) });
+    JSON.stringify({ ...request, controllers: request.controllers.map((c) => ({ ...c, reset_trigger: null })) });
   if (strip(before) !== strip(after)) return null;
   return after.controllers.filter((c, i) => JSON.stringify(c.reset_trigger ?? null) !==
     JSON.stringify(before.controllers[i].reset_trigger ?? null)).map((c) => c.preset);

@@ -6,7 +6,7 @@ import "./style.css";
 import { api, ApiError, issueTarget, live, unreachable } from "./api";
 import { frequencyCurvesCsv } from "./export";
 import {
-  designCglpRequest, designKey, exportRequest, plantKey, tableRequest, TIME_CHANNELS, trustCheckRequest, tuneRequest,
+  designCglpRequest, designKey, designTriggerRequest, exportRequest, plantKey, tableRequest, TIME_CHANNELS, trustCheckRequest, tuneRequest,
   vizRequest,
 } from "./session/requests";
 import { Session, type ChannelName } from "./session/session";
@@ -35,6 +35,8 @@ import { Stage3dPanel } from "./ui/stage3d";
 import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
 import { timeChart, TimePlots } from "./ui/timeplots";
 import { cancelTuneJob, TunePanel } from "./ui/tune";
+import { resetControllerIds, setResetControllers } from "./trigger";
+import { TriggerPanel } from "./ui/trigger";
 
 class App {
   private readonly store: DesignStore;
@@ -46,6 +48,7 @@ class App {
   private readonly scenarioPanel: ScenarioPanel;
   private readonly closedLoop: ClosedLoopPanel;
   private readonly designHelper: DesignHelper;
+  private readonly triggerPanel: TriggerPanel;
   private readonly vibration: VibrationTable;
   private readonly tunePanel: TunePanel;
   private readonly drawing: Drawing;
@@ -56,6 +59,7 @@ class App {
   private readonly session: Session;
 
   constructor(private readonly presets: PresetsResponse, root: HTMLElement) {
+    setResetControllers(resetControllerIds(presets.controllers));
     const spec = specFromPresets(presets);
     const defaults = defaultDesign(spec);
     this.hash = new HashSync(defaults, spec);
@@ -94,7 +98,16 @@ class App {
     const bode = new BodePanel(layout.bodeStrip, controllers);
     const charts = this.charts = buildCharts(layout, onToggle, bode.focus);
     bode.attach(charts.magnitude, charts.phase);
-    new BodeHandles(charts.magnitude, store, spec);
+    this.triggerPanel = new TriggerPanel(controllers, store, async (id, bandHz, kind, signal) => {
+      this.busy.task("trigger", true);
+      try {
+        return await api.designTrigger(designTriggerRequest(store.state, id, bandHz, kind), signal);
+      } finally {
+        this.busy.task("trigger", false);
+      }
+    });
+    sections.design.after(this.triggerPanel.section);
+    new BodeHandles(charts.magnitude, store, spec, [this.triggerPanel.handle()]);
     for (const chart of Object.values(charts)) trace.overlays[chart.options.key] = chart.overlay.counts;
 
     // the closed loop (pseudo-sensitivity and its check against simulation), next to the DF sensitivity
@@ -218,6 +231,7 @@ class App {
       this.vibration.markStale();
       this.closedLoop.setDesignKey(designKey(design));
     }
+    if (parts.has("trigger")) this.closedLoop.setDesignKey(designKey(design)); // the table has no trigger
     if (parts.has("visible") || parts.has("units") || parts.has("harmonicN")) {
       this.drawFrequency();
       for (const name of TIME_CHANNELS) this.timePlots.drawTime(name, this.session.simulations, design);
@@ -250,6 +264,7 @@ class App {
   private refreshPanels(design: DesignState): void {
     this.params.refresh(design);
     this.designHelper.refresh(design);
+    this.triggerPanel.refresh(design);
     this.tunePanel.refresh(design);
     this.toggles.refresh(design);
     this.plantPanel.refresh(design);

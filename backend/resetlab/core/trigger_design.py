@@ -70,20 +70,17 @@ def trigger_tf(kind: str, corner_hz: float) -> tuple[list[float], list[float]]:
     raise ResetLabError(f"kind must be lead or lag, not {kind!r}", "kind")
 
 
-def tf_response(num: Sequence[float], den: Sequence[float], w_rad_s: np.ndarray) -> np.ndarray:
-    s = 1j * np.asarray(w_rad_s, float)
-    return np.polyval(num, s) / np.polyval(den, s)
-
-
 def with_trigger(controller: Controller, num: Sequence[float], den: Sequence[float]) -> Controller:
-    """The controller with the reset trigger C_s = num/den (:class:`.controller.Controller`'s ``reset_trigger``)."""
-    attach = getattr(controller, "with_reset_trigger", None)
-    return attach(list(num), list(den)) if attach else controller
+    """The controller with the reset trigger C_s = num/den (its own trigger, if any, replaced)."""
+    return controller.with_options(system=controller.system.with_trigger((list(num), list(den))))
 
 
 def _without_trigger(controller: Controller) -> Controller:
-    attach = getattr(controller, "with_reset_trigger", None)
-    return attach(None, None) if attach else controller
+    return (
+        controller
+        if controller.trigger is None
+        else controller.with_options(system=controller.system.with_trigger(None))
+    )
 
 
 @dataclass
@@ -106,12 +103,8 @@ def predict(
     """Resets per period of e_s = C_s e (e for no trigger) and the peak of e, from the closed-loop HOSIDF of the
     controller with that trigger."""
     c = _without_trigger(controller) if num is None or den is None else with_trigger(controller, num, den)
-    cl = closedloop.closed_loop(c, plant, freq_hz, harmonics, target)
-    E = np.vstack([cl.e1[None]] + [cl.harmonics[n][None] for n in sorted(cl.harmonics)])
-    if num is not None and den is not None:
-        n = np.arange(1, 2 * E.shape[0], 2)[:, None]
-        E = E * tf_response(num, den, n * 2 * np.pi * np.asarray(freq_hz, float)[None, :])
-    return Prediction(closedloop.resets_per_period(E), cl.pseudo_sensitivity_db)
+    cl = closedloop.closed_loop(c, plant, freq_hz, harmonics, target)  # counts the zero crossings of e_s
+    return Prediction(cl.resets_per_period, cl.pseudo_sensitivity_db)
 
 
 def df_phase_deg(controller: Controller, plant: Plant) -> float:
@@ -246,7 +239,9 @@ def propose(
     sim_pk = [nan, nan]
     if simulate:
         plain, shaped = _without_trigger(controller), with_trigger(controller, best.num, best.den)
-        pts = closedloop.check_many([plain, shaped], plant, f, harmonics, target)
+        pts = closedloop.check_many(
+            [plain, shaped], plant, f, harmonics, target, min_reset_interval_s=min_reset_interval_s
+        )
         for i, row in enumerate(pts):
             sim_r[i] = np.array([p.resets_per_period for p in row])
             sim_pk[i] = np.array([_db(p.simulated_peak) for p in row])
@@ -277,6 +272,12 @@ def propose(
             f"no first-order lead or lag of the {len(found)} searched restores two resets per period over "
             f"{lo:g}–{hi:g} Hz by the prediction; the proposal ({best.kind}, corner {best.corner_hz:.3g} Hz) leaves "
             f"the fewest extra resets ({best.excess_resets:g} over {SEARCH_POINTS} frequencies)"
+        )
+    plain = predict(controller, plant, search_freqs_hz(band), harmonics=harmonics, target=target)
+    if np.all(plain.resets_per_period == 2):
+        note = (
+            f"without a trigger the predicted e already crosses zero twice per period over {lo:g}–{hi:g} Hz: "
+            "no trigger is needed for the assumption; " + note
         )
     if simulate:
         sim_after = np.asarray(sim_r[1])
