@@ -140,7 +140,9 @@ export class Session {
     // requested now, for the analysis already drawn, if it describes the current design.
     const analysisCurrent = this.latestAnalysis !== null &&
       JSON.stringify(this.latestAnalysis.request) === JSON.stringify(analyzeRequest(this.controllerIds, design));
-    if (analysisCurrent && (commit || parts.has("scenario"))) this.requestTime(change.revision);
+    // (the trigger's minimum reset interval enters the simulations only: the analysis stays current)
+    if (analysisCurrent && (commit || parts.has("scenario") || parts.has("trigger"))) this.requestTime(change.revision);
+    if (analysisCurrent && !change.live && parts.has("trigger") && this.closedLoopAnalysis) this.wantSweeps(design);
     this.holdSweeps(); // after the requests above: they hold it
   }
 
