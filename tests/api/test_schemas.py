@@ -40,6 +40,7 @@ def test_post_routes_answer_200_or_202_with_a_model():
         "/api/table",
         "/api/closed_loop_check",
         "/api/design/cglp",
+        "/api/design/trigger",
         "/api/viz",
         "/api/export",
         "/api/stability",

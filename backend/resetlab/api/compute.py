@@ -392,7 +392,11 @@ def design_trigger(req: TriggerDesignRequest) -> JSONDict:
         scaled_system(c, plant)
     except ResetLabError as exc:
         raise domain(("controller",), exc) from None
-    search = cost.analyze([_shape(c)], 8, trigger_design.SEARCH_POINTS, req.harmonics, True, False)
+    # each candidate: the closed-loop prediction of the controller with its first-order trigger (one state more)
+    shape = _shape(c)
+    shape = cost.SystemShape(shape.states + 1, shape.cluster, shape.tail)
+    plant_coeffs = len(req.plant.den or ()) if req.plant.kind == "tf" else 8
+    search = cost.analyze([shape], plant_coeffs, trigger_design.SEARCH_POINTS, req.harmonics, True, False)
     report = [float(f) for f in trigger_design.report_freqs_hz(band)]
     check_req = ClosedLoopCheckRequest(
         plant=req.plant, controllers=[req.controller], freq_hz=report, harmonics=req.harmonics

@@ -268,8 +268,9 @@ def propose(
             f"of {len(found)} candidates that do)"
         )
     else:
+        searched = " or ".join(KINDS if kind == "auto" else (kind,))
         note = (
-            f"no first-order lead or lag of the {len(found)} searched restores two resets per period over "
+            f"no first-order {searched} of the {len(found)} searched restores two resets per period over "
             f"{lo:g}–{hi:g} Hz by the prediction; the proposal ({best.kind}, corner {best.corner_hz:.3g} Hz) leaves "
             f"the fewest extra resets ({best.excess_resets:g} over {SEARCH_POINTS} frequencies)"
         )

@@ -20,7 +20,7 @@ const SLIDER_STEPS = 100 * Math.round(Math.log10(CORNER_RANGE_HZ[1] / CORNER_RAN
 const RAD_PER_HZ = 2 * Math.PI;
 export const DEFAULT_BAND_HZ: [number, number] = [5, 20];
 
-/** The columns of the proposal's table: [field, header, title]. */
+/** The columns of the proposal's table (without and with the trigger): [field, header, title]. */
 const COLUMNS: [keyof TriggerBandPoint, string, string][] = [
   ["predicted_resets_before", "pred. before", "predicted resets per period without the trigger (zero crossings of e)"],
   ["predicted_resets_after", "pred. after", "predicted resets per period with it (zero crossings of e_s = C_s e)"],
@@ -106,8 +106,14 @@ export class TriggerPanel {
           this.resultCells.df_phase_change_deg),
         el("tr", {}, el("th", { scope: "row" }, "2 resets (pred.)"), this.resultCells.restores))),
       el("table", { class: "data-table trigger-points", "data-table": "trigger-proposal" },
-        el("thead", {}, el("tr", {}, el("th", { scope: "col" }, "f (Hz)"),
-          ...COLUMNS.map(([, text, title]) => el("th", { scope: "col", title }, text)))),
+        el("thead", {},
+          el("tr", {}, el("th", { scope: "col", rowspan: 2 }, "f (Hz)"),
+            el("th", { scope: "colgroup", colspan: 2, title: "zero crossings per period of the predicted e, e_s" },
+              "resets, pred."),
+            el("th", { scope: "colgroup", colspan: 2, title: "resets per period of the simulated loop" }, "resets, sim."),
+            el("th", { scope: "colgroup", colspan: 2, title: "simulated error peak per unit input" }, "peak (dB)")),
+          el("tr", {}, ...COLUMNS.map(([key, , title]) =>
+            el("th", { scope: "col", title }, key.endsWith("before") ? "off" : "on")))),
         this.body),
       this.note);
 
