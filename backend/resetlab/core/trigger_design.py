@@ -274,8 +274,8 @@ def propose(
             f"{lo:g}–{hi:g} Hz by the prediction; the proposal ({best.kind}, corner {best.corner_hz:.3g} Hz) leaves "
             f"the fewest extra resets ({best.excess_resets:g} over {SEARCH_POINTS} frequencies)"
         )
-    plain = predict(controller, plant, search_freqs_hz(band), harmonics=harmonics, target=target)
-    if np.all(plain.resets_per_period == 2):
+    untriggered = predict(controller, plant, search_freqs_hz(band), harmonics=harmonics, target=target)
+    if np.all(untriggered.resets_per_period == 2):
         note = (
             f"without a trigger the predicted e already crosses zero twice per period over {lo:g}–{hi:g} Hz: "
             "no trigger is needed for the assumption; " + note
