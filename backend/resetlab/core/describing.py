@@ -10,7 +10,9 @@ u = sum_n Im(G(jw, n) e^{jnwt}), with (paper eqs. 2-4, from [Guo2009] and [Heine
     Gamma_R(w) = Delta_R^-1(w) A_R Delta(w) Lambda^-1(w).
 
 Both are formulas on the whole controller: linear blocks before a reset element are part of its state, because the
-reset trigger is the controller's input e.
+reset trigger is the controller's input e. A shaped reset (the states jump where e_s = C_s e crosses zero,
+``sys.trigger``) moves the reset instants to wt = -angle C_s(jw) + k pi: its exact generalisation of eqs. 2-4 is
+derived in :mod:`resetlab.core.shaped`.
 
 Symbols and code names (here and in :mod:`resetlab.core.spectral`, which evaluates the formulas fast and exactly):
 
@@ -61,6 +63,7 @@ import scipy.linalg as sla
 from .blocks import Block, LTIBlock, ResetStateSpace
 from .cache import LRU, PerObject
 from .errors import InvalidFrequencyError, ResetLabError
+from .shaped import hosidf_direct_shaped, trigger_phase
 from .spectral import Decomposition, check_modes, decompose, raise_singular
 
 MAX_ORDER = 99
@@ -124,7 +127,7 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
             vals = _with_linear_tail(*split, w, odd_orders)
         else:
             dec = _DECOMPOSITION_OF.get(sys)
-            vals = hosidf_direct(sys, w, odd_orders) if dec is None else dec.evaluate(w, odd_orders)
+            vals = _evaluate(sys, dec, w, odd_orders)
         if w.size >= _RESPONSE_CACHE_MIN_POINTS and vals.nbytes <= _RESPONSE_CACHE_MAX_BYTES:  # the UI's grids
             vals.setflags(write=False)  # shared by later calls: never written, `out` below is a fresh array
             _RESPONSES_BY_CONTENT.put(key, vals)
@@ -158,12 +161,7 @@ def df_evaluator(sys: ResetStateSpace) -> Callable[[np.ndarray], np.ndarray]:
 
     def evaluate(w: np.ndarray) -> np.ndarray:
         w = np.asarray(w, float)
-        if head is None:
-            G = np.ones(w.shape, complex)
-        elif dec is None:
-            G = hosidf_direct(head, w.ravel(), one)[0].reshape(w.shape)
-        else:
-            G = dec.evaluate(w.ravel(), one)[0].reshape(w.shape)
+        G = np.ones(w.shape, complex) if head is None else _evaluate(head, dec, w.ravel(), one)[0].reshape(w.shape)
         if tail_fns:
             s = 1j * w
             with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
@@ -175,6 +173,16 @@ def df_evaluator(sys: ResetStateSpace) -> Callable[[np.ndarray], np.ndarray]:
         return k * G if k != 1.0 else G
 
     return evaluate
+
+
+def _evaluate(sys: ResetStateSpace, dec: Decomposition | None, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
+    """Eqs. 2, 4 (or their shaped-reset generalisation, :mod:`resetlab.core.shaped`) through the decomposition, or
+    literally when there is none."""
+    if sys.trigger is None or sys.is_linear:
+        return hosidf_direct(sys, w, orders) if dec is None else dec.evaluate(w, orders)
+    if dec is None:
+        return hosidf_direct_shaped(sys, w, orders)
+    return dec.evaluate(w, orders, trigger_phase(sys.trigger, w))
 
 
 def _rational_or_block(block: Block) -> Callable[[np.ndarray], np.ndarray]:
@@ -252,7 +260,8 @@ def _find_split(sys: ResetStateSpace) -> tuple[ResetStateSpace | None, tuple[Blo
         head, tail = sys.structure.split_linear_tail
         if tail:
             check_modes(sys)
-            return (None if head is None else head.compile(), tail)
+            # the trigger sees e, the head's input: the head carries the controller's trigger filter
+            return (None if head is None else head.compile().with_trigger(sys.trigger), tail)
     return None
 
 

@@ -97,9 +97,19 @@ class Decomposition:
             out = out + cl.resolvent_b(s)
         return out
 
-    def evaluate(self, w: np.ndarray, orders: np.ndarray) -> np.ndarray:
+    def ut_resolvent_b(self, s: np.ndarray) -> np.ndarray:
+        """U^T (sI - A)^-1 B for a 1-D array of s, shape (len(s), n_r): the reset states' linear response."""
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            out = (self.b_single / (s[:, None] - self.single_eig)) @ self.ut_v_single.T
+        for cl in self.clusters:
+            out = out + cl.ut_resolvent_b(s)
+        return out
+
+    def evaluate(self, w: np.ndarray, orders: np.ndarray, trigger_phase: np.ndarray | None = None) -> np.ndarray:
         """G(jw) for n = 1 (eq. 2) and G(jw, n) for odd n > 1 (eq. 4), shape (len(orders), len(w)); ``orders`` are
-        sorted, odd and unique."""
+        sorted, odd and unique. ``trigger_phase``: phi_s(w) = angle C_s(jw) of a shaped reset's trigger filter: the
+        resets at wt = -phi_s + k pi (:mod:`resetlab.core.shaped`: g becomes g_s, the n-th harmonic gains
+        e^{jn phi_s})."""
         n_reset = self.reset_depth.size
         if not n_reset:  # linear controller: the DF is the frequency response, harmonics vanish
             out = np.zeros((orders.size, w.size), complex)
@@ -140,6 +150,9 @@ class Decomposition:
         bad = np.abs(delta_diag) <= 1e-13 * (1.0 + np.abs(delta_diag - 1.0))
         if bad.any():
             raise_singular(w, bad.any(1), "Delta_R (via Delta = I + e^{A pi/w})")
+        if trigger_phase is not None:  # shaped reset: g_s = -U^T x_lin(t_0) / w (resetlab.core.shaped)
+            rotated = np.exp(-1j * trigger_phase)[:, None] * self.ut_resolvent_b(1j * w)
+            g = -rotated.imag / w[:, None]
         S = np.diag(1.0 / self.reset_depth)[None] - K  # S = diag(p)^-1 - K  (F, n_r, n_r)
         if n_reset == 1:
             _check_delta_r(S, K, w)
@@ -148,6 +161,8 @@ class Decomposition:
             s_inv_g = _solve_checked(S, g, w)
         theta_b = (2 * w_sq / np.pi)[:, None] * s_inv_g  # Theta_D B in U coordinates (Woodbury form above)
         harmonic = 1j * (c_res_u * theta_b).sum(-1)  # C (jnwI - A)^-1 j Theta_D B  (eqs. 2, 4)
+        if trigger_phase is not None:
+            harmonic = harmonic * np.exp(1j * orders[:, None] * trigger_phase[None, :])  # e^{-jn w t_0}
         return np.where(orders[:, None] == 1, base_linear + self.D + harmonic, harmonic)
 
 
@@ -182,6 +197,11 @@ class Cluster:
         """U^T V (w^2 I + T^2)^-1 V^-1 B for all w (T^2 is upper triangular with a constant off-diagonal)."""
         diag = np.ascontiguousarray(w_sq[:, None] + np.diag(self.T_sq)[None, :], complex)
         return _triu_apply(diag, np.triu(self.T_sq, 1), self.b, self.ut_v)
+
+    def ut_resolvent_b(self, s: np.ndarray) -> np.ndarray:
+        """U^T V (sI - T)^-1 V^-1 B for a 1-D array of s, shape (len(s), n_r)."""
+        diag = np.ascontiguousarray(np.asarray(s, complex)[:, None] - np.diag(self.T)[None, :])
+        return _triu_apply(diag, -np.triu(self.T, 1), self.b, self.ut_v)
 
     def resolvent_b(self, s: np.ndarray) -> np.ndarray:
         """C V (sI - T)^-1 V^-1 B for an array of s."""
