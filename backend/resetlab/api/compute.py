@@ -161,12 +161,13 @@ def _shape(c: Controller) -> cost.SystemShape:
         split = linear_tail_split(sys)
     except ResetLabError:  # refused where it is analysed, with its location
         split = None
+    extra = cost.trigger_states(sys)  # a shaped reset's trigger filter: a rational function per frequency
     if split is None:
-        return cost.system_shape(sys.A)
+        return cost.system_shape(sys.A, extra) if extra else cost.system_shape(sys.A)
     head = split[0]
     if head is None:
-        return cost.system_shape(np.zeros((0, 0)), sys.n_states)
-    return cost.system_shape(head.A, sys.n_states - head.n_states)
+        return cost.system_shape(np.zeros((0, 0)), sys.n_states + extra)
+    return cost.system_shape(head.A, sys.n_states - head.n_states + extra)
 
 
 def analyze_cost(req: AnalyzeRequest) -> cost.Cost:
@@ -181,7 +182,7 @@ def simulate_cost(req: SimulateRequest, plant: Plant) -> cost.Cost:
     duration = req.scenario.duration_s
     if duration is None:
         duration = 0.1 if req.scenario.kind == "step" else 60.0
-    states = [controller(spec, i).system.n_states for i, spec in enumerate(req.controllers)]
+    states = [cost.controller_states(controller(spec, i).system) for i, spec in enumerate(req.controllers)]
     samples = round(duration * req.fs_hz)
     return cost.simulate(states, plant_states(plant), samples, req.max_points, req.signals, req.fs_hz)
 
@@ -205,7 +206,7 @@ def check_cost(req: ClosedLoopCheckRequest, plant: Plant, ctls: list[Controller]
     # a slow controller's lanes step by whole periods of at least a drift window
     periods = [steadystate.discrete_period(float(f), FS_HZ)[0] for f in req.freq_hz]
     steps = [n * -(-steadystate.DRIFT_WINDOW // n) for n in periods]
-    states = [s.n_states for s in systems]
+    states = [cost.controller_states(s) for s in systems]
     return cost.closed_loop_check(states, plant_states(plant), lane_samples, long_phase, req.harmonics, steps)
 
 
@@ -362,7 +363,11 @@ class Computations:
     def stability(self, req: StabilityRequest) -> JSONDict:
         plant = model_plant(req.plant, "the stability test needs a model (state space) of the plant")
         extra = plant_states(plant) + (req.pade_order if plant.delay_s > 0 else 0)
-        admit(cost.stability([controller(s, i).system.n_states + extra for i, s in enumerate(req.controllers)]))
+        admit(
+        cost.stability(
+            [cost.controller_states(controller(s, i).system) + extra for i, s in enumerate(req.controllers)]
+        )
+    )
         results = []
         for i, spec in enumerate(req.controllers):
             cancel.check()

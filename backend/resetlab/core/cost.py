@@ -18,6 +18,8 @@ measured time for a spread of requests), not fits of the mean: a request the mod
   :data:`.steadystate.LONG_BUDGET` operations;
 - table: 48 scenario lanes × duration × fs, twice with quantisation, and the flagged cells simulated again;
 - stability: one LMI per controller, its size that of the closed loop (controller + plant + Padé states);
+- a shaped reset's trigger filter: its states count as the controller's (:func:`controller_states`) in the
+  simulated loop and the LMI, and as tail states in the analysis (a rational function per frequency);
 - tuning: one evaluation (a margin scan and a simulation of ``duration_s``) must fit the budget: the job checks
   for cancellation and its time limit between evaluations.
 """
@@ -126,6 +128,18 @@ class SystemShape:
 
 
 _SHAPES = LRU(1024)
+
+
+def controller_states(system) -> int:
+    """The states a controller runs with: its own and its trigger filter's (a shaped reset, ``system.trigger``)."""
+    trigger = getattr(system, "trigger", None)
+    return int(system.n_states) + (trigger.n_states if trigger is not None else 0)
+
+
+def trigger_states(system) -> int:
+    """The trigger filter's states (0 without a shaped reset)."""
+    trigger = getattr(system, "trigger", None)
+    return trigger.n_states if trigger is not None else 0
 
 
 def system_shape(A: np.ndarray, tail: int = 0) -> SystemShape:

@@ -15,6 +15,12 @@ By the Kalman-Yakubovich-Popov lemma this is the LMI feasibility problem
 solved with cvxpy and Clarabel. A delay in the plant is replaced by its Padé approximant of stated order. The
 condition is sufficient, not necessary: "not certified" does not mean unstable.
 
+A shaped reset (the states jump where e_s = C_s e crosses zero, C_s = (As, Bs, Cs, Ds)) adds the trigger filter's
+states xs to the non-reset states, and the reset surface e = 0, i.e. C_p x_p = 0, becomes e_s = 0, i.e.
+C_e x = Ds C_p x_p - Cs xs = 0: C_0 = [beta C_e, P_rho] (C_e over x_p, x_nr, xs; the proof only needs V = x^T P x
+not to grow across a jump on the reset surface, where the cross terms x_rho^T beta C_e x vanish; C_e = [C_p, 0]
+without a trigger).
+
 References
 ----------
 .. [Beker2004] O. Beker, C. V. Hollot, Y. Chait, H. Han, "Fundamental properties of reset control systems",
@@ -58,15 +64,31 @@ def _closed_loop(sys, plant: Plant, pade_order: int):
     if np.any(Dp != 0):
         raise PlantError("the H_beta test needs a strictly proper plant (with its Padé approximant)")
     Ac, Bc, Cc, Dc = sys.A, sys.B, sys.C, sys.D
+    n_c = sys.n_states
+    Ce_c = None
+    if sys.trigger is not None:  # the trigger filter's states join the controller's, after them (never reset)
+        As, Bs, Cs, Ds = sys.trigger.matrices
+        ns = As.shape[0]
+        Ac = sla.block_diag(Ac, As)
+        Bc = np.vstack([Bc, Bs])
+        Cc = np.hstack([Cc, np.zeros((1, ns))])
+        Ce_c = np.concatenate([np.zeros(n_c), -Cs[0]])  # C_e on the controller's states: -Cs on xs
+        n_c += ns
     # e = -y, u = Cc xc + Dc e, x_p' = Ap x_p + Bp u
     A = np.block([[Ap - Bp @ Dc @ Cp, Bp @ Cc], [-Bc @ Cp, Ac]])
     npl = Ap.shape[0]
     r = list(sys.reset_indices)
-    nr = [i for i in range(sys.n_states) if i not in r]
+    nr = [i for i in range(n_c) if i not in r]
     order = list(range(npl)) + [npl + i for i in nr] + [npl + i for i in r]
     A = A[np.ix_(order, order)]
     gam = np.array([sys.reset[i] for i in r], float)
-    return A, Cp, npl, len(nr), len(r), gam
+    if Ce_c is None:
+        return A, Cp, npl, len(nr), len(r), gam
+    assert sys.trigger is not None
+    Ds = float(sys.trigger.matrices[3][0, 0])
+    # the reset surface C_e x = Ds C_p x_p - Cs xs over [x_p, x_nr] (x_nr holding the trigger states)
+    Ce = np.concatenate([Ds * Cp.ravel(), Ce_c[nr]])
+    return A, Ce, npl + len(nr), 0, len(r), gam
 
 
 def h_beta(controller: Controller, plant: Plant, pade_order: int = 3, eps: float = 1e-7) -> Certificate:
@@ -81,7 +103,10 @@ def h_beta(controller: Controller, plant: Plant, pade_order: int = 3, eps: float
     marginal = np.abs(eig.real) <= 1e-9 * max(1.0, float(np.abs(eig).max()))
     base_stable = bool(np.all(eig.real < 0) and not marginal.any())
     assumptions = [
-        "reset when the controller input e crosses zero; reference and disturbance zero (internal stability)",
+        "reset when the controller input e crosses zero; reference and disturbance zero (internal stability)"
+        if sys.trigger is None
+        else "reset when e_s = C_s e (the reset trigger) crosses zero, C_s's states part of the loop; reference and "
+        "disturbance zero (internal stability)",
         f"plant delay replaced by its Padé approximant of order {pade_order}"
         if plant.delay_s > 0
         else "plant without delay",
