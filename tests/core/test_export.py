@@ -7,6 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
+import resetlab
 from resetlab.core.export import comment_text, export_controller
 from resetlab.core.presets import preset
 from resetlab.core.simulate import Scenario, simulate
@@ -25,10 +26,21 @@ int main(void) {
 """
 
 
+W = 2 * np.pi
+TRIGGERS = {
+    "untriggered": (None, 0.0),
+    "lead+interval": (resetlab.tf([1 / (W * 3), 1], [1 / (W * 300), 1]), 2e-3),
+    "lowpass2": (resetlab.tf([(W * 15) ** 2], [1, 1.4 * W * 15, (W * 15) ** 2]), 0.0),
+    "interval": (None, 1.5e-3),
+}
+
+
+@pytest.mark.parametrize("trigger", list(TRIGGERS), ids=list(TRIGGERS))
 @pytest.mark.parametrize("pid", ["cglp_pi2d", "picid", "c_hpf", "pid"])
-def test_c_export_matches_the_simulator(tmp_path, stage, pid):
-    c = preset(pid)
-    ex = export_controller(c, stage, 10_000.0, name="ctl")
+def test_c_export_matches_the_simulator(tmp_path, stage, pid, trigger):
+    reset_trigger, interval = TRIGGERS[trigger]
+    c = preset(pid, reset_trigger=reset_trigger)
+    ex = export_controller(c, stage, 10_000.0, name="ctl", min_reset_interval_s=interval)
     (tmp_path / "ctl.h").write_text(ex.header)
     (tmp_path / "ctl.c").write_text(ex.source)
     (tmp_path / "main.c").write_text(DRIVER)
@@ -47,7 +59,8 @@ def test_c_export_matches_the_simulator(tmp_path, stage, pid):
         ],
         check=True,
     )
-    r = simulate([c], stage, Scenario("noise", "disturbance", rms=0.05, duration_s=0.5, seed=4), max_points=None)[0]
+    sc = Scenario("noise", "disturbance", rms=0.05, duration_s=0.5, seed=4)
+    r = simulate([c], stage, sc, max_points=None, min_reset_interval_s=interval)[0]
     e, u = r.e, r.u
     assert e is not None and u is not None
     run = subprocess.run(
@@ -58,6 +71,12 @@ def test_c_export_matches_the_simulator(tmp_path, stage, pid):
     assert np.max(np.abs(u_c - u)) <= 1e-9 * np.max(np.abs(u))
     assert int(run.stderr.strip()) == (r.metrics["resets"] if c.system.reset_indices.size else int(run.stderr.strip()))
     assert ex.json["gain_scale"] == pytest.approx(r.gain_scale) and ex.json["fs_hz"] == 10_000.0
+    assert ex.json["hold_samples"] == round(interval * 10_000.0) and ex.json["min_reset_interval_s"] == interval
+    assert (ex.json["trigger"] is None) == (reset_trigger is None)
+    trig = c.system.trigger
+    if trig is not None:
+        assert ex.json["trigger"]["n_states"] == trig.n_states
+        assert len(ex.json["Ad"]) == c.system.n_states + trig.n_states
 
 
 def test_export_validates_the_name(stage):

@@ -146,12 +146,18 @@ def test_trigger_filters_refused_or_accepted():
         with pytest.raises(InvalidSystemError, match=why) as err:
             rl.preset("picid", reset_trigger=bad)
         assert err.value.field == "reset_trigger"
-    a = make_trigger(control.tf([2, 4], [2, 20]))
-    b = make_trigger(([1, 2], [1, 10]))
-    c = make_trigger({"num": [1, 2], "den": [1, 10]})
-    assert a.key == b.key == c.key == ("trigger", (1.0, 2.0), (1.0, 10.0))
+    keys = [
+        t.key if t is not None else None
+        for t in (
+            make_trigger(control.tf([2, 4], [2, 20])),
+            make_trigger(([1, 2], [1, 10])),
+            make_trigger({"num": [1, 2], "den": [1, 10]}),
+        )
+    ]
+    assert keys == [("trigger", (1.0, 2.0), (1.0, 10.0))] * 3
     # a common factor cancels: the realisation is minimal
-    assert make_trigger(([1, 3, 2], [1, 11, 10])).n_states == 1
+    minimal = make_trigger(([1, 3, 2], [1, 11, 10]))
+    assert minimal is not None and minimal.n_states == 1
 
 
 def test_the_trigger_is_part_of_the_system():
@@ -224,8 +230,9 @@ def test_min_reset_interval_suppresses_resets_closer_than_it():
     assert np.diff(held).min() >= hold  # ... the hold-off does not
     # the rule replayed: a sign change resets if at least `hold` samples passed since the last reset
     sign_changes = np.flatnonzero((e[1:] * e[:-1] < 0) | ((e[1:] == 0) & (e[:-1] != 0))) + 1
-    expect, last = [], -(10**9)
-    for s in sign_changes:
+    expect: list[int] = []
+    last = -(10**9)
+    for s in sign_changes.tolist():
         if s - last >= hold:
             expect.append(s)
             last = s
