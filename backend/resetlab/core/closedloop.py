@@ -40,7 +40,7 @@ from .simulate import FS_HZ
 
 ASSUMPTION = (
     "HOSIDF closed-loop approximation: the reset instants are those of a pure sine error (two resets "
-    "per period at the zero crossings of the first harmonic of e)"
+    "per period at the zero crossings of the first harmonic of e, or of e_s = C_s e with a reset trigger)"
 )
 
 
