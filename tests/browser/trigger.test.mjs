@@ -57,7 +57,7 @@ describe("reset trigger", () => {
       assert.ok(byId.cglp_pi2d.reset_trigger, "every reset controller gets it");
       assert.equal(byId.pid.reset_trigger, undefined, "a linear controller has nothing to trigger");
       assert.equal(byId.pi2d.reset_trigger, undefined);
-      if (!process.env.SKIP_DF) assert.ok(!(await chartPixels(page, "bode-phase")).equals(phaseBefore), "the DF phase plot changed");
+      assert.ok(!(await chartPixels(page, "bode-phase")).equals(phaseBefore), "the DF phase plot changed");
       assert.equal(await page.locator("[data-handle=trigger_corner]").isVisible(), true);
       assert.match(await page.locator("[data-trigger-summary]").innerText(), /lead C_s, corner 50 Hz/);
 
