@@ -54,11 +54,18 @@ def test_the_proposal_restores_two_resets_per_period_and_lowers_the_peak(proposa
     assert "the simulated loop resets twice per period at every reported frequency" in p.note
 
 
-def test_the_proposal_is_the_restoring_candidate_with_the_smallest_phase_change(proposal):
+def test_the_proposal_is_the_middle_of_the_restoring_candidates_with_the_smallest_phase_change(proposal):
+    """On PI(CI)D every lag from 0.05 Hz to 2.07 Hz restores two resets and shifts the DF phase at ω_c by -2.26° to
+    -2.45°: all within the tolerance, so the middle corner (0.279 Hz), not the nearly-integrating 0.05 Hz."""
     restoring = [c for c in proposal.searched if c.excess_resets == 0]
-    assert restoring and min(abs(c.df_phase_change_deg) for c in restoring) == abs(proposal.df_phase_change_deg)
-    chosen = [c for c in restoring if (c.kind, c.corner_hz) == (proposal.kind, proposal.corner_hz)]
-    assert len(chosen) == 1 and chosen[0].num == proposal.num
+    assert {c.kind for c in restoring} == {"lag"} and len(restoring) == 14
+    corners = sorted(c.corner_hz for c in restoring)
+    assert corners[0] == pytest.approx(0.05) and corners[-1] == pytest.approx(2.07, rel=1e-3)
+    smallest = min(abs(c.df_phase_change_deg) for c in restoring)
+    assert smallest == pytest.approx(2.26, abs=0.01)
+    assert abs(proposal.df_phase_change_deg) <= smallest + td.PHASE_TOLERANCE_DEG
+    assert proposal.kind == "lag" and proposal.corner_hz == pytest.approx(corners[6]) == pytest.approx(0.279, rel=1e-3)
+    assert td.choose(restoring) is next(c for c in restoring if c.corner_hz == proposal.corner_hz)
 
 
 def test_no_lead_restores_two_resets_on_picid_and_the_note_says_so():

@@ -21,8 +21,9 @@ The rule: on a log grid of corners (CORNERS_PER_DECADE per decade from the band'
 edge × 100) the cheap closed-loop prediction (the triggered controller's HOSIDF, its closed-loop harmonics E_n,
 C_s applied to each, zero crossings of e_s per period: :func:`.closedloop.resets_per_period`) is evaluated on
 SEARCH_POINTS log-spaced frequencies of the band; a candidate restores the assumption where every one of them
-counts two. Of those, the one with the smallest |change of the DF phase at ω_c| is proposed; when none does, the
-one with the fewest excess resets (then the smallest phase change), and the answer says so. The proposal is then
+counts two. Of those, the one with the smallest |change of the DF phase at ω_c| is proposed (changes within
+PHASE_TOLERANCE_DEG of it count as equal: of those the middle corner, :func:`choose`); when none does, the one with
+the fewest excess resets (then the smallest phase change), and the answer says so. The proposal is then
 verified by the simulated closed-loop check (periodic steady state of the sampled loop, :func:`.closedloop.
 check_many`) on REPORT_POINTS of the band's frequencies, without and with the trigger.
 
@@ -56,6 +57,8 @@ REPORT_POINTS = 6
 BAND_LIMITS_HZ = (0.1, 2000.0)
 """the band must lie in the closed-loop check's frequency range"""
 MAX_BAND_DECADES = 2.0
+PHASE_TOLERANCE_DEG = 0.5
+"""DF phase changes at ω_c within this of the smallest count as equal (see :func:`choose`)"""
 
 
 def trigger_tf(kind: str, corner_hz: float) -> tuple[list[float], list[float]]:
@@ -150,6 +153,20 @@ class TriggerProposal:
     searched: list[Candidate] = field(default_factory=list)
 
 
+def choose(pool: list[Candidate]) -> Candidate:
+    """The fewest excess resets, then the smallest |DF phase change| at ω_c; candidates within
+    PHASE_TOLERANCE_DEG of that change count as equal, and of those the middle corner of the kind's run (the grid is
+    sorted), the farthest from where the count or the phase changes: a corner at the run's edge (a lag nearly an
+    integrator, with a time constant of seconds, or a corner next to one that adds resets) is the least robust."""
+    fewest = min(c.excess_resets for c in pool)
+    pool = [c for c in pool if c.excess_resets == fewest]
+    smallest = min(abs(c.df_phase_change_deg) for c in pool)
+    best = min(pool, key=lambda c: abs(c.df_phase_change_deg))
+    near = [c for c in pool if c.kind == best.kind and abs(c.df_phase_change_deg) <= smallest + PHASE_TOLERANCE_DEG]
+    near.sort(key=lambda c: c.corner_hz)
+    return near[(len(near) - 1) // 2]
+
+
 def corner_grid_hz(band_hz: tuple[float, float]) -> np.ndarray:
     lo, hi = band_hz
     decades = np.log10(hi * 100) - np.log10(lo / 100)
@@ -229,8 +246,7 @@ def propose(
         raise ResetLabError(f"{controller.name} has no reset: a reset trigger does nothing", "controller")
     found = candidates(controller, plant, band, kind, harmonics, target)
     restoring = [c for c in found if c.excess_resets == 0]
-    pool = restoring or found
-    best = min(pool, key=lambda c: (c.excess_resets, abs(c.df_phase_change_deg)))
+    best = choose(restoring or found)
     f = report_freqs_hz(band)
     before = predict(controller, plant, f, harmonics=harmonics, target=target)
     after = predict(controller, plant, f, best.num, best.den, harmonics, target)
@@ -264,8 +280,8 @@ def propose(
         note = (
             f"a first-order {best.kind} with its corner at {best.corner_hz:.3g} Hz makes the predicted e_s cross zero "
             f"twice per period at every one of {SEARCH_POINTS} frequencies from {lo:g} Hz to {hi:g} Hz, shifting "
-            f"the DF phase at ω_c by {best.df_phase_change_deg:+.2f}° (the smallest change of the {len(restoring)} "
-            f"of {len(found)} candidates that do)"
+            f"the DF phase at ω_c by {best.df_phase_change_deg:+.2f}° (within {PHASE_TOLERANCE_DEG:g}° of the smallest "
+            f"change of the {len(restoring)} of {len(found)} candidates that do)"
         )
     else:
         searched = " or ".join(KINDS if kind == "auto" else (kind,))
