@@ -81,7 +81,9 @@ export const triggered = (trigger: TriggerState, id: string, resetIds: ReadonlyS
 export function describeTrigger(trigger: TriggerState): string {
   const parts: string[] = [];
   if (trigger.kind !== "none") parts.push(`${trigger.kind} C_s, corner ${Number(trigger.cornerHz.toPrecision(4))} Hz`);
-  if (trigger.minResetIntervalS > 0) parts.push(`≥ ${Number((trigger.minResetIntervalS * 1e3).toPrecision(4))} ms between resets`);
+  if (trigger.minResetIntervalS > 0) {
+    parts.push(`≥ ${Number((trigger.minResetIntervalS * 1e3).toPrecision(4))} ms between resets (every reset controller)`);
+  }
   return parts.length ? parts.join(", ") : "reset at e = 0";
 }
 

@@ -40,7 +40,7 @@ describe("the trigger filter C_s", () => {
     expect(triggerFor(trigger, "c_lpf", reset)).toBeNull();
     expect(triggerFor(trigger, "pid", reset)).toBeNull();
     expect(triggerFor(trigger, "pi2d", reset)).toBeNull();
-    expect(describeTrigger({ ...trigger, minResetIntervalS: 0.002 })).toBe("lag C_s, corner 10 Hz, ≥ 2 ms between resets");
+    expect(describeTrigger({ ...trigger, minResetIntervalS: 0.002 })).toBe("lag C_s, corner 10 Hz, ≥ 2 ms between resets (every reset controller)");
     expect(describeTrigger(DEFAULT_TRIGGER)).toBe("reset at e = 0");
   });
 

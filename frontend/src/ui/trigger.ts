@@ -246,7 +246,7 @@ export class TriggerPanel {
     }
     for (const [id, box] of this.applies) {
       setProp(box, "checked", !trigger.exclude.includes(id));
-      setProp(box, "disabled", off && trigger.minResetIntervalS === 0);
+      setProp(box, "disabled", off); // the interval is the simulations' own: it applies to every reset controller
     }
     const tf = triggerTf(trigger.kind, trigger.cornerHz);
     let text = describeTrigger(trigger);
