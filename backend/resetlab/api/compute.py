@@ -364,10 +364,10 @@ class Computations:
         plant = model_plant(req.plant, "the stability test needs a model (state space) of the plant")
         extra = plant_states(plant) + (req.pade_order if plant.delay_s > 0 else 0)
         admit(
-        cost.stability(
-            [cost.controller_states(controller(s, i).system) + extra for i, s in enumerate(req.controllers)]
+            cost.stability(
+                [cost.controller_states(controller(s, i).system) + extra for i, s in enumerate(req.controllers)]
+            )
         )
-    )
         results = []
         for i, spec in enumerate(req.controllers):
             cancel.check()

@@ -4,9 +4,9 @@ A controller is a tree of blocks: LTI leaves (python-control transfer functions 
 ``series`` and ``parallel`` composites, and a reset mark (gamma, 0 = full reset) on any block.
 :meth:`Block.compile` flattens the tree into :class:`ResetStateSpace` ``(A, B, C, D, reset)`` with
 ``reset[i]`` = ``None`` for a linear state or gamma for a state that jumps ``x_i <- gamma x_i`` when
-the controller input e crosses zero. The composition is written out explicitly (rather than with
-``control.series``) because the state order must follow the blocks so that reset marks land on
-the right states.
+the controller input e crosses zero (a shaped reset: when e_s = C_s e does, ``ResetStateSpace.trigger``).
+The composition is written out explicitly (rather than with ``control.series``) because the state order
+must follow the blocks so that reset marks land on the right states.
 """
 
 from __future__ import annotations
@@ -39,7 +39,8 @@ def _check_gamma(gamma: Reset, where: str) -> Reset:
 
 @dataclass(frozen=True, eq=False)
 class ResetStateSpace:
-    """Reset controller ``x' = A x + B e``, ``x+ = A_R x`` at ``e = 0``, ``u = C x + D e`` (paper eq. 1).
+    """Reset controller ``x' = A x + B e``, ``x+ = A_R x`` at ``e = 0`` (``e_s = 0`` with a trigger filter),
+    ``u = C x + D e`` (paper eq. 1).
 
     ``reset`` holds one entry per state: ``None`` (linear) or gamma, so ``A_R = diag(1 or gamma)``.
     A, B, C and D are private read-only copies (an in-place edit raises): a system does not change, so what is derived
