@@ -302,3 +302,26 @@ def test_stability_with_a_gain_trigger_is_the_untriggered_test():
     cert, plain = rl.h_beta(c, stage), rl.h_beta(rl.preset("picid"), stage)
     assert cert.verdict == plain.verdict and cert.base_linear_stable == plain.base_linear_stable
     assert "e_s = C_s e" in cert.assumptions[0]
+
+
+@pytest.mark.parametrize("preset_id", ["c_ibhpf", "cglp_pi2d"])
+def test_a_unit_trigger_runs_the_triggered_path_to_the_same_digits(preset_id):
+    # e_s = 1·e + 0·x is e exactly: the kernel's and the hidden-state replay's triggered path decide as e does
+    sc = rl.Scenario("sine", freq_hz=5.0, duration_s=0.3)
+    plain, unit = rl.simulate(
+        [rl.preset(preset_id), rl.preset(preset_id, reset_trigger=rl.tf([1.0], [1.0]))], scenario=sc, max_points=None
+    )
+    assert discretise_controller(rl.preset(preset_id, reset_trigger=rl.tf([1.0], [1.0])).system, FS).Ct is not None
+    np.testing.assert_array_equal(plain.e, unit.e)
+    np.testing.assert_array_equal(plain.u, unit.u)
+    assert plain.metrics == unit.metrics and plain.metrics["resets"] > 0
+
+
+def test_trigger_states_count_as_controller_states():
+    from resetlab.core import cost
+
+    lowpass = rl.tf([(W * 15) ** 2], [1, 1.4 * W * 15, (W * 15) ** 2])
+    plain, shaped_c = rl.preset("picid"), rl.preset("picid", reset_trigger=lowpass)
+    assert cost.controller_states(plain.system) == plain.system.n_states
+    assert cost.controller_states(shaped_c.system) == plain.system.n_states + 2 == shaped_c.system.n_states + 2
+    assert cost.trigger_states(shaped_c.system) == 2 and cost.trigger_states(plain.system) == 0
