@@ -43,11 +43,11 @@ def main() -> None:
     t = time.perf_counter()
     trigger_design.propose(plain, plant, BAND_HZ)
     t_again = time.perf_counter() - t
-    print(f"proposal for {BAND_HZ[0]:g}-{BAND_HZ[1]:g} Hz: {proposal.kind}, corner {proposal.corner_hz:.4g} Hz, ")
-    print(f"  num {proposal.num}, den {proposal.den}")
-    print(f"  restores two resets (prediction): {proposal.restores_two_resets}; ΔDF phase at ω_c ")
-    print(f"  {proposal.df_phase_change_deg:+.2f}°; {proposal.candidates} candidates; {t_propose:.2f} s (first call, ")
-    print(f"  with compilation), {t_again:.2f} s (again)")
+    print(f"proposal for {BAND_HZ[0]:g}-{BAND_HZ[1]:g} Hz: {proposal.kind}, corner {proposal.corner_hz:.4g} Hz")
+    print(f"  C_s = {proposal.num} / {proposal.den}")
+    print(f"  restores two resets by the prediction: {proposal.restores_two_resets}")
+    print(f"  DF phase change at w_c: {proposal.df_phase_change_deg:+.2f} deg; {proposal.candidates} candidates")
+    print(f"  time: {t_propose:.2f} s (first call, compilation included), {t_again:.2f} s (again)")
     print(f"  note: {proposal.note}")
 
     shaped = trigger_design.with_trigger(plain, proposal.num, proposal.den)
