@@ -106,7 +106,7 @@ class App {
         this.busy.task("trigger", false);
       }
     });
-    sections.design.after(this.triggerPanel.section);
+    sections.export.after(this.triggerPanel.section); // last: the panels above keep their places
     new BodeHandles(charts.magnitude, store, spec, [this.triggerPanel.handle()]);
     for (const chart of Object.values(charts)) trace.overlays[chart.options.key] = chart.overlay.counts;
 
