@@ -91,3 +91,10 @@ def test_check_stability_and_export_take_the_trigger(client):
     body = {"controller": {"preset": "picid", "reset_trigger": LOWPASS}, "name": "ctl", "min_reset_interval_s": 1e-3}
     files = client.post("/api/export", json=body).json()["files"]
     assert "CT[" in files["ctl.c"] and "#define CTL_HOLD_SAMPLES 10" in files["ctl.h"]
+
+
+def test_reset_trigger_is_not_a_preset_parameter(client, assert_refused):
+    body = {"controllers": [{"preset": "picid", "params": {"reset_trigger": 1.0}}], "freq_hz": [10.0]}
+    assert_refused(
+        client.post("/api/analyze", json=body), ["body", "controllers", 0, "params", "reset_trigger"], "unknown"
+    )

@@ -170,6 +170,11 @@ class ControllerSpec(Strict):
         try:
             if self.preset is not None:
                 params = dict(self.params or {})
+                if "reset_trigger" in params:  # a field of the controller, not a preset parameter
+                    raise ResetLabError(
+                        "unknown parameter 'reset_trigger': the trigger filter is the controller's field reset_trigger",
+                        "params.reset_trigger",
+                    )
                 if self.normalize is not None:
                     params["normalize"] = self.normalize
                 if self.w_c_rad_s is not None:
