@@ -98,3 +98,28 @@ def test_reset_trigger_is_not_a_preset_parameter(client, assert_refused):
     assert_refused(
         client.post("/api/analyze", json=body), ["body", "controllers", 0, "params", "reset_trigger"], "unknown"
     )
+
+
+def test_the_live_socket_takes_the_trigger_and_the_interval(client):
+    import json
+
+    analyze = {
+        "controllers": [{"preset": "picid", "reset_trigger": LOWPASS}],
+        "grid": {"f_min_hz": 1.0, "f_max_hz": 1000.0, "points": 40},
+        "harmonics": 3,
+    }
+    simulate = {
+        "controllers": [{"preset": "picid", "reset_trigger": LOWPASS}],
+        "scenario": {"kind": "sine", "freq_hz": 20.0, "duration_s": 0.2},
+        "min_reset_interval_s": 0.01,
+        "max_points": 50,
+    }
+    with client.websocket_connect("/api/live") as ws:
+        for msg_id, (path, body) in enumerate([("analyze", analyze), ("simulate", simulate)]):
+            ws.send_text(json.dumps({"id": msg_id, "path": path, "body": body}))
+            reply = json.loads(ws.receive_text())
+            assert reply["status"] == 200 and reply["body"] == client.post(f"/api/{path}", json=body).json()
+        bad = analyze | {"controllers": [{"preset": "picid", "reset_trigger": {"num": [1.0], "den": [1.0, 0.0]}}]}
+        ws.send_text(json.dumps({"id": 9, "path": "analyze", "body": bad}))
+        reply = json.loads(ws.receive_text())
+        assert reply["status"] == 422 and reply["detail"][0]["loc"][-1] == "reset_trigger"
