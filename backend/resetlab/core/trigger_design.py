@@ -12,7 +12,7 @@ phase so that its crossings fall where the harmonics do not add new ones (a lead
 The price is a shift of the reset instants for a sine by ∠C_s(jω), which changes the DF: the helper keeps that
 change small at the crossover ω_c, where the phase margin is made.
 
-The two families searched (unity DC gain, one corner f_c each, ω_z = 2π f_c)::
+The two families searched (unity DC gain, one corner f_z each, ω_z = 2π f_z)::
 
     lead:  C_s(s) = (s/ω_z + 1) / (s/(N ω_z) + 1),  N = LEAD_RATIO   (phase lead up to asin((N-1)/(N+1)))
     lag:   C_s(s) = 1 / (s/ω_z + 1)
@@ -30,7 +30,8 @@ check_many`) on REPORT_POINTS of the band's frequencies, without and with the tr
 References
 ----------
 .. [Zhang2024] X. Zhang, S. H. HosseinNia, "Shaped reset control" papers, arXiv 2412.00502 and 2412.13086, 2024;
-   public MATLAB code XZ-TUD/Phase_Lead_Shaped_Reset_Control (lead shaping filters (s/ω_l + 1)/(s/ω_h + 1)).
+   public MATLAB code XZ-TUD/Phase_Lead_Shaped_Reset_Control (shaping filters: a lead (s/ω_l + 1)/(s/ω_h + 1),
+   there with further low-pass poles).
 """
 
 from __future__ import annotations
