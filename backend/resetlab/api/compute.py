@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import orjson
 
-from ..core import cancel, closedloop, cost, steadystate
+from ..core import cancel, closedloop, cost, steadystate, trigger_design
 from ..core.analysis import PARTS
 from ..core.analysis import analyze as core_analyze
 from ..core.cache import LRU
@@ -42,6 +42,7 @@ from .schemas import (
     SimulateRequest,
     StabilityRequest,
     TableRequest,
+    TriggerDesignRequest,
     TuneRequest,
 )
 from .serialize import (
@@ -53,6 +54,7 @@ from .serialize import (
     flist,
     simulation_json,
     table_json,
+    trigger_design_json,
 )
 from .workers import AnalysisWorkers, run_task
 
@@ -171,12 +173,13 @@ def _shape(c: Controller) -> cost.SystemShape:
         split = linear_tail_split(sys)
     except ResetLabError:  # refused where it is analysed, with its location
         split = None
+    extra = cost.trigger_states(sys)  # a shaped reset's trigger filter: a rational function per frequency
     if split is None:
-        return cost.system_shape(sys.A)
+        return cost.system_shape(sys.A, extra) if extra else cost.system_shape(sys.A)
     head = split[0]
     if head is None:
-        return cost.system_shape(np.zeros((0, 0)), sys.n_states)
-    return cost.system_shape(head.A, sys.n_states - head.n_states)
+        return cost.system_shape(np.zeros((0, 0)), sys.n_states + extra)
+    return cost.system_shape(head.A, sys.n_states - head.n_states + extra)
 
 
 def analyze_cost(req: AnalyzeRequest) -> cost.Cost:
@@ -191,7 +194,7 @@ def simulate_cost(req: SimulateRequest, plant: Plant) -> cost.Cost:
     duration = req.scenario.duration_s
     if duration is None:
         duration = 0.1 if req.scenario.kind == "step" else 60.0
-    states = [controller(spec, i).system.n_states for i, spec in enumerate(req.controllers)]
+    states = [cost.controller_states(controller(spec, i).system) for i, spec in enumerate(req.controllers)]
     samples = round(duration * req.fs_hz)
     return cost.simulate(states, plant_states(plant), samples, req.max_points, req.signals, req.fs_hz)
 
@@ -215,7 +218,7 @@ def check_cost(req: ClosedLoopCheckRequest, plant: Plant, ctls: list[Controller]
     # a slow controller's lanes step by whole periods of at least a drift window
     periods = [steadystate.discrete_period(float(f), FS_HZ)[0] for f in req.freq_hz]
     steps = [n * -(-steadystate.DRIFT_WINDOW // n) for n in periods]
-    states = [s.n_states for s in systems]
+    states = [cost.controller_states(s) for s in systems]
     return cost.closed_loop_check(states, plant_states(plant), lane_samples, long_phase, req.harmonics, steps)
 
 
@@ -313,6 +316,7 @@ class Computations:
                 noise_seed=req.noise_seed,
                 max_points=req.max_points,
                 signals=req.signals,
+                min_reset_interval_s=req.min_reset_interval_s,
             )
         except ResetLabError as exc:
             raise domain((), exc) from None
@@ -347,7 +351,9 @@ class Computations:
                 raise domain(("controllers", i), exc) from None
         admit(check_cost(req, plant, ctls), "freq_hz")
         try:
-            points = closedloop.check_many(ctls, plant, req.freq_hz, req.harmonics, req.target)
+            points = closedloop.check_many(
+                ctls, plant, req.freq_hz, req.harmonics, req.target, min_reset_interval_s=req.min_reset_interval_s
+            )
         except ResetLabError as exc:
             raise domain((), exc) from None
         results = [
@@ -366,19 +372,26 @@ class Computations:
             raise domain((), exc) from None
         return design_json(d)
 
+    def design_trigger(self, req: TriggerDesignRequest) -> JSONDict:
+        return design_trigger(req)
+
     def export(self, req: ExportRequest) -> Exported:
         admit(cost.fixed("an export"))
         plant = req.plant.to_core()
         c = controller(req.controller, 0)
         try:
-            return export_controller(c, plant, req.fs_hz, req.name)
+            return export_controller(c, plant, req.fs_hz, req.name, req.min_reset_interval_s)
         except ResetLabError as exc:
             raise domain(("controller",), exc) from None
 
     def stability(self, req: StabilityRequest) -> JSONDict:
         plant = model_plant(req.plant, "the stability test needs a model (state space) of the plant")
         extra = plant_states(plant) + (req.pade_order if plant.delay_s > 0 else 0)
-        admit(cost.stability([controller(s, i).system.n_states + extra for i, s in enumerate(req.controllers)]))
+        admit(
+            cost.stability(
+                [cost.controller_states(controller(s, i).system) + extra for i, s in enumerate(req.controllers)]
+            )
+        )
         results = []
         for i, spec in enumerate(req.controllers):
             cancel.check()
@@ -389,3 +402,35 @@ class Computations:
                 raise domain(("controllers", i), exc) from None
             results.append({"id": c.id, "name": c.name} | vars(cert))
         return {"results": results}
+
+
+def design_trigger(req: TriggerDesignRequest) -> JSONDict:
+    """The reset-trigger design helper (:func:`.trigger_design.propose`), bounded by the cost model."""
+    plant = model_plant(req.plant, "the design helper simulates the loop")
+    try:
+        band = trigger_design.check_band(req.band_hz)
+    except ResetLabError as exc:
+        raise FieldError(("body", "band_hz"), str(exc)) from None
+    c = controller(req.controller, 0)
+    try:
+        scaled_system(c, plant)
+    except ResetLabError as exc:
+        raise domain(("controller",), exc) from None
+    # each candidate: the closed-loop prediction of the controller with its first-order trigger (one state more)
+    shape = _shape(c)
+    shape = cost.SystemShape(shape.states + 1, shape.cluster, shape.tail)
+    plant_coeffs = len(req.plant.den or ()) if req.plant.kind == "tf" else 8
+    search = cost.analyze([shape], plant_coeffs, trigger_design.SEARCH_POINTS, req.harmonics, True, False)
+    report = [float(f) for f in trigger_design.report_freqs_hz(band)]
+    check_req = ClosedLoopCheckRequest(
+        plant=req.plant, controllers=[req.controller], freq_hz=report, harmonics=req.harmonics
+    )
+    admit(
+        cost.design_trigger(search, trigger_design.search_size(req.kind, band), check_cost(check_req, plant, [c, c])),
+        "band_hz",
+    )
+    try:
+        proposal = trigger_design.propose(c, plant, band, req.kind, req.min_reset_interval_s, req.harmonics, req.target)
+    except ResetLabError as exc:
+        raise domain((), exc) from None
+    return trigger_design_json(proposal, band, req.min_reset_interval_s)

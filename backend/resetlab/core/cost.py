@@ -18,6 +18,8 @@ measured time for a spread of requests), not fits of the mean: a request the mod
   :data:`.steadystate.LONG_BUDGET` operations;
 - table: 48 scenario lanes × duration × fs, twice with quantisation, and the flagged cells simulated again;
 - stability: one LMI per controller, its size that of the closed loop (controller + plant + Padé states);
+- a shaped reset's trigger filter: its states count as the controller's (:func:`controller_states`) in the
+  simulated loop and the LMI, and as tail states in the analysis (a rational function per frequency);
 - tuning: one evaluation (a margin scan and a simulation of ``duration_s``) must fit the budget: the job checks
   for cancellation and its time limit between evaluations.
 """
@@ -126,6 +128,18 @@ class SystemShape:
 
 
 _SHAPES = LRU(1024)
+
+
+def controller_states(system) -> int:
+    """The states a controller runs with: its own and its trigger filter's (a shaped reset, ``system.trigger``)."""
+    trigger = getattr(system, "trigger", None)
+    return int(system.n_states) + (trigger.n_states if trigger is not None else 0)
+
+
+def trigger_states(system) -> int:
+    """The trigger filter's states (0 without a shaped reset)."""
+    trigger = getattr(system, "trigger", None)
+    return trigger.n_states if trigger is not None else 0
 
 
 def system_shape(A: np.ndarray, tail: int = 0) -> SystemShape:
@@ -326,3 +340,13 @@ def tune_evaluation(controller_states: int, plant_states: int, samples: int, sha
     sim = simulate([controller_states], plant_states, samples, 10, ())
     work = sim.work_s + T_MARGINS + MARGIN_EVALS * _size_cost(shape)
     return Cost(work, 0, sim.memory_bytes, f"one evaluation of {samples:,} samples", "a shorter duration_s")
+
+
+def design_trigger(search: Cost, candidates: int, check: Cost) -> Cost:
+    """The reset-trigger design helper: the closed-loop prediction of each of ``candidates`` triggers (``search``:
+    one of them, an analysis with closed loop on the band's search frequencies) and the simulated check of the
+    controller without and with the proposal (``check``)."""
+    work = T_REQUEST + candidates * search.work_s + check.work_s
+    memory = max(search.memory_bytes, check.memory_bytes)
+    shape = f"{candidates} candidate triggers × ({search.shape}), then {check.shape}"
+    return Cost(work, 20_000, memory, shape, "fewer harmonics, a narrower band_hz or one kind (lead or lag)")

@@ -129,17 +129,20 @@ export class Session {
     const commit = parts.size === 0;
     this.dragging = change.live;
     if (!change.live && parts.has("visible") && this.closedLoopAnalysis) this.wantSweeps(design);
-    if (commit || parts.has("params") || parts.has("plant") || parts.has("harmonicN")) {
+    if (commit || parts.has("params") || parts.has("plant") || parts.has("harmonicN") || parts.has("trigger")) {
       this.requestAnalysis(design, change.revision, change.live);
     }
     if (parts.has("plant")) this.checkTimeDomain(design);
-    if (!change.live && (commit || parts.has("params") || parts.has("plant"))) this.stability.request(design);
-    else if (change.live && parts.has("params")) this.stability.markStale(design);
+    const designChanged = parts.has("params") || parts.has("trigger");
+    if (!change.live && (commit || designChanged || parts.has("plant"))) this.stability.request(design);
+    else if (change.live && designChanged) this.stability.markStale(design);
     // Time plots follow the analysis; without a parameter change (scenario edit, end of a drag) they are
     // requested now, for the analysis already drawn, if it describes the current design.
     const analysisCurrent = this.latestAnalysis !== null &&
       JSON.stringify(this.latestAnalysis.request) === JSON.stringify(analyzeRequest(this.controllerIds, design));
-    if (analysisCurrent && (commit || parts.has("scenario"))) this.requestTime(change.revision);
+    // (the trigger's minimum reset interval enters the simulations only: the analysis stays current)
+    if (analysisCurrent && (commit || parts.has("scenario") || parts.has("trigger"))) this.requestTime(change.revision);
+    if (analysisCurrent && !change.live && parts.has("trigger") && this.closedLoopAnalysis) this.wantSweeps(design);
     this.holdSweeps(); // after the requests above: they hold it
   }
 
