@@ -52,7 +52,7 @@ def test_identical_analyses_are_answered_from_memory(new_client):
 def test_the_caches_share_one_byte_budget():
     from resetlab.api import compute
     from resetlab.api.middleware import ResponseCache
-    from resetlab.core import describing, simulate
+    from resetlab.core import describing, hidden
     from resetlab.core.cache import CACHE_BYTES
 
     caches = [
@@ -61,6 +61,6 @@ def test_the_caches_share_one_byte_budget():
         compute._CONTROLLERS,
         describing._DECOMPOSITIONS_BY_CONTENT,
         describing._RESPONSES_BY_CONTENT,
-        simulate._HIDDEN_BASES,
+        hidden._HIDDEN_BASES,
     ]
     assert sum(c.max_bytes for c in caches) == CACHE_BYTES

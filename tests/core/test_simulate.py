@@ -190,7 +190,7 @@ def test_simulate_counts_duration_times_rate_times_controllers(stage):
 def test_hidden_state_detector_on_a_controller_built_to_drift_and_not_on_pid(stage):
     from resetlab.core.blocks import gain, parallel, series, tf
     from resetlab.core.controller import Controller
-    from resetlab.core.simulate import unobservable_basis
+    from resetlab.core.hidden import unobservable_basis
 
     p = resetlab.PARAMS
     w2, wb = p["w_i2_rad_s"].value, 2 * np.pi * 0.01
