@@ -1,4 +1,5 @@
-"""Command line: ``resetlab serve`` | ``resetlab margins`` | ``resetlab table [--csv] [--bandpass-realisation R]``."""
+"""Command line: ``resetlab serve`` | ``resetlab margins`` | ``resetlab table [--csv] [--bandpass-realisation R]`` |
+``resetlab sweep --preset P --param NAME=MIN:MAX:POINTS[:log] [--metric M] [--csv]``."""
 
 from __future__ import annotations
 
@@ -98,6 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         metavar="URL",
         help="a web origin (http://host:port) besides the server's own whose pages may use /api/live (repeatable)",
     )
+    sp.add_argument("--dask-scheduler", metavar="ADDRESS", help="run sweeps on this Dask scheduler (tcp://host:8786)")
     tp = sub.add_parser("table", help="the paper's Table 1 side by side with the simulated vibration matrix")
     tp.add_argument("--csv", action="store_true", help="CSV instead of markdown")
     tp.add_argument("--quantization-um", type=float, default=0.0, help="encoder step (the paper's is 0.1 µm)")
@@ -108,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         default=BANDPASS_REALISATION_DEFAULT,
         help=f"states of the band-pass factor (default {BANDPASS_REALISATION_DEFAULT}; README 'Model vs measurement')",
     )
+    _sweep_parser(sub)
     args = parser.parse_args(argv)
     if args.command in (None, "margins"):
         print(margins_table())
@@ -127,7 +130,11 @@ def main(argv: list[str] | None = None) -> int:
             flush=True,
         )
         # the API only reads the view's attributes, which BackgroundStageView has as properties
-        app = create_app(stage_view=cast("StageView | None", view), allowed_origins=tuple(args.allow_origin))
+        app = create_app(
+            stage_view=cast("StageView | None", view),
+            allowed_origins=tuple(args.allow_origin),
+            dask_scheduler=args.dask_scheduler,
+        )
         # what is loaded by now lives as long as the server: frozen, full collections do not walk it (a pause
         # in the middle of a drag otherwise; bench/bench_gc.py measures it)
         gc.freeze()
@@ -151,8 +158,104 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(table_csv(cells) if args.csv else table_markdown(cells))
         return 0
+    if args.command == "sweep":
+        return _sweep(args, parser)
     parser.error(f"unknown command {args.command}")
     return 2
+
+
+SWEEP_METRICS = "pm_deg, crossover_hz, gm_db, peak_sensitivity_db, lead_deg_at_wc, stable, cl_peak_db, rms, max"
+
+
+def _sweep_parser(sub: Any) -> None:
+    from .core.params import PRESETS
+
+    wp = sub.add_parser("sweep", help="a preset's metrics over a grid of one or two parameters (a design map)")
+    wp.add_argument("--preset", choices=list(PRESETS), default="cglp_pi2d")
+    wp.add_argument(
+        "--param",
+        action="append",
+        required=True,
+        metavar="NAME=MIN:MAX:POINTS[:log]",
+        help="an axis (once or twice, the first is the rows); NAME=v1,v2,... lists values",
+    )
+    wp.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="another parameter's value")
+    wp.add_argument("--metric", action="append", metavar="M", help=f"repeatable (default pm_deg): {SWEEP_METRICS}")
+    wp.add_argument("--csv", action="store_true", help="one CSV row per cell instead of a table per metric")
+    wp.add_argument("--scenario", choices=["step", "sine", "noise"], help="the simulated scenario of rms and max")
+    wp.add_argument("--target", choices=["reference", "disturbance"], default="disturbance")
+    wp.add_argument("--freq-hz", type=float, default=10.0, help="the sine's frequency (also cl_peak_db's)")
+    wp.add_argument("--amplitude", type=float, default=1.0, help="the step's or sine's amplitude")
+    wp.add_argument("--duration-s", type=float, default=5.0, help="the scenario's length")
+    wp.add_argument("--workers", type=int, help="local pool processes (default: all cores)")
+    wp.add_argument("--dask-scheduler", metavar="ADDRESS", help="run on this Dask scheduler instead")
+
+
+def _sweep(args: Any, parser: argparse.ArgumentParser) -> int:
+    import math
+
+    from .core.errors import ResetLabError
+    from .core.simulate import Scenario
+    from .core.sweep import parse_axis, sweep
+
+    try:
+        grid = dict(parse_axis(text) for text in args.param)
+        if len(grid) != len(args.param):
+            raise ResetLabError("a parameter is on two axes", "param")
+        params: dict[str, Any] = {}
+        for text in args.set:
+            name, _, value = text.partition("=")
+            params[name] = value.lower() == "true" if name == "normalize" else float(value)
+        from .core.presets import preset
+
+        controller = preset(args.preset, **params)
+        scenario = None
+        if args.scenario:
+            scenario = Scenario(args.scenario, args.target, args.amplitude, args.freq_hz, duration_s=args.duration_s)
+        client = None
+        if args.dask_scheduler:
+            from .core.executors import connect
+
+            client = connect(args.dask_scheduler)
+        r = sweep(
+            controller,
+            grid,
+            args.metric or ["pm_deg"],
+            scenario=scenario,
+            client=client,
+            cl_freq_hz=args.freq_hz,
+            cl_target=args.target,
+            workers=args.workers,
+        )
+    except (ResetLabError, ValueError) as exc:
+        parser.error(str(exc))
+    names = list(r.axes)
+
+    def num(v: float) -> str:
+        return "" if math.isnan(v) else ("inf" if math.isinf(v) else f"{v:.6g}")
+
+    lines = []
+    if args.csv:
+        import itertools
+
+        lines.append(",".join([*names, *r.keys()]))
+        for idx in itertools.product(*(range(len(v)) for v in r.axes.values())):
+            axis_vals = [f"{r.axes[n][i]:.6g}" for n, i in zip(names, idx, strict=True)]
+            lines.append(",".join([*axis_vals, *(num(float(a[idx])) for a in r.values())]))
+    else:
+        for metric, a in r.items():
+            lines.append(
+                f"## {metric} ({args.preset}; rows {names[0]}" + (f", columns {names[1]})" if len(names) > 1 else ")")
+            )
+            cols = [f"{v:.4g}" for v in r.axes[names[1]]] if len(names) > 1 else [metric]
+            lines.append("| " + " | ".join([names[0], *cols]) + " |")
+            lines.append("|" + "---|" * (len(cols) + 1))
+            for i, v in enumerate(r.axes[names[0]]):
+                row = a[i] if a.ndim > 1 else a[i : i + 1]
+                lines.append("| " + " | ".join([f"{v:.4g}", *(num(float(x)) or "—" for x in row)]) + " |")
+            lines.append("")
+    print("\n".join(lines))
+    return 0
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ from .errors import FieldError, crashed, refused
 from .jobs import TuneJobs
 from .middleware import BodyLimit, ResponseCache, ServerTiming
 from .routes import ROUTERS
+from .sweeps import SweepJobs
 
 STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
 
@@ -26,9 +27,12 @@ def create_app(
     stage_view: StageView | None = None,
     tune_seconds: float = 300.0,
     allowed_origins: tuple[str, ...] = (),
+    dask_scheduler: str | None = None,
+    sweep_seconds: float = 600.0,
 ) -> FastAPI:
     """The app; ``stage_view`` is the running :class:`resetlab.viz.StageView` (3D view), if any; tuning jobs
-    stop after ``tune_seconds``; pages of ``allowed_origins`` may use /api/live besides the server's own."""
+    stop after ``tune_seconds``; pages of ``allowed_origins`` may use /api/live besides the server's own; sweeps run
+    on the Dask scheduler at ``dask_scheduler`` (else the local process pool) and stop after ``sweep_seconds``."""
     app = FastAPI(
         title="ResetLab",
         version=__version__,
@@ -38,6 +42,7 @@ def create_app(
     app.state.computations = Computations()
     app.state.jobs = TuneJobs(settings.tune_seconds)
     app.state.stage_view = stage_view
+    app.state.sweeps = SweepJobs(sweep_seconds, dask_scheduler)
 
     for exc in (FieldError, ResetLabError, RequestValidationError):
         app.add_exception_handler(exc, refused)

@@ -15,6 +15,7 @@ from starlette.requests import HTTPConnection
 from ..core.plants import Plant
 from .compute import Computations
 from .jobs import TuneJobs
+from .sweeps import SweepJobs
 
 
 class StageView(Protocol):
@@ -69,3 +70,10 @@ SettingsDep = Annotated[Settings, Depends(settings)]
 ComputationsDep = Annotated[Computations, Depends(computations)]
 JobsDep = Annotated[TuneJobs, Depends(jobs)]
 StageViewDep = Annotated[StageView | None, Depends(stage_view)]
+
+
+async def sweeps(conn: HTTPConnection) -> SweepJobs:
+    return conn.app.state.sweeps
+
+
+SweepsDep = Annotated[SweepJobs, Depends(sweeps)]

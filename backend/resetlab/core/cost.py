@@ -326,3 +326,58 @@ def tune_evaluation(controller_states: int, plant_states: int, samples: int, sha
     sim = simulate([controller_states], plant_states, samples, 10, ())
     work = sim.work_s + T_MARGINS + MARGIN_EVALS * _size_cost(shape)
     return Cost(work, 0, sim.memory_bytes, f"one evaluation of {samples:,} samples", "a shorter duration_s")
+
+
+# --------------------------------------------------------------------------------------------
+# Sweeps (design maps): background jobs on a process pool or a Dask cluster, so their budget is per worker slot
+
+SWEEP_BUDGET_S = 120.0
+"""estimated seconds of a sweep's work per worker slot (a process of the local pool, a thread of a Dask worker)"""
+T_SWEEP_CELL = 1e-2  # per cell: the preset's compile and its frequency metrics (measured ≤ 6 ms, bench_sweep.py)
+T_SWEEP_BUILD = 3e-3  # per cell of a sweep without frequency metrics: the compile alone
+
+
+def sweep(
+    cells: int,
+    metrics: int,
+    frequency: bool,
+    controller_states: int,
+    plant_states: int,
+    sim_samples: int,
+    check_samples: int,
+    long_phase_chunks: int,
+    slots: int,
+) -> Cost:
+    """A sweep of ``cells`` designs: per cell its compile and frequency metrics (``frequency``), a simulation of
+    ``sim_samples`` samples (rms, max) and a steady-state check of at most ``check_samples`` samples in its first
+    settling cap (cl_peak_db); ``long_phase_chunks`` chunks of a slow-settling preset each add the check's long
+    phase. ``slots``: the executor's worker slots, which scale the budget (:func:`check_sweep`)."""
+    from .steadystate import CHUNK, LONG_BUDGET
+
+    ops = _lane_ops(controller_states, plant_states)
+    work = T_REQUEST + cells * (T_SWEEP_CELL if frequency else T_SWEEP_BUILD)
+    if sim_samples:
+        work += cells * (T_CONTROLLER + sim_samples * (2 * ops * T_LANE_SAMPLE_OP + T_SAMPLE))
+    if check_samples:
+        per_sample = ops * T_LANE_SAMPLE_OP + T_CHECK_SAMPLE + T_CHUNK_LANE / CHUNK
+        work += cells * (T_CHECK_LANE + check_samples * per_sample) + long_phase_chunks * LONG_BUDGET * T_LONG_OP
+    answer = JSON_FLOAT_BYTES * cells * metrics + 2000
+    memory = ARRAY_BYTES_PER_FLOAT * cells * metrics + 8 * max(sim_samples, 10 * CHUNK) * 3 * min(cells, 100) * slots
+    shape = f"{cells:,} cells × {metrics} metric{'s' if metrics != 1 else ''}"
+    if sim_samples or check_samples:
+        shape += f" ({sim_samples + check_samples:,} simulated samples per cell)"
+    advice = "fewer grid points or metrics" + (", a shorter scenario" if sim_samples else "")
+    return Cost(work, answer, memory, shape, advice + ", or more workers (a Dask cluster)")
+
+
+def check_sweep(cost: Cost, slots: int, field: str | None = None) -> Cost:
+    """``cost`` if the sweep fits :data:`SWEEP_BUDGET_S` per slot on ``slots`` worker slots (and the answer and
+    memory budgets), else :class:`OverBudget` naming the limit and the estimate."""
+    limit = SWEEP_BUDGET_S * max(1, slots)
+    if cost.work_s > limit:
+        raise OverBudget(
+            f"estimated {cost.work_s:.3g} s of work exceeds the {limit:g} s a sweep may take on {slots} worker "
+            f"slot{'s' if slots != 1 else ''} ({SWEEP_BUDGET_S:g} s each): {cost.shape}; {cost.advice}",
+            field,
+        )
+    return check(Cost(0.0, cost.answer_bytes, cost.memory_bytes, cost.shape, cost.advice), field)

@@ -10,7 +10,8 @@ The metrics (:data:`METRICS`), per cell, the controller normalised on the plant 
 (presets normalise to 0 dB at ω_c by default):
 
 - ``pm_deg``, ``gm_db``, ``peak_sensitivity_db``: :func:`.loop.margins` of the DF loop (the smallest phase margin
-  over the gain crossovers, the smallest gain margin over the phase crossovers: ∞ without one, the peak of |S|);
+  over the gain crossovers; the smallest gain margin over the phase crossovers above the highest gain crossover, as
+  ``resetlab margins`` reports it: ∞ without one; the peak of |S|);
   ``crossover_hz``: the highest gain crossover (NaN without one);
 - ``lead_deg_at_wc``: the DF phase of the controller minus the phase of its base-linear system (the same
   controller with nothing reset) at its ``w_c_rad_s``: the phase the reset elements add there (for CgLp-PI²D the
@@ -47,7 +48,7 @@ TIME_METRICS = ("cl_peak_db", "rms", "max")
 METRICS: dict[str, str] = {
     "pm_deg": "phase margin (°), the smallest over the DF loop's gain crossovers",
     "crossover_hz": "the DF loop's highest gain crossover (Hz)",
-    "gm_db": "gain margin (dB), the smallest over the phase crossovers (∞ without one)",
+    "gm_db": "gain margin (dB), the smallest over the phase crossovers above the crossover (∞ without one)",
     "peak_sensitivity_db": "peak |S| = 1/|1 + L_1| (dB)",
     "lead_deg_at_wc": "DF phase minus base-linear phase at ω_c (°): the phase the reset adds",
     "stable": "1: base-linear closed loop stable and every phase margin positive; 0 otherwise",
@@ -189,8 +190,10 @@ def make_spec(
     elif isinstance(controller, Controller) and controller.id in PRESETS and controller.params:
         preset_id, params = controller.id, dict(controller.params)
     else:
-        raise ResetLabError("a sweep varies a preset's parameters: give a preset id or a controller made by "
-                            "resetlab.preset", "controller")
+        raise ResetLabError(
+            "a sweep varies a preset's parameters: give a preset id or a controller made by resetlab.preset",
+            "controller",
+        )
     if preset_id not in PRESETS:
         raise ResetLabError(f"unknown preset {preset_id!r}; known: {', '.join(PRESETS)}", "controller")
     metrics = tuple(metrics)
@@ -252,6 +255,15 @@ def _wrap_deg(x: float) -> float:
     return float((x + 180.0) % 360.0 - 180.0) if math.isfinite(x) else math.nan
 
 
+def gain_margin_above_db(m: Any) -> float:
+    """The smallest gain margin over the phase crossovers above the highest gain crossover (the margins table's):
+    ∞ without one, NaN without a gain crossover."""
+    if not m.crossovers:
+        return math.nan
+    top = max(x.freq_hz for x in m.crossovers)
+    return min((g.gain_margin_db for g in m.gain_margins if g.freq_hz > top), default=math.inf)
+
+
 def _frequency_metrics(spec: SweepSpec, c: Any, want: set[str]) -> dict[str, float]:
     from .describing import base_linear_w, hosidf_w
     from .loop import margins, scaled_system
@@ -264,8 +276,7 @@ def _frequency_metrics(spec: SweepSpec, c: Any, want: set[str]) -> dict[str, flo
     if "crossover_hz" in want:
         out["crossover_hz"] = max((x.freq_hz for x in m.crossovers), default=math.nan)
     if "gm_db" in want:
-        gm = m.gain_margin_db
-        out["gm_db"] = math.inf if gm is None else gm
+        out["gm_db"] = gain_margin_above_db(m)
     if "peak_sensitivity_db" in want:
         out["peak_sensitivity_db"] = m.peak_sensitivity_db
     if "lead_deg_at_wc" in want:

@@ -358,3 +358,32 @@ class VizRequest(Strict):
         max_length=32,
         description="preset parameters by name, as for a controller's `params`; null: the paper's defaults",
     )
+
+
+#: the metrics a sweep computes per cell (:data:`resetlab.core.sweep.METRICS`)
+SweepMetric = Literal[
+    "pm_deg", "crossover_hz", "gm_db", "peak_sensitivity_db", "lead_deg_at_wc", "stable", "cl_peak_db", "rms", "max"
+]
+
+
+class SweepRange(Strict):
+    """An axis as a range: ``points`` values from ``min`` to ``max``, evenly spaced or evenly in log10."""
+
+    min: Finite
+    max: Finite
+    points: int = Field(ge=1, le=100)
+    scale: Literal["linear", "log"] = "linear"
+
+
+class SweepRequest(Strict):
+    controller: ControllerSpec = Field(description="a preset (with its params): the axes override its parameters")
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    grid: dict[str, Annotated[list[Finite], Field(min_length=1, max_length=100)] | SweepRange] = Field(
+        min_length=1,
+        max_length=2,
+        description="one or two axes in order (the first is the rows): a parameter name → its values or a range",
+    )
+    metrics: list[SweepMetric] = Field(default=["pm_deg"], min_length=1, max_length=9)
+    scenario: ScenarioSpec | None = Field(default=None, description="the simulated scenario of `rms` and `max`")
+    cl_freq_hz: Finite = Field(default=10.0, ge=0.1, le=2000.0, description="the sine of `cl_peak_db` (Hz)")
+    cl_target: Literal["reference", "disturbance"] = "reference"

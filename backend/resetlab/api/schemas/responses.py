@@ -448,3 +448,36 @@ class VizState(Answer):
         default=None, description="the parameters the view animates; absent: the paper's defaults"
     )
     plant: str | None = Field(default=None, description="the plant the view simulates, in words")
+
+
+class SweepStarted(Answer):
+    job_id: str
+    poll: str = Field(description="the URL to poll: GET /api/sweep/{job_id}")
+    cells: int
+    estimated_work_s: float = Field(description="the cost model's estimate of the work (seconds on one core)")
+
+
+class SweepAxis(Answer):
+    name: str
+    values: list[float]
+
+
+class SweepStatus(Answer):
+    """A sweep job's state. ``result`` (once stopped: done, or cancelled with the cells computed so far): metric →
+    values nested by the axes (one axis: a list; two: a list of rows, one per value of the first axis); null where
+    a cell is undefined or not computed (``gm_db``: null also for ∞, no phase crossover above the crossover, see
+    ``infinite``)."""
+
+    status: Literal["running", "done", "cancelled", "error"]
+    progress: float
+    cells: int
+    cells_done: int
+    axes: list[SweepAxis]
+    metrics: list[str]
+    where: str = Field(description="what runs it: the local process pool or a Dask scheduler")
+    elapsed_s: float
+    result: dict[str, list[Num] | list[list[Num]]] | None
+    infinite: dict[str, list[list[int]]] | None = Field(
+        default=None, description="per metric, the cells (index per axis) whose value is +∞ (written null)"
+    )
+    error: JobError | None
