@@ -60,6 +60,7 @@ __all__ = [
     "ss_block",
     "stage_plant",
     "state_space",
+    "sweep",
     "tf",
     "tf_plant",
     "tune_cglp",

@@ -32,6 +32,8 @@ from .core.presets import preset as _preset
 from .core.simulate import Scenario, SimResult
 from .core.simulate import simulate as _simulate
 from .core.stability import h_beta
+from .core.sweep import SweepResult
+from .core.sweep import sweep as _sweep
 from .core.tuning import tune_cglp
 
 # one BLAS thread (see the package's __init__) also for a numpy imported before the package
@@ -96,3 +98,22 @@ def simulate(
     return _simulate(
         controllers, plant if plant is not None else stage_plant(), scenario or Scenario(), fs_hz=fs_hz, **kw
     )
+
+
+def sweep(
+    controller: Controller | str,
+    grid: dict[str, Sequence[float]],
+    metrics: Sequence[str] = ("pm_deg",),
+    plant: Plant | None = None,
+    scenario: Scenario | None = None,
+    client=None,
+    **kw,
+) -> SweepResult:
+    """A design map: metric → ndarray shaped by ``grid``'s axes (one or two parameter names → values, in order).
+
+    ``controller``: a preset id or a :func:`preset` controller (its parameters are the base the axes override).
+    Metrics: pm_deg, crossover_hz, gm_db, peak_sensitivity_db, lead_deg_at_wc, stable, cl_peak_db (at
+    ``cl_freq_hz``, on ``cl_target``), rms and max (of ``scenario``). Runs on a local process pool (``workers``,
+    default all cores) or on ``client``, a ``dask.distributed.Client``; ``progress`` and ``should_stop`` callbacks.
+    """
+    return _sweep(controller, grid, metrics, plant, scenario, client, **kw)

@@ -12,6 +12,7 @@ long as the interpreter (the first sweep pays their imports, about a second) and
 
 from __future__ import annotations
 
+import atexit
 import concurrent.futures as cf
 import multiprocessing
 import os
@@ -132,11 +133,11 @@ class LocalPool(Executor):
         for h in handles:
             h.cancel()
 
-    def shutdown(self) -> None:
+    def shutdown(self, wait: bool = False) -> None:
         with self._lock:
             pool, self._pool = self._pool, None
         if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
+            pool.shutdown(wait=wait, cancel_futures=True)
 
 
 class DaskExecutor(Executor):
@@ -182,6 +183,16 @@ def local_pool(workers: int | None = None, nice: int = 0) -> LocalPool:
         if pool is None:
             pool = _POOLS[(n, nice)] = LocalPool(n, nice)
         return pool
+
+
+@atexit.register
+def _shutdown_pools() -> None:
+    """Stop the pools' processes before the interpreter tears down the modules their executor's callbacks use."""
+    with _POOLS_LOCK:
+        pools = list(_POOLS.values())
+        _POOLS.clear()
+    for pool in pools:
+        pool.shutdown(wait=True)
 
 
 def executor_for(client: Any = None, workers: int | None = None) -> Executor:
