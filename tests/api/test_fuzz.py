@@ -16,10 +16,10 @@ from schemathesis.checks import (
 
 from resetlab.api import create_app
 
-# tuning jobs the fuzzer starts stop after 2 s instead of running on behind the rest of the suite
-APP = create_app(static_dir=None, tune_seconds=2.0)
+# tuning and sweep jobs the fuzzer starts stop after 2 s instead of running on behind the rest of the suite
+APP = create_app(static_dir=None, tune_seconds=2.0, sweep_seconds=2.0)
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
-SLOW = ("/api/table", "/api/tune", "/api/closed_loop_check")
+SLOW = ("/api/table", "/api/tune", "/api/closed_loop_check", "/api/sweep")
 FAST = schema.exclude(path=list(SLOW))
 SLOW_OPS = schema.include(path=list(SLOW))
 SETTINGS: dict[str, Any] = dict(deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
@@ -31,6 +31,9 @@ def _tuning_stopped():
     yield
     jobs, deadline = APP.state.jobs, time.monotonic() + 60
     while time.monotonic() < deadline and any(j["status"] == "running" for j in list(jobs.jobs.values())):
+        time.sleep(0.1)
+    sweeps = APP.state.sweeps
+    while time.monotonic() < deadline and any(j["status"] == "running" for j in list(sweeps.jobs.values())):
         time.sleep(0.1)
 
 

@@ -44,8 +44,10 @@ def test_post_routes_answer_200_or_202_with_a_model():
         "/api/export",
         "/api/stability",
         "/api/tune",
+        "/api/sweep",
     }
     assert "202" in posts["/api/tune"]["responses"] and "200" not in posts["/api/tune"]["responses"]
+    assert "202" in posts["/api/sweep"]["responses"] and "200" not in posts["/api/sweep"]["responses"]
 
 
 def test_no_validation_error_model_of_fastapi_is_left():

@@ -380,4 +380,5 @@ def check_sweep(cost: Cost, slots: int, field: str | None = None) -> Cost:
             f"slot{'s' if slots != 1 else ''} ({SWEEP_BUDGET_S:g} s each): {cost.shape}; {cost.advice}",
             field,
         )
-    return check(Cost(0.0, cost.answer_bytes, cost.memory_bytes, cost.shape, cost.advice), field)
+    check(Cost(0.0, cost.answer_bytes, cost.memory_bytes, cost.shape, cost.advice), field)
+    return cost

@@ -478,6 +478,6 @@ class SweepStatus(Answer):
     elapsed_s: float
     result: dict[str, list[Num] | list[list[Num]]] | None
     infinite: dict[str, list[list[int]]] | None = Field(
-        default=None, description="per metric, the cells (index per axis) whose value is +∞ (written null)"
+        description="per metric, the cells (index per axis) whose value is +∞ (written null); null without any"
     )
     error: JobError | None
