@@ -92,10 +92,10 @@ def test_a_dask_local_cluster_gives_the_same_arrays_as_the_local_pool():
     grid = {"w_r_rad_s": [500.0, 1317.0, 2000.0], "gamma": [0.0, 0.4]}
     metrics = ["pm_deg", "gm_db", "lead_deg_at_wc", "rms"]
     local = resetlab.sweep("cglp_pi2d", grid, metrics, scenario=SINE, workers=2)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as lc:
-        with distributed.Client(lc) as client:
-            seen = []
-            remote = resetlab.sweep("cglp_pi2d", grid, metrics, scenario=SINE, client=client, progress=seen.append)
+    seen: list[float] = []
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    with cluster, distributed.Client(cluster) as client:
+        remote = resetlab.sweep("cglp_pi2d", grid, metrics, scenario=SINE, client=client, progress=seen.append)
     assert remote.where.startswith("dask tcp://") and local.where == "local pool (2 processes)"
     for m in metrics:
         np.testing.assert_array_equal(remote[m], local[m])
