@@ -22,6 +22,9 @@ import type {
   TuneRequest,
   TuneStarted,
   TuneStatus,
+  SweepRequest,
+  SweepStarted,
+  SweepStatus,
   ValidationIssue,
   VizRequest,
   VizState,
@@ -234,6 +237,13 @@ export const api = {
     postJson<ExportResponse>(`${API_ROOT}/export`, request, signal),
   viz: (signal?: AbortSignal) => requestJson<VizState>(`${API_ROOT}/viz`, { signal }),
   setViz: (request: VizRequest, signal?: AbortSignal) => postJson<VizState>(`${API_ROOT}/viz`, request, signal),
+  /** Start a sweep job (202); a 429 while the server runs its maximum number of sweeps. */
+  sweep: (request: SweepRequest, signal?: AbortSignal) => postJson<SweepStarted>(`${API_ROOT}/sweep`, request, signal),
+  sweepStatus: (jobId: string, signal?: AbortSignal) =>
+    requestJson<SweepStatus>(`${API_ROOT}/sweep/${encodeURIComponent(jobId)}`, { signal }),
+  /** Cancel a sweep job: answers its state once stopped (the cells computed so far). */
+  cancelSweep: (jobId: string) =>
+    requestJson<SweepStatus>(`${API_ROOT}/sweep/${encodeURIComponent(jobId)}`, { method: "DELETE" }),
 };
 
 export function isAbortError(error: unknown): boolean {

@@ -7,7 +7,7 @@ import { api, ApiError, issueTarget, live, unreachable } from "./api";
 import { frequencyCurvesCsv } from "./export";
 import {
   designCglpRequest, designKey, exportRequest, plantKey, tableRequest, TIME_CHANNELS, trustCheckRequest, tuneRequest,
-  vizRequest,
+  vizRequest, sweepRequest,
 } from "./session/requests";
 import { Session, type ChannelName } from "./session/session";
 import {
@@ -35,6 +35,7 @@ import { Stage3dPanel } from "./ui/stage3d";
 import { MarginsTable, TimeMetricsTable, VibrationTable } from "./ui/tables";
 import { timeChart, TimePlots } from "./ui/timeplots";
 import { cancelTuneJob, TunePanel } from "./ui/tune";
+import { DesignMapPanel } from "./ui/designmap";
 
 class App {
   private readonly store: DesignStore;
@@ -48,6 +49,7 @@ class App {
   private readonly designHelper: DesignHelper;
   private readonly vibration: VibrationTable;
   private readonly tunePanel: TunePanel;
+  private readonly designMap: DesignMapPanel;
   private readonly drawing: Drawing;
   private readonly timePlots: TimePlots;
   private readonly busy: BusyIndicator;
@@ -140,6 +142,15 @@ class App {
       poll: (jobId, signal) => api.tuneStatus(jobId, signal),
       cancel: (jobId) => cancelTuneJob(jobId),
       onBusy: (busy) => this.busy.task("tune", busy),
+    });
+    const mapHost = el("div", { class: "table-host" });
+    hosts.tune.after(el("h2", {}, "Design map"), mapHost);
+    this.designMap = new DesignMapPanel(mapHost, store, spec, presets.controllers, {
+      request: (id, grid, metrics, durationS) => sweepRequest(store.state, id, grid, metrics, durationS),
+      start: (request, signal) => api.sweep(request, signal),
+      poll: (jobId, signal) => api.sweepStatus(jobId, signal),
+      cancel: (jobId) => api.cancelSweep(jobId),
+      onBusy: (busy) => this.busy.task("sweep", busy),
     });
     new ExportPanel(sections.export, controllers, {
       request: (id, fsHz, name) => exportRequest(store.state, id, fsHz, name),
@@ -251,6 +262,7 @@ class App {
     this.params.refresh(design);
     this.designHelper.refresh(design);
     this.tunePanel.refresh(design);
+    this.designMap.refresh(design);
     this.toggles.refresh(design);
     this.plantPanel.refresh(design);
     this.scenarioPanel.refresh(design);

@@ -82,3 +82,8 @@ export type HealthResponse = Schemas["HealthResponse"];
 export type VizState = Schemas["VizState"];
 /** The two animated controllers by their preset ids (see ControllerRequest). */
 export type VizRequest = Omit<Schemas["VizRequest"], "controllers"> & { controllers: [string, string] };
+
+export type SweepRequest = Omit<Sent<Schemas["SweepRequest"], "plant" | "metrics">, "controller"> &
+  { controller: ControllerRequest };
+export type SweepStarted = Schemas["SweepStarted"];
+export type SweepStatus = Schemas["SweepStatus"];

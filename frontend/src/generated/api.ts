@@ -286,6 +286,52 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/sweep": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Sweep
+         * @description Start a sweep; poll it at ``poll``. The grid, the metrics, the plant and the scenario are checked and the
+         *     work estimated first: a 422 naming the field, or the limit and the estimate; a 429 while too many sweeps run.
+         */
+        post: operations["sweep_api_sweep_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/sweep/{job_id}": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Sweep Status
+         * @description A sweep's progress and, once stopped, its values per metric nested by the axes.
+         */
+        get: operations["sweep_status_api_sweep__job_id__get"];
+        put?: never;
+        post?: never;
+        /**
+         * Sweep Cancel
+         * @description Cancel a sweep: the chunks not started are dropped (status "cancelled", the cells computed kept); the answer
+         *     is its state once stopped. A sweep that has finished is left as it is.
+         */
+        delete: operations["sweep_cancel_api_sweep__job_id__delete"];
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
 }
 export type webhooks = Record<string, never>;
 export interface components {
@@ -1047,6 +1093,125 @@ export interface components {
             delay_s: number;
             /** Default */
             default: boolean;
+        };
+        /** SweepAxis */
+        SweepAxis: {
+            /** Name */
+            name: string;
+            /** Values */
+            values: number[];
+        };
+        /**
+         * SweepRange
+         * @description An axis as a range: ``points`` values from ``min`` to ``max``, evenly spaced or evenly in log10.
+         */
+        SweepRange: {
+            /** Min */
+            min: number;
+            /** Max */
+            max: number;
+            /** Points */
+            points: number;
+            /**
+             * Scale
+             * @default linear
+             * @enum {string}
+             */
+            scale?: "linear" | "log";
+        };
+        /** SweepRequest */
+        SweepRequest: {
+            /** @description a preset (with its params): the axes override its parameters */
+            controller: components["schemas"]["ControllerSpec"];
+            plant?: components["schemas"]["PlantSpec"];
+            /**
+             * Grid
+             * @description one or two axes in order (the first is the rows): a parameter name → its values or a range
+             */
+            grid: {
+                [key: string]: number[] | components["schemas"]["SweepRange"];
+            };
+            /**
+             * Metrics
+             * @default [
+             *       "pm_deg"
+             *     ]
+             */
+            metrics?: ("pm_deg" | "crossover_hz" | "gm_db" | "peak_sensitivity_db" | "lead_deg_at_wc" | "stable" | "cl_peak_db" | "rms" | "max")[];
+            /** @description the simulated scenario of `rms` and `max` */
+            scenario?: components["schemas"]["ScenarioSpec"] | null;
+            /**
+             * Cl Freq Hz
+             * @description the sine of `cl_peak_db` (Hz)
+             * @default 10
+             */
+            cl_freq_hz?: number;
+            /**
+             * Cl Target
+             * @default reference
+             * @enum {string}
+             */
+            cl_target?: "reference" | "disturbance";
+        };
+        /** SweepStarted */
+        SweepStarted: {
+            /** Job Id */
+            job_id: string;
+            /**
+             * Poll
+             * @description the URL to poll: GET /api/sweep/{job_id}
+             */
+            poll: string;
+            /** Cells */
+            cells: number;
+            /**
+             * Estimated Work S
+             * @description the cost model's estimate of the work (seconds on one core)
+             */
+            estimated_work_s: number;
+        };
+        /**
+         * SweepStatus
+         * @description A sweep job's state. ``result`` (once stopped: done, or cancelled with the cells computed so far): metric →
+         *     values nested by the axes (one axis: a list; two: a list of rows, one per value of the first axis); null where
+         *     a cell is undefined or not computed (``gm_db``: null also for ∞, no phase crossover above the crossover, see
+         *     ``infinite``).
+         */
+        SweepStatus: {
+            /**
+             * Status
+             * @enum {string}
+             */
+            status: "running" | "done" | "cancelled" | "error";
+            /** Progress */
+            progress: number;
+            /** Cells */
+            cells: number;
+            /** Cells Done */
+            cells_done: number;
+            /** Axes */
+            axes: components["schemas"]["SweepAxis"][];
+            /** Metrics */
+            metrics: string[];
+            /**
+             * Where
+             * @description what runs it: the local process pool or a Dask scheduler
+             */
+            where: string;
+            /** Elapsed S */
+            elapsed_s: number;
+            /** Result */
+            result: {
+                [key: string]: (number | null)[] | (number | null)[][];
+            } | null;
+            /**
+             * Infinite
+             * @description per metric, the cells (index per axis) whose value is +∞ (written null); null without any
+             */
+            infinite: {
+                [key: string]: number[][];
+            } | null;
+            error: components["schemas"]["JobError"] | null;
         };
         /** TFSpec */
         TFSpec: {
@@ -1990,6 +2155,146 @@ export interface operations {
             };
             /** @description not ready yet (the 3D view while it starts): ask again after Retry-After seconds */
             503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    sweep_api_sweep_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["SweepRequest"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            202: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["SweepStarted"];
+                };
+            };
+            /** @description the body could not be read */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ParseErrorResponse"];
+                };
+            };
+            /** @description request body over the limit (2 MB) */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description refused: where in the request (`loc`) and why (`msg`) */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description too many tuning jobs running */
+            429: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    sweep_status_api_sweep__job_id__get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                job_id: string;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["SweepStatus"];
+                };
+            };
+            /** @description no such resource */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description refused: where in the request (`loc`) and why (`msg`) */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    sweep_cancel_api_sweep__job_id__delete: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                job_id: string;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["SweepStatus"];
+                };
+            };
+            /** @description no such resource */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description refused: where in the request (`loc`) and why (`msg`) */
+            422: {
                 headers: {
                     [name: string]: unknown;
                 };

@@ -4,7 +4,7 @@ import { FRF_NO_TIME_MODEL, plantRequest, plantSupportsTimeDomain, USE_A_MODEL, 
 import type {
   AnalyzeField, AnalyzeRequest, AnalyzeResponse, AnsweredField, ClosedLoopCheckRequest, ControllerRequest,
   DesignCglpRequest, DesignSolveFor, ExportRequest, ScenarioRequest, ScenarioTarget, SimulateRequest, SimulationSignal,
-  StabilityRequest, TableRequest, TuneRequest, VizRequest,
+  StabilityRequest, SweepRequest, TableRequest, TuneRequest, VizRequest,
 } from "../types";
 import type { TuneField } from "../tune";
 import { CHECK_HARMONICS, isResetResult } from "../closedloop";
@@ -161,4 +161,22 @@ export function exportRequest(design: DesignState, id: string, fsHz: number, nam
 /** What the 3D view animates: two presets with the design's parameters on its plant, on one of its scenarios. */
 export function vizRequest(design: DesignState, controllers: [string, string], scenario: string): VizRequest {
   return { controllers, scenario, plant: plantRequest(design.plant), params: { ...design.params } };
+}
+
+/** A design map of preset ``id`` with the design's other parameters over ``grid`` (axis name → its range); the
+ * simulated metrics use the sine of the scenario (its target, frequency and amplitude) for ``durationS``. */
+export function sweepRequest(design: DesignState, id: string, grid: SweepRequest["grid"],
+  metrics: SweepRequest["metrics"], durationS: number): SweepRequest {
+  const s = design.scenario;
+  const simulated = metrics.some((m) => m === "rms" || m === "max");
+  return {
+    controller: { preset: id, params: { ...design.params } },
+    plant: plantRequest(design.plant),
+    grid,
+    metrics,
+    scenario: simulated ? { kind: "sine", target: s.target, freq_hz: s.sineFreqHz, amplitude: s.sineAmplitude,
+      duration_s: durationS } : null,
+    cl_freq_hz: Math.min(2000, Math.max(0.1, s.sineFreqHz)),
+    cl_target: s.target,
+  };
 }

@@ -5,11 +5,11 @@ import { TIME_CHANNELS, type TimeChannelName } from "../session/requests";
 import { setText } from "./dom";
 
 /** One-off requests the user starts (not channels): shown in the busy indicator too. */
-export type TaskName = "check" | "design" | "stability" | "tune" | "export";
+export type TaskName = "check" | "design" | "stability" | "tune" | "export" | "sweep";
 
 const LABELS: Record<ChannelName | TaskName, string> = { analyze: "frequency", step: "step", sine: "sine",
   noise: "noise", check: "closed-loop check", design: "design helper", stability: "stability", tune: "tuning",
-  export: "export" };
+  export: "export", sweep: "design map" };
 
 interface Markable {
   setBusy(busy: boolean): void;
