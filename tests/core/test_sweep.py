@@ -129,9 +129,9 @@ def test_chunks_depend_on_the_spec_alone():
     spec = sw.make_spec("cglp_pi2d", {"gamma": sw.span(0, 0.5, 60)}, ["pm_deg"])
     assert [(t.start, t.stop) for t in sw.tasks(spec)] == [(0, 25), (25, 50), (50, 60)]
     timed = sw.make_spec("cglp_pi2d", {"gamma": sw.span(0, 0.5, 60)}, ["rms"], scenario=SINE)
-    assert sw.scenario_samples(timed) == 20_000 and sw.chunk_cells(timed) == 100 and len(sw.tasks(timed)) == 1
-    long = sw.make_spec("cglp_pi2d", {"gamma": [0.0]}, ["rms"], scenario=Scenario("noise", duration_s=60.0))
-    assert sw.chunk_cells(long) == 5  # 3,000,000 lane-samples per task of 600,000-sample runs
+    assert sw.scenario_samples(timed) == 20_000 and sw.chunk_cells(timed) == 50 and len(sw.tasks(timed)) == 2
+    long = sw.make_spec("cglp_pi2d", {"gamma": [0.0]}, ["rms"], scenario=Scenario("noise", duration_s=30.0))
+    assert sw.chunk_cells(long) == 3  # 1,000,000 lane-samples per task of 300,000-sample runs
 
 
 @pytest.mark.parametrize(

@@ -61,8 +61,8 @@ MAX_AXIS_POINTS = 100
 MAX_CELLS = MAX_AXIS_POINTS**2
 FREQ_CHUNK_CELLS = 25
 """cells per task of a frequency-only sweep (about 0.1 s of margins each)"""
-TIME_CHUNK_LANE_SAMPLES = 3_000_000
-"""simulated lane-samples per task of a sweep with time metrics (about 0.5 s of kernel each)"""
+TIME_CHUNK_LANE_SAMPLES = 1_000_000
+"""simulated lane-samples per task of a sweep with time metrics (about 0.1 s of kernel each, CgLp-PI²D)"""
 PADE_ORDER = 3
 
 
