@@ -6,7 +6,7 @@
 import { describeError } from "../api";
 import {
   asRows, axisProblem, cellCoordinate, cellToPixel, colourOf, colourRange, contourSegments, defaultAxis,
-  hitTest, MAP_METRICS, MAX_AXIS_POINTS, type AxisSpec, type ColourRange, type MapMetric, type PlotBox,
+  hitTest, MAP_METRICS, MAX_AXIS_POINTS, type AxisSpec, type ColourRange, type MapMetric, type PlotBox, type Segment,
 } from "../designmap";
 import { displayToRadS, formatNumber, radSToDisplay, unitLabel } from "../numeric";
 import { FRF_NO_TIME_MODEL, plantSupportsTimeDomain, type DesignSpec, type DesignState } from "../state";
@@ -45,6 +45,9 @@ interface DrawnMap {
   axes: AxisSpec[];
   values: number[][];
   pmFloorDeg: number;
+  /** The cells as an image of one pixel each, painted once per answer; the contour per PM floor. */
+  image: HTMLCanvasElement | null;
+  contour: { floor: number; segments: Segment[] } | null;
 }
 
 const isFrequency = (name: string) => name.endsWith("_rad_s");
@@ -295,7 +298,7 @@ export class DesignMapPanel {
     const pm = status.result.pm_deg ? asRows(status.result.pm_deg, n) : null;
     const values = status.axes.map((a) => a.values);
     this.drawn = { status, metric: job.metric, rows, pm, range: colourRange(rows), axes: job.axes, values,
-      pmFloorDeg: job.pmFloorDeg };
+      pmFloorDeg: job.pmFloorDeg, image: null, contour: null };
     const done = `${status.cells_done.toLocaleString("en")} of ${status.cells.toLocaleString("en")} cells`;
     setText(this.status, status.status === "done"
       ? `${done} in ${status.elapsed_s.toFixed(1)} s on ${status.where}`
@@ -337,27 +340,15 @@ export class DesignMapPanel {
     if (!d || !g) return;
     const ny = d.rows.length, nx = d.rows[0]?.length ?? 0;
     g.clearRect(0, 0, CANVAS.width, CANVAS.height);
-    const image = new ImageData(nx, ny);
-    const range = d.range ?? { min: 0, max: 1 };
-    for (let j = 0; j < ny; j++) {
-      for (let i = 0; i < nx; i++) {
-        const [r, gr, b] = colourOf(d.rows[j][i], range);
-        const o = ((ny - 1 - j) * nx + i) * 4; // row 0 at the bottom
-        image.data[o] = r;
-        image.data[o + 1] = gr;
-        image.data[o + 2] = b;
-        image.data[o + 3] = 255;
-      }
-    }
-    const cells = document.createElement("canvas");
-    cells.width = nx;
-    cells.height = ny;
-    cells.getContext("2d")?.putImageData(image, 0, 0);
+    d.image ??= this.paintCells(d, ny, nx);
     g.imageSmoothingEnabled = false;
-    g.drawImage(cells, BOX.left, BOX.top, BOX.width, BOX.height);
+    g.drawImage(d.image, BOX.left, BOX.top, BOX.width, BOX.height);
     // the PM floor's contour
     const floor = Number(this.pmFloor.value);
-    const segments = d.pm && Number.isFinite(floor) ? contourSegments(d.pm, floor) : [];
+    if (d.contour?.floor !== floor) {
+      d.contour = { floor, segments: d.pm && Number.isFinite(floor) ? contourSegments(d.pm, floor) : [] };
+    }
+    const segments = d.contour.segments;
     g.strokeStyle = "#ffffff";
     g.lineWidth = 2;
     g.beginPath();
@@ -392,6 +383,26 @@ export class DesignMapPanel {
     setText(this.scaleMin, d.range ? `${formatNumber(d.range.min, 4)} ${unit}`.trim() : "—");
     setText(this.scaleMax, d.range ? `${formatNumber(d.range.max, 4)} ${unit}`.trim() : "—");
     setText(this.scaleTitle, MAP_METRICS[d.metric].label);
+  }
+
+  private paintCells(d: DrawnMap, ny: number, nx: number): HTMLCanvasElement {
+    const image = new ImageData(Math.max(1, nx), Math.max(1, ny));
+    const range = d.range ?? { min: 0, max: 1 };
+    for (let j = 0; j < ny; j++) {
+      for (let i = 0; i < nx; i++) {
+        const [r, gr, b] = colourOf(d.rows[j][i], range);
+        const o = ((ny - 1 - j) * nx + i) * 4; // row 0 at the bottom
+        image.data[o] = r;
+        image.data[o + 1] = gr;
+        image.data[o + 2] = b;
+        image.data[o + 3] = 255;
+      }
+    }
+    const cells = document.createElement("canvas");
+    cells.width = image.width;
+    cells.height = image.height;
+    cells.getContext("2d")?.putImageData(image, 0, 0);
+    return cells;
   }
 
   /** The current design's cell coordinates on the drawn map, or null when it lies off the map. */
