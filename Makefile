@@ -58,6 +58,7 @@ bench: frontend bench-ui
 	.venv/bin/python bench/load.py
 	.venv/bin/python bench/bench_live.py
 	.venv/bin/python bench/bench_startup.py
+	.venv/bin/python bench/bench_sweep.py
 
 # input -> redraw latency of the tuning session in Chromium (frontend/bench/ui_latency.mjs; ARGS="--param w_c_rad_s")
 bench-ui: frontend chromium

@@ -85,10 +85,10 @@ def main() -> None:
             f"LocalCluster (2 workers):  PM map {t_dpm:.2f} s ({t_dpm / t_pm:.2f}× the pool), "
             f"RMS map {t_drms:.2f} s ({t_drms / t_rms:.2f}× the pool); same arrays: {same}"
         )
-        # the cluster's cost per task beyond its work, from the map with many tasks: (wall - waves × task) / waves
+        # the cluster's cost per task beyond the pool's, from the map with many tasks (both under the same load)
         waves = math.ceil(pm_tasks / 2)
-        overhead = max(0.0, (t_dpm - waves * pm_task) / waves)
-        print(f"  per task beyond its work on the cluster: {overhead * 1e3:.1f} ms (PM map, {pm_tasks} tasks)")
+        overhead = max(0.0, (t_dpm - t_pm) / waves)
+        print(f"  the cluster's cost per task beyond the pool's: {overhead * 1e3:.1f} ms (PM map, {pm_tasks} tasks)")
     else:
         overhead = 5e-3
 
