@@ -26,6 +26,7 @@ import numpy as np
 from .sweep import SweepResult, SweepSpec, SweepTask, assemble, empty_arrays, place, run_task, tasks
 
 POLL_S = 0.1
+DASK_POLL_S = 0.005
 IN_FLIGHT_PER_SLOT = 2
 
 
@@ -155,13 +156,13 @@ class DaskExecutor(Executor):
         return self.client.submit(run_task, task, pure=False)
 
     def wait_any(self, handles: list[Any], timeout_s: float) -> list[Any]:
-        from distributed import wait
-
-        try:
-            done, _ = wait(handles, timeout=timeout_s, return_when="FIRST_COMPLETED")
-        except TimeoutError:
-            return []
-        return list(done)
+        # the futures' own state (distributed.wait would look for a default client, which this one need not be)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            done = [h for h in handles if h.done()]
+            if done or time.monotonic() >= deadline:
+                return done
+            time.sleep(DASK_POLL_S)
 
     def result(self, handle: Any) -> dict[str, np.ndarray]:
         return handle.result()

@@ -131,3 +131,16 @@ def test_cancel_stops_the_sweep_and_keeps_the_cells_computed(client):
     assert client.get(f"/api/sweep/{job}").json()["cells_done"] == s["cells_done"]
     assert client.get("/api/sweep/doesnotexist").status_code == 404
     assert client.delete("/api/sweep/doesnotexist").status_code == 404
+
+
+def test_a_server_started_with_a_dask_scheduler_sweeps_there(new_client):
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None)
+    with cluster:
+        client = new_client(static_dir=None, dask_scheduler=cluster.scheduler_address)
+        body = {"controller": {"preset": "cglp_pi2d"}, "grid": {"gamma": [0.0, 0.5]}, "metrics": ["pm_deg"]}
+        s = _wait(client, client.post("/api/sweep", json=body).json()["job_id"])
+        assert s["status"] == "done" and s["where"] == f"dask {cluster.scheduler_address}"
+        ref = resetlab.sweep("cglp_pi2d", {"gamma": [0.0, 0.5]}, ["pm_deg"], workers=2)
+        np.testing.assert_array_equal(s["result"]["pm_deg"], ref["pm_deg"])
+        client.app.state.sweeps.executor().client.close()
