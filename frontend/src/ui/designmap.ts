@@ -203,6 +203,8 @@ export class DesignMapPanel {
 
   private showSecond(): void {
     setHidden(this.axisControls[1].row, !this.second.checked);
+    const title = this.axisControls[0].row.querySelector<HTMLElement>(".map-axis-title");
+    if (title) setText(title, this.second.checked ? "rows (y)" : "along x");
   }
 
   private activeAxes(): AxisSpec[] {
