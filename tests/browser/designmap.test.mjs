@@ -32,6 +32,19 @@ async function cellPoint(page, row, col) {
   };
 }
 
+/** Hover cell (row, col) until the readout names it (the page may still move under the pointer), return the point. */
+async function hoverCell(page, row, col) {
+  for (let attempt = 0; attempt < 20; attempt++) {
+    await page.locator("[data-map-canvas]").scrollIntoViewIfNeeded();
+    const at = await cellPoint(page, row, col);
+    await page.mouse.move(at.x, at.y);
+    const hover = await page.locator("[data-map-hover]").evaluate((h) => [h.dataset.row, h.dataset.col]);
+    if (hover[0] === String(row) && hover[1] === String(col)) return at;
+    await page.waitForTimeout(100);
+  }
+  assert.fail(`the hover readout never named cell (${row}, ${col})`);
+}
+
 describe("design map", () => {
   test("draws a γ × ω_r map with the PM floor's contour; hover reads a cell and a click applies it", async () => {
     await withPage(async ({ page, problems }) => {
@@ -71,11 +84,8 @@ describe("design map", () => {
       assert.ok(!colours.includes("190,190,190"), "no cell is undefined");
 
       // hover: row 3 is γ = 0.25, column 1 the second ω_r
-      const at = await cellPoint(page, 3, 1);
-      await page.mouse.move(at.x, at.y);
-      const hover = page.locator("[data-map-hover]");
-      await page.waitForFunction(() => document.querySelector("[data-map-hover]")?.dataset.row === "3");
-      const text = await hover.innerText();
+      const at = await hoverCell(page, 3, 1);
+      const text = await page.locator("[data-map-hover]").innerText();
       assert.match(text, /γ = 0\.25/);
       const pm = Number(text.match(/phase margin (-?[\d.]+) °/)[1]);
       assert.ok(pm > 0 && pm < 90, text);
@@ -96,7 +106,10 @@ describe("design map", () => {
       }, [pmCell, pm], { timeout: 30_000 }).catch(async () => {
         assert.fail(`margins table ${await page.locator(pmCell).innerText()} vs map ${pm}°`);
       });
-      await page.waitForFunction(() => document.querySelector("[data-map-canvas]")?.dataset.marker === "1.000,3.000");
+      await page.waitForFunction(() => document.querySelector("[data-map-canvas]")?.dataset.marker === "1.000,3.000",
+        null, { timeout: 10_000 }).catch(async () => {
+        assert.fail(`marker at ${await page.locator("[data-map-canvas]").getAttribute("data-marker")}, not on cell (3, 1)`);
+      });
       await panel.screenshot({ path: path.join(SCREENSHOT_DIR, "designmap.png") });
       assert.deepEqual(problems, []);
     });
