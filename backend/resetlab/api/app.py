@@ -18,6 +18,7 @@ from .jobs import TuneJobs
 from .middleware import BodyLimit, ResponseCache, ServerTiming
 from .routes import ROUTERS
 from .sweeps import SweepJobs
+from .workers import AnalysisWorkers
 
 STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
 
@@ -27,19 +28,22 @@ def create_app(
     stage_view: StageView | None = None,
     tune_seconds: float = 300.0,
     allowed_origins: tuple[str, ...] = (),
+    analysis_workers: int = 0,
     dask_scheduler: str | None = None,
     sweep_seconds: float = 600.0,
 ) -> FastAPI:
     """The app; ``stage_view`` is the running :class:`resetlab.viz.StageView` (3D view), if any; tuning jobs
-    stop after ``tune_seconds``; pages of ``allowed_origins`` may use /api/live besides the server's own; sweeps run
-    on the Dask scheduler at ``dask_scheduler`` (else the local process pool) and stop after ``sweep_seconds``."""
+    stop after ``tune_seconds``; pages of ``allowed_origins`` may use /api/live besides the server's own;
+    ``analysis_workers`` worker processes compute analyses once started (``app.state.computations.workers.start()``,
+    :mod:`.workers`; 0: in the request's thread); sweeps run on the Dask scheduler at ``dask_scheduler`` (else the
+    local process pool) and stop after ``sweep_seconds``."""
     app = FastAPI(
         title="ResetLab",
         version=__version__,
         description="Describing functions, harmonics, margins and simulation of reset control loops.",
     )
     app.state.settings = settings = Settings(tune_seconds=tune_seconds, allowed_origins=allowed_origins)
-    app.state.computations = Computations()
+    app.state.computations = Computations(AnalysisWorkers(analysis_workers) if analysis_workers > 0 else None)
     app.state.jobs = TuneJobs(settings.tune_seconds)
     app.state.stage_view = stage_view
     app.state.sweeps = SweepJobs(sweep_seconds, dask_scheduler)
