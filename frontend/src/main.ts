@@ -6,8 +6,8 @@ import "./style.css";
 import { api, ApiError, issueTarget, live, unreachable } from "./api";
 import { frequencyCurvesCsv } from "./export";
 import {
-  designCglpRequest, designKey, designTriggerRequest, exportRequest, plantKey, tableRequest, TIME_CHANNELS, trustCheckRequest, tuneRequest,
-  vizRequest,
+  designCglpRequest, designKey, designTriggerRequest, exportRequest, plantKey, sweepRequest, tableRequest,
+  TIME_CHANNELS, trustCheckRequest, tuneRequest, vizRequest,
 } from "./session/requests";
 import { Session, type ChannelName } from "./session/session";
 import {
@@ -37,6 +37,7 @@ import { timeChart, TimePlots } from "./ui/timeplots";
 import { cancelTuneJob, TunePanel } from "./ui/tune";
 import { resetControllerIds, setResetControllers } from "./trigger";
 import { TriggerPanel } from "./ui/trigger";
+import { DesignMapPanel } from "./ui/designmap";
 
 class App {
   private readonly store: DesignStore;
@@ -51,6 +52,7 @@ class App {
   private readonly triggerPanel: TriggerPanel;
   private readonly vibration: VibrationTable;
   private readonly tunePanel: TunePanel;
+  private readonly designMap: DesignMapPanel;
   private readonly drawing: Drawing;
   private readonly timePlots: TimePlots;
   private readonly busy: BusyIndicator;
@@ -153,6 +155,15 @@ class App {
       poll: (jobId, signal) => api.tuneStatus(jobId, signal),
       cancel: (jobId) => cancelTuneJob(jobId),
       onBusy: (busy) => this.busy.task("tune", busy),
+    });
+    const mapHost = el("div", { class: "table-host" });
+    hosts.tune.after(el("h2", {}, "Design map"), mapHost);
+    this.designMap = new DesignMapPanel(mapHost, store, spec, presets.controllers, {
+      request: (id, grid, metrics, durationS) => sweepRequest(store.state, id, grid, metrics, durationS),
+      start: (request, signal) => api.sweep(request, signal),
+      poll: (jobId, signal) => api.sweepStatus(jobId, signal),
+      cancel: (jobId) => api.cancelSweep(jobId),
+      onBusy: (busy) => this.busy.task("sweep", busy),
     });
     new ExportPanel(sections.export, controllers, {
       request: (id, fsHz, name) => exportRequest(store.state, id, fsHz, name),
@@ -266,6 +277,7 @@ class App {
     this.designHelper.refresh(design);
     this.triggerPanel.refresh(design);
     this.tunePanel.refresh(design);
+    this.designMap.refresh(design);
     this.toggles.refresh(design);
     this.plantPanel.refresh(design);
     this.scenarioPanel.refresh(design);

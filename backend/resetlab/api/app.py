@@ -17,6 +17,7 @@ from .errors import FieldError, crashed, refused
 from .jobs import TuneJobs
 from .middleware import BodyLimit, ResponseCache, ServerTiming
 from .routes import ROUTERS
+from .sweeps import SweepJobs
 from .workers import AnalysisWorkers
 
 STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
@@ -28,11 +29,14 @@ def create_app(
     tune_seconds: float = 300.0,
     allowed_origins: tuple[str, ...] = (),
     analysis_workers: int = 0,
+    dask_scheduler: str | None = None,
+    sweep_seconds: float = 600.0,
 ) -> FastAPI:
     """The app; ``stage_view`` is the running :class:`resetlab.viz.StageView` (3D view), if any; tuning jobs
     stop after ``tune_seconds``; pages of ``allowed_origins`` may use /api/live besides the server's own;
     ``analysis_workers`` worker processes compute analyses once started (``app.state.computations.workers.start()``,
-    :mod:`.workers`; 0: in the request's thread)."""
+    :mod:`.workers`; 0: in the request's thread); sweeps run on the Dask scheduler at ``dask_scheduler`` (else the
+    local process pool) and stop after ``sweep_seconds``."""
     app = FastAPI(
         title="ResetLab",
         version=__version__,
@@ -42,6 +46,7 @@ def create_app(
     app.state.computations = Computations(AnalysisWorkers(analysis_workers) if analysis_workers > 0 else None)
     app.state.jobs = TuneJobs(settings.tune_seconds)
     app.state.stage_view = stage_view
+    app.state.sweeps = SweepJobs(sweep_seconds, dask_scheduler)
 
     for exc in (FieldError, ResetLabError, RequestValidationError):
         app.add_exception_handler(exc, refused)

@@ -3,8 +3,8 @@
 import { FRF_NO_TIME_MODEL, plantRequest, plantSupportsTimeDomain, USE_A_MODEL, type DesignState } from "../state";
 import type {
   AnalyzeField, AnalyzeRequest, AnalyzeResponse, AnsweredField, ClosedLoopCheckRequest, ControllerRequest,
-  DesignCglpRequest, DesignSolveFor, DesignTriggerRequest, ExportRequest, ScenarioRequest, ScenarioTarget, SimulateRequest, SimulationSignal,
-  StabilityRequest, TableRequest, TuneRequest, VizRequest,
+  DesignCglpRequest, DesignSolveFor, DesignTriggerRequest, ExportRequest, ScenarioRequest, ScenarioTarget,
+  SimulateRequest, SimulationSignal, StabilityRequest, SweepRequest, TableRequest, TuneRequest, VizRequest,
 } from "../types";
 import type { TuneField } from "../tune";
 import { CHECK_HARMONICS, isResetResult } from "../closedloop";
@@ -194,4 +194,22 @@ export function designTriggerRequest(design: DesignState, id: string, bandHz: [n
   return { plant: plantRequest(design.plant), controller: { preset: id, params: { ...design.params } },
     band_hz: bandHz, kind: kind === "none" ? "auto" : kind, harmonics: CHECK_HARMONICS,
     ...resetIntervalRequest(design) };
+}
+
+/** A design map of preset ``id`` with the design's other parameters over ``grid`` (axis name → its range); the
+ * simulated metrics use the sine of the scenario (its target, frequency and amplitude) for ``durationS``. */
+export function sweepRequest(design: DesignState, id: string, grid: SweepRequest["grid"],
+  metrics: SweepRequest["metrics"], durationS: number): SweepRequest {
+  const s = design.scenario;
+  const simulated = metrics.some((m) => m === "rms" || m === "max");
+  return {
+    controller: { preset: id, params: { ...design.params } },
+    plant: plantRequest(design.plant),
+    grid,
+    metrics,
+    scenario: simulated ? { kind: "sine", target: s.target, freq_hz: s.sineFreqHz, amplitude: s.sineAmplitude,
+      duration_s: durationS } : null,
+    cl_freq_hz: Math.min(2000, Math.max(0.1, s.sineFreqHz)),
+    cl_target: s.target,
+  };
 }
