@@ -175,3 +175,14 @@ def test_parse_axis_reads_the_cli_forms():
 
 def test_the_pool_is_shared_per_size():
     assert local_pool(2) is local_pool(2) and local_pool(2) is not local_pool(2, nice=10)
+
+
+def test_a_controllers_reset_trigger_is_every_cells(stage):
+    lag = resetlab.tf([1.0], [1 / (2 * np.pi * 0.28), 1.0])
+    c = resetlab.preset("picid", reset_trigger=lag)
+    s = resetlab.sweep(c, {"w_i2_rad_s": [150.0, 250.0]}, ["pm_deg", "lead_deg_at_wc"], workers=1)
+    plain = resetlab.sweep("picid", {"w_i2_rad_s": [150.0, 250.0]}, ["lead_deg_at_wc"], workers=1)
+    for k, w in enumerate([150.0, 250.0]):
+        m = resetlab.margins(resetlab.preset("picid", reset_trigger=lag, w_i2_rad_s=w), stage)
+        assert s["pm_deg"][k] == pytest.approx(m.phase_margin_deg, abs=1e-9)
+    assert np.all(np.abs(s["lead_deg_at_wc"] - plain["lead_deg_at_wc"]) > 0.1)  # the trigger moves the DF phase

@@ -20,6 +20,7 @@ from ..core.loop import scaled_system
 from ..core.presets import preset
 from ..core.simulate import Scenario, check_sample_budget
 from ..core.sweep import TIME_METRICS, SweepSpec, make_spec, scenario_samples, span, tasks
+from ..core.trigger import make_trigger
 from .compute import model_plant, plant_states
 from .errors import FieldError, domain, field_loc
 from .schemas import SweepRange, SweepRequest
@@ -53,7 +54,11 @@ def sweep_spec(req: SweepRequest) -> SweepSpec:
     if spec.w_c_rad_s is not None:
         params["w_c_rad_s"] = spec.w_c_rad_s
     try:
-        base = preset(spec.preset, **params)
+        trigger = make_trigger(spec.reset_trigger.model_dump()) if spec.reset_trigger is not None else None
+    except ResetLabError as exc:
+        raise domain(("controller", "reset_trigger"), exc) from None
+    try:
+        base = preset(spec.preset, reset_trigger=trigger, **params)
     except ResetLabError as exc:
         raise domain(("controller",), exc) from None
     grid = [(name, _values(name, axis)) for name, axis in req.grid.items()]

@@ -149,6 +149,7 @@ class SweepSpec:
     scenario: Any = None  # a simulate.Scenario, for rms / max
     cl_freq_hz: float = 10.0
     cl_target: str = "reference"
+    trigger: tuple[tuple[float, ...], tuple[float, ...]] | None = None  # the controller's reset trigger (num, den)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -180,7 +181,8 @@ def make_spec(
     cl_target: str = "reference",
 ) -> SweepSpec:
     """The checked :class:`SweepSpec`: ``controller`` a preset id or a :class:`.controller.Controller` made by
-    :func:`.presets.preset` (its parameters are the base the axes override)."""
+    :func:`.presets.preset` (its parameters are the base the axes override; its reset trigger, if any, is every
+    cell's)."""
     from .controller import Controller
     from .plants import stage_plant
     from .presets import resolve_params
@@ -215,7 +217,9 @@ def make_spec(
     plant = plant if plant is not None else stage_plant()
     if set(metrics) & set(TIME_METRICS):
         plant.simulation_model()  # a measured FRF cannot be simulated: PlantError
-    return SweepSpec(preset_id, base, axes, metrics, plant, scenario, float(cl_freq_hz), cl_target)
+    trig = controller.trigger if isinstance(controller, Controller) else None
+    trigger = (trig.num, trig.den) if trig is not None else None
+    return SweepSpec(preset_id, base, axes, metrics, plant, scenario, float(cl_freq_hz), cl_target, trigger)
 
 
 @dataclass(frozen=True)
@@ -308,7 +312,7 @@ def run_task(task: SweepTask) -> dict[str, np.ndarray]:
     for k in range(n):
         cancel.check()
         try:
-            c = preset(spec.preset_id, **spec.cell_params(task.start + k))
+            c = preset(spec.preset_id, reset_trigger=spec.trigger, **spec.cell_params(task.start + k))
             for name, v in (_frequency_metrics(spec, c, want) if want else {}).items():
                 out[name][k] = v
         except ResetLabError:

@@ -203,7 +203,7 @@ export function sweepRequest(design: DesignState, id: string, grid: SweepRequest
   const s = design.scenario;
   const simulated = metrics.some((m) => m === "rms" || m === "max");
   return {
-    controller: { preset: id, params: { ...design.params } },
+    controller: withTrigger({ preset: id, params: { ...design.params } }, design),
     plant: plantRequest(design.plant),
     grid,
     metrics,

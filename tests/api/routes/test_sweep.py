@@ -144,3 +144,14 @@ def test_a_server_started_with_a_dask_scheduler_sweeps_there(new_client):
         ref = resetlab.sweep("cglp_pi2d", {"gamma": [0.0, 0.5]}, ["pm_deg"], workers=2)
         np.testing.assert_array_equal(s["result"]["pm_deg"], ref["pm_deg"])
         client.app.state.sweeps.executor().client.close()
+
+
+def test_a_sweep_of_a_triggered_controller_triggers_every_cell(client, assert_refused):
+    lag = {"num": [1.0], "den": [1 / (2 * np.pi * 0.28), 1.0]}
+    body = {"controller": {"preset": "picid", "reset_trigger": lag}, "grid": {"w_i2_rad_s": [150.0, 250.0]}}
+    s = _wait(client, client.post("/api/sweep", json=body).json()["job_id"])
+    lag_tf = resetlab.tf(lag["num"], lag["den"])
+    ref = resetlab.sweep(resetlab.preset("picid", reset_trigger=lag_tf), {"w_i2_rad_s": [150.0, 250.0]}, ["pm_deg"])
+    np.testing.assert_array_equal(s["result"]["pm_deg"], ref["pm_deg"])
+    bad = body | {"controller": {"preset": "picid", "reset_trigger": {"num": [1.0], "den": [1.0, -1.0]}}}
+    assert_refused(client.post("/api/sweep", json=bad), ["body", "controller", "reset_trigger"], "stable")
