@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
+from collections.abc import AsyncIterator
 from pathlib import Path
 
 from fastapi import FastAPI
@@ -23,6 +26,15 @@ from .workers import AnalysisWorkers
 STATIC_DIR = Path(__file__).resolve().parents[3] / "static"
 
 
+@contextlib.asynccontextmanager
+async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
+    """At the server's shutdown, its analysis workers stop (their semaphores and processes are released)."""
+    yield
+    workers = app.state.computations.workers
+    if workers is not None:
+        await asyncio.to_thread(workers.shutdown)
+
+
 def create_app(
     static_dir: Path | None = STATIC_DIR,
     stage_view: StageView | None = None,
@@ -38,12 +50,15 @@ def create_app(
     :mod:`.workers`; 0: in the request's thread); sweeps run on the Dask scheduler at ``dask_scheduler`` (else the
     local process pool) and stop after ``sweep_seconds``."""
     app = FastAPI(
+        lifespan=_lifespan,
         title="ResetLab",
         version=__version__,
         description="Describing functions, harmonics, margins and simulation of reset control loops.",
     )
     app.state.settings = settings = Settings(tune_seconds=tune_seconds, allowed_origins=allowed_origins)
-    app.state.computations = Computations(AnalysisWorkers(analysis_workers) if analysis_workers > 0 else None)
+    workers = AnalysisWorkers(analysis_workers) if analysis_workers > 0 else None
+    app.state.computations = Computations(workers)
+
     app.state.jobs = TuneJobs(settings.tune_seconds)
     app.state.stage_view = stage_view
     app.state.sweeps = SweepJobs(sweep_seconds, dask_scheduler)

@@ -261,8 +261,11 @@ class Computations:
 
     def analyze(self, req: AnalyzeRequest) -> JSONDict:
         small = admit(analyze_cost(req)).work_s <= self.SERIAL_WORK_S
-        pooled = small and self.workers is not None and self.workers.ready.is_set()
-        one_at_a_time = small and not pooled and (req.margins or req.closed_loop)
+        # the worker processes take the analyses with margins or closed loops; a drag step's lighter ones (a
+        # controller or two, mostly from the cache) are answered sooner here than through a worker
+        heavy = req.margins or req.closed_loop
+        pooled = small and heavy and self.workers is not None and self.workers.ready.is_set()
+        one_at_a_time = small and not pooled and heavy
         with self.serial if one_at_a_time else contextlib.nullcontext(), self.analyses_first:
             plant = req.plant.to_core()
             plant_key = req.plant.model_dump_json()

@@ -207,10 +207,11 @@ class AnalysisWorkers:
         ex.shutdown(wait=False, cancel_futures=True)
 
     def shutdown(self) -> None:
+        """Stop the workers (each after the batch it runs) and wait for them."""
         self.ready.clear()
         for i, ex in enumerate(self.executors):
             if ex is not None:
-                ex.shutdown(wait=False, cancel_futures=True)
+                ex.shutdown(wait=True, cancel_futures=True)
                 self.executors[i] = None
 
 
