@@ -5,10 +5,7 @@ by id."""
 
 from __future__ import annotations
 
-import threading
 import time
-import uuid
-from collections import OrderedDict
 from typing import Any
 
 import numpy as np
@@ -23,12 +20,8 @@ from ..core.sweep import TIME_METRICS, SweepSpec, make_spec, scenario_samples, s
 from ..core.trigger import make_trigger
 from .compute import model_plant, plant_states
 from .errors import FieldError, domain, field_loc
+from .jobs import Jobs
 from .schemas import SweepRange, SweepRequest
-
-
-class Busy(Exception):
-    """As many sweeps as allowed are running."""
-
 
 POOL_NICE = 10
 """CPU priority of the server's pool processes: the interactive analyses' threads go first"""
@@ -118,21 +111,14 @@ def nested(a: np.ndarray) -> list[Any]:
     return a.tolist()
 
 
-class SweepJobs:
-    """The sweep jobs of an app; a job's state is a :class:`.schemas.SweepStatus` dict."""
-
-    MAX_RUNNING, KEEP = 2, 16
-    CANCEL_WAIT_S = 5.0
-    """How long a cancel waits for the job to stop (it stops within the chunks running: well under a second)"""
+class SweepJobs(Jobs):
+    """The sweep jobs of an app; a job's state is a :class:`.schemas.SweepStatus` dict (a job stops within the chunks
+    running: well under a second)."""
 
     def __init__(self, max_seconds: float = 600.0, dask_scheduler: str | None = None, workers: int | None = None):
-        self.max_seconds = max_seconds
+        super().__init__(max_seconds)
         self.dask_scheduler = dask_scheduler
         self.workers = workers
-        self.lock = threading.Lock()
-        self.jobs: OrderedDict[str, dict[str, Any]] = OrderedDict()
-        self.cancels: dict[str, threading.Event] = {}
-        self.threads: dict[str, threading.Thread] = {}
         self._executor: Executor | None = None
 
     def executor(self) -> Executor:
@@ -158,12 +144,8 @@ class SweepJobs:
         spec = sweep_spec(req)
         executor = self.executor()
         estimate = sweep_cost(spec, executor.slots())
-        with self.lock:
-            if sum(j["status"] == "running" for j in self.jobs.values()) >= self.MAX_RUNNING:
-                raise Busy()
-            job_id = uuid.uuid4().hex[:12]
-            self.jobs[job_id] = job = {
-                "status": "running",
+        job_id, job, cancel = self._add(
+            {
                 "progress": 0.0,
                 "cells": spec.cells,
                 "cells_done": 0,
@@ -175,14 +157,7 @@ class SweepJobs:
                 "infinite": None,
                 "error": None,
             }
-            self.cancels[job_id] = cancel = threading.Event()
-            while len(self.jobs) > self.KEEP:
-                oldest = next(iter(self.jobs))
-                if self.jobs[oldest]["status"] == "running":
-                    break
-                self.jobs.pop(oldest)
-                self.cancels.pop(oldest, None)
-                self.threads.pop(oldest, None)
+        )
         t0 = time.monotonic()
         deadline = t0 + self.max_seconds
 
@@ -213,26 +188,5 @@ class SweepJobs:
             finally:
                 job["elapsed_s"] = time.monotonic() - t0
 
-        thread = threading.Thread(target=run, daemon=True, name=f"sweep-{job_id}")
-        with self.lock:
-            self.threads[job_id] = thread
-        thread.start()
+        self._run(job_id, run, "sweep")
         return job_id, spec, estimate
-
-    def cancel(self, job_id: str) -> dict[str, Any] | None:
-        """Stop a running job (what has not started is dropped) and wait (at most ``CANCEL_WAIT_S``) for it: its
-        state then, None if there is no such job. A job that has finished is left as it is."""
-        with self.lock:
-            if job_id not in self.jobs:
-                return None
-            cancel, thread = self.cancels.get(job_id), self.threads.get(job_id)
-        if cancel is not None:
-            cancel.set()
-        if thread is not None:
-            thread.join(self.CANCEL_WAIT_S)
-        return self.get(job_id)
-
-    def get(self, job_id: str) -> dict[str, Any] | None:
-        with self.lock:
-            job = self.jobs.get(job_id)
-            return None if job is None else dict(job)

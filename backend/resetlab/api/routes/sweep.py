@@ -8,9 +8,10 @@ from fastapi.responses import JSONResponse, Response
 
 from ..deps import SweepsDep
 from ..errors import refusal
+from ..jobs import Busy
 from ..schemas import SweepRequest, SweepStarted, SweepStatus
 from ..serialize import json_response
-from ..sweeps import Busy, SweepJobs
+from ..sweeps import SweepJobs
 from .common import BODY_REFUSALS, answers
 
 router = APIRouter(tags=["sweep"])
