@@ -1429,7 +1429,7 @@ export interface components {
             kind?: "lead" | "lag" | "auto";
             /**
              * Min Reset Interval S
-             * @description for the simulated check
+             * @description time regularisation: no reset within this time of the previous one (0: every sign change of the trigger signal resets)
              * @default 0
              */
             min_reset_interval_s?: number;

@@ -27,6 +27,16 @@ MAX_BLOCK_DEPTH = 12
 MAX_RESET_INTERVAL_S = 1.0
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
+ResetInterval = Annotated[
+    float,
+    Field(
+        ge=0.0,
+        le=MAX_RESET_INTERVAL_S,
+        allow_inf_nan=False,
+        description="time regularisation: no reset within this time of the previous one (0: every sign change "
+        "of the trigger signal resets)",
+    ),
+]
 StrictFinite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
 PresetId = Literal["pid", "pi2d", "picid", "c_iblpf", "c_ibhpf", "c_lpf", "c_hpf", "cglp_pi2d"]
 Gamma = Annotated[float, Field(gt=-1.0, le=1.0, allow_inf_nan=False, description="reset value (0 = full reset)")]
@@ -310,13 +320,7 @@ class SimulateRequest(Strict):
         max_length=4,
         description="what each result carries besides its metrics; t_s comes with e, y, u (empty without them)",
     )
-    min_reset_interval_s: Finite = Field(
-        default=0.0,
-        ge=0.0,
-        le=MAX_RESET_INTERVAL_S,
-        description="time regularisation: no reset within this time of the previous one (0: every sign change "
-        "of the trigger signal resets)",
-    )
+    min_reset_interval_s: ResetInterval = 0.0
 
 
 class TableRequest(Strict):
@@ -336,13 +340,7 @@ class ClosedLoopCheckRequest(Strict):
     ]
     harmonics: int = Field(default=9, ge=1, le=99)
     target: Literal["reference", "disturbance"] = "reference"
-    min_reset_interval_s: Finite = Field(
-        default=0.0,
-        ge=0.0,
-        le=MAX_RESET_INTERVAL_S,
-        description="time regularisation: no reset within this time of the previous one (0: every sign change "
-        "of the trigger signal resets)",
-    )
+    min_reset_interval_s: ResetInterval = 0.0
 
     @model_validator(mode="after")
     def _odd(self):
@@ -380,13 +378,7 @@ class ExportRequest(Strict):
     controller: ControllerSpec
     fs_hz: Finite = Field(default=10_000.0, ge=100.0, le=1e6)
     name: str = Field(default="resetlab", pattern=r"^[A-Za-z_][A-Za-z0-9_]{0,40}$")
-    min_reset_interval_s: Finite = Field(
-        default=0.0,
-        ge=0.0,
-        le=MAX_RESET_INTERVAL_S,
-        description="time regularisation: no reset within this time of the previous one (0: every sign change "
-        "of the trigger signal resets)",
-    )
+    min_reset_interval_s: ResetInterval = 0.0
 
 
 class VizRequest(Strict):
@@ -411,7 +403,7 @@ class TriggerDesignRequest(Strict):
         description="[f_lo_hz, f_hi_hz]: within 0.1 Hz to 2 kHz, f_lo_hz < f_hi_hz, at most two decades"
     )
     kind: Literal["lead", "lag", "auto"] = "auto"
-    min_reset_interval_s: Finite = Field(default=0.0, ge=0.0, le=1.0, description="for the simulated check")
+    min_reset_interval_s: ResetInterval = 0.0
     harmonics: int = Field(default=9, ge=1, le=99)
     target: Literal["reference", "disturbance"] = "reference"
 
