@@ -1,15 +1,16 @@
 """Analyses on every core: the per-controller analyses of a request computed in worker processes.
 
 The numerics are bound by the interpreter (many small numpy calls), so threads share one core; worker processes use
-all of them. An analysis request's controllers that are not in the analyses cache are handed out one by one to the
-workers with the least work queued (each worker a process of its own with its own executor), which compute each
-one's answer as JSON bytes; the request's thread stitches them into one answer. What a worker receives is the
-compiled controller and plant (pickled, a few kB) and the grid; what it returns is the bytes of
-:func:`.serialize.analysis_json` (or the refusal of the core).
+all of them. An analysis request's controllers that are not in the analyses cache go in one batch per worker, the
+heaviest first to the worker with the least work queued (each worker a process of its own with its own executor);
+each controller's answer comes back as JSON bytes, which the request's thread stitches into one answer. What a
+worker receives is the compiled controller and plant (pickled, a few kB) and the grid; what it returns is the bytes
+of :func:`.compute.analysis_result` (a file in memory above :data:`FILE_BYTES`), or the refusal of the core.
 
-Only analyses estimated at most :attr:`.compute.Computations.SERIAL_WORK_S` go to the workers: a started task
-cannot be cancelled, and these finish in well under a second. Larger ones run in the request's thread, cancellable.
-A worker that died (killed, out of memory) is replaced and its controllers are computed in the request's thread.
+Only analyses with margins or closed loops estimated at most :attr:`.compute.Computations.SERIAL_WORK_S` go to the
+workers: a started batch cannot be cancelled, and these finish in well under a second. The others run in the
+request's thread (cancellable at each controller). A worker that died (killed, out of memory) is replaced and its
+controllers are computed in the request's thread.
 """
 
 from __future__ import annotations
