@@ -186,3 +186,27 @@ def test_the_workers_of_a_killed_server_exit(tmp_path):
         assert not _running(spawned[0])
     finally:
         server.kill()
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_workers_spawned_just_before_their_server_dies_exit_too():
+    import subprocess
+    import sys
+
+    script = (
+        "import os\n"
+        "from resetlab.api import workers\n"
+        "w = workers.AnalysisWorkers(2)\n"
+        "w.executors = [w._spawn() for _ in range(2)]\n"
+        "for ex in w.executors: ex.submit(workers._ready)\n"
+        "print(' '.join(str(p) for ex in w.executors for p in ex._processes), flush=True)\n"
+        "os._exit(9)  # killed while its workers still load the numerics\n"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    pids = [int(p) for p in out.stdout.split()]
+    assert len(pids) == 2, out.stderr
+    for _ in range(300):
+        if not any(_running(p) for p in pids):
+            break
+        time.sleep(0.1)
+    assert not any(_running(p) for p in pids)

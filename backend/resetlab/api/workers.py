@@ -42,7 +42,7 @@ FILE_BYTES = 64 * 1024
 SPOOL_DIR = "/dev/shm" if os.path.isdir("/dev/shm") else None  # None: the system's temporary directory
 
 
-def _init_worker() -> None:
+def _init_worker(server_pid: int) -> None:
     """Before a worker imports the numerics: its caches' budget (each cache takes its share when created); Ctrl+C
     in the server's terminal stops the server, which stops its workers (they would print a traceback each); a
     worker exits when its server is gone."""
@@ -50,12 +50,13 @@ def _init_worker() -> None:
 
     cache.CACHE_BYTES = WORKER_CACHE_BYTES
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), name="resetlab-parent-watch", daemon=True).start()
+    threading.Thread(target=_exit_with_parent, args=(server_pid,), name="resetlab-parent-watch", daemon=True).start()
 
 
-def _exit_with_parent(parent: int) -> None:
-    """A worker whose server is gone (killed: no shutdown reached it) exits within a second instead of staying."""
-    while os.getppid() == parent:
+def _exit_with_parent(server_pid: int) -> None:
+    """A worker whose server is gone (killed: no shutdown reached it, possibly before this worker had started)
+    exits within a second instead of staying."""
+    while os.getppid() == server_pid:
         time.sleep(PARENT_POLL_S)
     os._exit(0)
 
@@ -130,6 +131,7 @@ class AnalysisWorkers:
         self.queued = [0.0] * count  # the weight of the tasks queued on each worker
         self.lock = threading.Lock()
         self.ready = threading.Event()
+        self.closed = threading.Event()  # shut down: a start still under way stops its workers again
 
     def start(self) -> None:
         """Spawn the workers and wait for each to load the numerics (about as long as the server's warm-up)."""
@@ -138,11 +140,16 @@ class AnalysisWorkers:
         futures = [ex.submit(_ready) for ex in self.executors if ex is not None]
         for f in futures:
             f.result()
+        if self.closed.is_set():
+            self.shutdown()
+            return
         self.ready.set()
 
     @staticmethod
     def _spawn() -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker)
+        return ProcessPoolExecutor(
+            1, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker, initargs=(os.getpid(),)
+        )
 
     def map(
         self, fn: Callable[..., bytes], tasks: Sequence[tuple[Any, ...]], weights: Sequence[float]
@@ -209,6 +216,7 @@ class AnalysisWorkers:
 
     def shutdown(self) -> None:
         """Stop the workers (each after the batch it runs) and wait for them."""
+        self.closed.set()
         self.ready.clear()
         for i, ex in enumerate(self.executors):
             if ex is not None:
