@@ -186,3 +186,36 @@ def test_a_controllers_reset_trigger_is_every_cells(stage):
         m = resetlab.margins(resetlab.preset("picid", reset_trigger=lag, w_i2_rad_s=w), stage)
         assert s["pm_deg"][k] == pytest.approx(m.phase_margin_deg, abs=1e-9)
     assert np.all(np.abs(s["lead_deg_at_wc"] - plain["lead_deg_at_wc"]) > 0.1)  # the trigger moves the DF phase
+
+
+def test_the_pools_processes_exit_when_the_process_that_started_them_dies():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = (
+        "import os\n"
+        "from resetlab.core.executors import local_pool\n"
+        "pool = local_pool(2).pool()\n"
+        "import time\n"
+        "futures = [pool.submit(time.sleep, 0.2) for _ in range(4)]\n"
+        "[f.result() for f in futures]\n"
+        "pids = sorted(pool._processes)\n"
+        "print(' '.join(map(str, pids)), flush=True)\n"
+        "os._exit(9)  # killed: no atexit shutdown of the pool\n"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    pids = [int(p) for p in out.stdout.split()]
+    assert len(pids) == 2, out.stderr  # four concurrent tasks: both processes started
+
+    def running(pid: int) -> bool:
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+        except OSError:
+            return False
+
+    for _ in range(100):
+        if not any(running(p) for p in pids):
+            break
+        time.sleep(0.1)
+    assert not any(running(p) for p in pids)

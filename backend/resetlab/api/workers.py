@@ -22,7 +22,6 @@ import os
 import signal
 import tempfile
 import threading
-import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -37,7 +36,6 @@ _log = logging.getLogger("resetlab")
 #: compiled systems; the answers are cached in the server's process
 WORKER_CACHE_BYTES = 64 * 1024 * 1024
 POLL_S = 0.05
-PARENT_POLL_S = 1.0
 FILE_BYTES = 64 * 1024
 SPOOL_DIR = "/dev/shm" if os.path.isdir("/dev/shm") else None  # None: the system's temporary directory
 
@@ -50,15 +48,7 @@ def _init_worker(server_pid: int) -> None:
 
     cache.CACHE_BYTES = WORKER_CACHE_BYTES
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_exit_with_parent, args=(server_pid,), name="resetlab-parent-watch", daemon=True).start()
-
-
-def _exit_with_parent(server_pid: int) -> None:
-    """A worker whose server is gone (killed: no shutdown reached it, possibly before this worker had started)
-    exits within a second instead of staying."""
-    while os.getppid() == server_pid:
-        time.sleep(PARENT_POLL_S)
-    os._exit(0)
+    cancel.exit_with_parent(server_pid)
 
 
 def _ready() -> bool:

@@ -1,4 +1,4 @@
-"""Cooperative cancellation of long computations.
+"""Cooperative cancellation of long computations, and the end of worker processes whose server is gone.
 
 The caller runs a computation inside :func:`scope` with a :class:`threading.Event`; long loops of the core call
 :func:`check` between steps of bounded work (a controller, a chunk of samples), which raises :class:`Cancelled`
@@ -7,7 +7,9 @@ once the event is set. Outside a scope :func:`check` costs one context-variable 
 
 from __future__ import annotations
 
+import os
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -34,3 +36,18 @@ def check() -> None:
     event = _EVENT.get()
     if event is not None and event.is_set():
         raise Cancelled()
+
+
+PARENT_POLL_S = 1.0
+
+
+def exit_with_parent(server_pid: int) -> None:
+    """In a worker process: exit within :data:`PARENT_POLL_S` of the death of its server ``server_pid`` (killed: no
+    shutdown reached the worker, possibly before it had started), from a daemon thread watching the parent."""
+
+    def watch() -> None:
+        while os.getppid() == server_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="resetlab-parent-watch", daemon=True).start()

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from . import cancel
 from .sweep import SweepResult, SweepSpec, SweepTask, assemble, empty_arrays, place, run_task, tasks
 
 POLL_S = 0.1
@@ -86,9 +87,11 @@ class Executor:
         return assemble(spec, flat, done_cells, self.where)
 
 
-def _lower_priority(nice: int) -> None:
+def _init_process(nice: int, server_pid: int) -> None:
+    """A pool process: at priority ``nice``, exiting when the process that started the pool is gone."""
     if nice > 0 and hasattr(os, "nice"):
         os.nice(nice)
+    cancel.exit_with_parent(server_pid)
 
 
 class LocalPool(Executor):
@@ -108,8 +111,8 @@ class LocalPool(Executor):
                 self._pool = cf.ProcessPoolExecutor(
                     self.workers,
                     mp_context=multiprocessing.get_context("spawn"),
-                    initializer=_lower_priority,
-                    initargs=(self.nice,),
+                    initializer=_init_process,
+                    initargs=(self.nice, os.getpid()),
                 )
             return self._pool
 
