@@ -7,7 +7,7 @@ running analysis go before simulations.
 from __future__ import annotations
 
 import contextlib
-import pickle
+import functools
 import threading
 from collections.abc import Collection
 from typing import Any
@@ -59,11 +59,16 @@ from .serialize import (
 from .workers import AnalysisWorkers, run_task
 
 # Compiled controllers by their request JSON: the analysis and the simulations of one design compile it once
-# and share its decomposition of A (cached on the system), e.g. the step and sine plots after a drag step. Each is
-# weighed as 6 times its pickle (approx_bytes of the presets: 4.6-5.5 times; a 40-leaf series: 1.9 times), which
-# costs a C walk instead of a Python one on the request's path.
+# and share its decomposition of A (cached on the system), e.g. the step and sine plots after a drag step.
 _CONTROLLERS = LRU(256)
-CONTROLLER_WEIGHT_PER_PICKLED_BYTE = 6
+
+
+def _controller_weight(key: str, c: Controller) -> int:
+    """A compiled controller's memory, from above: 8 kB, 16 bytes per character of its request (the block tree
+    grows with it) and 64 per entry of A. Not by walking its objects: they share systems with other controllers
+    whose caches other threads fill meanwhile (approx_bytes of the presets: 6.7-10.3 kB, estimated 10.7-13.3 kB;
+    a 40-leaf series: 30 kB, estimated 0.18 MB)."""
+    return 8192 + 16 * len(key) + 64 * c.system.n_states**2
 
 
 def controller(spec: ControllerSpec, index: int) -> Controller:
@@ -72,7 +77,7 @@ def controller(spec: ControllerSpec, index: int) -> Controller:
     hit = _CONTROLLERS.get(key)
     if hit is None:
         hit = spec.to_core(index)
-        _CONTROLLERS.put(key, hit, CONTROLLER_WEIGHT_PER_PICKLED_BYTE * len(pickle.dumps(hit)))
+        _CONTROLLERS.put(key, hit, _controller_weight(key, hit))
     return hit
 
 
@@ -109,6 +114,18 @@ def analysis_result(
         targets = [t for name, t in _TARGETS.items() if name in fields]
         a = core_analyze(c, plant, f, harmonics, with_margins and "margins" in fields, with_closed_loop, parts, targets)
     return dumps({"id": c.id, "name": c.name} | analysis_json(a, fields))
+
+
+def analysis_result_of_spec(spec: ControllerSpec, index: int, plant_spec: PlantSpec, *args: Any) -> bytes:
+    """:func:`analysis_result` in a worker process: the controller and plant are compiled there from their
+    request models (the compiled objects share caches that the server's threads fill meanwhile: pickling them
+    could see a dictionary change size), each kept in the worker's caches."""
+    return analysis_result(controller(spec, index), _worker_plant(plant_spec.model_dump_json()), *args)
+
+
+@functools.lru_cache(maxsize=8)
+def _worker_plant(plant_json: str) -> Plant:
+    return PlantSpec.model_validate_json(plant_json).to_core()
 
 
 def _run_here(args: tuple[Any, ...]) -> tuple[str, Any]:
@@ -274,13 +291,17 @@ class Computations:
             flags = (req.closed_loop, req.margins, _fields(req.include))
             keys = [_analysis_key(c, plant_key, f, req.harmonics, *flags) for c in ctls]
             bodies: list[bytes | None] = [_ANALYSES.get(k) for k in keys]
+            options = (req.harmonics, req.closed_loop, req.margins, req.include)
             missing = [i for i, b in enumerate(bodies) if b is None]
-            args = [(ctls[i], plant, f, req.harmonics, req.closed_loop, req.margins, req.include) for i in missing]
             if pooled and missing:
                 assert self.workers is not None
-                done = self.workers.map(analysis_result, args, [ctls[i].system.n_states ** 2 + 16 for i in missing])
+                done = self.workers.map(
+                    analysis_result_of_spec,
+                    [(req.controllers[i], i, req.plant, f, *options) for i in missing],
+                    [ctls[i].system.n_states ** 2 + 16 for i in missing],
+                )
             else:
-                done = [_run_here(a) for a in args]
+                done = [_run_here((ctls[i], plant, f, *options)) for i in missing]
             for i, (status, value) in zip(missing, done, strict=True):
                 if status == "refused":
                     raise domain(("controllers", i), ResetLabError(*value)) from None

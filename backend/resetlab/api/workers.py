@@ -4,8 +4,9 @@ The numerics are bound by the interpreter (many small numpy calls), so threads s
 all of them. An analysis request's controllers that are not in the analyses cache go in one batch per worker, the
 heaviest first to the worker with the least work queued (each worker a process of its own with its own executor);
 each controller's answer comes back as JSON bytes, which the request's thread stitches into one answer. What a
-worker receives is the compiled controller and plant (pickled, a few kB) and the grid; what it returns is the bytes
-of :func:`.compute.analysis_result` (a file in memory above :data:`FILE_BYTES`), or the refusal of the core.
+worker receives is the controller's and the plant's request models and the grid (it compiles them, kept in its own
+caches); what it returns is the bytes of :func:`.compute.analysis_result` (a file in memory above
+:data:`FILE_BYTES`), or the refusal of the core.
 
 Only analyses with margins or closed loops estimated at most :attr:`.compute.Computations.SERIAL_WORK_S` go to the
 workers: a started batch cannot be cancelled, and these finish in well under a second. The others run in the
