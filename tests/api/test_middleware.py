@@ -49,6 +49,22 @@ def test_identical_analyses_are_answered_from_memory(new_client):
     assert counted.calls == 2 + 2
 
 
+def test_an_analysis_is_sent_as_its_parts_which_make_one_document(new_client):
+    import orjson
+
+    from resetlab.api.serialize import Joined, dumps
+
+    joined = Joined({"freq_hz": [1.0, 2.5]}, "results", [b'{"id":"a"}', b'{"id":"b","x":[1,null]}'])
+    assert b"".join(joined.parts()) == dumps(joined.content())
+    assert orjson.loads(b"".join(Joined({"n": 1}, "results", []).parts())) == {"n": 1, "results": []}
+    client = new_client(static_dir=None)
+    body = {"controllers": [{"preset": "pid"}, {"preset": "picid"}], "freq_hz": [10.0, 20.0], "margins": False}
+    first, second = (client.post("/api/analyze", json=body) for _ in range(2))  # computed, then from the cache
+    for r in (first, second):
+        assert int(r.headers["content-length"]) == len(r.content) and r.content == first.content
+    assert [res["id"] for res in orjson.loads(first.content)["results"]] == ["pid", "picid"]
+
+
 def test_the_caches_share_one_byte_budget():
     from resetlab.api import compute
     from resetlab.api.middleware import ResponseCache

@@ -70,7 +70,7 @@ def test_the_uis_requests_are_admitted_with_room():
 )
 def test_the_answer_estimate_bounds_the_real_answer_within_a_factor_of_two(body):
     req = AnalyzeRequest.model_validate(body | {"grid": {"f_min_hz": 0.5, "f_max_hz": 2e3, "points": 300}})
-    real = len(dumps(compute.Computations().analyze(req)))
+    real = len(dumps(compute.Computations().analyze(req).content()))
     est = compute.analyze_cost(req).answer_bytes
     assert real <= est <= 2 * real
 

@@ -13,7 +13,6 @@ from collections.abc import Collection
 from typing import Any
 
 import numpy as np
-import orjson
 
 from ..core import cancel, closedloop, cost, steadystate, trigger_design
 from ..core.analysis import PARTS
@@ -46,6 +45,7 @@ from .schemas import (
     TuneRequest,
 )
 from .serialize import (
+    Joined,
     JSONDict,
     analysis_json,
     check_point_json,
@@ -276,7 +276,8 @@ class Computations:
         self.serial = threading.Lock()
         self.workers = workers
 
-    def analyze(self, req: AnalyzeRequest) -> JSONDict:
+    def analyze(self, req: AnalyzeRequest) -> Joined:
+        """The answer made of the cached JSON of each controller's result."""
         small = admit(analyze_cost(req)).work_s <= self.SERIAL_WORK_S
         # the worker processes take the analyses with margins or closed loops; a drag step's lighter ones (a
         # controller or two, mostly from the cache) are answered sooner here than through a worker
@@ -307,8 +308,7 @@ class Computations:
                     raise domain(("controllers", i), ResetLabError(*value)) from None
                 bodies[i] = value
                 _ANALYSES.put(keys[i], value)
-            results = [orjson.Fragment(b) for b in bodies if b is not None]
-            return {"freq_hz": flist(f), "results": results}
+            return Joined({"freq_hz": flist(f)}, "results", [b for b in bodies if b is not None])
 
     def simulate(self, req: SimulateRequest) -> JSONDict:
         plant = req.plant.to_core()

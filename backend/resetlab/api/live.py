@@ -83,7 +83,7 @@ class LiveSocket:
         self.tasks: set[asyncio.Future[None]] = set()
         self.events: set[threading.Event] = set()  # the cancellation flags of the requests in the pool
         self.routes: dict[str, Route] = {
-            "analyze": (AnalyzeRequest, computations.analyze),
+            "analyze": (AnalyzeRequest, lambda req: computations.analyze(req).content()),
             "simulate": (SimulateRequest, computations.simulate),
         }
 

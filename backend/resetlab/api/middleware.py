@@ -10,6 +10,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from ..core.cache import LRU
 from .errors import refusal
+from .serialize import PartsResponse
 
 MAX_BODY_BYTES = 2 * 1024 * 1024
 
@@ -90,16 +91,9 @@ class ResponseCache:
                 break
         body = b"".join(chunks)
         key = (scope["path"], hashlib.sha256(body).digest())
-        hit = self.cache.get(key)
-        if hit is not None:
-            await send(
-                {
-                    "type": "http.response.start",
-                    "status": 200,
-                    "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(hit)).encode())],
-                }
-            )
-            await send({"type": "http.response.body", "body": hit})
+        hit: tuple[bytes, ...] | None = self.cache.get(key)
+        if hit is not None:  # the parts as they were sent (the analyses' share the cached answers of controllers)
+            await PartsResponse(hit)(scope, receive, send)
             return
         sent = False
 
@@ -119,7 +113,7 @@ class ResponseCache:
             elif msg["type"] == "http.response.body":
                 parts.append(msg.get("body", b""))
                 if not msg.get("more_body") and status == 200:
-                    self.cache.put(key, b"".join(parts))
+                    self.cache.put(key, tuple(parts), sum(map(len, parts)))
             await send(msg)
 
         await self.app(scope, replay, capture)

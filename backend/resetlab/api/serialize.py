@@ -6,12 +6,14 @@ The ``*_json`` functions turn a core result into the content of its answer (see 
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 import numpy as np
 import orjson
 from fastapi.responses import Response
+from starlette.types import Receive, Scope, Send
 
 from ..core import closedloop
 from ..core.analysis import Analysis
@@ -48,6 +50,46 @@ def dumps(content: Any) -> bytes:
 
 def json_response(content: Any) -> Response:
     return Response(dumps(content), media_type="application/json")
+
+
+@dataclass(frozen=True)
+class Joined:
+    """A JSON object whose last member ``key`` is an array of items already serialised (each controller's answer,
+    as cached): written as its parts, without copying the items into one document (:meth:`parts`), or as content
+    for :func:`dumps` (:meth:`content`)."""
+
+    head: JSONDict
+    key: str
+    items: Sequence[bytes]
+
+    def content(self) -> JSONDict:
+        return self.head | {self.key: [orjson.Fragment(b) for b in self.items]}
+
+    def parts(self) -> list[bytes]:
+        """The document's bytes in pieces: the head up to the array's ``[``, the items with the commas between
+        them, ``]}``; joined, they are ``dumps(self.content())``."""
+        opening = dumps(self.head | {self.key: []})  # ...,"key":[]}
+        out = [opening[:-2]]
+        for i, item in enumerate(self.items):
+            out += [b",", item] if i else [item]
+        out.append(opening[-2:])
+        return out
+
+
+class PartsResponse(Response):
+    """A JSON answer sent as its parts (one body message each, the length of them all declared)."""
+
+    media_type = "application/json"
+
+    def __init__(self, parts: Sequence[bytes]):
+        self.parts = list(parts)
+        super().__init__(b"", headers={"content-length": str(sum(map(len, self.parts)))})
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        await send({"type": "http.response.start", "status": self.status_code, "headers": self.raw_headers})
+        last = len(self.parts) - 1
+        for i, part in enumerate(self.parts):
+            await send({"type": "http.response.body", "body": part, "more_body": i < last})
 
 
 def _finite_floats(d: dict[str, Any]) -> JSONDict:

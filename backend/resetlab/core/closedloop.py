@@ -97,35 +97,54 @@ def _sample(E: np.ndarray, points: int | None) -> _Sampled:
     return _Sampled(E, rows, _angles(points), np.hstack([Er.real.T, Er.imag.T]) @ _sin_cos_half(E.shape[0], points))
 
 
-def _peak(s: _Sampled, newton: int) -> np.ndarray:
-    out = np.abs(s.E[0])
-    if not s.rows.size:
-        return out
-    Er = s.E[:, s.rows]
-    mag = np.abs(s.e)
-    best = mag.argmax(axis=1)
-    r = np.arange(s.rows.size)
-    peak = mag[r, best]
-    spacing = s.theta[1] - s.theta[0]
-    # start at the vertex of the parabola through the best sample and its neighbours (cyclic: |e(θ + π)| = |e(θ)|)
-    m_left, m_right = mag[r, best - 1], mag[r, (best + 1) % mag.shape[1]]
-    den = m_left - 2 * peak + m_right
-    with np.errstate(divide="ignore", invalid="ignore"):
-        shift = np.where(den < 0, 0.5 * (m_left - m_right) / den, 0.0)
-    th = s.theta[best] + np.clip(shift, -0.5, 0.5) * spacing
-    out[s.rows] = np.maximum(peak, _newton_peaks(np.ascontiguousarray(Er.T), th, spacing, newton))
-    return out
+def _scan(s: _Sampled, newton: int) -> tuple[np.ndarray, np.ndarray]:
+    """The peak of |e| and the sign changes per period at the sampled frequencies, in one pass (:func:`_scan_rows`);
+    |E_1| and 2 (a pure sine; 0 where E_1 vanishes) at the others."""
+    peak = np.abs(s.E[0])
+    resets = np.where(s.E[0] != 0, 2.0, 0.0)
+    if s.rows.size:
+        Er = np.ascontiguousarray(s.E[:, s.rows].T)
+        peak[s.rows], resets[s.rows] = _scan_rows(s.e, Er, float(s.theta[0]), float(s.theta[1] - s.theta[0]), newton)
+    return peak, resets
+
+
+@numba.njit(cache=True, nogil=True, fastmath={"nnan", "ninf"})
+def _abs_max(x):  # pragma: no cover - compiled
+    """max |x_k| of finite values (any order of the comparisons gives it: vectorised)."""
+    top = 0.0
+    for v in x:
+        top = max(top, abs(v))
+    return top
 
 
 @numba.njit(cache=True, nogil=True)
-def _newton_peaks(Er, th, spacing, newton):  # pragma: no cover - compiled
-    """|e(θ)| after ``newton`` Newton steps on e'(θ) = 0 from θ = th[r], for each row r of Er (rows: frequencies,
-    columns: E_n for n = 1, 3, 5, ...): e' = Re sum n E_n e^{jnθ}, e'' = -Im sum n² E_n e^{jnθ}, each step clipped to
-    one sample spacing; a step stops where e'' = 0."""
-    rows, orders = Er.shape
-    out = np.empty(rows)
+def _scan_rows(e, Er, theta0, spacing, newton):  # pragma: no cover - compiled
+    """For each row r (a frequency) of e (its first half-period of angles θ_k = θ_0 + k spacing) and Er (E_n for
+    n = 1, 3, 5, ...): the peak of |e(θ)| and the sign changes of e over a whole period.
+
+    The peak: the largest sampled |e|, refined from the vertex of the parabola through it and its neighbours
+    (cyclic: |e(θ + π)| = |e(θ)|) by ``newton`` Newton steps on e'(θ) = 0 (e' = Re sum n E_n e^{jnθ},
+    e'' = -Im sum n² E_n e^{jnθ}), each step clipped to one spacing and none where e'' = 0; the sampled value is
+    kept where the refinement would lower it. The sign changes: twice those of the first half and of its step into
+    the second (from e(θ_{h-1}) to -e(θ_0))."""
+    rows, half = e.shape
+    orders = Er.shape[1]
+    bits = e.view(np.int64)  # negative where e's sign bit is set (np.signbit)
+    peak = np.empty(rows)
+    resets = np.empty(rows)
     for r in range(rows):
-        t = th[r]
+        top = _abs_max(e[r])
+        best = 0
+        while abs(e[r, best]) != top:
+            best += 1
+        changes = 0
+        for k in range(1, half):
+            changes += (bits[r, k] ^ bits[r, k - 1]) < 0
+        resets[r] = 2 * (changes + ((bits[r, 0] ^ bits[r, half - 1]) >= 0))
+        m_left, m_right = abs(e[r, best - 1]), abs(e[r, (best + 1) % half])
+        den = m_left - 2 * top + m_right
+        shift = min(max(0.5 * (m_left - m_right) / den, -0.5), 0.5) if den < 0 else 0.0
+        t = theta0 + (best + shift) * spacing
         for _ in range(newton):
             u = np.exp(1j * t)
             u2, zn = u * u, u
@@ -133,9 +152,9 @@ def _newton_peaks(Er, th, spacing, newton):  # pragma: no cover - compiled
             d2 = 0.0
             for k in range(orders):
                 n = 2 * k + 1
-                v = Er[r, k] * zn
-                d1 += n * v.real
-                d2 -= n * n * v.imag
+                z = Er[r, k] * zn
+                d1 += n * z.real
+                d2 -= n * n * z.imag
                 zn *= u2
             if d2 != 0.0:
                 t -= min(max(d1 / d2, -spacing), spacing)
@@ -145,8 +164,8 @@ def _newton_peaks(Er, th, spacing, newton):  # pragma: no cover - compiled
         for k in range(orders):
             acc += (Er[r, k] * zn).imag
             zn *= u2
-        out[r] = abs(acc)
-    return out
+        peak[r] = max(top, abs(acc))
+    return peak, resets
 
 
 def _odd_powers(u: np.ndarray, orders: int) -> np.ndarray:
@@ -159,17 +178,6 @@ def _odd_powers(u: np.ndarray, orders: int) -> np.ndarray:
     return z
 
 
-def _resets(s: _Sampled) -> np.ndarray:
-    out = np.where(s.E[0] != 0, 2.0, 0.0)  # a pure sine: 2; nothing: 0
-    if s.rows.size:
-        # the sign changes of the whole period: twice those of the first half and of its step into the second
-        # (from e(θ_{h-1}) to -e(θ_0))
-        neg = np.signbit(s.e)
-        half = np.count_nonzero(neg[:, 1:] != neg[:, :-1], axis=1) + (neg[:, 0] == neg[:, -1])
-        out[s.rows] = 2 * half
-    return out
-
-
 def peak_of_harmonics(E: np.ndarray, points: int | None = None, newton: int = NEWTON_STEPS) -> np.ndarray:
     """max over θ of |e(θ)|, e(θ) = sum_n Im(E_n e^{jnθ}); E has shape (orders, F) for n = 1, 3, 5, ...
 
@@ -178,7 +186,7 @@ def peak_of_harmonics(E: np.ndarray, points: int | None = None, newton: int = NE
     (e' = Re sum n E_n e^{jnθ}, e'' = -Im sum n² E_n e^{jnθ}), each step within one sample spacing, keeping the
     sampled value where the refinement would lower it.
     """
-    return _peak(_sample(E, points), newton)
+    return _scan(_sample(E, points), newton)[0]
 
 
 def resets_per_period(E: np.ndarray, points: int | None = None) -> np.ndarray:
@@ -188,13 +196,12 @@ def resets_per_period(E: np.ndarray, points: int | None = None) -> np.ndarray:
     the angles of :func:`_sample` (cyclic; by default 14 angles or more between crossings on average), the count
     the TU Delft ResetScope calls nrResets. A pure sine gives 2; 0 where e vanishes (or is not finite).
     """
-    return _resets(_sample(E, points))
+    return _scan(_sample(E, points), 0)[1]
 
 
 def peak_and_resets(E: np.ndarray, points: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """:func:`peak_of_harmonics` and :func:`resets_per_period` from one sampling of e(θ)."""
-    s = _sample(E, points)
-    return _peak(s, NEWTON_STEPS), _resets(s)
+    return _scan(_sample(E, points), NEWTON_STEPS)
 
 
 def closed_loop(

@@ -7,7 +7,7 @@ from fastapi.responses import Response
 
 from ..deps import ComputationsDep
 from ..schemas import AnalyzeRequest, AnalyzeResponse
-from ..serialize import json_response
+from ..serialize import PartsResponse
 from .common import BODY_REFUSALS, answers, computed
 
 router = APIRouter(tags=["analysis"])
@@ -18,4 +18,4 @@ async def analyze(request: Request, req: AnalyzeRequest, computations: Computati
     """Describing function, odd higher-order sinusoidal input describing functions, open loop with the plant,
     sensitivity and margins of each controller on a frequency grid; with ``closed_loop``, the closed-loop error
     harmonics for a unit sine reference and disturbance. Identical requests are answered from a cache."""
-    return await computed(request, lambda: json_response(computations.analyze(req)))
+    return await computed(request, lambda: PartsResponse(computations.analyze(req).parts()))
