@@ -238,12 +238,20 @@ class Block:
         return _replace(self, reset=_check_gamma(gamma, "reset"))
 
     def _parts(self):
+        """(A, B, C, D, reset) of this block, composed once (blocks do not change; a preset's PID is one block
+        shared by the presets of one set of parameters); the arrays are read-only."""
+        return self._composed
+
+    @cached_property
+    def _composed(self):
         A, B, C, D, reset = self._linear_parts()
         if self.reset is not None:
             if A.shape[0] == 0:
                 raise InvalidSystemError(f"reset mark on a block without states ({self.describe()})", "reset")
             reset = [self.reset] * A.shape[0]
-        return A, B, C, D, reset
+        for M in (A, B, C, D):
+            M.setflags(write=False)
+        return A, B, C, D, tuple(reset)
 
     def _linear_parts(self):  # pragma: no cover - abstract
         raise NotImplementedError

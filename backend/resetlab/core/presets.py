@@ -70,29 +70,39 @@ def cglp_theta_inf(gamma: float) -> float:
 
 
 def _pid(p) -> Block:
-    # PID = k_p (1 + w_i/s) (s/w_d + 1)/(s/w_t + 1) · 1/(s/w_f + 1)  (paper §4.1)
+    return _pid_block(p["k_p"], p["w_i_rad_s"], p["w_d_rad_s"], p["w_t_rad_s"], p["w_f_rad_s"])
+
+
+@functools.lru_cache(maxsize=64)
+def _pid_block(k_p: float, w_i: float, w_d: float, w_t: float, w_f: float) -> Block:
+    """PID = k_p (1 + w_i/s) (s/w_d + 1)/(s/w_t + 1) · 1/(s/w_f + 1)  (paper §4.1): one block for the presets of
+    one set of parameters (composed once, :meth:`.blocks.Block._parts`)."""
     return series(
-        gain(p["k_p"], label="k_p"),
-        tf([1.0, p["w_i_rad_s"]], [1.0, 0.0], label="1 + ω_i/s"),
-        tf([1 / p["w_d_rad_s"], 1.0], [1 / p["w_t_rad_s"], 1.0], label="lead (s/ω_d+1)/(s/ω_t+1)"),
-        tf([1.0], [1 / p["w_f_rad_s"], 1.0], label="LPF 1/(s/ω_f+1)"),
+        gain(k_p, label="k_p"),
+        tf([1.0, w_i], [1.0, 0.0], label="1 + ω_i/s"),
+        tf([1 / w_d, 1.0], [1 / w_t, 1.0], label="lead (s/ω_d+1)/(s/ω_t+1)"),
+        tf([1.0], [1 / w_f, 1.0], label="LPF 1/(s/ω_f+1)"),
         label="PID",
     )
 
 
-def _integrator2(p, reset=None) -> Block:
-    return tf([p["w_i2_rad_s"]], [1.0, 0.0], reset=reset, label="CI ω_I2/s" if reset is not None else "ω_I2/s")
+def _integrator2(w_i2: float, reset=None) -> Block:
+    return tf([w_i2], [1.0, 0.0], reset=reset, label="CI ω_I2/s" if reset is not None else "ω_I2/s")
 
 
 def _band_pass(p, which: str | None) -> Block:
+    how = p.get("bandpass_realisation", BANDPASS_REALISATION_DEFAULT)
+    return _band_pass_block(p["gamma"], p["w_b_rad_s"], p["w_i2_rad_s"], how, which)
+
+
+@functools.lru_cache(maxsize=64)
+def _band_pass_block(g: float, wb: float, w_i2: float, how: str, which: str | None) -> Block:
     """1 + I·LPF + I·HPF with I = w_I2/s, LPF = w_b/(s+w_b), HPF = s/(s+w_b); one piece resets (paper §3.1).
 
-    ``p["bandpass_realisation"]`` (:data:`BANDPASS_REALISATIONS`) chooses the states; the transfer function with
-    nothing reset is 1 + w_I2/s in each: the branches sum to (w_I2/s)(w_b + s)/(s + w_b).
+    ``how`` (the parameter bandpass_realisation, :data:`BANDPASS_REALISATIONS`) chooses the states; the transfer function with
+    nothing reset is 1 + w_I2/s in each: the branches sum to (w_I2/s)(w_b + s)/(s + w_b). One block per set of
+    parameters (composed once, :meth:`.blocks.Block._parts`).
     """
-    g = p["gamma"]
-    wb = p["w_b_rad_s"]
-    how = p.get("bandpass_realisation", BANDPASS_REALISATION_DEFAULT)
     with_filter = how == "reset_with_filter"
     lpf_reset = which == "lpf" or (with_filter and which == "iblpf")
     lpf = tf([wb], [1.0, wb], reset=g if lpf_reset else None, label="LPF ω_b/(s+ω_b)")
@@ -102,8 +112,8 @@ def _band_pass(p, which: str | None) -> Block:
         reset=g if which == "hpf" or (with_filter and which == "ibhpf") else None,
         label="HPF s/(s+ω_b)",
     )
-    i_l = _integrator2(p, g if which == "iblpf" else None)
-    i_h = _integrator2(p, g if which == "ibhpf" else None)
+    i_l = _integrator2(w_i2, g if which == "iblpf" else None)
+    i_h = _integrator2(w_i2, g if which == "ibhpf" else None)
     b_l: Block
     b_h: Block
     if how == "filter_first":
@@ -112,7 +122,7 @@ def _band_pass(p, which: str | None) -> Block:
         b_l, b_h = series(i_l, lpf, label="I·LPF"), series(i_h, hpf, label="I·HPF")
     if how == "minimal_linear_branch" and which in ("iblpf", "lpf"):
         # I·HPF = w_I2 s/(s (s+w_b)) = w_I2/(s+w_b): the integrator the HPF's zero cancels is not a state
-        b_h = tf([p["w_i2_rad_s"]], [1.0, wb], label="I·HPF minimal ω_I2/(s+ω_b)")
+        b_h = tf([w_i2], [1.0, wb], label="I·HPF minimal ω_I2/(s+ω_b)")
     return parallel(gain(1.0, label="1"), b_l, b_h, label="band-pass reset factor")
 
 
@@ -132,7 +142,9 @@ def structure(preset_id: str, /, **params) -> Block:
         return series(pid, tf([1.0, p["w_i2_rad_s"]], [1.0, 0.0], label="1 + ω_I2/s"), label="PI²D")
     if preset_id == "picid":
         # the reset factor (1 + w_I2·CI) sees e directly; PID follows (paper §3.1)
-        return series(parallel(gain(1.0, label="1"), _integrator2(p, g), label="1 + ω_I2·CI"), pid, label="PI(CI)D")
+        return series(
+            parallel(gain(1.0, label="1"), _integrator2(p["w_i2_rad_s"], g), label="1 + ω_I2·CI"), pid, label="PI(CI)D"
+        )
     if preset_id in ("c_iblpf", "c_ibhpf", "c_lpf", "c_hpf"):
         return series(_band_pass(p, preset_id[2:]), pid, label=PRESETS[preset_id])
     if preset_id == "cglp_pi2d":
