@@ -99,9 +99,9 @@ def _band_pass(p, which: str | None) -> Block:
 def _band_pass_block(g: float, wb: float, w_i2: float, how: str, which: str | None) -> Block:
     """1 + I·LPF + I·HPF with I = w_I2/s, LPF = w_b/(s+w_b), HPF = s/(s+w_b); one piece resets (paper §3.1).
 
-    ``how`` (the parameter bandpass_realisation, :data:`BANDPASS_REALISATIONS`) chooses the states; the transfer function with
-    nothing reset is 1 + w_I2/s in each: the branches sum to (w_I2/s)(w_b + s)/(s + w_b). One block per set of
-    parameters (composed once, :meth:`.blocks.Block._parts`).
+    ``how`` (the parameter bandpass_realisation, :data:`BANDPASS_REALISATIONS`) chooses the states; the transfer
+    function with nothing reset is 1 + w_I2/s in each: the branches sum to (w_I2/s)(w_b + s)/(s + w_b). One block
+    per set of parameters (composed once, :meth:`.blocks.Block._parts`).
     """
     with_filter = how == "reset_with_filter"
     lpf_reset = which == "lpf" or (with_filter and which == "iblpf")
