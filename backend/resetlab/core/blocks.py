@@ -339,8 +339,7 @@ class LTIBlock(Block):
         # num(s)/den(s), C (sI - A)^-1 B + D: plain numpy (python-control's objects cost more than the evaluation)
         nd = self._num_den()
         if nd is not None:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                return np.polyval(nd[0], s) / np.polyval(nd[1], s)
+            return rational(*nd, s)
         return _ss_response(*self._abcd(), s.ravel()).reshape(s.shape)
 
     def _linear_parts(self):
@@ -366,6 +365,19 @@ class LTIBlock(Block):
         if nd is not None:
             return f"tf({list(nd[0])}, {list(nd[1])})"
         return f"ss({self._abcd()[0].shape[0]} states)"
+
+
+def rational(num: tuple[float, ...], den: tuple[float, ...], s: np.ndarray) -> np.ndarray:
+    """num(s)/den(s) (descending powers) by Horner's rule: the values of ``np.polyval``'s quotient at finite s,
+    without its overhead (a drag step evaluates each leaf of a tail at thousands of points several times)."""
+    n = np.full(s.shape, num[0], complex)
+    for a in num[1:]:
+        n = n * s + a
+    d = np.full(s.shape, den[0], complex)
+    for a in den[1:]:
+        d = d * s + a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return n / d
 
 
 def _ss_response(A, B, C, D, s: np.ndarray) -> np.ndarray:

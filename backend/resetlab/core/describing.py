@@ -60,7 +60,7 @@ from collections.abc import Callable, Iterable, Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from .blocks import Block, LTIBlock, ResetStateSpace
+from .blocks import Block, LTIBlock, ResetStateSpace, rational
 from .cache import LRU, PerObject
 from .errors import InvalidFrequencyError, ResetLabError
 from .shaped import hosidf_direct_shaped, trigger_phase
@@ -186,23 +186,13 @@ def _evaluate(sys: ResetStateSpace, dec: Decomposition | None, w: np.ndarray, or
 
 
 def _rational_or_block(block: Block) -> Callable[[np.ndarray], np.ndarray]:
-    """``s -> T(s)`` of a linear block: num(s)/den(s) by Horner's rule for a transfer-function leaf (the values of
-    ``np.polyval``, without its overhead), else the block's own frequency response."""
+    """``s -> T(s)`` of a linear block: num(s)/den(s) for a transfer-function leaf (:func:`.blocks.rational`),
+    else the block's own frequency response."""
     nd = block._num_den() if isinstance(block, LTIBlock) and block.reset is None else None
     if nd is None:
         return block.freqresp
     num, den = nd
-
-    def horner(s: np.ndarray) -> np.ndarray:
-        n = np.full(s.shape, num[0], complex)
-        for a in num[1:]:
-            n = n * s + a
-        d = np.full(s.shape, den[0], complex)
-        for a in den[1:]:
-            d = d * s + a
-        return n / d
-
-    return horner
+    return lambda s: rational(num, den, s)
 
 
 def base_linear_w(sys: ResetStateSpace, s: np.ndarray) -> np.ndarray:

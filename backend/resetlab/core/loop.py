@@ -116,7 +116,9 @@ def loop_margins(
     L_1 is sampled on ``points`` log-spaced frequencies; each sign change of ln|L_1| (a gain crossover) or of
     Im L_1 / |L_1| (a phase crossover) between neighbouring samples is refined to 1e-10 (1 + |ln w|) in ln w
     (:class:`_Roots`, all brackets at once, from an inverse cubic interpolation of the scan) and the largest sampled
-    |S| to 1e-7 in ln w by two local grids (:class:`_PeakGrids`); the refinements share each evaluation of L_1.
+    |S| to 1e-7 in ln w by two local grids (:class:`_PeakGrids`); the refinements share each evaluation of L_1
+    (two after the scan for the presets: a root stops where the error of its last Newton step is within the
+    tolerance, and L_1 at a root whose last points are far apart is evaluated in the peak's second grid's step).
     """
     lo, hi = scan_hz
     plo, phi = plant.freq_range_hz()
@@ -139,23 +141,31 @@ def loop_margins(
     idx = np.concatenate([ig, ip])
     is_gain = np.r_[np.ones(ig.size, bool), np.zeros(ip.size, bool)]
     y = np.where(is_gain, y_gain[idx], y_phase[idx]), np.where(is_gain, y_gain[idx + 1], y_phase[idx + 1])
-    roots = _Roots(x[idx], x[idx + 1], *y, t0=_inverse_cubic(x, np.where(is_gain[:, None], y_gain, y_phase), idx))
+    roots = _Roots(
+        x[idx],
+        x[idx + 1],
+        *y,
+        L[idx],
+        L[idx + 1],
+        t0=_inverse_cubic(x, np.where(is_gain[:, None], y_gain, y_phase), idx),
+    )
     finite = np.isfinite(S)
     i = int(np.nanargmax(S)) if finite.any() else -1
     peak = _PeakGrids(x, S, i) if 0 < i < x.size - 1 else None
     for _ in range(MAX_REFINE_STEPS):  # each step: one evaluation of L_1 at the points both refinements ask for
-        xr = roots.points()
+        xr, xf = roots.points(), roots.final_points()
         xp = peak.points() if peak is not None else np.zeros(0)
-        if not xr.size and not xp.size:
+        if not xr.size and not xf.size and not xp.size:
             break
         with np.errstate(divide="ignore", invalid="ignore"):
-            Lv = L_at(np.concatenate([xr, xp]))
+            Lv = L_at(np.concatenate([xr, xf, xp]))
+            roots.set_final(Lv[xr.size : xr.size + xf.size])
             if xr.size:
                 Lg = Lv[: xr.size]
                 m = np.abs(Lg)
                 roots.update(np.where(roots.active_gain(is_gain), np.log(m), Lg.imag / m), Lg)
             if peak is not None and xp.size:
-                peak.update(1.0 / mag_one_plus(Lv[xr.size :]))
+                peak.update(1.0 / mag_one_plus(Lv[xr.size + xf.size :]))
     root_x, Lr = roots.result()
     missing = np.isnan(Lr)  # a root at a bracket's end, never evaluated in a step
     if missing.any():
@@ -185,6 +195,7 @@ def mag_one_plus(L: np.ndarray) -> np.ndarray:
 ROOT_XTOL = 1e-10  # in ln w, absolute and relative
 ROOT_FTOL = 1e-14
 MAX_REFINE_STEPS = 100  # Chandrupatla's method needs about 4 from the scan's brackets
+SECANT_STEP = 1e-12  # in (ln w)^2: a root whose secant of L_1 times its step is larger gets L_1 evaluated at it
 
 
 def _inverse_cubic(x: np.ndarray, y: np.ndarray, idx: np.ndarray) -> np.ndarray:
@@ -220,22 +231,36 @@ class _Roots:
     vectorised over brackets [a, b] with f(a) f(b) < 0, to |b - a| <= 2 tol, tol = ROOT_XTOL (1 + |x|), or to a point
     where |f| <= ROOT_FTOL or the Newton step on the bracket's secant is within tol (the root is then that step's
     end); the first step is :func:`_inverse_cubic`'s, else the secant of the bracket. The root is the point with the
-    smallest |f| evaluated (plus its Newton step), and its L_1 the value computed there."""
+    smallest |f| evaluated plus its Newton step, and its L_1 the value computed there plus the same step along the
+    secant of L_1 over the bracket (the value at the root to first order)."""
 
-    def __init__(self, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray, t0: np.ndarray | None = None):
+    def __init__(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        fa: np.ndarray,
+        fb: np.ndarray,
+        La: np.ndarray,
+        Lb: np.ndarray,
+        t0: np.ndarray | None = None,
+    ):
         self.x1, self.f1 = a.astype(float), fa.astype(float)  # x1: the newest point; x2: the other end of the bracket
         self.x2, self.f2 = b.astype(float), fb.astype(float)
         self.x3, self.f3 = self.x2.copy(), self.f2.copy()
-        self.L1 = np.full(a.size, np.nan + 0j)
-        self.L2 = np.full(a.size, np.nan + 0j)
+        self.L1 = La.astype(complex)  # L_1 at x1 and x2
+        self.L2 = Lb.astype(complex)
         with np.errstate(divide="ignore", invalid="ignore"):
             secant = np.nan_to_num(fa / (fa - fb), nan=0.5)
         self.t = np.clip(secant if t0 is None else np.where(np.isfinite(t0), t0, secant), 0.0, 1.0)
         self.active = np.ones(a.size, bool)
         self.best_x = np.where(np.abs(fa) <= np.abs(fb), a, b).astype(float)
-        self.best_L = np.full(a.size, np.nan + 0j)
+        self.best_L = np.where(np.abs(fa) <= np.abs(fb), self.L1, self.L2)
         self.best_f = np.minimum(np.abs(fa), np.abs(fb)).astype(float)
         self.best_dx = np.zeros(a.size)  # the Newton step from best_x (the bracket's secant slope)
+        self.best_dL = np.zeros(a.size, complex)  # the change of L_1 along that step (the secant of L_1)
+        self.best_span = np.full(a.size, np.inf)  # the length of that secant
+        self.want_L = np.zeros(a.size, bool)  # stopped with a long secant: L_1 at the root still to be evaluated
+        self.final = np.zeros(0, int)
         self._settle(np.ones(a.size, bool))
         self.xt = np.zeros(0)
 
@@ -250,20 +275,40 @@ class _Roots:
         with np.errstate(divide="ignore", invalid="ignore"):
             tl = np.where(width > 0, tol / width, np.inf)
         # done: narrow enough, or the newest point's value at the level of rounding (|ln|L|| or |sin angle L| <=
-        # ROOT_FTOL: within ROOT_FTOL / slope of the root, the slopes being those of ln|L| and angle L in ln w)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            newton = np.abs(self.f1[which] * (x2 - x1) / (self.f2[which] - self.f1[which]))
+        # ROOT_FTOL: within ROOT_FTOL / slope of the root, the slopes being those of ln|L| and angle L in ln w), or
+        # the Newton step on the bracket's secant (which the result takes) within tol, or its error: from x1 with
+        # the secant slope f[x1, x2] it is about |step| |f[x1, x2, x3] / f[x1, x2]| |x2 - x1| (f'' / 2f' from the
+        # divided differences of the last three points), taken 10 times
+        f1, f2, x3, f3 = self.f1[which], self.f2[which], self.x3[which], self.f3[which]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            s12 = (f2 - f1) / (x2 - x1)
+            newton = np.abs(f1 / s12)
+            curvature = np.abs(((f3 - f1) / (x3 - x1) - s12) / (x3 - x2) / s12)
+            step_error = 10.0 * newton * curvature * width
         done = (
             (tl > 0.5)
-            | (np.abs(self.f1[which]) <= ROOT_FTOL)
+            | (np.abs(f1) <= ROOT_FTOL)
             | (newton <= tol)
-            | (self.f2[which] == 0)
+            | (step_error <= tol)
+            | (f2 == 0)
             | ~np.isfinite(width)
         )
-        active = self.active.copy()
-        active[np.flatnonzero(which)[done]] = False
-        self.active = active & self.active
+        stopped = np.flatnonzero(which)[done & self.active[which]]
+        # L_1 is evaluated at a root in the next step where its value along the secant, off by about
+        # |L_1''| span |step| / 2, could be off by more than SECANT_STEP |L_1''| / 2 (a long secant and a long step:
+        # roots stopped after the first step, whose other points are the scan's)
+        self.want_L[stopped[self.best_span[stopped] * np.abs(self.best_dx[stopped]) > SECANT_STEP]] = True
+        self.active[stopped] = False
         self.t[which] = np.clip(self.t[which], np.minimum(tl, 0.5), 1.0 - np.minimum(tl, 0.5))
+
+    def final_points(self) -> np.ndarray:
+        """The roots whose L_1 is to be evaluated at the root (:meth:`set_final`)."""
+        self.final = np.flatnonzero(self.want_L)
+        self.want_L[self.final] = False
+        return self.best_x[self.final] + self.best_dx[self.final]
+
+    def set_final(self, L: np.ndarray) -> None:
+        self.best_L[self.final], self.best_dL[self.final] = L, 0.0
 
     def points(self) -> np.ndarray:
         a = self.active
@@ -287,7 +332,15 @@ class _Roots:
         self.best_x[sel], self.best_f[sel], self.best_L[sel] = xt[better], np.abs(ft[better]), Lt[better]
         with np.errstate(divide="ignore", invalid="ignore"):
             dx = -ft * (x2n - xt) / (f2n - ft)
-        self.best_dx[sel] = np.where(np.isfinite(dx) & (np.abs(dx) <= np.abs(x2n - xt)), dx, 0.0)[better]
+            dx = np.where(np.isfinite(dx) & (np.abs(dx) <= np.abs(x2n - xt)), dx, 0.0)
+            # L_1 along the step: its secant to the nearer of the other two points (x2, or x3 on the same side)
+            L3 = np.where(same, L1, L2)
+            x3_nearer = np.abs(x3 - xt) < np.abs(x2n - xt)
+            x_near, L_near = np.where(x3_nearer, x3, x2n), np.where(x3_nearer, L3, L2n)
+            dL = (L_near - Lt) / (x_near - xt) * dx
+        self.best_dx[sel] = dx[better]
+        self.best_dL[sel] = np.where(np.isfinite(dL), dL, 0.0)[better]
+        self.best_span[sel] = np.abs(x_near - xt)[better]
         with np.errstate(divide="ignore", invalid="ignore"):
             xi = (xt - x2n) / (x3 - x2n)
             phi = (ft - f2n) / (f3 - f2n)
@@ -300,7 +353,7 @@ class _Roots:
 
     def result(self) -> tuple[np.ndarray, np.ndarray]:
         """The roots and L_1 at each (NaN where L_1 was never evaluated at the root: filled by the caller)."""
-        return self.best_x + self.best_dx, self.best_L
+        return self.best_x + self.best_dx, self.best_L + self.best_dL
 
 
 class _PeakGrids:
