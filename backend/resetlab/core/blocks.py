@@ -339,7 +339,7 @@ class LTIBlock(Block):
         # num(s)/den(s), C (sI - A)^-1 B + D: plain numpy (python-control's objects cost more than the evaluation)
         nd = self._num_den()
         if nd is not None:
-            return rational(*nd, s)
+            return _rational(*nd, s)
         return _ss_response(*self._abcd(), s.ravel()).reshape(s.shape)
 
     def _linear_parts(self):
@@ -367,9 +367,9 @@ class LTIBlock(Block):
         return f"ss({self._abcd()[0].shape[0]} states)"
 
 
-def rational(num: tuple[float, ...], den: tuple[float, ...], s: np.ndarray) -> np.ndarray:
+def _rational(num: tuple[float, ...], den: tuple[float, ...], s: np.ndarray) -> np.ndarray:
     """num(s)/den(s) (descending powers) by Horner's rule: the values of ``np.polyval``'s quotient at finite s,
-    without its overhead (a drag step evaluates each leaf of a tail at thousands of points several times)."""
+    without its overhead (a plant is evaluated at thousands of points several times per controller)."""
     n = np.full(s.shape, num[0], complex)
     for a in num[1:]:
         n = n * s + a

@@ -55,12 +55,14 @@ References
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Iterable, Sequence
 
+import numba
 import numpy as np
 import scipy.linalg as sla
 
-from .blocks import Block, LTIBlock, ResetStateSpace, rational
+from .blocks import Block, LTIBlock, ResetStateSpace
 from .cache import LRU, PerObject
 from .errors import InvalidFrequencyError, ResetLabError
 from .shaped import hosidf_direct_shaped, trigger_phase
@@ -157,16 +159,15 @@ def df_evaluator(sys: ResetStateSpace) -> Callable[[np.ndarray], np.ndarray]:
                 head, head_k = head.scaled_from
             k *= head_k
     dec = None if head is None else _DECOMPOSITION_OF.get(head)
-    tail_fns = [_rational_or_block(b) for b in tail]
+    T_of = _tail_response(tail) if tail else None
 
     def evaluate(w: np.ndarray) -> np.ndarray:
         w = np.asarray(w, float)
         G = np.ones(w.shape, complex) if head is None else _evaluate(head, dec, w.ravel(), one)[0].reshape(w.shape)
-        if tail_fns:
+        if T_of is not None:
             s = 1j * w
-            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-                for fn in tail_fns:
-                    G = G * fn(s)
+            with np.errstate(invalid="ignore", over="ignore"):
+                G = G * T_of(s)
             bad = ~np.isfinite(G)
             if bad.any():
                 raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
@@ -185,14 +186,51 @@ def _evaluate(sys: ResetStateSpace, dec: Decomposition | None, w: np.ndarray, or
     return dec.evaluate(w, orders, trigger_phase(sys.trigger, w))
 
 
-def _rational_or_block(block: Block) -> Callable[[np.ndarray], np.ndarray]:
-    """``s -> T(s)`` of a linear block: num(s)/den(s) for a transfer-function leaf (:func:`.blocks.rational`),
-    else the block's own frequency response."""
-    nd = block._num_den() if isinstance(block, LTIBlock) and block.reset is None else None
-    if nd is None:
-        return block.freqresp
-    num, den = nd
-    return lambda s: rational(num, den, s)
+@functools.lru_cache(maxsize=256)
+def _tail_response(tail: tuple[Block, ...]) -> Callable[[np.ndarray], np.ndarray]:
+    """``s -> T(s)``, the product of a linear tail's responses at the points s (any shape): its transfer-function
+    leaves num(s)/den(s) by Horner's rule in one compiled pass (:func:`_rational_product`), any other block by its
+    own frequency response. Non-finite at a pole."""
+    leaves = [b._num_den() if isinstance(b, LTIBlock) and b.reset is None else None for b in tail]
+    others = [b for b, nd in zip(tail, leaves, strict=True) if nd is None]
+    rational = [nd for nd in leaves if nd is not None]
+    degree = max((len(c) for nd in rational for c in nd), default=1)
+    num, den = (
+        np.array([(0.0,) * (degree - len(nd[i])) + tuple(nd[i]) for nd in rational]).reshape(len(rational), degree)
+        for i in (0, 1)
+    )
+
+    def response(s: np.ndarray) -> np.ndarray:
+        s = np.asarray(s, complex)
+        T = _rational_product(num, den, s.ravel()).reshape(s.shape)
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            for block in others:
+                T = T * block.freqresp(s)
+        return T
+
+    return response
+
+
+@numba.njit(cache=True, nogil=True)
+def _rational_product(num, den, s):  # pragma: no cover - compiled
+    """prod_l num_l(s) / den_l(s) at each point of s; row l of num and den holds leaf l's coefficients (descending
+    powers, leading zeros as padding: Horner's rule gives the same values)."""
+    out = np.empty(s.size, np.complex128)
+    for i in range(s.size):
+        z = s[i]
+        acc = 1.0 + 0.0j
+        for leaf in range(num.shape[0]):
+            n = num[leaf, 0] + 0.0j
+            d = den[leaf, 0] + 0.0j
+            for k in range(1, num.shape[1]):
+                n = n * z + num[leaf, k]
+                d = d * z + den[leaf, k]
+            if d == 0:  # a pole: not finite (as numpy's quotient; the callers refuse it)
+                acc = complex(np.nan, np.nan)
+                break
+            acc *= n / d
+        out[i] = acc
+    return out
 
 
 def base_linear_w(sys: ResetStateSpace, s: np.ndarray) -> np.ndarray:
@@ -214,10 +252,7 @@ def _base_linear(sys: ResetStateSpace, s: np.ndarray) -> np.ndarray:
     split = _SPLIT_OF.get(sys)
     if split is not None:
         head, tail = split
-        T = np.ones(s.shape, complex)
-        with np.errstate(invalid="ignore", over="ignore"):
-            for block in tail:
-                T = T * block.freqresp(s)
+        T = _tail_response(tail)(s)
         return T if head is None else _base_linear(head, s) * T
     dec = _DECOMPOSITION_OF.get(sys)
     if dec is None:
@@ -291,10 +326,7 @@ def _with_linear_tail(
     while a parameter of the tail is dragged; the tail is a product of rational functions at jnw.
     """
     s = 1j * orders[:, None] * w[None, :]
-    T = np.ones(s.shape, complex)
-    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        for block in tail:
-            T = T * _rational_or_block(block)(s)
+    T = _tail_response(tail)(s)
     bad = ~np.isfinite(T)
     if bad.any():
         raise_singular(np.abs(s[bad]), np.ones(int(bad.sum()), bool), "(jnwI - A)")
