@@ -143,7 +143,9 @@ def hosidf_w(sys: ResetStateSpace, w_rad_s: np.ndarray, orders: Iterable[int]) -
 def df_evaluator(sys: ResetStateSpace) -> Callable[[np.ndarray], np.ndarray]:
     """``w -> G(jw)`` (the DF, eq. 2) at any angular frequencies, resolved once for ``sys``: its gain, its linear-tail
     split and decomposition are looked up when this is called, so each evaluation costs only the numerics (a root
-    finder's few points per step). Uncached; the values are those of :func:`hosidf_w` with ``orders=[1]``."""
+    finder's few points per step). The values are those of :func:`hosidf_w` with ``orders=[1]``; the reset head's
+    at a scan's many points are cached by content as there (a drag of a tail parameter, such as ω_i, scans the same
+    head again)."""
     one = np.ones(1, int)
     k = 1.0
     if sys.scaled_from is not None:
@@ -163,7 +165,12 @@ def df_evaluator(sys: ResetStateSpace) -> Callable[[np.ndarray], np.ndarray]:
 
     def evaluate(w: np.ndarray) -> np.ndarray:
         w = np.asarray(w, float)
-        G = np.ones(w.shape, complex) if head is None else _evaluate(head, dec, w.ravel(), one)[0].reshape(w.shape)
+        if head is None:
+            G = np.ones(w.shape, complex)
+        elif w.size >= _RESPONSE_CACHE_MIN_POINTS:  # a scan: the head's DF cached by content, as hosidf_w's
+            G = hosidf_w(head, w.ravel(), one)[0].reshape(w.shape)
+        else:
+            G = _evaluate(head, dec, w.ravel(), one)[0].reshape(w.shape)
         if T_of is not None:
             s = 1j * w
             with np.errstate(invalid="ignore", over="ignore"):
