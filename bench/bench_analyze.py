@@ -1,7 +1,9 @@
 """Benchmark of the full analysis (a script, not a test).
 
 The eight presets × 1000 log-spaced frequencies (0.1 Hz – 10 kHz), harmonics ≤ 9, margins and both closed loops,
-a distinct design each run (ω_i moved by 0.01 rad/s: nothing from a cache), on the stage model:
+a distinct design each run (no answer from a cache), on the stage model. ``--vary w_i`` (default) moves ω_i by
+0.01 rad/s, a parameter of the PID that follows each reset part, whose responses are then reused (as while ω_i is
+dragged); ``--vary gamma`` moves γ by 0.001, which changes every reset part (nothing reused but the plant's):
 
 1. the server time of ``POST /api/analyze`` (its Server-Timing header, in-process client), median; taking turns
    with a fixed piece of numpy work (the baseline: batched 6 × 6 complex solves, complex exponentials and a
@@ -15,7 +17,7 @@ a distinct design each run (ω_i moved by 0.01 rad/s: nothing from a cache), on 
 
 With ``resetlab serve``'s two analysis worker processes (``--analysis-workers 0``: in the request's thread). One
 BLAS thread, as ``resetlab serve`` runs (several threads on small matrices wait for each other on a busy
-machine). Run: .venv/bin/python bench/bench_analyze.py [--runs 15] [--leaves] [--analysis-workers 2]
+machine). Run: .venv/bin/python bench/bench_analyze.py [--runs 15] [--leaves] [--analysis-workers 2] [--vary gamma]
 """
 
 import argparse
@@ -60,9 +62,13 @@ def previous_peak(E, points=256):  # the previous method, copied to keep the com
     return np.abs(acc.imag).max(axis=1), closedloop.resets_per_period(E)
 
 
-def body(k):
+VARIED = {"w_i": ("w_i_rad_s", 94.28, 0.01), "gamma": ("gamma", 0.2, 0.001)}
+
+
+def body(k, vary="w_i"):
+    name, start, step = VARIED[vary]
     return {
-        "controllers": [{"preset": p, "params": {"w_i_rad_s": 94.28 + 0.01 * k}} for p in PRESETS],
+        "controllers": [{"preset": p, "params": {name: start + step * k}} for p in PRESETS],
         "grid": {"f_min_hz": 0.1, "f_max_hz": 10_000.0, "points": 1000},
         "harmonics": 9,
         "closed_loop": True,
@@ -89,24 +95,31 @@ def main():
     ap.add_argument("--runs", type=int, default=15)
     ap.add_argument("--leaves", action="store_true", help="also the 40-leaf series (about 20 s with reset)")
     ap.add_argument("--analysis-workers", type=int, default=2, help="worker processes, as resetlab serve runs")
+    ap.add_argument(
+        "--vary",
+        choices=sorted(VARIED),
+        default="w_i",
+        help="the parameter moved between runs: w_i (the PID's: the reset parts' responses are reused) or gamma "
+        "(every reset part changes)",
+    )
     args = ap.parse_args()
     threadpool_limits(1, user_api="blas")
     app = create_app(static_dir=None, analysis_workers=args.analysis_workers)
     if app.state.computations.workers is not None:
         app.state.computations.workers.start()
     client = TestClient(app)
-    client.post("/api/analyze", json=body(0))
+    client.post("/api/analyze", json=body(0, args.vary))
     baseline_work()
     served, base, ratios, size_mb = [], [], [], 0.0
     for k in range(1, args.runs + 1):
-        r = client.post("/api/analyze", json=body(k))
+        r = client.post("/api/analyze", json=body(k, args.vary))
         t = time.perf_counter()
         baseline_work()
         base.append((time.perf_counter() - t) * 1e3)
         served.append(server_ms(r))
         ratios.append(served[-1] / base[-1])
         size_mb = len(r.content) / 1e6
-    print("8 presets x 1000 frequencies, harmonics <= 9, margins, both closed loops, distinct designs")
+    print(f"8 presets x 1000 frequencies, harmonics <= 9, margins, both closed loops, distinct designs ({args.vary})")
     print(
         f"  POST /api/analyze server time median {statistics.median(served):.1f} ms ({size_mb:.1f} MB of JSON); "
         f"numpy baseline median {statistics.median(base):.1f} ms; server time / baseline, median of the runs' "

@@ -139,7 +139,7 @@ class Decomposition:
             g = g + cl.lambda_inv_b(w_sq)
             f_u, delta_diag = _cluster_exp(cl, half_period)  # f(T) V^-1 U and the diagonal of Delta on the cluster
             K = K + cl.ut_v @ f_u
-            lambda_diags.append(w_sq[:, None] + np.diag(cl.T) ** 2)
+            lambda_diags.append(w_sq[:, None] + cl.T_diag**2)
             delta_diags.append(delta_diag)
         # Lambda and Delta are triangular in these coordinates: singular where a diagonal entry vanishes
         lambda_diag = np.concatenate(lambda_diags, 1)
@@ -192,29 +192,33 @@ class Cluster:
         self.rhs_u = np.ascontiguousarray(self.rhs[:, 1:])
         self.b = np.ascontiguousarray(b[:, None])
         self.T_sq = T @ T
+        # the triangular solves' operands, formed once: diagonals, and strictly upper parts (of sI - T: negated)
+        self.T_diag, self.T_sq_diag = np.diag(T).copy(), np.diag(self.T_sq).copy()
+        self.minus_upper = np.ascontiguousarray(-np.triu(T, 1))
+        self.T_sq_upper = np.ascontiguousarray(np.triu(self.T_sq, 1))
 
     def lambda_inv_b(self, w_sq: np.ndarray) -> np.ndarray:
         """U^T V (w^2 I + T^2)^-1 V^-1 B for all w (T^2 is upper triangular with a constant off-diagonal)."""
-        diag = np.ascontiguousarray(w_sq[:, None] + np.diag(self.T_sq)[None, :], complex)
-        return _triu_apply(diag, np.triu(self.T_sq, 1), self.b, self.ut_v)
+        diag = np.ascontiguousarray(w_sq[:, None] + self.T_sq_diag[None, :], complex)
+        return _triu_apply(diag, self.T_sq_upper, self.b, self.ut_v)
 
     def ut_resolvent_b(self, s: np.ndarray) -> np.ndarray:
         """U^T V (sI - T)^-1 V^-1 B for a 1-D array of s, shape (len(s), n_r)."""
-        diag = np.ascontiguousarray(np.asarray(s, complex)[:, None] - np.diag(self.T)[None, :])
-        return _triu_apply(diag, -np.triu(self.T, 1), self.b, self.ut_v)
+        diag = np.ascontiguousarray(np.asarray(s, complex)[:, None] - self.T_diag[None, :])
+        return _triu_apply(diag, self.minus_upper, self.b, self.ut_v)
 
     def resolvent_b(self, s: np.ndarray) -> np.ndarray:
         """C V (sI - T)^-1 V^-1 B for an array of s."""
         flat = np.asarray(s, complex).ravel()
-        diag = np.ascontiguousarray(flat[:, None] - np.diag(self.T)[None, :])
-        return _triu_apply(diag, -np.triu(self.T, 1), self.b, self.c).reshape(np.shape(s))
+        diag = np.ascontiguousarray(flat[:, None] - self.T_diag[None, :])
+        return _triu_apply(diag, self.minus_upper, self.b, self.c).reshape(np.shape(s))
 
     def resolvent_terms(self, s: np.ndarray, with_b: bool = True) -> np.ndarray:
         """C V (sI - T)^-1 V^-1 [B, U] (or only the U columns) for an array of s."""
         flat = np.asarray(s, complex).ravel()
-        diag = np.ascontiguousarray(flat[:, None] - np.diag(self.T)[None, :])
+        diag = np.ascontiguousarray(flat[:, None] - self.T_diag[None, :])
         rhs = self.rhs if with_b else self.rhs_u
-        return _triu_apply(diag, -np.triu(self.T, 1), rhs, self.c).reshape((*np.shape(s), -1))
+        return _triu_apply(diag, self.minus_upper, rhs, self.c).reshape((*np.shape(s), -1))
 
 
 @numba.njit(cache=True, nogil=True)
