@@ -72,7 +72,7 @@ def test_closed_loops_equal_the_previous_per_target_computation(pid, stage):
         np.testing.assert_array_equal(cl.resets_per_period, resets)
         single = closedloop.from_hosidf(sys, stage, f, H, target)
         # both targets: the disturbance's peak is |P| times the reference's (e_d(θ) = |P| e_r(θ + ∠-P))
-        np.testing.assert_allclose(single.pseudo_sensitivity, cl.pseudo_sensitivity, rtol=1e-13)
+        np.testing.assert_array_equal(single.pseudo_sensitivity, cl.pseudo_sensitivity)
         np.testing.assert_array_equal(single.resets_per_period, cl.resets_per_period)
     np.testing.assert_allclose(
         both["disturbance"].pseudo_sensitivity,

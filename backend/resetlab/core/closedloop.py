@@ -231,8 +231,9 @@ def closed_loops(
     P: np.ndarray | None = None,
 ) -> dict[str, ClosedLoop]:
     """:func:`from_hosidf` for each target, sharing what they have in common: the plant at nw (``P``, rows as H's,
-    if known), the base-linear sensitivities S_bl(jnw), the factors -L_n S_bl of E_n and, with both targets, the
-    sampled error: the disturbance's is the reference's scaled by |P| and shifted (where P is finite and nonzero)."""
+    if known), the base-linear sensitivities S_bl(jnw), the factors -L_n S_bl of E_n and the sampled error: the
+    disturbance's is the reference's scaled by |P| and shifted (where P is finite and nonzero), so its peak and reset
+    count are the reference's, with or without the reference's loop asked for."""
     f = np.asarray(freq_hz, float)
     w = 2 * np.pi * f
     n = np.arange(1, 2 * H.shape[0], 2)
@@ -244,26 +245,40 @@ def closed_loops(
         if H.shape[0] > 1:
             C_bl = base_linear_w(sys, 1j * n[1:, None] * w[None, :])  # the same controller, no reset, at jnw
             factor = -H[1:] * P[1:] / (1.0 + C_bl * P[1:])  # -L_n S_bl(jnw)
-    out: dict[str, ClosedLoop] = {}
-    P_mag = np.abs(P[0])
-    for target in sorted(targets, key=lambda t: t == "disturbance"):  # the reference first: the disturbance's follows
+
+    def error(target: str) -> tuple[np.ndarray, np.ndarray]:
+        """E_1 and the E_n (n >= 3) of a target."""
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             e1 = -P[0] * e1_ref if target == "disturbance" else e1_ref
             mag = np.abs(e1)
             unit = np.where(mag > 0, e1 / mag, 1.0 + 0j)  # e^{j angle E_1} (angle 0 where E_1 = 0)
-            harmonics = factor * mag * _odd_powers(unit, n.size)[1:]  # E_n = -L_n S_bl |E_1| e^{jn angle E_1}
-        ref = out.get("reference")
-        if target == "disturbance" and ref is not None and np.all(np.isfinite(P_mag) & (P_mag > 0)):
-            # E_n,d = |P| e^{jn phi} E_n,r for every odd n (phi = angle of -P), so e_d(theta) = |P| e_r(theta + phi):
-            # the same zero crossings, the peak |P| times the reference's
-            peak, resets = P_mag * ref.pseudo_sensitivity, ref.resets_per_period
-        elif sys.trigger is None:
-            peak, resets = peak_and_resets(np.vstack([e1[None], harmonics]))
-        else:  # a shaped reset: the resets are the zero crossings of e_s = C_s e, harmonic by harmonic C_s(jnw) E_n
-            E = np.vstack([e1[None], harmonics])
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                E_s = E * sys.trigger.freqresp(1j * n[:, None] * w[None, :])
-            peak, resets = peak_of_harmonics(E), resets_per_period(E_s)
+            return e1, factor * mag * _odd_powers(unit, n.size)[1:]  # E_n = -L_n S_bl |E_1| e^{jn angle E_1}
+
+    def peak_resets(e1: np.ndarray, harmonics: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        E = np.vstack([e1[None], harmonics])
+        if sys.trigger is None:
+            return peak_and_resets(E)
+        # a shaped reset: the resets are the zero crossings of e_s = C_s e, harmonic by harmonic C_s(jnw) E_n
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            E_s = E * sys.trigger.freqresp(1j * n[:, None] * w[None, :])
+        return peak_of_harmonics(E), resets_per_period(E_s)
+
+    # E_n,d = |P| e^{jn phi} E_n,r for every odd n (phi = angle of -P), so e_d(theta) = |P| e_r(theta + phi): the
+    # disturbance's zero crossings are the reference's and its peak |P| times theirs (where P is finite and nonzero)
+    P_mag = np.abs(P[0])
+    from_reference = bool(np.all(np.isfinite(P_mag) & (P_mag > 0)))
+    out: dict[str, ClosedLoop] = {}
+    sampled_ref: tuple[np.ndarray, np.ndarray] | None = None
+    for target in sorted(targets, key=lambda t: t == "disturbance"):  # the reference first: the disturbance's follows
+        e1, harmonics = error(target)
+        if target != "disturbance" or not from_reference:
+            peak, resets = peak_resets(e1, harmonics)
+            if target != "disturbance":
+                sampled_ref = peak, resets
+        else:
+            if sampled_ref is None:
+                sampled_ref = peak_resets(*error("reference"))
+            peak, resets = P_mag * sampled_ref[0], sampled_ref[1]
         out[target] = ClosedLoop(f, target, e1, {int(k): harmonics[i] for i, k in enumerate(n[1:])}, peak, resets)
     return {t: out[t] for t in targets}
 
