@@ -52,7 +52,11 @@ def test_identical_analyses_are_answered_from_memory(new_client):
 def test_an_analysis_is_sent_as_its_parts_which_make_one_document(new_client):
     import orjson
 
-    from resetlab.api.serialize import Joined, dumps
+    from resetlab.api.serialize import Joined, PartsResponse, dumps
+
+    big = b"1" * PartsResponse.JOIN_BYTES
+    assert PartsResponse([big, b",", b"2"]).parts == [big, b",", b"2"]  # a large answer: its parts, not copied
+    assert PartsResponse([b"[1", b",", b"2]"]).parts == [b"[1,2]"]  # a small one: one message
 
     joined = Joined({"freq_hz": [1.0, 2.5]}, "results", [b'{"id":"a"}', b'{"id":"b","x":[1,null]}'])
     assert b"".join(joined.parts()) == dumps(joined.content())

@@ -77,13 +77,16 @@ class Joined:
 
 
 class PartsResponse(Response):
-    """A JSON answer sent as its parts (one body message each, the length of them all declared)."""
+    """A JSON answer sent as its parts (one body message each, the length of them all declared); below
+    :attr:`JOIN_BYTES` joined into one (a message costs the event loop more than copying a small answer)."""
 
     media_type = "application/json"
+    JOIN_BYTES = 1 << 20
 
     def __init__(self, parts: Sequence[bytes]):
-        self.parts = list(parts)
-        super().__init__(b"", headers={"content-length": str(sum(map(len, self.parts)))})
+        size = sum(map(len, parts))
+        self.parts = [b"".join(parts)] if size < self.JOIN_BYTES and len(parts) > 1 else list(parts)
+        super().__init__(b"", headers={"content-length": str(size)})
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         await send({"type": "http.response.start", "status": self.status_code, "headers": self.raw_headers})
