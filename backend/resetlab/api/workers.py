@@ -3,7 +3,7 @@
 The numerics are bound by the interpreter (many small numpy calls), so threads share one core; worker processes use
 all of them. An analysis request's controllers that are not in the analyses cache go in one batch per worker, the
 heaviest first to the worker with the least work queued (each worker a process of its own with its own executor);
-each controller's answer comes back as JSON bytes, which the request's thread stitches into one answer. What a
+each controller's answer comes back as JSON bytes, which the request's thread answers as parts of one document. What a
 worker receives is the controller's and the plant's request models and the grid (it compiles them, kept in its own
 caches); what it returns is the bytes of :func:`.compute.analysis_result` (a file in memory above
 :data:`FILE_BYTES`), or the refusal of the core.

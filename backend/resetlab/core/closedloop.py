@@ -108,15 +108,6 @@ def _scan(s: _Sampled, newton: int) -> tuple[np.ndarray, np.ndarray]:
     return peak, resets
 
 
-@numba.njit(cache=True, nogil=True, fastmath={"nnan", "ninf"})
-def _abs_max(x):  # pragma: no cover - compiled
-    """max |x_k| of finite values (any order of the comparisons gives it: vectorised)."""
-    top = 0.0
-    for v in x:
-        top = max(top, abs(v))
-    return top
-
-
 @numba.njit(cache=True, nogil=True)
 def _scan_rows(e, Er, theta0, spacing, newton):  # pragma: no cover - compiled
     """For each row r (a frequency) of e (its first half-period of angles θ_k = θ_0 + k spacing) and Er (E_n for
@@ -133,10 +124,10 @@ def _scan_rows(e, Er, theta0, spacing, newton):  # pragma: no cover - compiled
     peak = np.empty(rows)
     resets = np.empty(rows)
     for r in range(rows):
-        top = _abs_max(e[r])
-        best = 0
-        while abs(e[r, best]) != top:
-            best += 1
+        best, top = 0, abs(e[r, 0])
+        for k in range(1, half):
+            if abs(e[r, k]) > top:
+                best, top = k, abs(e[r, k])
         changes = 0
         for k in range(1, half):
             changes += (bits[r, k] ^ bits[r, k - 1]) < 0
