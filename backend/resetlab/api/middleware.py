@@ -92,7 +92,7 @@ class ResponseCache:
         body = b"".join(chunks)
         key = (scope["path"], hashlib.sha256(body).digest())
         hit: tuple[bytes, ...] | None = self.cache.get(key)
-        if hit is not None:  # the parts as they were sent (the analyses' share the cached answers of controllers)
+        if hit is not None:  # the parts as they were sent (an analysis's: its controllers' cached answers, shared)
             await PartsResponse(hit)(scope, receive, send)
             return
         sent = False

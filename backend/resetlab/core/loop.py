@@ -232,7 +232,8 @@ class _Roots:
     where |f| <= ROOT_FTOL or the Newton step on the bracket's secant is within tol (the root is then that step's
     end); the first step is :func:`_inverse_cubic`'s, else the secant of the bracket. The root is the point with the
     smallest |f| evaluated plus its Newton step, and its L_1 the value computed there plus the same step along the
-    secant of L_1 over the bracket (the value at the root to first order)."""
+    secant of L_1 to the nearer of its other two points (the value at the root to first order), or L_1 evaluated at
+    the root where that secant and step are long (:data:`SECANT_STEP`)."""
 
     def __init__(
         self,
