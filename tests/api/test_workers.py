@@ -11,6 +11,7 @@ from pathlib import Path
 import orjson
 import pytest
 
+from processes import all_exit
 from resetlab.api import compute, workers
 from resetlab.api.errors import FieldError
 from resetlab.api.schemas import AnalyzeRequest
@@ -144,14 +145,6 @@ def _children(pid: int) -> list[int]:
     return out
 
 
-def _running(pid: int) -> bool:
-    """Alive and not a zombie (an exited process its new parent has not reaped yet)."""
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
-
-
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
 def test_the_workers_of_a_killed_server_exit(tmp_path):
     import socket
@@ -179,11 +172,7 @@ def test_the_workers_of_a_killed_server_exit(tmp_path):
         assert len(spawned) == 1
         server.kill()
         server.wait(10)
-        for _ in range(50):
-            if not _running(spawned[0]):
-                break
-            time.sleep(0.1)
-        assert not _running(spawned[0])
+        assert all_exit(spawned, within_s=5)
     finally:
         server.kill()
 
@@ -205,8 +194,4 @@ def test_workers_spawned_just_before_their_server_dies_exit_too():
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
     pids = [int(p) for p in out.stdout.split()]
     assert len(pids) == 2, out.stderr
-    for _ in range(300):
-        if not any(_running(p) for p in pids):
-            break
-        time.sleep(0.1)
-    assert not any(_running(p) for p in pids)
+    assert all_exit(pids, within_s=30)

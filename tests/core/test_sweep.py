@@ -191,7 +191,8 @@ def test_a_controllers_reset_trigger_is_every_cells(stage):
 def test_the_pools_processes_exit_when_the_process_that_started_them_dies():
     import subprocess
     import sys
-    from pathlib import Path
+
+    from processes import all_exit
 
     script = (
         "import os\n"
@@ -208,14 +209,4 @@ def test_the_pools_processes_exit_when_the_process_that_started_them_dies():
     pids = [int(p) for p in out.stdout.split()]
     assert len(pids) == 2, out.stderr  # four concurrent tasks: both processes started
 
-    def running(pid: int) -> bool:
-        try:
-            return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-        except OSError:
-            return False
-
-    for _ in range(100):
-        if not any(running(p) for p in pids):
-            break
-        time.sleep(0.1)
-    assert not any(running(p) for p in pids)
+    assert all_exit(pids, within_s=10)
