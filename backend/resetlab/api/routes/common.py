@@ -14,7 +14,9 @@ from fastapi.responses import Response
 from pydantic import BaseModel
 
 from ...core import cancel
+from ..errors import refusal
 from ..schemas import ErrorResponse, ParseErrorResponse
+from ..serialize import JSONDict, json_response
 
 Responses = dict[int | str, dict[str, Any]]
 
@@ -76,3 +78,10 @@ async def computed(request: Request, work: Callable[[], Response]) -> Response:
     finally:
         event.set()
         watcher.cancel()
+
+
+def job_answer(job: JSONDict | None, what: str) -> Response:
+    """A background job's state (:mod:`resetlab.api.jobs`), or a 404 on its id when there is no such ``what``."""
+    if job is None:
+        return refusal(404, ["path", "job_id"], f"no such {what}", "not_found")
+    return json_response(job)

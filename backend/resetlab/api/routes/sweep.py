@@ -10,9 +10,8 @@ from ..deps import SweepsDep
 from ..errors import refusal
 from ..jobs import Busy
 from ..schemas import SweepRequest, SweepStarted, SweepStatus
-from ..serialize import json_response
 from ..sweeps import SweepJobs
-from .common import BODY_REFUSALS, answers
+from .common import BODY_REFUSALS, answers, job_answer
 
 router = APIRouter(tags=["sweep"])
 
@@ -33,17 +32,11 @@ def sweep(req: SweepRequest, sweeps: SweepsDep) -> Response:
 @router.get("/api/sweep/{job_id}", responses=answers(SweepStatus, 404, 422))
 def sweep_status(job_id: str, sweeps: SweepsDep) -> Response:
     """A sweep's progress and, once stopped, its values per metric nested by the axes."""
-    job = sweeps.get(job_id)
-    if job is None:
-        return refusal(404, ["path", "job_id"], "no such sweep job", "not_found")
-    return json_response(job)
+    return job_answer(sweeps.get(job_id), "sweep job")
 
 
 @router.delete("/api/sweep/{job_id}", responses=answers(SweepStatus, 404, 422))
 def sweep_cancel(job_id: str, sweeps: SweepsDep) -> Response:
     """Cancel a sweep: the chunks not started are dropped (status "cancelled", the cells computed kept); the answer
     is its state once stopped. A sweep that has finished is left as it is."""
-    job = sweeps.cancel(job_id)
-    if job is None:
-        return refusal(404, ["path", "job_id"], "no such sweep job", "not_found")
-    return json_response(job)
+    return job_answer(sweeps.cancel(job_id), "sweep job")

@@ -11,8 +11,7 @@ from ..deps import JobsDep
 from ..errors import refusal
 from ..jobs import Busy, TuneJobs
 from ..schemas import TuneRequest, TuneStarted, TuneStatus
-from ..serialize import json_response
-from .common import BODY_REFUSALS, answers
+from .common import BODY_REFUSALS, answers, job_answer
 
 router = APIRouter(tags=["tune"])
 
@@ -34,17 +33,11 @@ def tune(req: TuneRequest, jobs: JobsDep) -> Response:
 @router.get("/api/tune/{job_id}", responses=answers(TuneStatus, 404, 422))
 def tune_status(job_id: str, jobs: JobsDep) -> Response:
     """A tuning job's progress, the trials so far and, once done, the best one and its parameters."""
-    job = jobs.get(job_id)
-    if job is None:
-        return refusal(404, ["path", "job_id"], "no such tuning job", "not_found")
-    return json_response(job)
+    return job_answer(jobs.get(job_id), "tuning job")
 
 
 @router.delete("/api/tune/{job_id}", responses=answers(TuneStatus, 404, 422))
 def tune_cancel(job_id: str, jobs: JobsDep) -> Response:
     """Cancel a tuning job: it stops at its next evaluation (status "cancelled", the best design so far kept); the
     answer is its state once stopped. A job that has finished is left as it is."""
-    job = jobs.cancel(job_id)
-    if job is None:
-        return refusal(404, ["path", "job_id"], "no such tuning job", "not_found")
-    return json_response(job)
+    return job_answer(jobs.cancel(job_id), "tuning job")
